@@ -1,0 +1,56 @@
+cmake_minimum_required(VERSION 3.25)
+project(basalt VERSION 0.1.0 LANGUAGES CXX C)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+
+option(BASALT_BUILD_TESTS "Build the test suite" ON)
+option(BASALT_BUILD_BENCH "Build the Google Benchmark kernels" ON)
+option(BASALT_NATIVE "Tune for the build machine (-march=native)" OFF)
+
+# Warnings for every target of the project, not for third-party headers.
+add_library(basalt_warnings INTERFACE)
+target_compile_options(basalt_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wconversion
+  -Wno-sign-conversion)
+if(BASALT_NATIVE)
+  target_compile_options(basalt_warnings INTERFACE -march=native)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(GSL 2.7 REQUIRED)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(OpenMP REQUIRED)
+find_package(fmt REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
+
+# The code version, written into every output header.
+execute_process(COMMAND git describe --always --dirty --tags
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE BASALT_GIT_DESCRIBE
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT BASALT_GIT_DESCRIBE)
+  set(BASALT_GIT_DESCRIBE "unknown")
+endif()
+set(BASALT_VERSION_STRING "${PROJECT_VERSION}+${BASALT_GIT_DESCRIBE}")
+
+add_subdirectory(dem)
+add_subdirectory(continuum)
+add_subdirectory(coupling)
+
+if(BASALT_BUILD_TESTS)
+  enable_testing()
+  find_package(GTest REQUIRED)
+  add_subdirectory(tests)
+endif()
+if(BASALT_BUILD_BENCH)
+  find_package(benchmark QUIET)
+  if(benchmark_FOUND)
+    add_subdirectory(bench)
+  endif()
+endif()

@@ -1,0 +1,11 @@
+add_library(basalt_continuum
+  src/closures.cpp
+  src/local_model.cpp
+  src/profile.cpp
+)
+target_include_directories(basalt_continuum PUBLIC include)
+target_link_libraries(basalt_continuum PRIVATE basalt_warnings)
+# Column BVP sources (SUNDIALS) are listed in column.cmake when present.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/column.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/column.cmake)
+endif()

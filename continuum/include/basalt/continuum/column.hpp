@@ -1,0 +1,179 @@
+// The steady 1D column model of extended kinetic theory (EKT): fully developed dry granular flow
+// down a slope, with conduction of fluctuation energy and roughness-dependent base conditions.
+// The model and every decision behind it are written out in docs/continuum.md.
+//
+// API (what callers use)
+// ----------------------
+//   ModelResult solve_column(const ContinuumScene& scene, const ColumnOptions& options = {},
+//                            const ColumnSolution* warm_start = nullptr);
+//       One steady solve. Returns a ModelResult with model = "column", the profile from the base
+//       (z = 0) upward in the schema of profile.hpp, summary = summarize(profile, h) with
+//       h = 2 z_cm, h_b (see docs), and extras (T_wall, phi_wall, u_slip, Q_base, D_base,
+//       energy_residual, newton_iterations, mesh_nodes, wall_time_s, ...).
+//       Throws NoSteadyFlow (local_model.hpp) when the scene has no steady solution (below the
+//       model's onset, above its steepest steady slope, flat-base sliding, basal runaway), and
+//       ColumnSolveError when the solver could not converge (residual norm, iteration history and
+//       the last converged state attached). Never returns an unconverged profile.
+//
+//   class ColumnSolver            a reusable solver for sweeps: keeps the last converged
+//                                 solution, its mesh and the KINSOL/band-matrix workspace, and
+//                                 continues from them (natural-parameter continuation with step
+//                                 halving) to the next scene.
+//   std::vector<SweepPoint> sweep(const std::vector<ContinuumScene>& path, const ColumnOptions&);
+//       Solves each scene of a path in order, continuing from the previous converged point.
+//   std::vector<ContinuumScene> sweep_path(const ContinuumScene& base, SweepParameter which,
+//                                          const std::vector<double>& values);
+//       The path that varies one of R_a, theta, hold-up, e_n, mu_p, e_n_base.
+#pragma once
+
+#include <functional>
+#include <limits>
+#include <memory>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "basalt/continuum/closures.hpp"
+#include "basalt/continuum/local_model.hpp"  // NoSteadyFlow
+#include "basalt/continuum/profile.hpp"
+#include "basalt/continuum/scene.hpp"
+
+namespace basalt::continuum {
+
+// What the base sees when its energy condition is evaluated (dimensionless, at m = M, z = 0).
+struct BaseConditions {
+  double T_b, phi_b;   // temperature and volume fraction at the base
+  double u_b;          // slip velocity (from the slip condition)
+  double N_b, S_b;     // normal and shear stress: cos(theta) M and sin(theta) M
+  double R_a, psi;     // roughness and roughness angle (0 for the flat base)
+  double e_w;          // particle-base restitution
+  double mu_pw;        // particle-wall friction (flat base)
+};
+
+// The base energy condition is Q_b = S_b u_b - D_b (flux of fluctuation energy into the flow =
+// the slip work of the base traction minus the energy the base collisions dissipate).
+enum class BaseEnergyModel {
+  // D_b = sqrt(2/pi) (1 - e_w) N_b sqrt(T_b) 2/(1 + cos psi): Jenkins-Richman structure with the
+  // reconstructed bumpy-wall factor of COLUMN_BVP.md 4.2 (factor 1 on the flat base). Default.
+  reconstructed_richman,
+  // Flat frictional wall in the small-friction limit (Jenkins & Louge 1997, via MFiX):
+  // Q_b = [(21/16) mu_pw^2 (1 + e_w) - (3/8)(1 - e_w)] sqrt(3 T_b) N_b; only for R_a = 0.
+  jenkins_louge_flat,
+};
+double base_dissipation(BaseEnergyModel model, const BaseConditions& b);
+
+// Verification only: the method of manufactured solutions adds sources to the two ODEs and
+// prescribes the end fluxes. With it set the solve is a pure numerical test.
+struct ManufacturedSource {
+  std::function<double(double m)> s_lnT;  // added to d(ln T)/dm
+  std::function<double(double m)> s_Q;    // added to dQ/dm
+  double Q_top = 0.0, Q_base = 0.0;       // flux prescribed at m_eps and at M
+  std::function<double(double m)> lnT_guess;  // initial guess of ln T (Q guess: linear)
+};
+
+struct ColumnOptions {
+  // ---- model -----------------------------------------------------------------------------
+  double m_eps = 1e-6;              // free-surface cutoff in mass coordinate (Q = 0 there)
+  double conductivity_scale = 1.0;  // multiplies f4 (the no-conduction limit test uses << 1)
+  bool correlation_length_floor = false;  // L = max(L, d); off = the seed's L
+  BaseEnergyModel base_energy = BaseEnergyModel::reconstructed_richman;
+  // When set, replaces base_dissipation(base_energy, .): D_b as a function of the base state.
+  std::function<double(const BaseConditions&)> custom_base_dissipation;
+  double e_w = std::numeric_limits<double>::quiet_NaN();  // NaN: use scene.e_n_base
+  SlipLawParameters flat_slip{};    // Navier slip length of the flat base (paper eq. 3.5)
+  double h_b_factor = 3.0;          // h_b = factor * z_c (the paper's 3 z_c)
+  // ---- numerics --------------------------------------------------------------------------
+  double mesh_density = 1.0;        // scales the node density of the initial graded mesh
+  double refine_tolerance = 2e-6;   // local trapezoid error per interval that triggers a split
+  int max_refinements = 8;          // refinement passes (0: keep the initial mesh)
+  std::size_t max_nodes = 6000;
+  double tolerance = 1e-10;         // scaled max-norm of the residual at convergence
+  int max_newton_iterations = 60;
+  int max_homotopy_steps = 60;      // steps of the base-flux homotopy lambda: 0 -> 1
+  bool pseudo_transient = true;     // damped implicit time stepping when Newton fails
+  int max_time_steps = 800;
+  const ManufacturedSource* manufactured = nullptr;
+};
+
+// A converged state that can seed another solve: mesh in m (top to base), ln T and Q per node.
+struct ColumnSolution {
+  ContinuumScene scene;
+  std::vector<double> m, lnT, Q, phi;
+};
+
+struct IterationRecord {
+  std::string stage;   // "newton", "homotopy", "pseudo-transient", "refine", "continuation"
+  double parameter;    // lambda, time step or continuation fraction
+  long iterations;     // Newton iterations of that attempt
+  double residual;     // scaled residual norm at its end
+  int flag;            // KINSOL return flag (>= 0 success)
+};
+
+// The solver could not converge; nothing is returned as a result.
+class ColumnSolveError : public std::runtime_error {
+ public:
+  ColumnSolveError(const std::string& what, double residual, std::vector<IterationRecord> history,
+                   std::string last_converged);
+  double residual_norm() const { return residual_; }
+  const std::vector<IterationRecord>& history() const { return history_; }
+  const std::string& last_converged() const { return last_converged_; }
+
+ private:
+  double residual_;
+  std::vector<IterationRecord> history_;
+  std::string last_converged_;
+};
+
+class ColumnSolver {
+ public:
+  explicit ColumnSolver(ColumnOptions options = {});
+  ~ColumnSolver();
+  ColumnSolver(ColumnSolver&&) noexcept;
+  ColumnSolver& operator=(ColumnSolver&&) noexcept;
+  ColumnSolver(const ColumnSolver&) = delete;
+  ColumnSolver& operator=(const ColumnSolver&) = delete;
+
+  // Solves the scene, starting from warm_start, else from the last converged solution (with
+  // step-halving continuation from its scene), else from the Bagnold guess with the flux
+  // homotopy. Throws NoSteadyFlow / ColumnSolveError as solve_column does.
+  ModelResult solve(const ContinuumScene& scene, const ColumnSolution* warm_start = nullptr);
+  // The last converged solution (empty m when there is none).
+  const ColumnSolution& solution() const;
+  const ColumnOptions& options() const;
+  void reset();  // forget the last solution (the next solve starts cold)
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+ModelResult solve_column(const ContinuumScene& scene, const ColumnOptions& options = {},
+                         const ColumnSolution* warm_start = nullptr);
+
+// ---- sweeps ------------------------------------------------------------------------------
+enum class SweepParameter { R_a, theta_deg, hold_up, e_n, mu_p, e_n_base };
+std::vector<ContinuumScene> sweep_path(const ContinuumScene& base, SweepParameter which,
+                                       const std::vector<double>& values);
+
+struct SweepPoint {
+  ContinuumScene scene;
+  enum class Status { converged, no_steady_flow, failed } status = Status::failed;
+  std::string message;  // the diagnosis when not converged
+  ModelResult result;   // valid only when converged
+};
+std::vector<SweepPoint> sweep(const std::vector<ContinuumScene>& path,
+                              const ColumnOptions& options = {});
+
+// ---- model pieces exposed for tests and the independent implementation -----------------------
+namespace column {
+// phi from the algebraic pressure relation f1(phi) = p (p = cos(theta) m / T), by Newton in
+// the logit of phi/phi_c (safeguarded by a bracket); guess_logit <= -1e300 means "no guess".
+double solve_phi(double p, const KineticConstants& k, double guess_logit = -1e301);
+double phi_logit(double phi, double phi_c);
+// Dense-core volume fraction phi*(theta): root of kt_friction(phi) = tan(theta) on the dense
+// branch (phi above the local maximum of mu_EKT). Throws NoSteadyFlow when tan(theta) is outside
+// the dense branch's range (below onset or steeper than its maximum).
+double dense_core_phi(double theta_deg, const KineticConstants& k);
+}  // namespace column
+
+}  // namespace basalt::continuum

@@ -1,0 +1,37 @@
+// Local models: Bagnold's profile with the Navier slip law (paper eq. 3.1 with eqs. 3.4-3.5) and
+// its variant with the exponential basal layer (paper eq. 3.3, "local_basal"). See
+// docs/local_model.md for the derivation of the slip split used by local_basal.
+#pragma once
+
+#include <stdexcept>
+#include <string>
+
+#include "basalt/continuum/closures.hpp"
+#include "basalt/continuum/profile.hpp"
+#include "basalt/continuum/scene.hpp"
+
+namespace basalt::continuum {
+
+struct LocalModelParameters {
+  MuIParameters mu_I{};
+  PhiIParameters phi_I{};
+  SlipLawParameters slip{};
+  HstopParameters hstop{};
+  double alpha = 0.72;        // sqrt(T) = alpha gammadot d (paper eq. 3.2)
+  double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n) (section 3.5)
+  double slip_height = 0.5;   // z_b/d where the slip law is applied (the paper's lowest bin)
+  int nodes = 201;            // mesh nodes from z = 0 to z = h
+};
+
+// Thrown when the scene has no steady flow in the model (below onset, or accelerating).
+class NoSteadyFlow : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class LocalVariant { bagnold, bagnold_basal };
+
+ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters& p,
+                        LocalVariant variant);
+
+}  // namespace basalt::continuum

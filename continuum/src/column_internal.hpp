@@ -1,0 +1,54 @@
+// Internal pieces of the column model shared by its translation units (not installed API).
+#pragma once
+
+#include <cmath>
+#include <functional>
+
+#include "basalt/continuum/column.hpp"
+
+namespace basalt::continuum::column {
+
+// Everything the residual needs about one scene, mixed once (no lookups in the Newton loop).
+struct Physics {
+  KineticConstants k{};
+  double c = 0, s = 0, tan_t = 0;  // cos, sin, tan of theta
+  double M = 0;                    // hold-up (base at m = M)
+  double m_eps = 0;                // top cutoff
+  double cond_scale = 1;
+  bool L_floor = false;
+  bool flat = false;               // R_a = 0: Navier slip + flat-wall energy condition
+  double R_a = 0, psi = 0, e_w = 0, mu_pw = 0;
+  double flat_slip_length = 0;     // l_s^0 of the flat base
+  BaseEnergyModel energy = BaseEnergyModel::reconstructed_richman;
+  const std::function<double(const BaseConditions&)>* custom = nullptr;
+  double phi_star = 0;             // dense-core volume fraction phi*(theta)
+  double Q_ref = 1;                // flux scale: sin(theta) M sqrt(T_core(M))
+  double T_core_base = 1;          // c M / f1(phi*)
+};
+
+// Builds Physics; throws NoSteadyFlow when no steady state can exist (see dense_core_phi and
+// the flat-base slip law), std::invalid_argument for impossible input.
+Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt);
+
+// Local fields of one node from (m, ln T); zeta is the logit of phi, used as warm start and
+// updated. Returns false when ln T is outside the range the closures can represent.
+struct NodeFields {
+  double phi, T;
+  double a;      // d(ln T)/dm = a Q,  a = 1/(f4 phi T^{3/2})     (Q = f4 phi sqrt(T) dT/dm)
+  double FQ;     // dQ/dm = -(P - Gamma)/phi                        (steady energy balance)
+  double gamma;  // shear rate d u'/sqrt(g d) = sin(theta) m / (f2 sqrt T)
+  double Gamma;  // dissipation rate f3 T^{3/2} / L
+  double f2;
+};
+bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFields& out);
+
+struct BaseState {
+  double u_b, work, D_b, Q_b, gamma_b;
+};
+BaseState evaluate_base(const Physics& p, double T_b, double phi_b);
+
+// Initial mesh in m from the top cutoff to the base: log spacing near the top, a uniform bulk,
+// clustering toward the base (the basal layer). density scales the node count.
+std::vector<double> graded_mesh(double M, double m_eps, double density);
+
+}  // namespace basalt::continuum::column

@@ -1,0 +1,250 @@
+// The physics of the column model: node-local constitutive evaluation, base conditions, the
+// dense-core target and the initial mesh. Equations are numbered as in docs/continuum.md.
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <sstream>
+#include <stdexcept>
+
+#include "column_internal.hpp"
+
+namespace basalt::continuum {
+
+double base_dissipation(BaseEnergyModel model, const BaseConditions& b) {
+  switch (model) {
+    case BaseEnergyModel::reconstructed_richman: {
+      // (B3) D_b = sqrt(2/pi) (1 - e_w) N_b sqrt(T_b) * 2(1 - cos psi)/sin^2 psi, with
+      // 2(1-cos psi)/sin^2 psi = 2/(1 + cos psi) (-> 1 on the flat wall, no cancellation).
+      const double psi_factor = 2.0 / (1.0 + std::cos(b.psi));
+      return std::sqrt(2.0 / std::numbers::pi) * (1.0 - b.e_w) * b.N_b * std::sqrt(b.T_b) *
+             psi_factor;
+    }
+    case BaseEnergyModel::jenkins_louge_flat: {
+      // (B3') Jenkins & Louge (1997) small-friction flat wall: the flux into the flow is
+      // [(21/16) mu_w^2 (1+e_w) - (3/8)(1-e_w)] sqrt(3 T) N; written as D_b = S_b u_b - Q_b so
+      // the solver's structure Q_b = S_b u_b - D_b is unchanged.
+      const double q = (21.0 / 16.0 * b.mu_pw * b.mu_pw * (1.0 + b.e_w) - 0.375 * (1.0 - b.e_w)) *
+                       std::sqrt(3.0 * b.T_b) * b.N_b;
+      return b.S_b * b.u_b - q;
+    }
+  }
+  return 0.0;
+}
+
+ColumnSolveError::ColumnSolveError(const std::string& what, double residual,
+                                   std::vector<IterationRecord> history,
+                                   std::string last_converged)
+    : std::runtime_error(what),
+      residual_(residual),
+      history_(std::move(history)),
+      last_converged_(std::move(last_converged)) {}
+
+namespace column {
+namespace {
+constexpr double pi = std::numbers::pi;
+
+// f1(phi) = phi [1 + 2(1+e) phi g0] and its derivative (g0' from the closures).
+inline void f1_and_derivative(double phi, const KineticConstants& k, double& f1, double& df1) {
+  const double g0 = radial_distribution(phi, k.phi_c);
+  const double dg0 = radial_distribution_derivative(phi, k.phi_c);
+  const double b = 2.0 * (1.0 + k.e_n);
+  f1 = phi * (1.0 + b * phi * g0);
+  df1 = 1.0 + b * (2.0 * phi * g0 + phi * phi * dg0);
+}
+
+inline double phi_from_logit(double zeta, double phi_c) {
+  // phi = phi_c / (1 + exp(-zeta)), evaluated so that neither end loses precision.
+  if (zeta >= 0.0) return phi_c / (1.0 + std::exp(-zeta));
+  const double e = std::exp(zeta);
+  return phi_c * e / (1.0 + e);
+}
+}  // namespace
+
+double phi_logit(double phi, double phi_c) { return std::log(phi / (phi_c - phi)); }
+
+double solve_phi(double p, const KineticConstants& k, double guess_logit) {
+  // Solve g(zeta) = ln f1(phi(zeta)) - ln p = 0 with phi = phi_c/(1+e^-zeta). In zeta the
+  // function is close to linear with slope 1 at both ends (f1 ~ phi for phi -> 0 and
+  // f1 ~ 1/(phi_c - phi) at jamming), so Newton converges from anywhere; a bracket guards it.
+  if (!(p > 0.0) || !std::isfinite(p)) throw std::domain_error("solve_phi: p must be > 0");
+  const double lnp = std::log(p);
+  double lo = -745.0, hi = 745.0;  // bracket in zeta
+  double zeta = guess_logit > -1e300 ? guess_logit : lnp - std::log(2.0);
+  zeta = std::clamp(zeta, -700.0, 36.0);
+  for (int it = 0; it < 80; ++it) {
+    const double phi = phi_from_logit(zeta, k.phi_c);
+    if (!(phi > 0.0 && phi < k.phi_c)) {  // zeta so large that phi rounds to phi_c
+      hi = std::min(hi, zeta);
+      zeta = 0.5 * (lo + hi);
+      continue;
+    }
+    double f1, df1;
+    f1_and_derivative(phi, k, f1, df1);
+    const double g = std::log(f1) - lnp;
+    if (g > 0.0) hi = std::min(hi, zeta); else lo = std::max(lo, zeta);
+    const double dphi_dzeta = phi * (k.phi_c - phi) / k.phi_c;
+    const double dg = df1 / f1 * dphi_dzeta;
+    double next = zeta - g / dg;
+    if (!(next > lo && next < hi)) next = 0.5 * (std::max(lo, -700.0) + std::min(hi, 36.0));
+    if (std::abs(next - zeta) <= 4e-15 * (1.0 + std::abs(zeta))) return next;
+    zeta = next;
+  }
+  return zeta;  // bracket width at round-off; the result is as accurate as doubles allow
+}
+
+double dense_core_phi(double theta_deg, const KineticConstants& k) {
+  // Local balance without conduction (appendix C): mu_EKT(phi) = kt_friction(phi) = tan(theta).
+  const double target = std::tan(theta_deg * pi / 180.0);
+  const double top = k.phi_c * (1.0 - 1e-12);
+  // The dense branch starts at the local maximum of mu_EKT (near phi = 0.5): golden search.
+  double a = 0.3, b = top;
+  const double gr = 0.5 * (std::sqrt(5.0) - 1.0);
+  double x1 = b - gr * (b - a), x2 = a + gr * (b - a);
+  double f1 = kt_friction(x1, k), f2 = kt_friction(x2, k);
+  for (int it = 0; it < 80; ++it) {
+    if (f1 > f2) { b = x2; x2 = x1; f2 = f1; x1 = b - gr * (b - a); f1 = kt_friction(x1, k); }
+    else { a = x1; x1 = x2; f1 = f2; x2 = a + gr * (b - a); f2 = kt_friction(x2, k); }
+  }
+  const double phi_max = 0.5 * (a + b);
+  const double mu_max = kt_friction(phi_max, k);
+  const double mu_jam = kt_friction(top, k);
+  if (!(target < mu_max && target > mu_jam)) {
+    std::ostringstream os;
+    os << "no steady column flow: tan(theta) = " << target << " (theta = " << theta_deg
+       << " deg) is outside the dense branch of the kinetic-theory friction, (" << mu_jam
+       << ", " << mu_max << ") = (mu at jamming, mu at phi = " << phi_max << ")"
+       << (target <= mu_jam ? ": below the onset of flow" : ": too steep, the flow accelerates");
+    throw NoSteadyFlow(os.str());
+  }
+  double lo = phi_max, hi = top;  // mu decreasing on [lo, hi]
+  for (int it = 0; it < 200 && hi - lo > 1e-15; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    if (kt_friction(mid, k) > target) lo = mid; else hi = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
+  if (!(scene.theta_deg > 0.0 && scene.theta_deg < 90.0))
+    throw std::invalid_argument("column: theta must lie in (0, 90) deg");
+  if (!(scene.hold_up > 0.0)) throw std::invalid_argument("column: hold-up M must be > 0");
+  if (!(scene.R_a >= 0.0 && scene.R_a <= 1.0))
+    throw std::invalid_argument("column: R_a must lie in [0, 1]");
+  if (!(opt.m_eps > 0.0 && opt.m_eps < 0.01 * scene.hold_up))
+    throw std::invalid_argument("column: m_eps must lie in (0, M/100)");
+  Physics p;
+  p.k = KineticConstants::from(scene.kinetic);
+  const double th = scene.theta_deg * pi / 180.0;
+  p.c = std::cos(th);
+  p.s = std::sin(th);
+  p.tan_t = std::tan(th);
+  p.M = scene.hold_up;
+  p.m_eps = opt.m_eps;
+  p.cond_scale = opt.conductivity_scale;
+  p.L_floor = opt.correlation_length_floor;
+  p.R_a = scene.R_a;
+  p.flat = scene.R_a == 0.0;
+  p.psi = roughness_angle(scene.R_a);
+  p.e_w = std::isnan(opt.e_w) ? scene.e_n_base : opt.e_w;
+  if (!(p.e_w >= 0.0 && p.e_w <= 1.0)) throw std::invalid_argument("column: e_w must be in [0,1]");
+  p.mu_pw = scene.mu_pw;
+  p.energy = opt.base_energy;
+  p.custom = opt.custom_base_dissipation ? &opt.custom_base_dissipation : nullptr;
+  if (!p.flat && p.energy == BaseEnergyModel::jenkins_louge_flat && !p.custom)
+    throw std::invalid_argument("column: the Jenkins-Louge energy condition is for R_a = 0 only");
+  if (opt.manufactured) {
+    p.phi_star = 0.55;
+  } else {
+    p.phi_star = dense_core_phi(scene.theta_deg, p.k);
+    if (p.flat) {
+      try {
+        p.flat_slip_length = flat_base_slip_length(p.tan_t, p.mu_pw, opt.flat_slip);
+      } catch (const std::domain_error& e) {
+        throw NoSteadyFlow(std::string("no steady flat-base flow: ") + e.what());
+      }
+    }
+  }
+  p.T_core_base = p.c * p.M / transport_coefficients(p.phi_star, p.k).f1;
+  p.Q_ref = p.s * p.M * std::sqrt(p.T_core_base);
+  return p;
+}
+
+bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFields& out) {
+  if (!(lnT > -40.0 && lnT < 40.0)) return false;
+  const double T = std::exp(lnT);
+  // (A1) algebraic pressure relation f1(phi) T = cos(theta) m.
+  zeta = solve_phi(p.c * m / T, p.k, zeta);
+  const double phi = phi_from_logit(zeta, p.k.phi_c);
+  if (!(phi > 0.0 && phi < p.k.phi_c)) return false;
+  const TransportCoefficients tc = transport_coefficients(phi, p.k);
+  const double sqT = std::sqrt(T);
+  const double f4 = tc.f4 * p.cond_scale;
+  // (A2) shear rate from S = sin(theta) m = f2 sqrt(T) gamma.
+  const double gamma = p.s * m / (tc.f2 * sqT);
+  // (A3) correlation length L/d = sqrt(f2/f3) X^{3/2} gamma / sqrt(T); (A4) Gamma = f3 T^1.5/L.
+  double L = std::sqrt(tc.f2 / tc.f3) * tc.X * std::sqrt(tc.X) * gamma / sqT;
+  if (p.L_floor) L = std::max(L, 1.0);
+  const double Gamma = tc.f3 * T * sqT / L;
+  const double production = p.s * m * gamma;  // S u'
+  out.phi = phi;
+  out.T = T;
+  out.a = 1.0 / (f4 * phi * T * sqT);        // (E1) d lnT/dm = Q / (f4 phi T^{3/2})
+  out.FQ = -(production - Gamma) / phi;      // (E2) dQ/dm = -(S u' - Gamma)/phi
+  out.gamma = gamma;
+  out.Gamma = Gamma;
+  out.f2 = tc.f2;
+  return true;
+}
+
+BaseState evaluate_base(const Physics& p, double T_b, double phi_b) {
+  BaseState b{};
+  const double sqT = std::sqrt(T_b);
+  const double f2 = transport_coefficients(phi_b, p.k).f2;
+  b.gamma_b = p.s * p.M / (f2 * sqT);
+  if (p.flat) {
+    // (B2) flat base: Navier slip u_b = l_s^0(tan(theta)/mu_pw) gamma_b (paper eq. 3.5),
+    // applied at the wall.
+    b.u_b = p.flat_slip_length * b.gamma_b;
+  } else {
+    // (B1) Richman / Gollin slip, paper eq. (3.7) with mu_b = tan(theta).
+    b.u_b = kt_slip_ratio(phi_b, p.R_a, p.tan_t, p.k) * sqT;
+  }
+  const BaseConditions bc{T_b, phi_b, b.u_b, p.c * p.M, p.s * p.M, p.R_a, p.psi, p.e_w, p.mu_pw};
+  b.work = bc.S_b * b.u_b;
+  b.D_b = p.custom ? (*p.custom)(bc) : base_dissipation(p.energy, bc);
+  b.Q_b = b.work - b.D_b;  // (B3) flux of fluctuation energy into the flow
+  return b;
+}
+
+std::vector<double> graded_mesh(double M, double m_eps, double density) {
+  // Node density rho(m) = D [k_top/m + 1/dm_bulk + (1/dm_base - 1/dm_bulk) e^{-(M-m)/l_b}]:
+  // k_top nodes per unit ln m near the free surface (the isothermal atmosphere is smooth in
+  // ln m), a uniform bulk, and a refined band of width l_b at the base (the basal layer is a
+  // few d thick, i.e. about 1-2 in m).
+  const double k_top = 2.5, dm_bulk = 0.6, dm_base = 0.08, l_b = 0.8;
+  auto W = [&](double m) {
+    return density * (k_top * std::log(m / m_eps) + (m - m_eps) / dm_bulk +
+                      (1.0 / dm_base - 1.0 / dm_bulk) * l_b *
+                          (std::exp(-(M - m) / l_b) - std::exp(-(M - m_eps) / l_b)));
+  };
+  const double total = W(M);
+  const int n = std::max(16, static_cast<int>(std::ceil(total)));
+  std::vector<double> m(static_cast<std::size_t>(n) + 1);
+  m.front() = m_eps;
+  m.back() = M;
+  double lo_prev = std::log(m_eps);
+  for (int i = 1; i < n; ++i) {
+    const double target = total * i / n;
+    double lo = lo_prev, hi = std::log(M);  // bisection in ln m
+    for (int it = 0; it < 100; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      if (W(std::exp(mid)) < target) lo = mid; else hi = mid;
+    }
+    m[static_cast<std::size_t>(i)] = std::exp(0.5 * (lo + hi));
+    lo_prev = lo;
+  }
+  return m;
+}
+
+}  // namespace column
+}  // namespace basalt::continuum

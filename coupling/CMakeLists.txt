@@ -1,0 +1,18 @@
+add_library(basalt_coupling
+  src/case.cpp
+  src/output.cpp
+  src/scene_mapping.cpp
+)
+target_include_directories(basalt_coupling PUBLIC include)
+target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings
+  PkgConfig::TOMLPP fmt::fmt)
+target_compile_definitions(basalt_coupling PRIVATE
+  BASALT_VERSION_STRING="${BASALT_VERSION_STRING}" BASALT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+if(TARGET basalt_dem)
+  target_link_libraries(basalt_coupling PUBLIC basalt_dem)
+endif()
+
+add_executable(basalt app/main.cpp)
+target_link_libraries(basalt PRIVATE basalt_coupling basalt_warnings CLI11::CLI11 fmt::fmt)
+target_compile_definitions(basalt PRIVATE BASALT_VERSION_STRING="${BASALT_VERSION_STRING}")
+set_target_properties(basalt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

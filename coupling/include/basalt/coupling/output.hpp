@@ -1,0 +1,55 @@
+// Output files of every command (DESIGN.md section 7): profile.csv, summary.json, the plot.
+// Every file is written atomically (temporary file, fsync, rename), so a crash never leaves a
+// half-written result behind.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <utility>
+#include <variant>
+#include <vector>
+
+#include "basalt/continuum/profile.hpp"
+
+namespace basalt::coupling {
+
+std::string code_version();
+
+// Write `text` to `path` atomically; throws std::runtime_error naming the path on failure.
+void write_file_atomically(const std::filesystem::path& path, const std::string& text);
+
+// Header lines that every output file carries.
+struct OutputHeader {
+  std::string case_name, model, source;  // source: the case file or the imported dump
+};
+
+// Optional standard-error columns (DEM profiles): one vector per quantity, same length.
+struct ProfileErrors {
+  std::vector<double> phi, u, gammadot, T, P, tau, mu, I;
+};
+
+std::string profile_csv(const OutputHeader& h, const continuum::Profile& p,
+                        const ProfileErrors* errors = nullptr);
+
+// A flat JSON object of numbers, strings and booleans (NaN and inf are written as null).
+class JsonObject {
+ public:
+  using Value = std::variant<double, std::string, bool, long long>;
+  JsonObject& set(const std::string& key, Value v);
+  std::string str() const;
+
+ private:
+  std::vector<std::pair<std::string, Value>> entries_;
+};
+
+// summary.json of a continuum result, with the schema's required keys first.
+JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, double theta_deg,
+                        double R_a, double H_over_d, double wall_time_s);
+
+// Runs the plotting script on the given profile.csv files (several models overlaid) and writes
+// `png`. Returns false (and the reason) when Python with matplotlib is not available.
+bool plot_profiles(const std::vector<std::filesystem::path>& csv_files,
+                   const std::filesystem::path& png, const std::string& title,
+                   std::string* why_not = nullptr);
+
+}  // namespace basalt::coupling

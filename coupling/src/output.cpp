@@ -1,0 +1,188 @@
+#include "basalt/coupling/output.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace basalt::coupling {
+namespace fs = std::filesystem;
+
+std::string code_version() { return BASALT_VERSION_STRING; }
+
+void write_file_atomically(const fs::path& path, const std::string& text) {
+  if (path.has_parent_path()) fs::create_directories(path.parent_path());
+  const fs::path tmp = path.string() + ".tmp." + std::to_string(::getpid());
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write " + tmp.string());
+  std::size_t done = 0;
+  while (done < text.size()) {
+    const ssize_t n = ::write(fd, text.data() + done, text.size() - done);
+    if (n < 0) {
+      ::close(fd);
+      ::unlink(tmp.c_str());
+      throw std::runtime_error("write failed: " + tmp.string());
+    }
+    done += static_cast<std::size_t>(n);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("fsync/close failed: " + tmp.string());
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp.string() + " to " + path.string());
+  }
+}
+
+namespace {
+std::string number(double x) {
+  if (!std::isfinite(x)) return "nan";
+  return fmt::format("{:.10g}", x);
+}
+}  // namespace
+
+std::string profile_csv(const OutputHeader& h, const continuum::Profile& p,
+                        const ProfileErrors* errors) {
+  std::string out;
+  out += fmt::format("# case: {}\n# model: {}\n# source: {}\n# code: basalt {}\n", h.case_name,
+                     h.model, h.source, code_version());
+  out += "# units: z/d, phi, u/sqrt(g d), gammadot*sqrt(d/g), T/(g d) with T = <|u_p - u|^2>/3, "
+         "P/(rho_p g d), tau/(rho_p g d), mu = tau/P, I = gammadot d/sqrt(P/rho_p)\n";
+  const std::vector<std::pair<const char*, const std::vector<double>*>> cols = {
+      {"phi", &p.phi}, {"u", &p.u},     {"gammadot", &p.gammadot}, {"T", &p.T},
+      {"P", &p.P},     {"tau", &p.tau}, {"mu", &p.mu},             {"I", &p.I}};
+  std::vector<const std::vector<double>*> errs;
+  if (errors)
+    errs = {&errors->phi, &errors->u, &errors->gammadot, &errors->T,
+            &errors->P,   &errors->tau, &errors->mu,     &errors->I};
+  out += "z_over_d";
+  for (std::size_t c = 0; c < cols.size(); ++c) {
+    out += fmt::format(",{}", cols[c].first);
+    if (errors) out += fmt::format(",{}_err", cols[c].first);
+  }
+  out += "\n";
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    out += number(p.z[i]);
+    for (std::size_t c = 0; c < cols.size(); ++c) {
+      out += "," + number((*cols[c].second)[i]);
+      if (errors) out += "," + number(errs[c]->size() > i ? (*errs[c])[i] : NAN);
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+JsonObject& JsonObject::set(const std::string& key, Value v) {
+  for (auto& e : entries_)
+    if (e.first == key) {
+      e.second = std::move(v);
+      return *this;
+    }
+  entries_.emplace_back(key, std::move(v));
+  return *this;
+}
+
+namespace {
+std::string json_string(const std::string& s) {
+  std::string o = "\"";
+  for (char c : s) {
+    if (c == '"' || c == '\\') {
+      o += '\\';
+      o += c;
+    } else if (c == '\n') {
+      o += "\\n";
+    } else if (static_cast<unsigned char>(c) < 0x20) {
+      o += fmt::format("\\u{:04x}", static_cast<int>(c));
+    } else {
+      o += c;
+    }
+  }
+  return o + "\"";
+}
+}  // namespace
+
+std::string JsonObject::str() const {
+  std::string o = "{\n";
+  for (std::size_t i = 0; i < entries_.size(); ++i) {
+    const auto& [k, v] = entries_[i];
+    o += "  " + json_string(k) + ": ";
+    if (const double* d = std::get_if<double>(&v))
+      o += std::isfinite(*d) ? fmt::format("{:.10g}", *d) : "null";
+    else if (const auto* s = std::get_if<std::string>(&v))
+      o += json_string(*s);
+    else if (const bool* b = std::get_if<bool>(&v))
+      o += *b ? "true" : "false";
+    else
+      o += std::to_string(std::get<long long>(v));
+    o += i + 1 < entries_.size() ? ",\n" : "\n";
+  }
+  return o + "}\n";
+}
+
+JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, double theta_deg,
+                        double R_a, double H_over_d, double wall_time_s) {
+  const auto& s = r.summary;
+  JsonObject j;
+  j.set("case", h.case_name)
+      .set("model", r.model)
+      .set("code_version", code_version())
+      .set("units", std::string("velocities in sqrt(g d), lengths in d, T in g d"))
+      .set("theta_deg", theta_deg)
+      .set("R_a", R_a)
+      .set("H_over_d", H_over_d)
+      .set("h_over_d", s.h)
+      .set("u_b", s.u_b)
+      .set("u_s", s.u_s)
+      .set("u_b_over_u_s", s.u_b_over_u_s)
+      .set("l_s", s.l_s)
+      .set("u_b_over_sqrt_T_b", s.u_b_over_sqrt_T_b)
+      .set("h_b_over_d", r.h_b)
+      .set("u_mean", s.u_mean)
+      .set("wall_time_s", wall_time_s)
+      .set("gammadot_b", s.gammadot_b)
+      .set("T_b", s.T_b)
+      .set("phi_b", s.phi_b);
+  for (const auto& [k, v] : r.extras) j.set(k, v);
+  return j;
+}
+
+bool plot_profiles(const std::vector<fs::path>& csv_files, const fs::path& png,
+                   const std::string& title, std::string* why_not) {
+  const char* env_python = std::getenv("BASALT_PYTHON");
+  const std::string python = env_python ? env_python : "/usr/bin/python3";
+  const char* env_script = std::getenv("BASALT_PLOT_SCRIPT");
+  const std::string script =
+      env_script ? env_script : std::string(BASALT_SOURCE_DIR) + "/coupling/scripts/plot_profiles.py";
+  if (!fs::exists(python) || !fs::exists(script)) {
+    if (why_not) *why_not = "plotting needs " + python + " and " + script;
+    return false;
+  }
+  std::string cmd = "'" + python + "' '" + script + "' --out '" + png.string() + "' --title '" +
+                    title + "'";
+  for (const auto& f : csv_files) cmd += " '" + f.string() + "'";
+  cmd += " 2>&1";
+  FILE* pipe = ::popen(cmd.c_str(), "r");
+  if (!pipe) {
+    if (why_not) *why_not = "cannot start " + python;
+    return false;
+  }
+  std::string output;
+  char buf[512];
+  while (std::fgets(buf, sizeof buf, pipe)) output += buf;
+  const int rc = ::pclose(pipe);
+  if (rc != 0) {
+    if (why_not) *why_not = "plot script failed: " + output;
+    return false;
+  }
+  return true;
+}
+
+}  // namespace basalt::coupling

@@ -1,0 +1,17 @@
+include(GoogleTest)
+
+# One gtest executable per module; each test case becomes one ctest entry.
+function(basalt_add_test name)
+  cmake_parse_arguments(T "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${T_SOURCES})
+  target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest_main basalt_warnings)
+  target_compile_definitions(${name} PRIVATE
+    BASALT_SOURCE_DIR="${CMAKE_SOURCE_DIR}" BASALT_BINARY_DIR="${CMAKE_BINARY_DIR}")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 900)
+endfunction()
+
+foreach(sub continuum coupling dem)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${sub}/CMakeLists.txt)
+    add_subdirectory(${sub})
+  endif()
+endforeach()
