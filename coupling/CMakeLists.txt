@@ -1,13 +1,19 @@
 add_library(basalt_coupling
   src/case.cpp
   src/output.cpp
+  src/closures_report.cpp
   src/scene_mapping.cpp
+  src/solve_command.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings
   PkgConfig::TOMLPP fmt::fmt)
 target_compile_definitions(basalt_coupling PRIVATE
   BASALT_VERSION_STRING="${BASALT_VERSION_STRING}" BASALT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+# Coarse-graining, dump readers and fits (GSL) add their sources here when present.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
+endif()
 if(TARGET basalt_dem)
   target_link_libraries(basalt_coupling PUBLIC basalt_dem)
 endif()

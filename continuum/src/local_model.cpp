@@ -187,7 +187,7 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
               {"delta_u", has_layer ? layer.delta_u : nan},
               {"z_c", has_layer ? z_c : nan},
               {"slip_ratio_base", s_ratio},
-              {"basal_split_consistent", split_consistent ? 1.0 : 0.0},
+              {"basal_split_consistent", basal ? (split_consistent ? 1.0 : 0.0) : nan},
               {"alpha", p.alpha},
               {"h_stop", hstop_over_d(scene.theta_deg, p.hstop)},
               {"hold_up", scene.hold_up}};

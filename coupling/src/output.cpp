@@ -72,8 +72,12 @@ std::string profile_csv(const OutputHeader& h, const continuum::Profile& p,
   for (std::size_t i = 0; i < p.size(); ++i) {
     out += number(p.z[i]);
     for (std::size_t c = 0; c < cols.size(); ++c) {
-      out += "," + number((*cols[c].second)[i]);
-      if (errors) out += "," + number(errs[c]->size() > i ? (*errs[c])[i] : NAN);
+      out += ',';
+      out += number((*cols[c].second)[i]);
+      if (errors) {
+        out += ',';
+        out += number(errs[c]->size() > i ? (*errs[c])[i] : NAN);
+      }
     }
     out += "\n";
   }

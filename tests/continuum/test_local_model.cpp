@@ -42,7 +42,9 @@ TEST(LocalBagnold, RoughBaseIsBagnoldThroughRestAtTheLowestLayer) {
     EXPECT_NEAR(r.profile.T[i], std::pow(0.72 * r.profile.gammadot[i], 2), 1e-14);
     EXPECT_NEAR(r.profile.P[i], phi * std::cos(25 * deg) * (h - z), 1e-10);
     EXPECT_NEAR(r.profile.tau[i], mu * r.profile.P[i], 1e-12);
-    if (z > 0.5 && z < h - 1) EXPECT_NEAR(r.profile.I[i], I, 1e-9);
+    if (z > 0.5 && z < h - 1) {
+      EXPECT_NEAR(r.profile.I[i], I, 1e-9);
+    }
     EXPECT_GE(r.profile.u[i], 0.0);
   }
 }
@@ -66,7 +68,9 @@ TEST(LocalBagnold, VelocityIsTheIntegralOfTheShearRate) {
   const auto& z = r.profile.z;
   for (std::size_t i = 1; i + 1 < r.profile.size(); ++i) {
     const double du = (r.profile.u[i + 1] - r.profile.u[i - 1]) / (z[i + 1] - z[i - 1]);
-    if (z[i] > 1 && z[i] < r.summary.h - 1) EXPECT_NEAR(du, r.profile.gammadot[i], 2e-3);
+    if (z[i] > 1 && z[i] < r.summary.h - 1) {
+      EXPECT_NEAR(du, r.profile.gammadot[i], 2e-3);
+    }
   }
 }
 

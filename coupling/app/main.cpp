@@ -1,0 +1,135 @@
+// The `basalt` command line. Each subcommand is a thin shell around the library: parse, call,
+// report. Exit status: 0 success, 1 failure while running, 2 bad input (case file or command
+// line), 3 the scene has no steady flow in the requested model.
+#include <CLI/CLI.hpp>
+#include <fmt/format.h>
+
+#include <cstdio>
+#include <exception>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include "basalt/continuum/local_model.hpp"
+#include "basalt/coupling/case.hpp"
+#include "basalt/coupling/closures_report.hpp"
+#include "basalt/coupling/output.hpp"
+#include "basalt/coupling/solve_command.hpp"
+
+namespace fs = std::filesystem;
+using namespace basalt;
+
+namespace {
+
+constexpr int kFailed = 1, kBadInput = 2, kNoSteadyFlow = 3;
+
+int cmd_check(const std::string& path) {
+  const auto c = coupling::load_case(path);
+  std::cout << coupling::describe_case(c);
+  return 0;
+}
+
+int cmd_closures(const coupling::ClosureQuery& q) {
+  std::cout << coupling::closures_json(q);
+  return 0;
+}
+
+int cmd_solve(const std::string& path, std::vector<std::string> models, const fs::path& out,
+              bool no_plot) {
+  const auto c = coupling::load_case(path);
+  if (models.empty())
+    for (auto m : c.continuum.models) models.emplace_back(coupling::to_string(m));
+  // Validate every name before solving anything.
+  for (const auto& m : models) {
+    bool known = false;
+    for (const auto& n : coupling::continuum_model_names()) known |= (n == m);
+    if (!known) {
+      std::string allowed;
+      for (const auto& n : coupling::continuum_model_names()) allowed += (allowed.empty() ? "" : ", ") + n;
+      throw CLI::ValidationError("--model", "'" + m + "' is not available (allowed: " + allowed + ")");
+    }
+  }
+  const bool plot = c.output.plot && !no_plot;
+  int status = 0;
+  std::vector<fs::path> csvs;
+  for (const auto& m : models) {
+    const fs::path dir = models.size() == 1 ? out : out / m;
+    try {
+      auto solved = coupling::solve_model(c, m);
+      coupling::write_model_outputs(c, solved, dir, plot);
+      csvs.push_back(dir / "profile.csv");
+      const auto& s = solved.result.summary;
+      std::cout << fmt::format(
+          "{:<12} h = {:.3f} d  u_b = {:.4f}  u_s = {:.4f}  u_mean = {:.4f}  l_s = {:.3f}  "
+          "({:.2f} ms) -> {}\n",
+          m, s.h, s.u_b, s.u_s, s.u_mean, s.l_s, 1e3 * solved.wall_time_s, dir.string());
+    } catch (const continuum::NoSteadyFlow& e) {
+      std::cerr << fmt::format("basalt solve: {}: model {}: {}\n", path, m, e.what());
+      status = kNoSteadyFlow;
+    }
+  }
+  if (plot && csvs.size() > 1) {
+    std::string why;
+    if (!coupling::plot_profiles(csvs, out / "profiles.png", c.name, &why))
+      throw std::runtime_error("plot not written: " + why);
+  }
+  return status;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"basalt: granular flow down smooth and rough inclines, DEM and continuum side by side"};
+  app.set_version_flag("--version", std::string("basalt ") + BASALT_VERSION_STRING);
+  app.require_subcommand(1);
+
+  std::string case_path;
+  auto* check = app.add_subcommand("check", "validate a case file and print the resolved scene");
+  check->add_option("case", case_path, "case file (TOML)")->required();
+
+  coupling::ClosureQuery q;
+  auto* closures = app.add_subcommand("closures", "print the kinetic-theory closures and laws as JSON");
+  closures->add_option("--phi", q.phi, "solid volume fraction")->check(CLI::Range(1e-9, 0.58));
+  closures->add_option("--e-n", q.e_n, "normal restitution")->check(CLI::Range(1e-9, 1.0));
+  closures->add_option("--mu-p", q.mu_p, "interparticle friction")->check(CLI::NonNegativeNumber);
+  closures->add_option("--theta", q.theta_deg, "slope angle (deg) for slip laws and h_stop")
+      ->check(CLI::Range(0.0, 89.999));
+  closures->add_option("--R-a", q.R_a, "base roughness for the slip laws")->check(CLI::Range(0.0, 1.0));
+  closures->add_option("--mu-pw", q.mu_pw, "particle-wall friction")->check(CLI::PositiveNumber);
+  closures->add_flag("!--no-lambda", q.berzi_lambda, "switch off the paper's extra factor on J");
+
+  std::vector<std::string> models;
+  std::string out = "out";
+  bool no_plot = false;
+  auto* solve = app.add_subcommand("solve", "solve continuum models on a case");
+  solve->add_option("case", case_path, "case file (TOML)")->required();
+  solve->add_option("--model", models, "local, local_basal (repeatable; default: the case's models)");
+  solve->add_option("--out", out, "output directory")->required();
+  solve->add_flag("--no-plot", no_plot, "do not write the PNG plot");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : kBadInput;
+  }
+
+  try {
+    if (*check) return cmd_check(case_path);
+    if (*closures) return cmd_closures(q);
+    if (*solve) return cmd_solve(case_path, models, out, no_plot);
+  } catch (const coupling::CaseError& e) {
+    std::cerr << "basalt: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const CLI::Error& e) {
+    std::cerr << "basalt: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const std::domain_error& e) {
+    std::cerr << "basalt: outside the domain of the model: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const std::exception& e) {
+    std::cerr << "basalt: " << e.what() << "\n";
+    return kFailed;
+  }
+  return 0;
+}

@@ -1,0 +1,209 @@
+// Case files: one TOML file describes one chute-flow scene completely (SI units). This header is
+// the only thing the rest of basalt needs to read a case; toml++ stays inside case.cpp.
+//
+// API
+// ---
+//   Case parse_case(std::string_view toml_text, const std::string& source_name);
+//   Case load_case(const std::string& path);
+//       Read and validate a case. Everything is checked before anything is returned: unknown keys
+//       at any level (with a "did you mean"), missing required keys, wrong types, physically
+//       impossible values, and a time step that cannot resolve a Hertz contact. Every problem is
+//       a CaseError; nothing else escapes (I/O and toml++ syntax errors are converted).
+//   CaseDerived derive(const Case&);
+//       The quantities that follow from a validated case (d_b, R_a or epsilon, psi, particle
+//       count estimates, Hertz contact time, hold-up).
+//   std::string describe_case(const Case&);
+//       Human-readable resolved scene, for `basalt check`.
+// The schema, every default and every formula are in docs/case-format.md.
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace basalt::coupling {
+
+// ---- the one error type --------------------------------------------------------------------
+
+// what() reads "FILE:LINE: KEY = VALUE: PROBLEM" (syntax errors: "FILE:LINE:COLUMN: ...").
+// KEY is the dotted path (base.roughness); VALUE is the value as written, "(missing)" for an
+// absent required key; PROBLEM says what is allowed and why.
+class CaseError : public std::runtime_error {
+ public:
+  CaseError(std::string file, int line, int column, std::string key, std::string value,
+            std::string problem);
+  const std::string& file() const noexcept { return file_; }
+  int line() const noexcept { return line_; }      // 1-based; 0 only when there is no file text
+  int column() const noexcept { return column_; }  // 0 when not known
+  const std::string& key() const noexcept { return key_; }
+  const std::string& value() const noexcept { return value_; }
+  const std::string& problem() const noexcept { return problem_; }
+
+ private:
+  std::string file_;
+  int line_, column_;
+  std::string key_, value_, problem_;
+};
+
+// ---- the scene -----------------------------------------------------------------------------
+
+enum class BaseKind { flat, lattice, random };
+// Which base key the file gave; the other base geometry fields are derived from it.
+enum class RoughnessInput { none, spacing, roughness, areal_density };
+enum class ContinuumModel { local, local_basal, column };
+
+std::string_view to_string(BaseKind);
+std::string_view to_string(RoughnessInput);
+std::string_view to_string(ContinuumModel);
+
+enum class SnapshotFormat { vtu, lammps };
+std::string_view to_string(SnapshotFormat);
+
+// The scene. The section types are nested so that their short names (Particles, Base, ...) stay
+// out of the namespace shared with the rest of coupling/.
+struct Case {
+  struct Particles {  // [particles]
+    double d = 0;               // mean diameter, m (required)
+    double size_spread = 0.1;   // s: diameters uniform in [(1-s) d, (1+s) d]; 0 <= s < 0.5
+    double density = 0;         // rho_p, kg/m^3 (required)
+    double youngs_modulus = 0;  // E, Pa (required)
+    double poisson_ratio = 0;   // nu, -1 < nu < 0.5 (required)
+    double restitution = 0;     // flow-flow e_n, (0, 1] (required)
+    double friction = 0;        // mu_p >= 0 (required)
+  };
+
+  struct Base {  // [base]
+    BaseKind kind = BaseKind::flat;
+    RoughnessInput given = RoughnessInput::none;  // the key the file used
+    double size_ratio = 0;     // r = d/d_b (lattice, random); 0 for flat
+    // Resolved geometry, all three filled whatever was given (0 for flat):
+    double spacing = 0;        // epsilon; random: the lattice spacing of equal number density
+    double roughness = 0;      // R_a; random: the target mean over the Delaunay triangles
+    double areal_density = 0;  // base particles per d_b^2 of base area
+    double wall_friction = 0.5;  // mu_pw of every flow-base contact (plane or base particle)
+    double restitution = 0.8;    // e_n of every flow-base contact
+  };
+
+  struct Flow {  // [flow]
+    double theta_deg = 0;   // slope, 0 < theta < 90 (required)
+    double H_over_d = 0;    // initial (fill) thickness H/d > 0 (required)
+    double L_over_d = 20;   // periodic length, >= 3
+    double W_over_d = 10;   // periodic width, >= 3
+  };
+
+  struct Dem {  // [dem], all optional
+    double dt = 1e-5;                  // s
+    double t_max = 60;                 // s, upper bound on simulated time (fill + run + average)
+    std::uint64_t seed = 1;            // fill and random-base generator
+    int threads = 0;                   // OpenMP threads; 0 = OpenMP's default
+    double steady_window = 2.0;        // s, window of the kinetic-energy stationarity test
+    double steady_tolerance = 0.02;    // relative change of windowed mean KE counted as steady
+    double average_time = 10.0;        // s, averaging time after steady state
+    double sample_interval = 0.01;     // s, between profile samples and series.csv rows
+    double checkpoint_interval = 5.0;  // s of simulated time; 0 = only at the end and on signals
+  };
+
+  struct ColumnNumerics {  // [continuum.column], all optional (names follow ColumnOptions)
+    double mesh_density = 1.0;  // scales the node density of the initial graded mesh
+    int max_nodes = 6000;       // upper bound on mesh nodes after refinement
+    double tolerance = 1e-10;   // scaled residual max-norm at convergence
+    double m_eps = 1e-6;        // free-surface cutoff in the mass coordinate (units of d)
+  };
+
+  struct Continuum {  // [continuum], all optional
+    std::vector<ContinuumModel> models{ContinuumModel::local, ContinuumModel::local_basal,
+                                       ContinuumModel::column};
+    bool hold_up_given = false;
+    double hold_up_over_d = 0;  // particle volume per base area / d; default 0.60 H/d
+    double alpha = 0.72;        // sqrt(T) = alpha gammadot d
+    double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n)
+    bool berzi_lambda = true;   // the paper's extra factor on J
+    ColumnNumerics column;
+  };
+
+  struct Output {  // [output], all optional
+    double bin_over_d = 1.0;           // slab thickness of the profiles
+    double kernel_width_over_d = 0.0;  // Gaussian coarse-graining width w/d; 0 = slabs only
+    double snapshot_interval = 0.0;    // s of simulated time; 0 = no snapshots
+    SnapshotFormat snapshot_format = SnapshotFormat::vtu;
+    bool plot = true;                  // write the PNG plot of the profiles
+  };
+
+  // [series]: optional metadata for the paper's series files; no model reads it.
+  struct Series {
+    std::string name;                // e.g. "main"
+    std::string row;                 // the Table 1 row, as printed
+    double table_R_a = -1;           // the row's R_a as printed; -1 when absent
+    std::vector<double> H_over_d;    // thicknesses the paper ran this row at
+    std::vector<double> theta_deg;   // slopes the paper ran this row at
+    std::string note;
+  };
+
+  std::string name;    // required, non-empty
+  std::string source;  // the file (or source name) it was read from
+  Particles particles;
+  Base base;
+  Flow flow;
+  Dem dem;
+  Continuum continuum;
+  Output output;
+  Series series;
+};
+
+Case parse_case(std::string_view toml_text, const std::string& source_name);
+Case load_case(const std::string& path);
+
+// ---- derived quantities (docs/case-format.md, "Derived quantities") -------------------------
+
+inline constexpr double kFillPacking = 0.60;        // phi_fill of the fill estimate and hold-up
+inline constexpr double kMaxImpactSpeed = 3.0;      // m/s, largest expected impact speed
+// Refuse dt when t_c/dt is below this: 10 steps keep a Verlet-integrated collision's e_n within
+// about 1 %; 20 would refuse the paper's own dt = 1e-5 s (19.2 steps). docs/case-format.md.
+inline constexpr double kMinStepsPerContact = 10.0;
+inline constexpr double kRsaJammingCoverage = 0.547;  // random sequential addition of disks
+
+// Lattice: R_a = (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1) and its inverse.
+double lattice_roughness(double spacing, double size_ratio);
+double lattice_spacing(double roughness, double size_ratio);
+// Largest spacing with R_a <= 1: (sqrt3/2)(1+r) - 1.
+double max_lattice_spacing(double size_ratio);
+// Trapping area A_m / d_b^2 = (3 sqrt3/16)(1+r)^2.
+double trap_area_over_db2(double size_ratio);
+// Number of base particles per d_b^2 of a triangular lattice of spacing (1+eps) d_b.
+double lattice_areal_density(double spacing);
+// Random base: a periodic Delaunay triangulation of N points has exactly 2N triangles, so the
+// mean triangle area is A/(2N) and mean R_a = 1/(2 n A_m); n in units of 1/d_b^2.
+double random_roughness(double areal_density, double size_ratio);
+double random_areal_density(double roughness, double size_ratio);
+// Roughness angle: sin psi = (1+eps)/(1+r) = sqrt(3 R_a / 4); degrees.
+double roughness_angle_deg(double roughness);
+// Mean volume of a sphere with diameter uniform in [(1-s)d, (1+s)d]: (pi/6) d^3 (1 + s^2).
+double mean_particle_volume(double d, double size_spread);
+// Hertz contact time of two identical spheres of diameter d_p colliding at speed v:
+// t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5), m* = m/2, R* = d_p/4, E* = E/(2(1-nu^2)).
+double hertz_contact_time(double d_p, double density, double youngs_modulus,
+                          double poisson_ratio, double impact_speed);
+
+struct CaseDerived {
+  double d_b = 0;                   // base particle diameter d/r, m (0: flat)
+  double roughness = 0;             // R_a
+  double spacing = 0;               // epsilon (random: equivalent lattice spacing)
+  double max_spacing = 0;           // (sqrt3/2)(1+r) - 1 (0: flat)
+  double psi_deg = 0;               // roughness angle
+  double base_areal_density = 0;    // per d_b^2
+  double base_coverage = 0;         // fraction of base area covered by disk sections
+  double mean_particle_volume = 0;  // m^3
+  double n_flow_estimate = 0;       // phi_fill L W H / V_mean
+  double n_base_estimate = 0;       // areal density x L W / d_b^2
+  double d_min = 0;                 // (1 - s) d
+  double contact_time = 0;          // s, smallest pair at kMaxImpactSpeed
+  double steps_per_contact = 0;     // contact_time / dt
+  double hold_up_over_d = 0;        // resolved
+};
+
+CaseDerived derive(const Case&);
+std::string describe_case(const Case&);
+
+}  // namespace basalt::coupling

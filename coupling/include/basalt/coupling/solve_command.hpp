@@ -1,0 +1,29 @@
+// `basalt solve`: run continuum models on a case and write their outputs.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "basalt/continuum/profile.hpp"
+#include "basalt/coupling/case.hpp"
+
+namespace basalt::coupling {
+
+struct SolvedModel {
+  continuum::ModelResult result;
+  double wall_time_s = 0;
+  std::filesystem::path dir;  // where profile.csv and summary.json were written
+};
+
+// Names accepted by --model (and continuum.models in a case).
+const std::vector<std::string>& continuum_model_names();
+
+// Solves one model; throws continuum::NoSteadyFlow when the scene has no steady flow in it,
+// std::invalid_argument for an unknown model name.
+SolvedModel solve_model(const Case& c, const std::string& model);
+
+// Writes profile.csv, summary.json (and, with plot, profile.png) of one solved model into dir.
+void write_model_outputs(const Case& c, SolvedModel& m, const std::filesystem::path& dir, bool plot);
+
+}  // namespace basalt::coupling

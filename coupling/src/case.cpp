@@ -1,0 +1,971 @@
+// Case files: reading and validating them, the quantities derived from them, and the resolved
+// scene that `basalt check` prints. The whole file is checked before a Case is returned, so no
+// DEM or continuum work ever starts on a bad scene; every problem becomes one CaseError naming
+// file, line, dotted key, the value as written, and what is allowed (DESIGN.md section 8).
+// Schema, rules and formulas: docs/case-format.md. Sections of this file:
+//   CaseError and names; "did you mean"; Doc/Section (typed reads, messages); one reader per
+//   table; parse_case/load_case; derived quantities; describe_case.
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <limits>
+#include <numbers>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "basalt/coupling/case.hpp"
+
+#include "basalt/continuum/closures.hpp"
+
+namespace basalt::coupling {
+
+namespace {
+constexpr double kSqrt3 = std::numbers::sqrt3;
+constexpr double kPi = std::numbers::pi;
+}  // namespace
+
+// ---- CaseError -----------------------------------------------------------------------------
+
+namespace {
+std::string compose(const std::string& file, int line, int column, const std::string& key,
+                    const std::string& value, const std::string& problem) {
+  std::string where = file;
+  if (line > 0) where += fmt::format(":{}", line);
+  if (line > 0 && column > 0) where += fmt::format(":{}", column);
+  if (key.empty()) return fmt::format("{}: {}", where, problem);
+  return fmt::format("{}: {} = {}: {}", where, key, value, problem);
+}
+}  // namespace
+
+CaseError::CaseError(std::string file, int line, int column, std::string key, std::string value,
+                     std::string problem)
+    : std::runtime_error(compose(file, line, column, key, value, problem)),
+      file_(std::move(file)),
+      line_(line),
+      column_(column),
+      key_(std::move(key)),
+      value_(std::move(value)),
+      problem_(std::move(problem)) {}
+
+std::string_view to_string(BaseKind k) {
+  switch (k) {
+    case BaseKind::flat: return "flat";
+    case BaseKind::lattice: return "lattice";
+    case BaseKind::random: return "random";
+  }
+  return "?";
+}
+std::string_view to_string(RoughnessInput g) {
+  switch (g) {
+    case RoughnessInput::none: return "none";
+    case RoughnessInput::spacing: return "spacing";
+    case RoughnessInput::roughness: return "roughness";
+    case RoughnessInput::areal_density: return "areal_density";
+  }
+  return "?";
+}
+std::string_view to_string(ContinuumModel m) {
+  switch (m) {
+    case ContinuumModel::local: return "local";
+    case ContinuumModel::local_basal: return "local_basal";
+    case ContinuumModel::column: return "column";
+  }
+  return "?";
+}
+std::string_view to_string(SnapshotFormat f) {
+  switch (f) {
+    case SnapshotFormat::vtu: return "vtu";
+    case SnapshotFormat::lammps: return "lammps";
+  }
+  return "?";
+}
+
+namespace {
+
+// ---- "did you mean" ------------------------------------------------------------------------
+
+std::size_t edit_distance(std::string_view a, std::string_view b) {
+  // Levenshtein, case-insensitive (a user who writes Theta_deg means theta_deg).
+  auto lower = [](char c) { return static_cast<char>(std::tolower(static_cast<unsigned char>(c))); };
+  std::vector<std::size_t> prev(b.size() + 1), cur(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) prev[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t subst = prev[j - 1] + (lower(a[i - 1]) == lower(b[j - 1]) ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, subst});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+// The closest known name, when it is close enough to be a likely typo or a truncation.
+std::optional<std::string_view> closest(std::string_view word,
+                                        std::initializer_list<std::string_view> known) {
+  std::optional<std::string_view> best;
+  std::size_t best_d = std::numeric_limits<std::size_t>::max();
+  for (auto k : known) {
+    const std::size_t dist = edit_distance(word, k);
+    const bool prefix = std::min(word.size(), k.size()) >= 3 &&
+                        (k.starts_with(word) || word.starts_with(k));
+    const bool near = dist <= 2 || dist * 3 <= std::max(word.size(), k.size());
+    if ((near || prefix) && dist < best_d && dist < std::max(word.size(), k.size())) {
+      best = k;
+      best_d = dist;
+    }
+  }
+  return best;
+}
+
+std::string join(std::initializer_list<std::string_view> names) {
+  std::string s;
+  for (auto n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  return s;
+}
+
+// ---- the document and its sections ---------------------------------------------------------
+
+int line_of(const toml::source_region& r) { return static_cast<int>(r.begin.line); }
+
+struct Doc {
+  std::string file;
+  std::vector<std::string> lines;  // the text, for quoting values exactly as written
+
+  // The value as the file wrote it (a one-line value), else a normalised rendering.
+  std::string quote(const toml::node& n) const {
+    const auto& r = n.source();
+    if (r.begin.line > 0 && r.begin.line == r.end.line && r.begin.line <= lines.size() &&
+        r.end.column > r.begin.column && !n.is_table()) {
+      const std::string& l = lines[r.begin.line - 1];
+      const std::size_t b = r.begin.column - 1, e = std::min<std::size_t>(r.end.column - 1, l.size());
+      if (b < e) {
+        std::string s = l.substr(b, e - b);
+        while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.pop_back();
+        if (!s.empty()) return s;
+      }
+    }
+    return render(n);
+  }
+
+  static std::string render(const toml::node& n) {
+    switch (n.type()) {
+      case toml::node_type::string: return fmt::format("\"{}\"", n.as_string()->get());
+      case toml::node_type::integer: return fmt::format("{}", n.as_integer()->get());
+      case toml::node_type::floating_point: {
+        const double x = n.as_floating_point()->get();
+        if (std::isnan(x)) return "nan";
+        if (std::isinf(x)) return x > 0 ? "inf" : "-inf";
+        return fmt::format("{}", x);
+      }
+      case toml::node_type::boolean: return n.as_boolean()->get() ? "true" : "false";
+      case toml::node_type::array: {
+        std::string s = "[";
+        for (const auto& e : *n.as_array()) s += (s.size() > 1 ? ", " : "") + render(e);
+        return s + "]";
+      }
+      case toml::node_type::table: return "(table)";
+      default: return "(date/time)";
+    }
+  }
+};
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::table: return "a table";
+    default: return "a date/time";
+  }
+}
+
+// One table of the file with its dotted path. All reads and all failures go through it, so every
+// message is formed the same way.
+class Section {
+ public:
+  Section(const Doc& doc, const toml::table* t, std::string path, int line)
+      : doc_(&doc), t_(t), path_(std::move(path)), line_(line) {}
+
+  bool present() const { return t_ != nullptr; }
+  int line() const { return line_; }
+  std::string dotted(std::string_view key) const {
+    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  }
+  const toml::node* find(std::string_view key) const { return t_ ? t_->get(key) : nullptr; }
+  bool has(std::string_view key) const { return find(key) != nullptr; }
+  int line_of_key(std::string_view key) const {
+    const toml::node* n = find(key);
+    const int l = n ? line_of(n->source()) : 0;
+    return l > 0 ? l : line_;
+  }
+
+  [[noreturn]] void fail(std::string_view key, const std::string& problem) const {
+    const toml::node* n = find(key);
+    throw CaseError(doc_->file, line_of_key(key), 0, dotted(key), n ? doc_->quote(*n) : "(missing)",
+                    problem);
+  }
+  [[noreturn]] void fail_missing(std::string_view key, const std::string& what) const {
+    throw CaseError(doc_->file, line_, 0, dotted(key), "(missing)",
+                    fmt::format("required: {}", what));
+  }
+  // A value that is not in the file (a default) but is the one at fault.
+  [[noreturn]] void fail_default(std::string_view key, const std::string& shown, int line,
+                                 const std::string& problem) const {
+    throw CaseError(doc_->file, line, 0, dotted(key), shown + " (default)", problem);
+  }
+
+  // Refuses every key not in `known`, suggesting the closest known one.
+  void only(std::initializer_list<std::string_view> known) const {
+    if (!t_) return;
+    for (const auto& [k, v] : *t_) {
+      const std::string_view name = k.str();
+      if (std::find(known.begin(), known.end(), name) != known.end()) continue;
+      std::string problem = path_.empty() ? std::string("unknown key at the top level")
+                                          : fmt::format("unknown key in [{}]", path_);
+      if (auto s = closest(name, known)) problem += fmt::format("; did you mean '{}'?", dotted(*s));
+      problem += fmt::format(" (allowed: {})", join(known));
+      int l = line_of(k.source());
+      if (l <= 0) l = line_of(v.source());
+      throw CaseError(doc_->file, l > 0 ? l : line_, 0, dotted(name), doc_->quote(v), problem);
+    }
+  }
+
+  // ---- typed reads (nullopt when absent) ----
+  std::optional<double> number(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    double x;
+    if (auto i = n->as_integer()) {
+      x = static_cast<double>(i->get());  // an integer is a fine float
+    } else if (auto f = n->as_floating_point()) {
+      x = f->get();
+    } else {
+      fail(key, fmt::format("must be a number, got {}", type_name(*n)));
+    }
+    if (!std::isfinite(x)) fail(key, "must be a finite number");
+    return x;
+  }
+  std::optional<std::int64_t> integer(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    if (auto i = n->as_integer()) return i->get();
+    fail(key, fmt::format("must be an integer, got {}", type_name(*n)));
+  }
+  std::optional<std::string> string(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    if (auto s = n->as_string()) return s->get();
+    fail(key, fmt::format("must be a string, got {}", type_name(*n)));
+  }
+  std::optional<bool> boolean(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    if (auto b = n->as_boolean()) return b->get();
+    fail(key, fmt::format("must be a boolean (true or false), got {}", type_name(*n)));
+  }
+  const toml::array* array(std::string_view key, const std::string& of_what) const {
+    const toml::node* n = find(key);
+    if (!n) return nullptr;
+    if (auto a = n->as_array()) return a;
+    fail(key, fmt::format("must be an array of {}, got {}", of_what, type_name(*n)));
+  }
+
+  double required_number(std::string_view key, const std::string& what) const {
+    if (auto x = number(key)) return *x;
+    fail_missing(key, what);
+  }
+
+  // A sub-table; `required` tables that are absent are refused here.
+  Section table(std::string_view key, bool required, const std::string& what) const {
+    const toml::node* n = find(key);
+    if (!n) {
+      if (required) fail_missing(key, what);
+      return Section(*doc_, nullptr, dotted(key), line_);
+    }
+    const toml::table* t = n->as_table();
+    if (!t) fail(key, fmt::format("must be a table [{}], got {}", dotted(key), type_name(*n)));
+    int l = line_of(t->source());
+    if (l <= 0 && !t->empty()) l = line_of(t->cbegin()->second.source());  // implicit table
+    return Section(*doc_, t, dotted(key), l > 0 ? l : line_);
+  }
+
+ private:
+  const Doc* doc_;
+  const toml::table* t_;
+  std::string path_;
+  int line_;
+};
+
+// ---- range checks, each with the words the message needs ----------------------------------
+
+double positive(const Section& s, std::string_view key, double x, std::string_view unit) {
+  if (!(x > 0)) s.fail(key, fmt::format("must be > 0{}", unit.empty() ? "" : fmt::format(" ({})", unit)));
+  return x;
+}
+double non_negative(const Section& s, std::string_view key, double x, std::string_view why = "") {
+  if (!(x >= 0)) s.fail(key, fmt::format("must be >= 0{}", why));
+  return x;
+}
+double restitution(const Section& s, std::string_view key, double x) {
+  if (!(x > 0 && x <= 1))
+    s.fail(key, "must be in (0, 1] (a normal coefficient of restitution; 0 would be perfectly "
+                "plastic, > 1 creates energy)");
+  return x;
+}
+
+// Smallest periodic box side, in d: a particle is at most 1.5 d across (s < 0.5), so below 3 d
+// it could touch the same neighbour through two periodic images.
+constexpr double kMinBoxOverD = 3.0;
+
+// ---- sections ------------------------------------------------------------------------------
+
+Case::Particles read_particles(const Section& s) {
+  s.only({"d", "size_spread", "density", "youngs_modulus", "poisson_ratio", "restitution",
+          "friction"});
+  Case::Particles p;
+  p.d = positive(s, "d", s.required_number("d", "mean particle diameter d in m, > 0"), "m");
+  if (auto x = s.number("size_spread")) {
+    if (!(*x >= 0 && *x < 0.5))
+      s.fail("size_spread", "must be in [0, 0.5) (diameters are uniform in [(1-s)d, (1+s)d])");
+    p.size_spread = *x;
+  }
+  p.density = positive(s, "density", s.required_number("density", "particle density in kg/m^3"),
+                       "kg/m^3");
+  p.youngs_modulus = positive(
+      s, "youngs_modulus", s.required_number("youngs_modulus", "Young's modulus E in Pa"), "Pa");
+  p.poisson_ratio = s.required_number("poisson_ratio", "Poisson's ratio nu in (-1, 0.5)");
+  if (!(p.poisson_ratio > -1 && p.poisson_ratio < 0.5))
+    s.fail("poisson_ratio", "must be in (-1, 0.5) (the range of a stable isotropic solid)");
+  p.restitution = restitution(
+      s, "restitution", s.required_number("restitution", "flow-flow normal restitution e_n in (0, 1]"));
+  p.friction = non_negative(s, "friction",
+                            s.required_number("friction", "interparticle friction mu_p >= 0"),
+                            " (a Coulomb friction coefficient)");
+  return p;
+}
+
+// The base: which geometry key was given decides the others (docs/case-format.md, [base]).
+Case::Base read_base(const Section& s) {
+  s.only({"kind", "size_ratio", "spacing", "roughness", "areal_density", "wall_friction",
+          "restitution"});
+  Case::Base b;
+  const auto kind = s.string("kind");
+  if (!kind) s.fail_missing("kind", "base kind, one of \"flat\", \"lattice\", \"random\"");
+  if (*kind == "flat") {
+    b.kind = BaseKind::flat;
+  } else if (*kind == "lattice") {
+    b.kind = BaseKind::lattice;
+  } else if (*kind == "random") {
+    b.kind = BaseKind::random;
+  } else {
+    std::string problem = "must be one of \"flat\", \"lattice\", \"random\"";
+    if (auto c = closest(*kind, {"flat", "lattice", "random"}))
+      problem += fmt::format("; did you mean \"{}\"?", *c);
+    s.fail("kind", problem);
+  }
+  if (auto x = s.number("wall_friction"))
+    b.wall_friction = non_negative(s, "wall_friction", *x, " (a Coulomb friction coefficient)");
+  if (auto x = s.number("restitution")) b.restitution = restitution(s, "restitution", *x);
+
+  if (b.kind == BaseKind::flat) {
+    for (auto key : {"size_ratio", "spacing", "roughness", "areal_density"})
+      if (s.has(key))
+        s.fail(key, "not allowed for a flat base (a flat base is a frictional plane without base "
+                    "particles; its R_a is 0)");
+    return b;
+  }
+
+  // Lattice and random bases are made of particles of diameter d_b = d / r.
+  const double r = positive(s, "size_ratio",
+                            s.required_number("size_ratio", fmt::format("size ratio r = d/d_b > 0 "
+                                                                        "for a {} base", *kind)),
+                            "");
+  b.size_ratio = r;
+  const double ra_min = lattice_roughness(0.0, r);  // touching base particles, densest packing
+
+  // Exactly one of two geometry keys; both given is refused at the later one.
+  auto exactly_one = [&](std::string_view k1, std::string_view k2) -> std::string_view {
+    const bool h1 = s.has(k1), h2 = s.has(k2);
+    if (h1 && h2) {
+      const bool second_is_k2 = s.line_of_key(k2) >= s.line_of_key(k1);
+      const std::string_view later = second_is_k2 ? k2 : k1, earlier = second_is_k2 ? k1 : k2;
+      s.fail(later, fmt::format("give exactly one of {} and {} for a {} base ({} is on line {})",
+                                s.dotted(k1), s.dotted(k2), *kind, s.dotted(earlier),
+                                s.line_of_key(earlier)));
+    }
+    if (!h1 && !h2)
+      s.fail_missing(k1, fmt::format("exactly one of {} and {} for a {} base", s.dotted(k1),
+                                     s.dotted(k2), *kind));
+    return h1 ? k1 : k2;
+  };
+
+  if (b.kind == BaseKind::lattice) {
+    if (s.has("areal_density"))
+      s.fail("areal_density", "only for a random base; a lattice is set by spacing or roughness");
+    const double eps_max = max_lattice_spacing(r);
+    if (eps_max < 0)
+      s.fail("size_ratio", fmt::format("must be >= {:.6g} for a lattice base (with smaller r even "
+                                       "touching base particles give R_a = {:.4g} > 1: flowing "
+                                       "particles fill the base voids)",
+                                       2.0 / std::numbers::sqrt3 - 1.0, ra_min));
+    if (exactly_one("spacing", "roughness") == "spacing") {
+      const double eps = *s.number("spacing");
+      if (eps < 0)
+        s.fail("spacing", "must be >= 0 (a negative spacing overlaps the base particles)");
+      if (eps > eps_max)
+        s.fail("spacing", fmt::format("must be in [0, {:.6g}] for size_ratio r = {} (eps <= "
+                                      "(sqrt3/2)(1+r) - 1; this spacing gives R_a = {:.6g} > 1: "
+                                      "flowing particles fill the base voids)",
+                                      eps_max, r, lattice_roughness(eps, r)));
+      b.given = RoughnessInput::spacing;
+      b.spacing = eps;
+      b.roughness = lattice_roughness(eps, r);
+    } else {
+      const double ra = *s.number("roughness");
+      if (!(ra > 0 && ra <= 1))
+        s.fail("roughness", "must be in (0, 1] (R_a > 1 means flowing particles fill the base "
+                            "voids; R_a = 0 is kind = \"flat\")");
+      if (ra < ra_min * (1 - 1e-12))
+        s.fail("roughness", fmt::format("must be in [{:.6g}, 1] for a lattice with size_ratio r = "
+                                        "{} (lower R_a needs eps < 0: overlapping base particles)",
+                                        ra_min, r));
+      b.given = RoughnessInput::roughness;
+      b.roughness = ra;
+      b.spacing = std::max(0.0, lattice_spacing(ra, r));
+    }
+    b.areal_density = lattice_areal_density(b.spacing);
+    return b;
+  }
+
+  // Random base: mean R_a = 1 / (2 n A_m) over the periodic Delaunay triangulation.
+  if (s.has("spacing"))
+    s.fail("spacing", "only for a lattice base; a random base is set by areal_density or roughness");
+  const double n_max = lattice_areal_density(0.0);  // hexagonal close packing, 2/sqrt3 per d_b^2
+  const double n_min = random_areal_density(1.0, r);
+  if (exactly_one("areal_density", "roughness") == "areal_density") {
+    const double n = *s.number("areal_density");
+    if (!(n > 0 && n <= n_max * (1 + 1e-12)))
+      s.fail("areal_density", fmt::format("must be in (0, {:.6g}] base particles per d_b^2 (2/sqrt3 "
+                                          "is hexagonal close packing; denser would overlap)",
+                                          n_max));
+    if (n < n_min * (1 - 1e-12))
+      s.fail("areal_density",
+             fmt::format("must be >= {:.6g} per d_b^2 for size_ratio r = {} (sparser bases have "
+                         "mean R_a = {:.6g} > 1: flowing particles fill the base voids)",
+                         n_min, r, random_roughness(n, r)));
+    b.given = RoughnessInput::areal_density;
+    b.areal_density = n;
+    b.roughness = random_roughness(n, r);
+  } else {
+    const double ra = *s.number("roughness");
+    if (!(ra > 0 && ra <= 1))
+      s.fail("roughness", "must be in (0, 1] (R_a > 1 means flowing particles fill the base "
+                          "voids; R_a = 0 is kind = \"flat\")");
+    if (ra < ra_min * (1 - 1e-12))
+      s.fail("roughness", fmt::format("must be in [{:.6g}, 1] for size_ratio r = {} (a lower mean "
+                                      "R_a needs more base particles than close packing holds)",
+                                      ra_min, r));
+    b.given = RoughnessInput::roughness;
+    b.roughness = ra;
+    b.areal_density = random_areal_density(ra, r);
+  }
+  // The lattice of the same number density: its eps gives the random base's mean psi.
+  b.spacing = std::max(0.0, lattice_spacing(b.roughness, r));
+  return b;
+}
+
+Case::Flow read_flow(const Section& s) {
+  s.only({"theta_deg", "H_over_d", "L_over_d", "W_over_d"});
+  Case::Flow f;
+  f.theta_deg = s.required_number("theta_deg", "slope angle in degrees, 0 < theta_deg < 90");
+  if (!(f.theta_deg > 0 && f.theta_deg < 90))
+    s.fail("theta_deg", "must be in (0, 90) degrees (0 is a horizontal plane, 90 a vertical wall)");
+  f.H_over_d = positive(s, "H_over_d",
+                        s.required_number("H_over_d", "fill thickness H/d > 0"), "flow thickness");
+  for (auto [key, target] : {std::pair{"L_over_d", &f.L_over_d}, std::pair{"W_over_d", &f.W_over_d}}) {
+    if (auto x = s.number(key)) {
+      if (!(*x >= kMinBoxOverD))
+        s.fail(key, fmt::format("must be >= {} (a narrower periodic box lets a particle touch the "
+                                "same neighbour through two images)",
+                                kMinBoxOverD));
+      *target = *x;
+    }
+  }
+  return f;
+}
+
+Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
+  s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_tolerance", "average_time",
+          "sample_interval", "checkpoint_interval"});
+  Case::Dem m;
+  if (auto x = s.number("dt")) m.dt = positive(s, "dt", *x, "s");
+  if (auto x = s.number("t_max")) m.t_max = positive(s, "t_max", *x, "s");
+  if (auto i = s.integer("seed")) {
+    if (*i < 0) s.fail("seed", "must be an integer >= 0");
+    m.seed = static_cast<std::uint64_t>(*i);
+  }
+  if (auto i = s.integer("threads")) {
+    if (*i < 0 || *i > 1024) s.fail("threads", "must be an integer in [0, 1024] (0 = OpenMP default)");
+    m.threads = static_cast<int>(*i);
+  }
+  if (auto x = s.number("steady_window")) m.steady_window = positive(s, "steady_window", *x, "s");
+  if (auto x = s.number("steady_tolerance")) {
+    if (!(*x > 0 && *x < 1))
+      s.fail("steady_tolerance", "must be in (0, 1) (relative change of the windowed mean kinetic energy)");
+    m.steady_tolerance = *x;
+  }
+  if (auto x = s.number("average_time")) m.average_time = positive(s, "average_time", *x, "s");
+  if (auto x = s.number("sample_interval")) m.sample_interval = positive(s, "sample_interval", *x, "s");
+  if (auto x = s.number("checkpoint_interval"))
+    m.checkpoint_interval = non_negative(s, "checkpoint_interval", *x, " s (0 = only at the end)");
+
+  // Consistency: what the run protocol needs must fit into the bounds given.
+  if (m.sample_interval < m.dt)
+    s.fail("sample_interval", fmt::format("must be >= dem.dt = {} s", m.dt));
+  if (m.sample_interval > m.average_time)
+    s.fail("sample_interval", fmt::format("must be <= dem.average_time = {} s (no sample would be "
+                                          "taken)", m.average_time));
+  const double t_needed = 2.0 * m.steady_window + m.average_time;
+  if (m.t_max < t_needed) {
+    const std::string problem = fmt::format(
+        "must be >= 2 steady_window + average_time = {} s (two windows to detect steady state, "
+        "then the averaging time)", t_needed);
+    if (s.has("t_max")) s.fail("t_max", problem);
+    s.fail_default("t_max", fmt::format("{}", m.t_max), s.line(), problem);
+  }
+
+  // The time step must resolve the shortest collision: two of the smallest spheres meeting at
+  // the largest expected impact speed. Base contacts last longer (m* = m, larger R*).
+  const double d_min = (1.0 - p.size_spread) * p.d;
+  const double t_c = hertz_contact_time(d_min, p.density, p.youngs_modulus, p.poisson_ratio,
+                                        kMaxImpactSpeed);
+  if (t_c / m.dt < kMinStepsPerContact) {
+    const std::string problem = fmt::format(
+        "too large to resolve a Hertz contact: two spheres of the smallest diameter (1 - "
+        "size_spread) d = {:.4g} m meeting at {} m/s touch for t_c = {:.4g} s, i.e. {:.3g} steps; "
+        "the rule is t_c/dt >= {}, so dt must be <= {:.4g} s",
+        d_min, kMaxImpactSpeed, t_c, t_c / m.dt, kMinStepsPerContact, t_c / kMinStepsPerContact);
+    if (s.has("dt")) s.fail("dt", problem);
+    // The default dt is at fault: point at the stiffness that makes the contact so short.
+    s.fail_default("dt", fmt::format("{}", m.dt), particles_section.line_of_key("youngs_modulus"),
+                   problem + " (set dem.dt)");
+  }
+  return m;
+}
+
+Case::ColumnNumerics read_column(const Section& s, double hold_up) {
+  s.only({"mesh_density", "max_nodes", "tolerance", "m_eps"});
+  Case::ColumnNumerics c;
+  if (auto x = s.number("mesh_density")) {
+    if (!(*x > 0 && *x <= 100)) s.fail("mesh_density", "must be in (0, 100]");
+    c.mesh_density = *x;
+  }
+  if (auto i = s.integer("max_nodes")) {
+    if (*i < 10 || *i > 1000000) s.fail("max_nodes", "must be an integer in [10, 1000000]");
+    c.max_nodes = static_cast<int>(*i);
+  }
+  if (auto x = s.number("tolerance")) {
+    if (!(*x > 0 && *x <= 1e-2)) s.fail("tolerance", "must be in (0, 0.01] (scaled residual norm)");
+    c.tolerance = *x;
+  }
+  if (auto x = s.number("m_eps")) {
+    if (!(*x > 0 && *x < 0.01 * hold_up))
+      s.fail("m_eps", fmt::format("must be in (0, hold_up/100) = (0, {:.6g}) (free-surface cutoff "
+                                  "in the mass coordinate)", 0.01 * hold_up));
+    c.m_eps = *x;
+  }
+  return c;
+}
+
+Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
+  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "column"});
+  Case::Continuum c;
+  if (const toml::array* a = s.array("models", "model names")) {
+    if (a->empty()) s.fail("models", "must name at least one of \"local\", \"local_basal\", \"column\"");
+    c.models.clear();
+    for (const auto& e : *a) {
+      const auto* str = e.as_string();
+      if (!str) s.fail("models", fmt::format("must be an array of strings, found {}", type_name(e)));
+      const std::string& m = str->get();
+      ContinuumModel model;
+      if (m == "local") {
+        model = ContinuumModel::local;
+      } else if (m == "local_basal") {
+        model = ContinuumModel::local_basal;
+      } else if (m == "column") {
+        model = ContinuumModel::column;
+      } else {
+        std::string problem = fmt::format("unknown model \"{}\": allowed \"local\", \"local_basal\", "
+                                          "\"column\"", m);
+        if (auto g = closest(m, {"local", "local_basal", "column"}))
+          problem += fmt::format("; did you mean \"{}\"?", *g);
+        s.fail("models", problem);
+      }
+      if (std::find(c.models.begin(), c.models.end(), model) != c.models.end())
+        s.fail("models", fmt::format("lists \"{}\" twice", m));
+      c.models.push_back(model);
+    }
+  }
+  if (auto x = s.number("hold_up_over_d")) {
+    c.hold_up_given = true;
+    c.hold_up_over_d = positive(s, "hold_up_over_d", *x, "particle volume per base area / d");
+  } else {
+    c.hold_up_over_d = kFillPacking * flow.H_over_d;
+  }
+  if (auto x = s.number("alpha")) c.alpha = positive(s, "alpha", *x, "");
+  if (auto x = s.number("beta")) c.beta = positive(s, "beta", *x, "");
+  if (auto b = s.boolean("berzi_lambda")) c.berzi_lambda = *b;
+  c.column = read_column(s.table("column", false, ""), c.hold_up_over_d);
+  return c;
+}
+
+Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::Dem& dem) {
+  s.only({"bin_over_d", "kernel_width_over_d", "snapshot_interval", "snapshot_format", "plot"});
+  Case::Output o;
+  if (auto x = s.number("bin_over_d")) {
+    if (!(*x > 0 && *x <= flow.H_over_d))
+      s.fail("bin_over_d", fmt::format("must be in (0, flow.H_over_d] = (0, {}]", flow.H_over_d));
+    o.bin_over_d = *x;
+  }
+  if (auto x = s.number("kernel_width_over_d"))
+    o.kernel_width_over_d = non_negative(s, "kernel_width_over_d", *x, " (0 = slab binning only)");
+  if (auto x = s.number("snapshot_interval")) {
+    o.snapshot_interval = non_negative(s, "snapshot_interval", *x, " s (0 = no snapshots)");
+    if (*x > 0 && *x < dem.dt) s.fail("snapshot_interval", fmt::format("must be 0 or >= dem.dt = {} s", dem.dt));
+  }
+  if (auto f = s.string("snapshot_format")) {
+    if (*f == "vtu") {
+      o.snapshot_format = SnapshotFormat::vtu;
+    } else if (*f == "lammps") {
+      o.snapshot_format = SnapshotFormat::lammps;
+    } else {
+      s.fail("snapshot_format", "must be \"vtu\" (ParaView) or \"lammps\" (LAMMPS dump, OVITO)");
+    }
+  }
+  if (auto b = s.boolean("plot")) o.plot = *b;
+  return o;
+}
+
+std::vector<double> number_array(const Section& s, std::string_view key, double lo, double hi,
+                                 std::string_view range) {
+  std::vector<double> out;
+  if (const toml::array* a = s.array(key, "numbers")) {
+    for (const auto& e : *a) {
+      double x;
+      if (auto i = e.as_integer()) {
+        x = static_cast<double>(i->get());
+      } else if (auto f = e.as_floating_point()) {
+        x = f->get();
+      } else {
+        s.fail(key, fmt::format("must be an array of numbers, found {}", type_name(e)));
+      }
+      if (!(x > lo && x < hi)) s.fail(key, fmt::format("every entry must be in {}", range));
+      out.push_back(x);
+    }
+  }
+  return out;
+}
+
+Case::Series read_series(const Section& s) {
+  s.only({"name", "row", "table_R_a", "H_over_d", "theta_deg", "note"});
+  Case::Series r;
+  if (auto x = s.string("name")) r.name = *x;
+  if (auto x = s.string("row")) r.row = *x;
+  if (auto x = s.number("table_R_a")) {
+    if (!(*x >= 0 && *x <= 1)) s.fail("table_R_a", "must be in [0, 1]");
+    r.table_R_a = *x;
+  }
+  r.H_over_d = number_array(s, "H_over_d", 0, std::numeric_limits<double>::infinity(), "(0, inf)");
+  r.theta_deg = number_array(s, "theta_deg", 0, 90, "(0, 90)");
+  if (auto x = s.string("note")) r.note = *x;
+  return r;
+}
+
+std::vector<std::string> split_lines(std::string_view text) {
+  std::vector<std::string> lines;
+  std::size_t start = 0;
+  while (start <= text.size()) {
+    const std::size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) {
+      lines.emplace_back(text.substr(start));
+      break;
+    }
+    lines.emplace_back(text.substr(start, end - start));
+    start = end + 1;
+  }
+  return lines;
+}
+
+}  // namespace
+
+Case parse_case(std::string_view toml_text, const std::string& source_name) {
+  Doc doc{source_name, split_lines(toml_text)};
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    static_cast<int>(e.source().begin.column), "", "",
+                    fmt::format("TOML syntax error: {}", e.description()));
+  }
+  const Section top(doc, &root, "", 1);
+  if (root.empty())
+    throw CaseError(source_name, 1, 0, "name", "(missing)",
+                    "the case file is empty; a case needs at least name, [particles], [base] and "
+                    "[flow] (see docs/case-format.md)");
+  top.only({"name", "particles", "base", "flow", "dem", "continuum", "output", "series"});
+
+  Case c;
+  c.source = source_name;
+  const auto name = top.string("name");
+  if (!name) top.fail_missing("name", "the case name, a non-empty string");
+  if (name->empty()) top.fail("name", "must be a non-empty string");
+  c.name = *name;
+
+  const Section particles = top.table("particles", true, "table [particles] (d, density, ...)");
+  c.particles = read_particles(particles);
+  c.base = read_base(top.table("base", true, "table [base] with kind = \"flat\" | \"lattice\" | "
+                                             "\"random\""));
+  c.flow = read_flow(top.table("flow", true, "table [flow] with theta_deg and H_over_d"));
+  c.dem = read_dem(top.table("dem", false, ""), particles, c.particles);
+  c.continuum = read_continuum(top.table("continuum", false, ""), c.flow);
+  c.output = read_output(top.table("output", false, ""), c.flow, c.dem);
+  c.series = read_series(top.table("series", false, ""));
+  return c;
+}
+
+Case load_case(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw CaseError(path, 0, 0, "", "", "cannot read the case file");
+  return parse_case(text.str(), path);
+}
+
+
+// ==== derived quantities ========================================================================
+// Derived quantities of a case: base geometry (paper section 2.2), particle-count estimates and
+// the Hertz contact time. Pure functions; the formulas are explained in docs/case-format.md.
+
+
+
+double lattice_roughness(double spacing, double size_ratio) {
+  return continuum::lattice_roughness(size_ratio, spacing);  // eq. 2.1, one implementation
+}
+
+double lattice_spacing(double roughness, double size_ratio) {
+  return std::sqrt(0.75 * roughness) * (1.0 + size_ratio) - 1.0;
+}
+
+double max_lattice_spacing(double size_ratio) { return 0.5 * kSqrt3 * (1.0 + size_ratio) - 1.0; }
+
+double trap_area_over_db2(double size_ratio) {
+  return (3.0 * kSqrt3 / 16.0) * (1.0 + size_ratio) * (1.0 + size_ratio);
+}
+
+double lattice_areal_density(double spacing) {
+  // One particle per rhombic cell of area (sqrt3/2) a^2, a = (1+eps) d_b.
+  return 2.0 / (kSqrt3 * (1.0 + spacing) * (1.0 + spacing));
+}
+
+double random_roughness(double areal_density, double size_ratio) {
+  return 1.0 / (2.0 * areal_density * trap_area_over_db2(size_ratio));
+}
+
+double random_areal_density(double roughness, double size_ratio) {
+  return 1.0 / (2.0 * roughness * trap_area_over_db2(size_ratio));
+}
+
+double roughness_angle_deg(double roughness) {
+  return continuum::roughness_angle(roughness) * 180.0 / kPi;
+}
+
+double mean_particle_volume(double d, double size_spread) {
+  // E[D^3] for D uniform on [d(1-s), d(1+s)] = d^3 ((1+s)^4 - (1-s)^4) / (8 s) = d^3 (1 + s^2).
+  return (kPi / 6.0) * d * d * d * (1.0 + size_spread * size_spread);
+}
+
+double hertz_contact_time(double d_p, double density, double youngs_modulus,
+                          double poisson_ratio, double impact_speed) {
+  const double m = density * kPi * d_p * d_p * d_p / 6.0;
+  const double m_eff = 0.5 * m;
+  const double r_eff = 0.25 * d_p;  // R* = R R / (R + R) with R = d_p / 2
+  const double e_eff = youngs_modulus / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
+  return 2.87 * std::pow(m_eff * m_eff / (r_eff * e_eff * e_eff * impact_speed), 0.2);
+}
+
+CaseDerived derive(const Case& c) {
+  CaseDerived out;
+  const auto& p = c.particles;
+  const auto& b = c.base;
+  const auto& f = c.flow;
+  out.roughness = b.roughness;
+  out.spacing = b.spacing;
+  if (b.kind != BaseKind::flat) {
+    out.d_b = p.d / b.size_ratio;
+    out.max_spacing = max_lattice_spacing(b.size_ratio);
+    out.psi_deg = roughness_angle_deg(b.roughness);
+    out.base_areal_density = b.areal_density;
+    out.base_coverage = b.areal_density * kPi / 4.0;
+    out.n_base_estimate = b.areal_density * f.L_over_d * f.W_over_d * b.size_ratio * b.size_ratio;
+  }
+  out.mean_particle_volume = mean_particle_volume(p.d, p.size_spread);
+  const double box = f.L_over_d * f.W_over_d * f.H_over_d * p.d * p.d * p.d;
+  out.n_flow_estimate = kFillPacking * box / out.mean_particle_volume;
+  out.d_min = (1.0 - p.size_spread) * p.d;
+  out.contact_time = hertz_contact_time(out.d_min, p.density, p.youngs_modulus, p.poisson_ratio,
+                                        kMaxImpactSpeed);
+  out.steps_per_contact = out.contact_time / c.dem.dt;
+  out.hold_up_over_d =
+      c.continuum.hold_up_given ? c.continuum.hold_up_over_d : kFillPacking * f.H_over_d;
+  return out;
+}
+
+
+// ==== describe_case =============================================================================
+// describe_case: the resolved scene as `basalt check` prints it. Every default is shown with the
+// value in force, every derived quantity with the formula it came from, so a user can see
+// exactly what a run will do before it starts.
+
+
+namespace {
+
+std::string models_list(const Case::Continuum& c) {
+  std::string s;
+  for (auto m : c.models) s += (s.empty() ? "" : ", ") + std::string(to_string(m));
+  return s;
+}
+
+void line(std::string& out, std::string_view key, const std::string& value,
+          std::string_view note = "") {
+  out += fmt::format("  {:<22} {}", key, value);
+  if (!note.empty()) out += fmt::format("   # {}", note);
+  out += '\n';
+}
+
+std::string g(double x) { return fmt::format("{:.6g}", x); }
+
+}  // namespace
+
+std::string describe_case(const Case& c) {
+  const CaseDerived dv = derive(c);
+  const auto& p = c.particles;
+  const auto& b = c.base;
+  const auto& f = c.flow;
+  const auto& m = c.dem;
+  std::string out;
+  out += fmt::format("case \"{}\" ({})\n", c.name, c.source);
+
+  out += "[particles]\n";
+  line(out, "d", g(p.d) + " m");
+  line(out, "size_spread", g(p.size_spread), fmt::format("diameters uniform in [{}, {}] m",
+                                                        g(dv.d_min), g((1 + p.size_spread) * p.d)));
+  line(out, "density", g(p.density) + " kg/m^3");
+  line(out, "youngs_modulus", g(p.youngs_modulus) + " Pa");
+  line(out, "poisson_ratio", g(p.poisson_ratio));
+  line(out, "restitution", g(p.restitution), "flow-flow e_n");
+  line(out, "friction", g(p.friction), "mu_p");
+
+  out += "[base]\n";
+  line(out, "kind", std::string(to_string(b.kind)));
+  if (b.kind == BaseKind::flat) {
+    line(out, "roughness", "0", "R_a of a flat frictional plane");
+  } else {
+    const auto from = [&](RoughnessInput which) {
+      return b.given == which ? std::string("given") : std::string("derived");
+    };
+    line(out, "size_ratio", g(b.size_ratio), fmt::format("r = d/d_b, d_b = {} m", g(dv.d_b)));
+    if (b.kind == BaseKind::lattice) {
+      line(out, "spacing", g(b.spacing),
+           from(RoughnessInput::spacing) + fmt::format(" epsilon; allowed [0, {}] for this r",
+                                                       g(dv.max_spacing)));
+      line(out, "roughness", g(b.roughness),
+           from(RoughnessInput::roughness) + " R_a = (4/3)((1+eps)/(1+r))^2");
+    } else {
+      line(out, "areal_density", g(b.areal_density),
+           from(RoughnessInput::areal_density) + " base particles per d_b^2");
+      line(out, "roughness", g(b.roughness),
+           from(RoughnessInput::roughness) + " target mean R_a = 1/(2 n A_m), "
+                                             "A_m = (3 sqrt3/16)(1+r)^2 d_b^2");
+      line(out, "equivalent spacing", g(b.spacing), "epsilon of the lattice with the same mean R_a");
+      if (dv.base_coverage > kRsaJammingCoverage)
+        line(out, "note", "", fmt::format("coverage {} exceeds the random-sequential-addition "
+                                          "jamming limit {}: the generator must pack otherwise",
+                                          g(dv.base_coverage), kRsaJammingCoverage));
+    }
+    line(out, "psi", g(dv.psi_deg) + " deg", "roughness angle, sin psi = sqrt(3 R_a/4)");
+    line(out, "coverage", g(dv.base_coverage), "base area covered by base particle sections");
+  }
+  line(out, "wall_friction", g(b.wall_friction), "mu_pw of flow-base contacts");
+  line(out, "restitution", g(b.restitution), "e_n of flow-base contacts");
+
+  out += "[flow]\n";
+  line(out, "theta_deg", g(f.theta_deg));
+  line(out, "H_over_d", g(f.H_over_d), fmt::format("H = {} m", g(f.H_over_d * p.d)));
+  line(out, "L_over_d", g(f.L_over_d), fmt::format("L = {} m", g(f.L_over_d * p.d)));
+  line(out, "W_over_d", g(f.W_over_d), fmt::format("W = {} m", g(f.W_over_d * p.d)));
+
+  out += "[dem]\n";
+  line(out, "dt", g(m.dt) + " s");
+  line(out, "t_max", g(m.t_max) + " s", fmt::format("{} steps at most", g(m.t_max / m.dt)));
+  line(out, "seed", fmt::format("{}", m.seed));
+  line(out, "threads", fmt::format("{}", m.threads), m.threads == 0 ? "OpenMP default" : "");
+  line(out, "steady_window", g(m.steady_window) + " s");
+  line(out, "steady_tolerance", g(m.steady_tolerance));
+  line(out, "average_time", g(m.average_time) + " s");
+  line(out, "sample_interval", g(m.sample_interval) + " s");
+  line(out, "checkpoint_interval", g(m.checkpoint_interval) + " s");
+
+  const auto& cc = c.continuum;
+  out += "[continuum]\n";
+  line(out, "models", models_list(cc));
+  line(out, "hold_up_over_d", g(dv.hold_up_over_d),
+       cc.hold_up_given ? "given" : fmt::format("default {} x H_over_d", kFillPacking));
+  line(out, "alpha", g(cc.alpha));
+  line(out, "beta", g(cc.beta));
+  line(out, "berzi_lambda", cc.berzi_lambda ? "true" : "false");
+  line(out, "column.mesh_density", g(cc.column.mesh_density));
+  line(out, "column.max_nodes", fmt::format("{}", cc.column.max_nodes));
+  line(out, "column.tolerance", g(cc.column.tolerance));
+  line(out, "column.m_eps", g(cc.column.m_eps));
+
+  const auto& o = c.output;
+  out += "[output]\n";
+  line(out, "bin_over_d", g(o.bin_over_d));
+  line(out, "kernel_width_over_d", g(o.kernel_width_over_d));
+  line(out, "snapshot_interval", g(o.snapshot_interval) + " s", o.snapshot_interval == 0 ? "none" : "");
+  line(out, "snapshot_format", std::string(to_string(o.snapshot_format)));
+  line(out, "plot", o.plot ? "true" : "false");
+
+  out += "derived\n";
+  line(out, "flow particles", fmt::format("{:.0f}", dv.n_flow_estimate),
+       fmt::format("estimate {} L W H / V_mean, V_mean = (pi/6) d^3 (1+s^2) = {} m^3",
+                   kFillPacking, g(dv.mean_particle_volume)));
+  line(out, "base particles", fmt::format("{:.0f}", dv.n_base_estimate),
+       b.kind == BaseKind::flat ? "flat plane" : "estimate n L W / d_b^2");
+  line(out, "contact time", g(dv.contact_time) + " s",
+       fmt::format("Hertz, two spheres of d_min = {} m at {} m/s", g(dv.d_min), kMaxImpactSpeed));
+  line(out, "steps per contact", fmt::format("{:.3g}", dv.steps_per_contact),
+       fmt::format("t_c/dt, must be >= {}", kMinStepsPerContact));
+  if (!c.series.name.empty()) {
+    out += "[series]\n";
+    line(out, "name", c.series.name);
+    if (!c.series.row.empty()) line(out, "row", c.series.row);
+    if (c.series.table_R_a >= 0) line(out, "table_R_a", g(c.series.table_R_a));
+  }
+  return out;
+}
+
+}  // namespace basalt::coupling

@@ -1,0 +1,49 @@
+#include "basalt/coupling/solve_command.hpp"
+
+#include <chrono>
+#include <stdexcept>
+
+#include "basalt/continuum/local_model.hpp"
+#include "basalt/coupling/output.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
+
+namespace basalt::coupling {
+
+const std::vector<std::string>& continuum_model_names() {
+  static const std::vector<std::string> names = {"local", "local_basal"};
+  return names;
+}
+
+SolvedModel solve_model(const Case& c, const std::string& model) {
+  const auto scene = continuum_scene(c);
+  const auto t0 = std::chrono::steady_clock::now();
+  SolvedModel m;
+  if (model == "local") {
+    m.result = continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold);
+  } else if (model == "local_basal") {
+    m.result =
+        continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold_basal);
+  } else {
+    std::string allowed;
+    for (const auto& n : continuum_model_names()) allowed += (allowed.empty() ? "" : ", ") + n;
+    throw std::invalid_argument("unknown model '" + model + "' (allowed: " + allowed + ")");
+  }
+  m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return m;
+}
+
+void write_model_outputs(const Case& c, SolvedModel& m, const std::filesystem::path& dir, bool plot) {
+  const OutputHeader header{c.name, m.result.model, c.source};
+  m.dir = dir;
+  write_file_atomically(dir / "profile.csv", profile_csv(header, m.result.profile));
+  const auto summary = summary_json(header, m.result, c.flow.theta_deg, continuum_scene(c).R_a,
+                                    c.flow.H_over_d, m.wall_time_s);
+  write_file_atomically(dir / "summary.json", summary.str());
+  if (plot) {
+    std::string why;
+    if (!plot_profiles({dir / "profile.csv"}, dir / "profile.png", c.name + ": " + m.result.model, &why))
+      throw std::runtime_error("plot not written: " + why);
+  }
+}
+
+}  // namespace basalt::coupling

@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# End-to-end tests of the basalt command line: cli_test.sh BASALT SOURCE_DIR TEST_NAME
+# Each test asserts exit status, files written and the content of messages.
+set -u
+basalt=$1 src=$2 name=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+fail() { echo "FAIL($name): $*" >&2; exit 1; }
+
+case $name in
+check_accepts_default)
+  out=$("$basalt" check "$src/cases/default.toml") || fail "exit $?"
+  grep -q "steps per contact" <<<"$out" || fail "no steps per contact in: $out"
+  grep -q "derived R_a" <<<"$out" || fail "no derived R_a"
+  ;;
+check_refuses_bad_case)
+  printf 'name = "x"\n[particles]\nd = -0.005\n' >"$work/bad.toml"
+  "$basalt" check "$work/bad.toml" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc, want 2"
+  grep -q "bad.toml:3: particles.d = -0.005" "$work/err" || fail "message: $(cat "$work/err")"
+  ! grep -qi "terminate\|abort\|stack" "$work/err" || fail "crash text"
+  ;;
+check_refuses_missing_file)
+  "$basalt" check "$work/nope.toml" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc"
+  grep -q "nope.toml" "$work/err" || fail "message does not name the file"
+  ;;
+solve_local_writes_schema)
+  "$basalt" solve "$src/cases/default.toml" --model local --out "$work/o" --no-plot >/dev/null || fail "exit $?"
+  [[ -f $work/o/profile.csv && -f $work/o/summary.json ]] || fail "files missing"
+  grep -q '^z_over_d,phi,u,gammadot,T,P,tau,mu,I$' "$work/o/profile.csv" || fail "header"
+  for k in case model theta_deg R_a H_over_d h_over_d u_b u_s u_b_over_u_s l_s u_b_over_sqrt_T_b h_b_over_d u_mean wall_time_s; do
+    grep -q "\"$k\":" "$work/o/summary.json" || fail "summary lacks $k"
+  done
+  grep -q '"model": "local"' "$work/o/summary.json" || fail "model"
+  ;;
+solve_all_models_with_plot)
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  "$basalt" solve "$src/cases/default.toml" --model local --model local_basal --out "$work/o" >/dev/null || fail "exit $?"
+  for m in local local_basal; do [[ -s $work/o/$m/profile.png ]] || fail "no $m plot"; done
+  [[ -s $work/o/profiles.png ]] || fail "no combined plot"
+  ;;
+solve_no_steady_flow)
+  sed -e 's/^theta_deg = .*/theta_deg = 18.0/' "$src/cases/default.toml" >"$work/slow.toml"
+  "$basalt" solve "$work/slow.toml" --model local --out "$work/o" 2>"$work/err" >/dev/null; rc=$?
+  [[ $rc == 3 ]] || fail "exit $rc, want 3"
+  grep -q "no steady flow" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -f $work/o/profile.csv ]] || fail "a profile was written for a scene without steady flow"
+  ;;
+solve_unknown_model)
+  "$basalt" solve "$src/cases/default.toml" --model nonsense --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc"
+  grep -q "nonsense" "$work/err" || fail "message"
+  ;;
+closures_json)
+  out=$("$basalt" closures --phi 0.5 --e-n 0.8 --mu-p 0.5) || fail "exit $?"
+  /usr/bin/python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); assert abs(d["e_eff"]-0.6326523798886776)<1e-9, d["e_eff"]; assert abs(d["g0"]-11.864197530864203)<1e-8' <<<"$out" || fail "json: $out"
+  "$basalt" closures --phi 0.7 2>/dev/null; [[ $? == 2 ]] || fail "phi = 0.7 accepted"
+  ;;
+*) fail "unknown test" ;;
+esac
+echo "ok $name"

@@ -1,0 +1,738 @@
+// Case files: every shipped case loads; malformed cases are refused with a message that names
+// the line, the key and the value; every Table 1 row of the paper is checked against eq. 2.1;
+// derived quantities invert exactly.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <iomanip>
+#include <fstream>
+#include <numbers>
+#include <regex>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "basalt/coupling/case.hpp"
+
+namespace fs = std::filesystem;
+using namespace basalt::coupling;
+
+namespace {
+
+const fs::path kSource = BASALT_SOURCE_DIR;
+
+std::string read_text(const fs::path& p) {
+  std::ifstream in(p);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// A valid scene; the malformed cases below are one edit away from it.
+const std::string kValid = R"(name = "probe"
+[particles]
+d = 0.005
+size_spread = 0.1
+density = 2650.0
+youngs_modulus = 5.0e7
+poisson_ratio = 0.4
+restitution = 0.8
+friction = 0.5
+[base]
+kind = "lattice"
+size_ratio = 2.0
+spacing = 0.299
+[flow]
+theta_deg = 25.0
+H_over_d = 10.0
+)";
+
+// kValid with the first occurrence of `from` replaced by `to` (the edit must apply).
+std::string edit(const std::string& from, const std::string& to, std::string text = kValid) {
+  const auto pos = text.find(from);
+  if (pos == std::string::npos) throw std::logic_error("edit target not found: " + from);
+  return text.replace(pos, from.size(), to);
+}
+std::string append(const std::string& extra) { return kValid + extra; }
+
+// 1-based line of the first line containing `marker`.
+int line_containing(const std::string& text, const std::string& marker) {
+  std::istringstream in(text);
+  std::string l;
+  for (int n = 1; std::getline(in, l); ++n)
+    if (l.find(marker) != std::string::npos) return n;
+  throw std::logic_error("marker not found: " + marker);
+}
+
+}  // namespace
+
+// ---- every shipped case loads ---------------------------------------------------------------
+
+TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
+  std::size_t n = 0;
+  std::set<std::string> names;
+  for (const auto& e : fs::recursive_directory_iterator(kSource / "cases")) {
+    if (!e.is_regular_file() || e.path().extension() != ".toml") continue;
+    SCOPED_TRACE(e.path().string());
+    Case c;
+    ASSERT_NO_THROW(c = load_case(e.path().string())) << e.path();
+    EXPECT_FALSE(describe_case(c).empty());
+    EXPECT_TRUE(names.insert(c.name).second) << "duplicate case name " << c.name;
+    ++n;
+  }
+  // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
+  // may be added; none may go missing).
+  EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
+}
+
+TEST(CaseFiles, DefaultIsThePaperSceneAtHOverD10) {
+  const Case c = load_case((kSource / "cases/default.toml").string());
+  EXPECT_EQ(c.name, "default");
+  EXPECT_DOUBLE_EQ(c.particles.d, 0.005);
+  EXPECT_DOUBLE_EQ(c.particles.size_spread, 0.1);
+  EXPECT_DOUBLE_EQ(c.particles.density, 2650);
+  EXPECT_DOUBLE_EQ(c.particles.youngs_modulus, 5e7);
+  EXPECT_DOUBLE_EQ(c.particles.poisson_ratio, 0.4);
+  EXPECT_DOUBLE_EQ(c.particles.restitution, 0.8);
+  EXPECT_DOUBLE_EQ(c.particles.friction, 0.5);
+  EXPECT_EQ(c.base.kind, BaseKind::lattice);
+  EXPECT_EQ(c.base.given, RoughnessInput::spacing);
+  EXPECT_NEAR(c.base.roughness, 0.25, 5e-5);
+  EXPECT_DOUBLE_EQ(c.base.wall_friction, 0.5);
+  EXPECT_DOUBLE_EQ(c.flow.theta_deg, 25);
+  EXPECT_DOUBLE_EQ(c.flow.H_over_d, 10);
+  EXPECT_DOUBLE_EQ(c.flow.L_over_d, 20);
+  EXPECT_DOUBLE_EQ(c.flow.W_over_d, 10);
+  EXPECT_GT(c.dem.t_max, 0);
+  EXPECT_LE(c.dem.t_max, 20);
+  const CaseDerived dv = derive(c);
+  // 0.6 * 20 * 10 * 10 / ((pi/6)(1 + 0.01)) = 2269.1
+  EXPECT_NEAR(dv.n_flow_estimate, 1200.0 / (std::numbers::pi / 6 * 1.01), 1e-9);
+  EXPECT_NEAR(dv.hold_up_over_d, 6.0, 1e-12);
+}
+
+TEST(CaseFiles, DefaultsOfOptionalKeys) {
+  const Case c = parse_case(kValid, "probe.toml");
+  EXPECT_DOUBLE_EQ(c.base.wall_friction, 0.5);
+  EXPECT_DOUBLE_EQ(c.base.restitution, 0.8);
+  EXPECT_DOUBLE_EQ(c.flow.L_over_d, 20);
+  EXPECT_DOUBLE_EQ(c.flow.W_over_d, 10);
+  EXPECT_DOUBLE_EQ(c.dem.dt, 1e-5);
+  EXPECT_EQ(c.dem.seed, 1u);
+  EXPECT_EQ(c.dem.threads, 0);
+  ASSERT_EQ(c.continuum.models.size(), 3u);
+  EXPECT_FALSE(c.continuum.hold_up_given);
+  EXPECT_DOUBLE_EQ(c.continuum.hold_up_over_d, 0.6 * 10);
+  EXPECT_DOUBLE_EQ(c.continuum.alpha, 0.72);
+  EXPECT_DOUBLE_EQ(c.continuum.beta, 1.42);
+  EXPECT_TRUE(c.continuum.berzi_lambda);
+  EXPECT_DOUBLE_EQ(c.output.bin_over_d, 1.0);
+  EXPECT_EQ(c.output.snapshot_format, SnapshotFormat::vtu);
+  // size_spread is optional too
+  const Case c2 = parse_case(edit("size_spread = 0.1\n", ""), "probe.toml");
+  EXPECT_DOUBLE_EQ(c2.particles.size_spread, 0.1);
+}
+
+TEST(CaseFiles, IntegerIsAcceptedWhereAFloatIsExpected) {
+  const Case c = parse_case(edit("theta_deg = 25.0", "theta_deg = 25"), "probe.toml");
+  EXPECT_DOUBLE_EQ(c.flow.theta_deg, 25.0);
+}
+
+TEST(CaseFiles, EveryOptionalSectionParses) {
+  const Case c = parse_case(append(R"([dem]
+dt = 5e-6
+t_max = 30
+seed = 42
+threads = 2
+steady_window = 1.5
+steady_tolerance = 0.05
+average_time = 4
+sample_interval = 0.02
+checkpoint_interval = 0
+[continuum]
+models = ["column", "local"]
+hold_up_over_d = 7.5
+alpha = 0.7
+beta = 1.5
+berzi_lambda = false
+[continuum.column]
+mesh_density = 2.0
+max_nodes = 800
+tolerance = 1e-9
+m_eps = 1e-5
+[output]
+bin_over_d = 0.5
+kernel_width_over_d = 0.5
+snapshot_interval = 0.1
+snapshot_format = "lammps"
+plot = false
+[series]
+name = "main"
+row = "R_a = 0.25"
+table_R_a = 0.25
+H_over_d = [20, 40, 60]
+theta_deg = [23, 24.5]
+note = "n"
+)"),
+                            "probe.toml");
+  EXPECT_DOUBLE_EQ(c.dem.dt, 5e-6);
+  EXPECT_EQ(c.dem.seed, 42u);
+  EXPECT_EQ(c.dem.threads, 2);
+  EXPECT_DOUBLE_EQ(c.dem.checkpoint_interval, 0);
+  ASSERT_EQ(c.continuum.models.size(), 2u);
+  EXPECT_EQ(c.continuum.models[0], ContinuumModel::column);
+  EXPECT_TRUE(c.continuum.hold_up_given);
+  EXPECT_DOUBLE_EQ(c.continuum.hold_up_over_d, 7.5);
+  EXPECT_FALSE(c.continuum.berzi_lambda);
+  EXPECT_EQ(c.continuum.column.max_nodes, 800);
+  EXPECT_DOUBLE_EQ(c.continuum.column.m_eps, 1e-5);
+  EXPECT_EQ(c.output.snapshot_format, SnapshotFormat::lammps);
+  EXPECT_FALSE(c.output.plot);
+  EXPECT_EQ(c.series.H_over_d, (std::vector<double>{20, 40, 60}));
+  EXPECT_EQ(c.series.theta_deg, (std::vector<double>{23, 24.5}));
+}
+
+TEST(CaseFiles, DescribeNamesTheDerivedQuantities) {
+  const std::string s = describe_case(parse_case(kValid, "probe.toml"));
+  for (const char* word : {"d_b = 0.0025", "roughness", "psi", "flow particles", "base particles",
+                           "contact time", "steps per contact", "hold_up_over_d", "19.2"})
+    EXPECT_NE(s.find(word), std::string::npos) << word << "\n" << s;
+}
+
+// ---- malformed cases: inline ------------------------------------------------------------------
+
+namespace {
+struct Malformed {
+  const char* label;
+  std::string text;
+  std::string marker;  // text on the line the error must name ("" = line 1)
+  std::string key;     // dotted key the message must name ("" for syntax errors)
+  std::string value;   // the value as the message must show it
+  std::string hint;    // a phrase of what is allowed / why
+};
+
+// gtest prints a parameter by its label, not as bytes.
+void PrintTo(const Malformed& m, std::ostream* os) { *os << m.label; }
+
+std::vector<Malformed> malformed_cases() {
+  return {
+      // unknown keys, one per level
+      {"UnknownTopLevelKey", edit("name = \"probe\"", "name = \"probe\"\nnmae = \"x\""), "nmae", "nmae", "\"x\"", "did you mean 'name'"},
+      {"UnknownTopLevelTable", edit("[particles]", "[partciles]"), "[partciles]", "partciles",
+       "(table)", "did you mean 'particles'"},
+      {"UnknownParticlesKey", edit("youngs_modulus", "young_modulus"), "young_modulus",
+       "particles.young_modulus", "5.0e7", "did you mean 'particles.youngs_modulus'"},
+      {"UnknownBaseKey", edit("spacing = 0.299", "roughnes = 0.25"), "roughnes", "base.roughnes",
+       "0.25", "did you mean 'base.roughness'"},
+      {"UnknownFlowKey", edit("theta_deg = 25.0", "theta = 25.0"), "theta =", "flow.theta", "25.0",
+       "did you mean 'flow.theta_deg'"},
+      {"UnknownDemKey", append("[dem]\ntimestep = 1e-5\n"), "timestep", "dem.timestep", "1e-5",
+       "unknown key in [dem]"},
+      {"UnknownContinuumKey", append("[continuum]\nalpa = 0.7\n"), "alpa", "continuum.alpa", "0.7",
+       "did you mean 'continuum.alpha'"},
+      {"UnknownColumnKey", append("[continuum.column]\nmesh_size = 100\n"), "mesh_size",
+       "continuum.column.mesh_size", "100", "unknown key in [continuum.column]"},
+      {"UnknownOutputKey", append("[output]\nbin_over = 1.0\n"), "bin_over", "output.bin_over",
+       "1.0", "did you mean 'output.bin_over_d'"},
+      {"UnknownSeriesKey", append("[series]\nrows = \"x\"\n"), "rows", "series.rows", "\"x\"",
+       "did you mean 'series.row'"},
+      // missing required keys
+      {"MissingName", edit("name = \"probe\"\n", ""), "", "name", "(missing)", "required"},
+      {"MissingParticlesD", edit("d = 0.005\n", ""), "[particles]", "particles.d", "(missing)",
+       "mean particle diameter"},
+      {"MissingFlowTable", edit("[flow]\ntheta_deg = 25.0\nH_over_d = 10.0\n", ""), "", "flow",
+       "(missing)", "theta_deg and H_over_d"},
+      {"MissingBaseKind", edit("kind = \"lattice\"\n", ""), "[base]", "base.kind", "(missing)",
+       "\"flat\", \"lattice\", \"random\""},
+      {"MissingTheta", edit("theta_deg = 25.0\n", ""), "[flow]", "flow.theta_deg", "(missing)",
+       "0 < theta_deg < 90"},
+      {"MissingLatticeGeometry", edit("spacing = 0.299\n", ""), "[base]", "base.spacing",
+       "(missing)", "exactly one of base.spacing and base.roughness"},
+      {"MissingRandomGeometry", edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+                                     "kind = \"random\"\nsize_ratio = 2.0"),
+       "[base]", "base.areal_density", "(missing)", "exactly one of base.areal_density and base.roughness"},
+      {"MissingSizeRatio", edit("size_ratio = 2.0\n", ""), "[base]", "base.size_ratio", "(missing)",
+       "r = d/d_b"},
+      // wrong types
+      {"StringForNumber", edit("d = 0.005", "d = \"5mm\""), "d = ", "particles.d", "\"5mm\"",
+       "must be a number, got a string"},
+      {"BoolForNumber", edit("theta_deg = 25.0", "theta_deg = true"), "theta_deg", "flow.theta_deg",
+       "true", "must be a number, got a boolean"},
+      {"FloatForInteger", append("[dem]\nseed = 1.5\n"), "seed", "dem.seed", "1.5",
+       "must be an integer, got a float"},
+      {"StringForArray", append("[continuum]\nmodels = \"local\"\n"), "models", "continuum.models",
+       "\"local\"", "must be an array"},
+      {"StringForBool", append("[continuum]\nberzi_lambda = \"yes\"\n"), "berzi_lambda",
+       "continuum.berzi_lambda", "\"yes\"", "must be a boolean"},
+      {"NumberForName", edit("name = \"probe\"", "name = 5"), "name", "name", "5",
+       "must be a string, got an integer"},
+      {"IntegerInModels", append("[continuum]\nmodels = [\"local\", 3]\n"), "models",
+       "continuum.models", "[\"local\", 3]", "array of strings"},
+      {"TableForValue", append("[flow.L_over_d]\nx = 1\n"), "[flow.L_over_d]", "flow.L_over_d",
+       "(table)", "must be a number, got a table"},
+      {"MisspelledKind", edit("\"lattice\"", "\"lattise\""), "kind", "base.kind", "\"lattise\"",
+       "did you mean \"lattice\""},
+      {"UnknownModel", append("[continuum]\nmodels = [\"colum\"]\n"), "models", "continuum.models",
+       "[\"colum\"]", "did you mean \"column\""},
+      {"DuplicateModel", append("[continuum]\nmodels = [\"local\", \"local\"]\n"), "models",
+       "continuum.models", "[\"local\", \"local\"]", "twice"},
+      {"UnknownSnapshotFormat", append("[output]\nsnapshot_format = \"vtk\"\n"), "snapshot_format",
+       "output.snapshot_format", "\"vtk\"", "\"vtu\""},
+      // physically impossible values
+      {"RoughnessAboveOne", edit("spacing = 0.299", "roughness = 1.2"), "roughness",
+       "base.roughness", "1.2", "must be in (0, 1] (R_a > 1 means flowing particles fill the base voids"},
+      {"SpacingTooLargeForR", edit("spacing = 0.299", "spacing = 1.7"), "spacing", "base.spacing",
+       "1.7", "[0, 1.59808] for size_ratio r = 2"},
+      {"NegativeSpacing", edit("spacing = 0.299", "spacing = -0.1"), "spacing", "base.spacing",
+       "-0.1", "must be >= 0"},
+      {"RoughnessBelowTouchingLattice", edit("spacing = 0.299", "roughness = 0.1"), "roughness",
+       "base.roughness", "0.1", "[0.148148, 1]"},
+      {"SizeRatioTooSmallForLattice", edit("size_ratio = 2.0", "size_ratio = 0.1"), "size_ratio",
+       "base.size_ratio", "0.1", "must be >= 0.1547"},
+      {"ZeroSizeRatio", edit("size_ratio = 2.0", "size_ratio = 0"), "size_ratio", "base.size_ratio",
+       "0", "must be > 0"},
+      {"NegativeDiameter", edit("d = 0.005", "d = -0.005"), "d = ", "particles.d", "-0.005",
+       "must be > 0 (m)"},
+      {"ZeroDiameter", edit("d = 0.005", "d = 0.0"), "d = ", "particles.d", "0.0", "must be > 0"},
+      {"NanDiameter", edit("d = 0.005", "d = nan"), "d = ", "particles.d", "nan", "finite"},
+      {"ZeroDensity", edit("density = 2650.0", "density = 0"), "density", "particles.density", "0",
+       "must be > 0"},
+      {"ThetaNinety", edit("theta_deg = 25.0", "theta_deg = 90"), "theta_deg", "flow.theta_deg",
+       "90", "(0, 90)"},
+      {"ThetaZero", edit("theta_deg = 25.0", "theta_deg = 0.0"), "theta_deg", "flow.theta_deg",
+       "0.0", "(0, 90)"},
+      {"RestitutionAboveOne", edit("restitution = 0.8", "restitution = 1.2"), "restitution",
+       "particles.restitution", "1.2", "(0, 1]"},
+      {"BaseRestitutionZero", edit("spacing = 0.299", "spacing = 0.299\nrestitution = 0.0"),
+       "restitution = 0.0", "base.restitution", "0.0", "(0, 1]"},
+      {"NegativeFriction", edit("friction = 0.5", "friction = -0.1"), "friction",
+       "particles.friction", "-0.1", "must be >= 0"},
+      {"NegativeWallFriction", edit("spacing = 0.299", "spacing = 0.299\nwall_friction = -1"),
+       "wall_friction", "base.wall_friction", "-1", "must be >= 0"},
+      {"PoissonHalf", edit("poisson_ratio = 0.4", "poisson_ratio = 0.5"), "poisson_ratio",
+       "particles.poisson_ratio", "0.5", "(-1, 0.5)"},
+      {"PoissonMinusOne", edit("poisson_ratio = 0.4", "poisson_ratio = -1"), "poisson_ratio",
+       "particles.poisson_ratio", "-1", "(-1, 0.5)"},
+      {"SizeSpreadHalf", edit("size_spread = 0.1", "size_spread = 0.5"), "size_spread",
+       "particles.size_spread", "0.5", "[0, 0.5)"},
+      {"NegativeSizeSpread", edit("size_spread = 0.1", "size_spread = -0.1"), "size_spread",
+       "particles.size_spread", "-0.1", "[0, 0.5)"},
+      {"ZeroThickness", edit("H_over_d = 10.0", "H_over_d = 0"), "H_over_d", "flow.H_over_d", "0",
+       "must be > 0"},
+      {"BoxTooShort", edit("H_over_d = 10.0", "H_over_d = 10.0\nL_over_d = 2"), "L_over_d",
+       "flow.L_over_d", "2", "must be >= 3"},
+      {"BothSpacingAndRoughness", edit("spacing = 0.299", "spacing = 0.299\nroughness = 0.25"),
+       "roughness", "base.roughness", "0.25", "exactly one of base.spacing and base.roughness"},
+      {"FlatWithSizeRatio", edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+                                 "kind = \"flat\"\nsize_ratio = 2.0"),
+       "size_ratio", "base.size_ratio", "2.0", "not allowed for a flat base"},
+      {"FlatWithRoughness", edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+                                 "kind = \"flat\"\nroughness = 0.1"),
+       "roughness", "base.roughness", "0.1", "not allowed for a flat base"},
+      {"LatticeWithArealDensity", edit("spacing = 0.299", "spacing = 0.299\nareal_density = 0.5"),
+       "areal_density", "base.areal_density", "0.5", "only for a random base"},
+      {"RandomWithSpacing", edit("kind = \"lattice\"", "kind = \"random\""), "spacing",
+       "base.spacing", "0.299", "only for a lattice base"},
+      {"RandomDenserThanClosePacking",
+       edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+            "kind = \"random\"\nsize_ratio = 2.0\nareal_density = 2.0"),
+       "areal_density", "base.areal_density", "2.0", "hexagonal close packing"},
+      {"RandomSparserThanVoidFilling",
+       edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+            "kind = \"random\"\nsize_ratio = 2.0\nareal_density = 0.1"),
+       "areal_density", "base.areal_density", "0.1", "fill the base voids"},
+      {"RandomRoughnessAboveOne",
+       edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+            "kind = \"random\"\nsize_ratio = 2.0\nroughness = 1.5"),
+       "roughness", "base.roughness", "1.5", "(0, 1]"},
+      {"DtTooLarge", append("[dem]\ndt = 1e-4\n"), "dt = ", "dem.dt", "1e-4",
+       "too large to resolve a Hertz contact"},
+      {"DefaultDtTooLargeForStiffParticles", edit("youngs_modulus = 5.0e7", "youngs_modulus = 5.0e11"),
+       "youngs_modulus", "dem.dt", "1e-05 (default)", "t_c/dt >= 10"},
+      {"TMaxShorterThanProtocol", append("[dem]\nt_max = 1.0\n"), "t_max", "dem.t_max", "1.0",
+       "2 steady_window + average_time"},
+      {"NegativeThreads", append("[dem]\nthreads = -1\n"), "threads", "dem.threads", "-1",
+       "[0, 1024]"},
+      {"NegativeSeed", append("[dem]\nseed = -3\n"), "seed", "dem.seed", "-3", ">= 0"},
+      {"NegativeHoldUp", append("[continuum]\nhold_up_over_d = -1.0\n"), "hold_up_over_d",
+       "continuum.hold_up_over_d", "-1.0", "must be > 0"},
+      {"MEpsTooLarge", append("[continuum.column]\nm_eps = 1.0\n"), "m_eps",
+       "continuum.column.m_eps", "1.0", "hold_up/100"},
+      {"BinThickerThanFlow", append("[output]\nbin_over_d = 20\n"), "bin_over_d",
+       "output.bin_over_d", "20", "(0, flow.H_over_d]"},
+      {"EmptyName", edit("name = \"probe\"", "name = \"\""), "name", "name", "\"\"", "non-empty"},
+  };
+}
+}  // namespace
+
+class MalformedCase : public ::testing::TestWithParam<Malformed> {};
+
+TEST_P(MalformedCase, IsRefusedNamingLineKeyAndValue) {
+  const Malformed& m = GetParam();
+  const int line = m.marker.empty() ? 1 : line_containing(m.text, m.marker);
+  try {
+    parse_case(m.text, "probe.toml");
+    FAIL() << "accepted:\n" << m.text;
+  } catch (const CaseError& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(e.line(), line) << what;
+    EXPECT_EQ(e.key(), m.key) << what;
+    EXPECT_EQ(e.value(), m.value) << what;
+    EXPECT_EQ(what.rfind("probe.toml:" + std::to_string(line) + ": " + m.key + " = " + m.value +
+                             ": ",
+                         0),
+              0u)
+        << what;
+    EXPECT_NE(what.find(m.hint), std::string::npos) << "hint '" << m.hint << "' not in: " << what;
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(Inline, MalformedCase, ::testing::ValuesIn(malformed_cases()),
+                         [](const auto& p) { return std::string(p.param.label); });
+
+TEST(MalformedCase, AtLeastThirtyDistinctCases) {
+  std::set<std::string> labels;
+  for (const auto& m : malformed_cases()) labels.insert(m.label);
+  EXPECT_GE(labels.size(), 30u);
+  EXPECT_EQ(labels.size(), malformed_cases().size());
+}
+
+TEST(MalformedCase, SyntaxErrorNamesLineAndColumn) {
+  const std::string text = edit("[base]", "[base");
+  try {
+    parse_case(text, "probe.toml");
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_EQ(e.line(), line_containing(text, "[base"));
+    EXPECT_GT(e.column(), 0);
+    const std::string what = e.what();
+    const std::string prefix = "probe.toml:" + std::to_string(e.line()) + ":" +
+                               std::to_string(e.column()) + ": TOML syntax error: ";
+    EXPECT_EQ(what.rfind(prefix, 0), 0u) << what;
+  }
+}
+
+TEST(MalformedCase, EmptyFileIsRefused) {
+  for (const char* text : {"", "\n\n", "# only a comment\n"}) {
+    try {
+      parse_case(text, "empty.toml");
+      FAIL() << "accepted an empty file";
+    } catch (const CaseError& e) {
+      EXPECT_EQ(e.line(), 1);
+      EXPECT_EQ(e.key(), "name");
+      EXPECT_NE(std::string(e.what()).find("empty.toml:1: name = (missing): the case file is empty"),
+                std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(MalformedCase, DuplicateKeyIsASyntaxError) {
+  const std::string text = edit("d = 0.005", "d = 0.005\nd = 0.006");
+  try {
+    parse_case(text, "probe.toml");
+    FAIL();
+  } catch (const CaseError& e) {
+    EXPECT_EQ(e.line(), line_containing(text, "d = 0.006"));
+    EXPECT_NE(std::string(e.what()).find("TOML syntax error"), std::string::npos);
+  }
+}
+
+TEST(MalformedCase, MissingFileIsACaseError) {
+  EXPECT_THROW(load_case((kSource / "tests/coupling/malformed/does_not_exist.toml").string()),
+               CaseError);
+}
+
+// ---- malformed cases: fixture files ---------------------------------------------------------
+// Each file's first line says what the refusal must name:
+//   # expect: line=N key=KEY value=VALUE
+// (key and value may be empty for syntax errors; VALUE runs to the end of the line).
+
+TEST(MalformedFiles, EachFixtureIsRefusedAsItsHeaderSays) {
+  const std::regex header(R"(# expect: line=(\d+) key=(\S*) value=(.*))");
+  std::size_t n = 0;
+  for (const auto& e : fs::directory_iterator(kSource / "tests/coupling/malformed")) {
+    if (e.path().extension() != ".toml") continue;
+    SCOPED_TRACE(e.path().string());
+    const std::string text = read_text(e.path());
+    std::smatch m;
+    const std::string first = text.substr(0, text.find('\n'));
+    ASSERT_TRUE(std::regex_match(first, m, header)) << "bad header: " << first;
+    const int line = std::stoi(m[1]);
+    try {
+      load_case(e.path().string());
+      ADD_FAILURE() << "accepted";
+    } catch (const CaseError& err) {
+      const std::string what = err.what();
+      EXPECT_EQ(err.file(), e.path().string());
+      EXPECT_EQ(err.line(), line) << what;
+      EXPECT_EQ(err.key(), m[2].str()) << what;
+      EXPECT_EQ(err.value(), m[3].str()) << what;
+      EXPECT_EQ(what.rfind(e.path().string() + ":" + std::to_string(line) + ":", 0), 0u) << what;
+    }
+    ++n;
+  }
+  EXPECT_GE(n, 8u);
+}
+
+// ---- Table 1 of the paper, one test per row -------------------------------------------------
+// For each row: eq. 2.1 on the printed (r, eps) gives the printed R_a to the table's two
+// decimals, and the shipped case file for the row carries that geometry.
+
+namespace {
+
+const fs::path kPaper = kSource / "cases/paper";
+
+// The table prints r = 0.67 and 1.67 for what are 2/3 and 5/3 (d_b = 1.5 d and 0.6 d); the
+// case files use the exact fractions. Both satisfy the two-decimal check.
+double file_r(double printed_r) {
+  if (printed_r == 0.67) return 2.0 / 3.0;
+  if (printed_r == 1.67) return 5.0 / 3.0;
+  return printed_r;
+}
+
+void check_lattice_file(const fs::path& file, double table_ra, double r, double eps) {
+  SCOPED_TRACE(file.string());
+  const Case c = load_case(file.string());
+  EXPECT_EQ(c.base.kind, BaseKind::lattice);
+  EXPECT_EQ(c.base.given, RoughnessInput::spacing);
+  EXPECT_DOUBLE_EQ(c.base.size_ratio, file_r(r));
+  EXPECT_DOUBLE_EQ(c.base.spacing, eps);
+  EXPECT_NEAR(c.base.roughness, table_ra, 0.005);
+  EXPECT_DOUBLE_EQ(c.series.table_R_a, table_ra);
+}
+
+void check_row(const char* series, double table_ra, double r, double eps, double d,
+               const std::vector<fs::path>& files) {
+  EXPECT_NEAR(lattice_roughness(eps, r), table_ra, 0.005)
+      << series << ": (4/3)((1+" << eps << ")/(1+" << r << "))^2";
+  EXPECT_NEAR(lattice_roughness(eps, file_r(r)), table_ra, 0.005);
+  for (const auto& f : files) {
+    check_lattice_file(f, table_ra, r, eps);
+    EXPECT_DOUBLE_EQ(load_case(f.string()).particles.d, d);
+  }
+}
+
+std::string num(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+std::string ra2(double x) {  // two decimals, as the file names print R_a
+  char buf[16];
+  std::snprintf(buf, sizeof buf, "%.2f", x);
+  return buf;
+}
+
+void main_row(double ra, double r, double eps) {
+  check_row("main", ra, r, eps, 0.005, {kPaper / "main" / ("Ra" + ra2(ra) + "_r" + num(r) + ".toml")});
+  const Case c = load_case((kPaper / "main" / ("Ra" + ra2(ra) + "_r" + num(r) + ".toml")).string());
+  EXPECT_DOUBLE_EQ(c.flow.H_over_d, 40);
+  EXPECT_DOUBLE_EQ(c.flow.theta_deg, 25);
+  EXPECT_EQ(c.series.H_over_d, (std::vector<double>{20, 40, 60}));
+  EXPECT_EQ(c.series.theta_deg, (std::vector<double>{23, 24, 25, 26, 27}));
+}
+
+void same_ra_row(double ra, double r, double eps) {
+  check_row("same_Ra", ra, r, eps, 0.005, {kPaper / "same_Ra" / ("Ra" + ra2(ra) + "_r" + num(r) + ".toml")});
+}
+
+void same_h_row(double ra, double r, double eps) {
+  const fs::path f = kPaper / "same_H_different_d" / ("Ra" + ra2(ra) + "_r" + num(r) + "_d10mm.toml");
+  check_row("same_H_different_d", ra, r, eps, 0.010, {f});
+  const Case c = load_case(f.string());
+  // The physical thickness of the 5 mm runs at H/d = 40: 0.2 m.
+  EXPECT_NEAR(c.flow.H_over_d * c.particles.d, 40 * 0.005, 1e-15);
+}
+
+std::vector<fs::path> en_files(double ra, double r) {
+  std::vector<fs::path> v;
+  for (int k = 1; k <= 9; ++k)
+    v.push_back(kPaper / "e_n" / ("Ra" + ra2(ra) + "_r" + num(r) + "_en0." + std::to_string(k) + ".toml"));
+  return v;
+}
+
+void en_row(double ra, double r, double eps) {
+  const auto files = en_files(ra, r);
+  check_row("e_n", ra, r, eps, 0.005, files);
+  for (int k = 1; k <= 9; ++k) {
+    const Case c = load_case(files[static_cast<std::size_t>(k - 1)].string());
+    EXPECT_NEAR(c.particles.restitution, 0.1 * k, 1e-12);
+    EXPECT_DOUBLE_EQ(c.base.restitution, 0.8);  // base contacts keep e_n = 0.8
+  }
+}
+
+}  // namespace
+
+TEST(Table1Main, Row_Ra0_flat) {
+  const Case c = load_case((kPaper / "main/flat_Ra0.toml").string());
+  EXPECT_EQ(c.base.kind, BaseKind::flat);
+  EXPECT_EQ(c.base.roughness, 0.0);
+  EXPECT_EQ(derive(c).roughness, 0.0);
+  EXPECT_DOUBLE_EQ(c.base.wall_friction, 0.5);
+  EXPECT_DOUBLE_EQ(c.series.table_R_a, 0.0);
+}
+TEST(Table1Main, Row_Ra0_05_r5_eps0_162) { main_row(0.05, 5, 0.162); }
+TEST(Table1Main, Row_Ra0_10_r5_eps0_643) { main_row(0.10, 5, 0.643); }
+TEST(Table1Main, Row_Ra0_15_r2_eps0_006) { main_row(0.15, 2, 0.006); }
+TEST(Table1Main, Row_Ra0_20_r2_eps0_162) { main_row(0.20, 2, 0.162); }
+TEST(Table1Main, Row_Ra0_25_r2_eps0_299) { main_row(0.25, 2, 0.299); }
+TEST(Table1Main, Row_Ra0_30_r2_eps0_423) { main_row(0.30, 2, 0.423); }
+TEST(Table1Main, Row_Ra0_35_r2_eps0_537) { main_row(0.35, 2, 0.537); }
+TEST(Table1Main, Row_Ra0_40_r2_eps0_643) { main_row(0.40, 2, 0.643); }
+TEST(Table1Main, Row_Ra0_45_r2_eps0_743) { main_row(0.45, 2, 0.743); }
+TEST(Table1Main, Row_Ra0_47_r2_eps0_781) { main_row(0.47, 2, 0.781); }
+TEST(Table1Main, Row_Ra0_49_r2_eps0_819) { main_row(0.49, 2, 0.819); }
+TEST(Table1Main, Row_Ra0_51_r2_eps0_855) { main_row(0.51, 2, 0.855); }
+TEST(Table1Main, Row_Ra0_53_r2_eps0_891) { main_row(0.53, 2, 0.891); }
+TEST(Table1Main, Row_Ra0_55_r2_eps0_927) { main_row(0.55, 2, 0.927); }
+TEST(Table1Main, Row_Ra0_55a_r0_67_eps0_070) { main_row(0.55, 0.67, 0.070); }
+TEST(Table1Main, Row_Ra0_57_r2_eps0_961) { main_row(0.57, 2, 0.961); }
+TEST(Table1Main, Row_Ra0_59_r2_eps0_996) { main_row(0.59, 2, 0.996); }
+TEST(Table1Main, Row_Ra0_61_r2_eps1_029) { main_row(0.61, 2, 1.029); }
+TEST(Table1Main, Row_Ra0_63_r2_eps1_062) { main_row(0.63, 2, 1.062); }
+TEST(Table1Main, Row_Ra0_65_r2_eps1_095) { main_row(0.65, 2, 1.095); }
+TEST(Table1Main, Row_Ra0_65a_r0_67_eps0_164) { main_row(0.65, 0.67, 0.164); }
+TEST(Table1Main, Row_Ra0_67_r2_eps1_127) { main_row(0.67, 2, 1.127); }
+TEST(Table1Main, Row_Ra0_69_r2_eps1_158) { main_row(0.69, 2, 1.158); }
+TEST(Table1Main, Row_Ra0_71_r2_eps1_189) { main_row(0.71, 2, 1.189); }
+TEST(Table1Main, Row_Ra0_73_r2_eps1_220) { main_row(0.73, 2, 1.220); }
+TEST(Table1Main, Row_Ra0_75_r2_eps1_250) { main_row(0.75, 2, 1.250); }
+TEST(Table1Main, Row_Ra0_75a_r0_67_eps0_250) { main_row(0.75, 0.67, 0.250); }
+
+TEST(Table1SameRa, Row_Ra0_25_r2_5_eps0_516) { same_ra_row(0.25, 2.5, 0.516); }
+TEST(Table1SameRa, Row_Ra0_25_r2_eps0_299) { same_ra_row(0.25, 2, 0.299); }
+TEST(Table1SameRa, Row_Ra0_25_r1_67_eps0_155) { same_ra_row(0.25, 1.67, 0.155); }
+TEST(Table1SameRa, Row_Ra0_45_r2_5_eps1_033) { same_ra_row(0.45, 2.5, 1.033); }
+TEST(Table1SameRa, Row_Ra0_45_r2_eps0_743) { same_ra_row(0.45, 2, 0.743); }
+TEST(Table1SameRa, Row_Ra0_45_r1_67_eps0_549) { same_ra_row(0.45, 1.67, 0.549); }
+
+namespace {
+void random_row(double ra, const char* file) {
+  const Case c = load_case((kPaper / "same_Ra" / file).string());
+  EXPECT_EQ(c.base.kind, BaseKind::random);
+  EXPECT_EQ(c.base.given, RoughnessInput::roughness);
+  EXPECT_DOUBLE_EQ(c.base.size_ratio, 2.0);
+  EXPECT_DOUBLE_EQ(c.base.roughness, ra);
+  EXPECT_NEAR(random_roughness(c.base.areal_density, 2.0), ra, 1e-12);
+  EXPECT_DOUBLE_EQ(c.series.table_R_a, ra);
+  EXPECT_DOUBLE_EQ(c.flow.theta_deg, 23);
+}
+}  // namespace
+TEST(Table1SameRa, Row_Ra0_24pm0_06_random_r2) { random_row(0.24, "Ra0.24_random_r2.toml"); }
+TEST(Table1SameRa, Row_Ra0_45pm0_19_random_r2) { random_row(0.45, "Ra0.45_random_r2.toml"); }
+
+TEST(Table1SameHDifferentD, Row_Ra0_15_r2_eps0_006_d10mm) { same_h_row(0.15, 2, 0.006); }
+TEST(Table1SameHDifferentD, Row_Ra0_25_r2_eps0_299_d10mm) { same_h_row(0.25, 2, 0.299); }
+TEST(Table1SameHDifferentD, Row_Ra0_35_r2_eps0_537_d10mm) { same_h_row(0.35, 2, 0.537); }
+TEST(Table1SameHDifferentD, Row_Ra0_45_r2_eps0_743_d10mm) { same_h_row(0.45, 2, 0.743); }
+
+TEST(Table1En, Row_Ra0_05_r5_eps0_162) { en_row(0.05, 5, 0.162); }
+TEST(Table1En, Row_Ra0_15_r2_eps0_006) { en_row(0.15, 2, 0.006); }
+// The row prints R_a = 0.25, r = 2, eps = 0.006; eq. 2.1 gives 0.15 for that eps. The files keep
+// the stated intent R_a = 0.25, i.e. eps = 0.299 (docs/case-format.md, "Decisions").
+TEST(Table1En, Row_Ra0_25_r2_eps0_006_printed_is_inconsistent_files_use_0_299) {
+  EXPECT_NEAR(lattice_roughness(0.006, 2), 0.15, 0.005);
+  EXPECT_GT(std::abs(lattice_roughness(0.006, 2) - 0.25), 0.09);
+  EXPECT_NEAR(lattice_spacing(0.25, 2), 0.299, 0.0005);
+  en_row(0.25, 2, 0.299);
+}
+TEST(Table1En, Row_Ra0_35_r2_eps0_537) { en_row(0.35, 2, 0.537); }
+TEST(Table1En, Row_Ra0_45_r2_eps0_743) { en_row(0.45, 2, 0.743); }
+TEST(Table1En, Row_Ra0_55_r2_eps0_927) { en_row(0.55, 2, 0.927); }
+TEST(Table1En, Row_Ra0_65_r2_eps1_095) { en_row(0.65, 2, 1.095); }
+TEST(Table1En, Row_Ra0_75_r2_eps1_250) { en_row(0.75, 2, 1.250); }
+
+// ---- derived quantities ---------------------------------------------------------------------
+
+TEST(CaseDerived, LatticeSpacingAndRoughnessInvertTo1e12) {
+  for (double r : {0.5, 2.0 / 3.0, 1.0, 5.0 / 3.0, 2.0, 2.5, 5.0}) {
+    for (double eps : {0.0, 0.006, 0.299, 0.5}) {
+      if (eps > max_lattice_spacing(r)) continue;
+      EXPECT_NEAR(lattice_spacing(lattice_roughness(eps, r), r), eps, 1e-12) << r << " " << eps;
+    }
+    for (double ra : {0.05, 0.25, 0.45, 0.75, 1.0}) {
+      if (lattice_spacing(ra, r) < 0) continue;
+      EXPECT_NEAR(lattice_roughness(lattice_spacing(ra, r), r), ra, 1e-12) << r << " " << ra;
+    }
+    EXPECT_NEAR(lattice_roughness(max_lattice_spacing(r), r), 1.0, 1e-12);
+  }
+}
+
+TEST(CaseDerived, RandomArealDensityAndRoughnessInvertTo1e12) {
+  for (double r : {2.0 / 3.0, 2.0, 5.0}) {
+    for (double ra : {0.24, 0.45, 0.9}) {
+      EXPECT_NEAR(random_roughness(random_areal_density(ra, r), r), ra, 1e-12);
+    }
+    for (double n : {0.1, 0.38, 0.71}) {
+      EXPECT_NEAR(random_areal_density(random_roughness(n, r), r), n, 1e-12);
+    }
+  }
+  // By hand: r = 2, A_m/d_b^2 = (3 sqrt3/16) 9 = 2.922690...; R_a = 0.45 -> n = 1/(0.9 A_m).
+  EXPECT_NEAR(trap_area_over_db2(2.0), 27.0 * std::numbers::sqrt3 / 16.0, 1e-15);
+  EXPECT_NEAR(random_areal_density(0.45, 2.0), 1.0 / (0.9 * 27.0 * std::numbers::sqrt3 / 16.0), 1e-15);
+}
+
+TEST(CaseDerived, LatticeIsTheRandomFormulaAtLatticeDensity) {
+  // The 2N-triangles identity applied to a lattice must reproduce eq. 2.1 exactly.
+  for (double r : {2.0 / 3.0, 2.0, 5.0})
+    for (double eps : {0.0, 0.07, 0.299, 0.927})
+      EXPECT_NEAR(random_roughness(lattice_areal_density(eps), r), lattice_roughness(eps, r), 1e-12);
+}
+
+TEST(CaseDerived, CaseResolvesAllGeometryWhateverIsGiven) {
+  const Case by_eps = parse_case(kValid, "a.toml");
+  std::ostringstream ra;
+  ra << std::setprecision(17) << by_eps.base.roughness;
+  const Case by_ra = parse_case(edit("spacing = 0.299", "roughness = " + ra.str()), "b.toml");
+  EXPECT_NEAR(by_ra.base.spacing, 0.299, 1e-12);
+  EXPECT_NEAR(by_ra.base.areal_density, by_eps.base.areal_density, 1e-12);
+  const Case rnd = parse_case(edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
+                                   "kind = \"random\"\nsize_ratio = 2.0\nareal_density = 0.38"),
+                              "c.toml");
+  EXPECT_NEAR(rnd.base.roughness, random_roughness(0.38, 2.0), 1e-15);
+  EXPECT_NEAR(lattice_roughness(rnd.base.spacing, 2.0), rnd.base.roughness, 1e-12);
+}
+
+TEST(CaseDerived, RoughnessAngle) {
+  // sin psi = (1+eps)/(1+r) and R_a = (4/3) sin^2 psi.
+  const double eps = 0.299, r = 2;
+  EXPECT_NEAR(roughness_angle_deg(lattice_roughness(eps, r)),
+              std::asin((1 + eps) / (1 + r)) * 180 / std::numbers::pi, 1e-12);
+  EXPECT_NEAR(roughness_angle_deg(1.0), 60.0, 1e-12);
+}
+
+TEST(CaseDerived, MeanParticleVolumeOfTheUniformSpread) {
+  // Midpoint-rule integral of (pi/6) D^3 over D uniform on [0.9 d, 1.1 d].
+  const double d = 0.005, s = 0.1;
+  const int n = 100000;
+  double sum = 0;
+  for (int i = 0; i < n; ++i) {
+    const double D = d * (1 - s + 2 * s * (i + 0.5) / n);
+    sum += std::numbers::pi / 6 * D * D * D;
+  }
+  EXPECT_NEAR(mean_particle_volume(d, s) / (sum / n), 1.0, 1e-9);
+  EXPECT_DOUBLE_EQ(mean_particle_volume(d, 0.0), std::numbers::pi / 6 * d * d * d);
+}
+
+TEST(CaseDerived, HertzContactTimeOfThePaperScene) {
+  // By hand (python): d_min = 4.5 mm, rho 2650, E 50 MPa, nu 0.4, v = 3 m/s
+  //   m* = 6.322e-5 kg, R* = 1.125e-3 m, E* = 2.976e7 Pa -> t_c = 1.919127e-4 s.
+  EXPECT_NEAR(hertz_contact_time(0.0045, 2650, 5e7, 0.4, 3.0), 1.9191267945e-4, 1e-12);
+  const CaseDerived dv = derive(parse_case(kValid, "probe.toml"));
+  EXPECT_NEAR(dv.steps_per_contact, 19.191267945, 1e-6);
+  // The stated rule: refuse when t_c/dt < kMinStepsPerContact.
+  EXPECT_NO_THROW(parse_case(append("[dem]\ndt = 1.9e-5\n"), "ok.toml"));
+  EXPECT_THROW(parse_case(append("[dem]\ndt = 1.95e-5\n"), "bad.toml"), CaseError);
+}
+
+TEST(CaseDerived, ParticleCountEstimates) {
+  const CaseDerived dv = derive(parse_case(kValid, "probe.toml"));
+  EXPECT_NEAR(dv.n_flow_estimate, 0.6 * 20 * 10 * 10 / (std::numbers::pi / 6 * 1.01), 1e-9);
+  // Lattice r = 2, eps = 0.299: n d_b^2 = 2/(sqrt3 1.299^2); box area 20 x 10 d^2 = 800 d_b^2.
+  EXPECT_NEAR(dv.n_base_estimate, 800 * 2 / (std::numbers::sqrt3 * 1.299 * 1.299), 1e-9);
+  EXPECT_DOUBLE_EQ(dv.d_b, 0.0025);
+}

@@ -1,0 +1,81 @@
+// Output files: the schema of DESIGN.md section 7 and atomic writes.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "basalt/coupling/output.hpp"
+
+using namespace basalt;
+namespace fs = std::filesystem;
+
+namespace {
+continuum::Profile two_points() {
+  continuum::Profile p;
+  p.resize(2);
+  p.z = {0.5, 1.5};
+  p.phi = {0.5, 0.55};
+  p.u = {1.0, 2.0};
+  p.gammadot = {1.0, 1.0};
+  p.T = {0.3, 0.2};
+  p.P = {2.0, 1.0};
+  p.tau = {0.9, 0.45};
+  p.mu = {0.45, 0.45};
+  p.I = {std::nan(""), 0.7};
+  return p;
+}
+std::string slurp(const fs::path& p) {
+  std::ifstream f(p);
+  std::stringstream s;
+  s << f.rdbuf();
+  return s.str();
+}
+}  // namespace
+
+TEST(ProfileCsv, HeaderCommentsThenColumnsInSchemaOrder) {
+  const auto text = coupling::profile_csv({"default", "local", "cases/default.toml"}, two_points());
+  std::istringstream in(text);
+  std::string line, header;
+  int comments = 0;
+  while (std::getline(in, line) && line.rfind("#", 0) == 0) ++comments;
+  header = line;
+  EXPECT_GE(comments, 4);
+  EXPECT_EQ(header, "z_over_d,phi,u,gammadot,T,P,tau,mu,I");
+  EXPECT_NE(text.find("# model: local"), std::string::npos);
+  EXPECT_NE(text.find("# case: default"), std::string::npos);
+  EXPECT_NE(text.find("# code: basalt " + coupling::code_version()), std::string::npos);
+  std::getline(in, line);
+  EXPECT_EQ(line, "0.5,0.5,1,1,0.3,2,0.9,0.45,nan");
+}
+
+TEST(ProfileCsv, ErrorColumnsFollowEachQuantity) {
+  coupling::ProfileErrors e;
+  e.phi = e.u = e.gammadot = e.T = e.P = e.tau = e.mu = e.I = {0.01, 0.02};
+  const auto text = coupling::profile_csv({"c", "dem", "run"}, two_points(), &e);
+  EXPECT_NE(text.find("z_over_d,phi,phi_err,u,u_err,gammadot,gammadot_err,T,T_err,P,P_err,tau,"
+                      "tau_err,mu,mu_err,I,I_err\n"),
+            std::string::npos);
+}
+
+TEST(JsonObject, WritesNullForNonFiniteAndEscapesStrings) {
+  coupling::JsonObject j;
+  j.set("a", 1.5).set("b", std::nan("")).set("s", std::string("x\"y")).set("t", true).set("n", 3LL);
+  j.set("a", 2.0);  // replacing keeps one entry
+  EXPECT_EQ(j.str(), "{\n  \"a\": 2,\n  \"b\": null,\n  \"s\": \"x\\\"y\",\n  \"t\": true,\n  \"n\": 3\n}\n");
+}
+
+TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
+  const fs::path dir = fs::temp_directory_path() / "basalt_atomic_test";
+  fs::remove_all(dir);
+  const fs::path f = dir / "sub" / "out.txt";
+  coupling::write_file_atomically(f, "first\n");
+  coupling::write_file_atomically(f, "second\n");
+  EXPECT_EQ(slurp(f), "second\n");
+  int files = 0;
+  for (const auto& e : fs::directory_iterator(f.parent_path())) files += e.is_regular_file();
+  EXPECT_EQ(files, 1);
+  EXPECT_THROW(coupling::write_file_atomically("/proc/basalt_cannot_write/x", "x"), std::exception);
+  fs::remove_all(dir);
+}
