@@ -4,6 +4,7 @@ add_library(basalt_coupling
   src/closures_report.cpp
   src/scene_mapping.cpp
   src/solve_command.cpp
+  src/run_command.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings
@@ -14,9 +15,7 @@ target_compile_definitions(basalt_coupling PRIVATE
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
 endif()
-if(TARGET basalt_dem)
-  target_link_libraries(basalt_coupling PUBLIC basalt_dem)
-endif()
+target_link_libraries(basalt_coupling PUBLIC basalt_dem)
 
 add_executable(basalt app/main.cpp)
 target_link_libraries(basalt PRIVATE basalt_coupling basalt_warnings CLI11::CLI11 fmt::fmt)

@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <exception>
 #include <filesystem>
@@ -15,6 +16,7 @@
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
 #include "basalt/coupling/output.hpp"
+#include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 
 namespace fs = std::filesystem;
@@ -66,7 +68,15 @@ int cmd_solve(const std::string& path, std::vector<std::string> models, const fs
           m, s.h, s.u_b, s.u_s, s.u_mean, s.l_s, 1e3 * solved.wall_time_s, dir.string());
     } catch (const continuum::NoSteadyFlow& e) {
       std::cerr << fmt::format("basalt solve: {}: model {}: {}\n", path, m, e.what());
-      status = kNoSteadyFlow;
+      if (status == 0) status = kNoSteadyFlow;
+    } catch (const continuum::ColumnSolveError& e) {
+      std::cerr << fmt::format("basalt solve: {}: model {}: did not converge: {}\n  residual {:.3g}; "
+                               "last converged: {}\n", path, m, e.what(), e.residual_norm(),
+                               e.last_converged());
+      for (const auto& h : e.history())
+        std::cerr << fmt::format("  {} parameter {:.4g}: {} iterations, residual {:.3g}, flag {}\n",
+                                 h.stage, h.parameter, h.iterations, h.residual, h.flag);
+      status = kFailed;
     }
   }
   if (plot && csvs.size() > 1) {
@@ -104,9 +114,20 @@ int main(int argc, char** argv) {
   bool no_plot = false;
   auto* solve = app.add_subcommand("solve", "solve continuum models on a case");
   solve->add_option("case", case_path, "case file (TOML)")->required();
-  solve->add_option("--model", models, "local, local_basal (repeatable; default: the case's models)");
+  solve->add_option("--model", models, "local, local_basal, column (repeatable; default: the case's models)");
   solve->add_option("--out", out, "output directory")->required();
   solve->add_flag("--no-plot", no_plot, "do not write the PNG plot");
+
+  bool resume = false, quiet = false;
+  auto* run = app.add_subcommand("run", "DEM: fill, run to steady state, average; profiles + series");
+  run->add_option("case", case_path, "case file (TOML)")->required();
+  run->add_option("--out", out, "output directory")->required();
+  run->add_flag("--resume", resume, "continue from OUT/checkpoint.bin when it exists");
+  run->add_flag("--quiet", quiet, "no progress line");
+  auto* hstop = app.add_subcommand("hstop", "DEM h_stop protocol (paper section 2.3)");
+  hstop->add_option("case", case_path, "case file (TOML)")->required();
+  hstop->add_option("--out", out, "output directory")->required();
+  hstop->add_flag("--quiet", quiet, "no progress line");
 
   try {
     app.parse(argc, argv);
@@ -118,6 +139,8 @@ int main(int argc, char** argv) {
     if (*check) return cmd_check(case_path);
     if (*closures) return cmd_closures(q);
     if (*solve) return cmd_solve(case_path, models, out, no_plot);
+    if (*run) return coupling::run_dem_case(coupling::load_case(case_path), out, {resume, !quiet});
+    if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {false, !quiet});
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";
     return kBadInput;

@@ -3,6 +3,7 @@
 #include <chrono>
 #include <stdexcept>
 
+#include "basalt/continuum/column.hpp"
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
@@ -10,8 +11,17 @@
 namespace basalt::coupling {
 
 const std::vector<std::string>& continuum_model_names() {
-  static const std::vector<std::string> names = {"local", "local_basal"};
+  static const std::vector<std::string> names = {"local", "local_basal", "column"};
   return names;
+}
+
+continuum::ColumnOptions column_options(const Case& c) {
+  continuum::ColumnOptions o;
+  o.mesh_density = c.continuum.column.mesh_density;
+  o.max_nodes = static_cast<std::size_t>(c.continuum.column.max_nodes);
+  o.tolerance = c.continuum.column.tolerance;
+  o.m_eps = c.continuum.column.m_eps;
+  return o;
 }
 
 SolvedModel solve_model(const Case& c, const std::string& model) {
@@ -23,6 +33,8 @@ SolvedModel solve_model(const Case& c, const std::string& model) {
   } else if (model == "local_basal") {
     m.result =
         continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold_basal);
+  } else if (model == "column") {
+    m.result = continuum::solve_column(scene, column_options(c));
   } else {
     std::string allowed;
     for (const auto& n : continuum_model_names()) allowed += (allowed.empty() ? "" : ", ") + n;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "basalt/continuum/column.hpp"
 #include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/case.hpp"
 
@@ -19,7 +20,10 @@ struct SolvedModel {
 // Names accepted by --model (and continuum.models in a case).
 const std::vector<std::string>& continuum_model_names();
 
+continuum::ColumnOptions column_options(const Case& c);
+
 // Solves one model; throws continuum::NoSteadyFlow when the scene has no steady flow in it,
+// continuum::ColumnSolveError when the column solver fails (with its residual and history),
 // std::invalid_argument for an unknown model name.
 SolvedModel solve_model(const Case& c, const std::string& model);
 

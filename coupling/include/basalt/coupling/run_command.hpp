@@ -1,0 +1,22 @@
+// `basalt run`: a DEM chute run from a case file (fill, steady state, averaging), with the
+// coarse-grained profile, its fits and the base energy balance. `basalt hstop`: the h_stop
+// protocol. The DEM itself is in dem/; this file maps the case onto it and writes the outputs.
+#pragma once
+
+#include <filesystem>
+
+#include "basalt/coupling/case.hpp"
+
+namespace basalt::coupling {
+
+struct RunOptions {
+  bool resume = false;        // continue from DIR/checkpoint.bin when it exists
+  bool progress = true;       // progress line on stderr
+};
+
+// Returns the process exit status (0, or 1 when steady state was not reached within t_max:
+// the averaged profile is then not written, the series and the checkpoint are).
+int run_dem_case(const Case& c, const std::filesystem::path& out, const RunOptions& o);
+int run_hstop_case(const Case& c, const std::filesystem::path& out, const RunOptions& o);
+
+}  // namespace basalt::coupling

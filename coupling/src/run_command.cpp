@@ -1,0 +1,258 @@
+#include "basalt/coupling/run_command.hpp"
+
+#include <omp.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <iostream>
+#include <numbers>
+#include <string>
+
+#include <fmt/format.h>
+
+#include "basalt/coupling/base_energy.hpp"
+#include "basalt/coupling/coarse_grain.hpp"
+#include "basalt/coupling/fits.hpp"
+#include "basalt/coupling/output.hpp"
+#include "basalt/dem/simulation.hpp"
+
+namespace basalt::coupling {
+namespace fs = std::filesystem;
+namespace {
+
+dem::Material dem_material(const Case& c) {
+  dem::Material m;
+  m.d = c.particles.d;
+  m.size_spread = c.particles.size_spread;
+  m.density = c.particles.density;
+  m.youngs_modulus = c.particles.youngs_modulus;
+  m.poisson_ratio = c.particles.poisson_ratio;
+  m.restitution = c.particles.restitution;
+  m.friction = c.particles.friction;
+  return m;
+}
+
+dem::BaseSpec dem_base(const Case& c) {
+  dem::BaseSpec b;
+  switch (c.base.kind) {
+    case BaseKind::flat: b.kind = dem::BaseKind::flat; break;
+    case BaseKind::lattice: b.kind = dem::BaseKind::lattice; break;
+    case BaseKind::random: b.kind = dem::BaseKind::random; break;
+  }
+  b.size_ratio = c.base.size_ratio > 0 ? c.base.size_ratio : 1.0;
+  if (c.base.kind == BaseKind::lattice) b.spacing = c.base.spacing;
+  if (c.base.kind == BaseKind::random) {
+    b.roughness = c.base.roughness;
+    // areal density per d_b^2 -> covered area fraction N pi d_b^2/4 / A
+    b.areal_fraction = c.base.areal_density * std::numbers::pi / 4.0;
+  }
+  b.wall_friction = c.base.wall_friction;
+  b.restitution = c.base.restitution;
+  return b;
+}
+
+dem::FlowSpec dem_flow(const Case& c) {
+  return {c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
+}
+
+dem::RunSpec dem_run(const Case& c, const fs::path& out) {
+  dem::RunSpec r;
+  r.dt = c.dem.dt;
+  r.t_max = c.dem.t_max;
+  r.seed = c.dem.seed;
+  r.threads = c.dem.threads > 0 ? c.dem.threads : omp_get_max_threads();  // 0: OpenMP default
+  r.steady_window = c.dem.steady_window;
+  r.steady_tolerance = c.dem.steady_tolerance;
+  r.sample_every = std::max(1, static_cast<int>(std::lround(c.dem.sample_interval / c.dem.dt)));
+  r.checkpoint_interval = c.dem.checkpoint_interval;
+  r.checkpoint_path = (out / "checkpoint.bin").string();
+  // One rule for the whole program: the case check (docs/case-format.md, "Time step").
+  r.min_steps_per_contact = kMinStepsPerContact;
+  return r;
+}
+
+void print_progress(const dem::Progress& p) {
+  static const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const std::string line = fmt::format(
+      "[{}] t = {:.3f} / {:.3f} s  {:.0f} steps/s  ETA {:.0f} s  steady: {} ({:.3g})", p.phase,
+      p.t, p.t_end, p.steps_per_s, p.eta_s, p.steady ? "yes" : "no", p.steady_measure);
+  if (tty)
+    std::cerr << "\r" << line << "\x1b[K" << std::flush;
+  else
+    std::cerr << line << "\n";
+}
+
+// The branch x_i - x_j of a DEM contact record (both branches point to the contact point;
+// for the flat wall branch_j is zero and the branch ends on the wall).
+ContactSample to_contact_sample(const dem::ContactRecord& r) {
+  ContactSample s;
+  s.i = r.i;
+  s.base = r.kind != dem::ContactKind::flow_flow;
+  for (int a = 0; a < 3; ++a) {
+    s.force[a] = r.f[a];
+    s.branch[a] = r.branch_j[a] - r.branch_i[a];
+  }
+  return s;
+}
+
+std::string run_json(const Case& c, const dem::Simulation& sim, const dem::SteadyReport& s,
+                     const dem::RunStats& st, double wall) {
+  JsonObject j;
+  j.set("case", c.name)
+      .set("code_version", code_version())
+      .set("steady_reached", s.reached)
+      .set("t_steady", s.t_steady)
+      .set("steady_relative_change", s.relative_change)
+      .set("steps", static_cast<long long>(st.steps))
+      .set("n_flow", static_cast<long long>(st.n_flow))
+      .set("n_base", static_cast<long long>(st.n_base))
+      .set("particle_steps_per_s", st.particle_steps_per_s)
+      .set("wall_time_s", wall)
+      .set("threads", static_cast<long long>(st.threads))
+      .set("neighbour_rebuilds", static_cast<long long>(st.rebuilds))
+      .set("max_approach_speed", st.max_approach_speed)
+      .set("impact_speed_exceeded", st.impact_speed_exceeded)
+      .set("R_a_measured", sim.roughness().mean)
+      .set("R_a_std", sim.roughness().stddev)
+      .set("L", sim.L())
+      .set("W", sim.W())
+      .set("base", sim.base_report());
+  return j.str();
+}
+
+}  // namespace
+
+int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(out);
+  dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+  if (o.progress) sim.set_progress(print_progress, 2.0);
+  dem::install_signal_handlers();
+  const fs::path checkpoint = out / "checkpoint.bin";
+  const bool resumed = o.resume && fs::exists(checkpoint);
+  if (resumed)
+    sim.resume(checkpoint.string());
+  sim.open_series((out / "series.csv").string(),
+                  fmt::format("case: {}\nmodel: dem\ncode: basalt {}\nunits: SI (s, J, m, kg/s)",
+                              c.name, code_version()));
+  if (!resumed) sim.fill();
+  const dem::SteadyReport steady = sim.run_to_steady();
+  if (o.progress) std::cerr << "\n";
+
+  const Box box{sim.L(), sim.W()};
+  const Scales scales{c.particles.d, c.particles.density, 9.81};
+  CoarseGrainSettings cgs;
+  cgs.bin_width = c.output.bin_over_d;
+  if (c.output.kernel_width_over_d > 0) {
+    cgs.method = Averaging::gaussian_kernel;
+    cgs.kernel_width = c.output.kernel_width_over_d;
+  }
+  ProfileAccumulator profiles(box, scales, cgs);
+  BaseEnergyAccumulator base_energy(box.area(), scales);
+  std::vector<ContactSample> contacts;
+  double last_t = -1, last_work = 0, last_diss = 0;
+  double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
+  if (steady.reached) {
+    sim.average(c.dem.average_time, [&](const dem::SampleView& v) {
+      if (hold_up == 0) {
+        for (double r : v.radius) hold_up += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+        hold_up /= box.area() * c.particles.d;
+      }
+      contacts.clear();
+      for (const auto& r : v.contacts) contacts.push_back(to_contact_sample(r));
+      profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
+      const auto& e = sim.engine().energy();
+      if (last_t >= 0 && v.t > last_t)
+        base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss,
+                               v.t - last_t);
+      last_t = v.t;
+      last_work = e.base_work_on_flow;
+      last_diss = e.dissipation_fb();
+    }, /*with_contacts=*/true);
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto st = sim.stats();
+  sim.save_checkpoint(checkpoint.string());
+  write_file_atomically(out / "run.json", run_json(c, sim, steady, st, wall));
+  if (!steady.reached) {
+    std::cerr << fmt::format(
+        "basalt run: steady state not reached within t_max = {} s (last relative KE change "
+        "{:.3g} > {}); no profile written. Raise dem.t_max or resume with --resume.\n",
+        c.dem.t_max, steady.relative_change, c.dem.steady_tolerance);
+    return 1;
+  }
+  const auto cg = profiles.result();
+  double h_b = std::nan("");
+  std::string fit_note;
+  VelocityProfileAnalysis va;
+  try {
+    va = analyse_velocity_profile(cg.profile, &cg.errors, c.flow.theta_deg);
+    if (va.converged) h_b = va.h_b;
+  } catch (const std::exception& e) {
+    fit_note = e.what();
+  }
+  auto result = dem_model_result(cg, h_b);
+  const OutputHeader header{c.name, "dem", c.source};
+  write_file_atomically(out / "profile.csv", profile_csv(header, cg.profile, &cg.errors));
+  JsonObject summary = summary_json(header, result, c.flow.theta_deg, sim.roughness().mean,
+                                    c.flow.H_over_d, wall);
+  const auto be = base_energy.result();
+  summary.set("hold_up", hold_up)
+      .set("Q_base", be.Q_base)
+      .set("Q_base_err", be.Q_base_err)
+      .set("D_base", be.D_base)
+      .set("D_base_err", be.D_base_err)
+      .set("W_base", be.W_base)
+      .set("W_base_err", be.W_base_err)
+      .set("mu_w", cg.mu_w)
+      .set("samples", static_cast<long long>(cg.n_samples))
+      .set("errors_converged", cg.errors_converged)
+      .set("u_b1", va.u_b1)
+      .set("u_b2", va.u_b2)
+      .set("h_b_err", va.h_b_err)
+      .set("fit_note", fit_note);
+  write_file_atomically(out / "summary.json", summary.str());
+  if (c.output.plot) {
+    std::string why;
+    if (!plot_profiles({out / "profile.csv"}, out / "profile.png", c.name + ": DEM", &why))
+      std::cerr << "basalt run: " << why << "\n";
+  }
+  std::cout << fmt::format(
+      "dem  steady at t = {:.2f} s  h = {:.2f} d  u_b = {:.3f}  u_s = {:.3f}  {:.3g} particle-steps/s "
+      "({} threads)  -> {}\n",
+      steady.t_steady, cg.h, result.summary.u_b, result.summary.u_s, st.particle_steps_per_s,
+      st.threads, out.string());
+  return 0;
+}
+
+int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
+  fs::create_directories(out);
+  dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+  if (o.progress) sim.set_progress(print_progress, 2.0);
+  dem::install_signal_handlers();
+  sim.open_series((out / "series.csv").string(),
+                  fmt::format("case: {}\nmodel: dem hstop\ncode: basalt {}", c.name, code_version()));
+  sim.fill();
+  const auto h = sim.run_hstop(dem::HstopSpec{});
+  if (o.progress) std::cerr << "\n";
+  std::string stages = "theta_deg,state,ke_start,ke_end,relative_change\n";
+  for (const auto& s : h.stages)
+    stages += fmt::format("{},{},{:.8g},{:.8g},{:.6g}\n", s.theta_deg, dem::to_string(s.state),
+                          s.ke_start, s.ke_end, s.relative_change);
+  write_file_atomically(out / "hstop_stages.csv", stages);
+  JsonObject j;
+  j.set("case", c.name)
+      .set("code_version", code_version())
+      .set("found", h.found)
+      .set("theta_stop_deg", h.theta_stop_deg)
+      .set("h_stop_over_d", h.h_stop_over_d)
+      .set("stages", static_cast<long long>(h.stages.size()));
+  write_file_atomically(out / "hstop.json", j.str());
+  std::cout << fmt::format("hstop  found = {}  theta_stop = {:.2f} deg  h_stop = {:.2f} d\n",
+                           h.found, h.theta_stop_deg, h.h_stop_over_d);
+  return h.found ? 0 : 1;
+}
+
+}  // namespace basalt::coupling
