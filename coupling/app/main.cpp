@@ -9,12 +9,14 @@
 #include <exception>
 #include <filesystem>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
+#include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
@@ -129,6 +131,38 @@ int main(int argc, char** argv) {
   hstop->add_option("--out", out, "output directory")->required();
   hstop->add_flag("--quiet", quiet, "no progress line");
 
+  coupling::ImportRequest imp;
+  double theta_in = -1, R_a_in = -1, z_base_in = 0;
+  long long first_step = std::numeric_limits<long long>::min(), last_step = std::numeric_limits<long long>::max();
+  auto* import = app.add_subcommand("import", "LAMMPS/LIGGGHTS dumps -> profiles (model dem)");
+  import->add_option("dumps", imp.atom_dumps, "dump custom files (id type x y z vx vy vz radius ...)")
+      ->required()->check(CLI::ExistingFile);
+  import->add_option("--contacts", imp.contact_dumps, "dump local files of contact forces")
+      ->check(CLI::ExistingFile);
+  import->add_option("--out", out, "output directory")->required();
+  import->add_option("--name", imp.name, "case name written into the outputs");
+  import->add_option("--flow-types", imp.settings.flow_types, "atom types of flow particles");
+  import->add_option("--base-types", imp.settings.base_types, "atom types of fixed base particles");
+  import->add_option("--rho-p", imp.settings.rho_p, "particle density when the dump has no mass")
+      ->check(CLI::PositiveNumber);
+  auto* zb = import->add_option("--z-base", z_base_in, "dump z of the apparent base surface");
+  import->add_option("--first-step", first_step, "first timestep of the averaging window");
+  import->add_option("--last-step", last_step, "last timestep of the averaging window");
+  import->add_option("--stride", imp.settings.stride, "use every k-th frame")->check(CLI::PositiveNumber);
+  import->add_option("--bin", imp.settings.coarse_graining.bin_width, "slab thickness in d")
+      ->check(CLI::PositiveNumber);
+  import->add_option("--theta", theta_in, "slope (deg): enables the u_Bag fits and h_b")
+      ->check(CLI::Range(0.0, 89.999));
+  import->add_option("--R-a", R_a_in, "base roughness, recorded in summary.json")->check(CLI::Range(0.0, 1.0));
+  import->add_flag("--no-plot", no_plot, "do not write the PNG plot");
+
+  std::vector<std::string> fit_inputs;
+  auto* fit = app.add_subcommand("fit", "fit the paper's laws to profiles (own or imported DEM)");
+  fit->add_option("profiles", fit_inputs, "profile.csv files (summary.json beside each)")
+      ->required()->check(CLI::ExistingFile);
+  fit->add_option("--out", out, "output directory")->required();
+  fit->add_flag("--no-plot", no_plot, "do not write the PNG figures");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -140,6 +174,19 @@ int main(int argc, char** argv) {
     if (*closures) return cmd_closures(q);
     if (*solve) return cmd_solve(case_path, models, out, no_plot);
     if (*run) return coupling::run_dem_case(coupling::load_case(case_path), out, {resume, !quiet});
+    if (*import) {
+      if (*zb) imp.settings.z_base = z_base_in;
+      imp.settings.first_timestep = first_step;
+      imp.settings.last_timestep = last_step;
+      if (theta_in >= 0) imp.theta_deg = theta_in;
+      if (R_a_in >= 0) imp.R_a = R_a_in;
+      imp.plot = !no_plot;
+      return coupling::import_command(imp, out);
+    }
+    if (*fit) {
+      std::vector<fs::path> files(fit_inputs.begin(), fit_inputs.end());
+      return coupling::fit_command(files, out, !no_plot);
+    }
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {false, !quiet});
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";

@@ -200,6 +200,8 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                                     c.flow.H_over_d, wall);
   const auto be = base_energy.result();
   summary.set("hold_up", hold_up)
+      .set("e_n", c.particles.restitution)
+      .set("mu_pw", c.base.wall_friction)
       .set("Q_base", be.Q_base)
       .set("Q_base_err", be.Q_base_err)
       .set("D_base", be.D_base)

@@ -57,6 +57,36 @@ closures_json)
   /usr/bin/python3 -c 'import json,sys; d=json.loads(sys.stdin.read()); assert abs(d["e_eff"]-0.6326523798886776)<1e-9, d["e_eff"]; assert abs(d["g0"]-11.864197530864203)<1e-8' <<<"$out" || fail "json: $out"
   "$basalt" closures --phi 0.7 2>/dev/null; [[ $? == 2 ]] || fail "phi = 0.7 accepted"
   ;;
+fit_recovers_local_model_laws)
+  # Profiles of the local model are built from mu(I), phi(I), sqrt(T) = alpha gammadot d and
+  # the Navier slip law; basalt fit must give those laws back.
+  mk() {  # theta R_a dir
+    sed -e "s/^theta_deg = .*/theta_deg = $1/" -e "s/^H_over_d = .*/H_over_d = 40.0/" "$src/cases/default.toml" >"$work/c.toml"
+    if [[ $2 == 0 ]]; then
+      /usr/bin/python3 - "$work/c.toml" <<'PY'
+import re, sys
+p = sys.argv[1]; s = open(p).read()
+s = re.sub(r'kind = "lattice"\n(size_ratio|spacing)[^\n]*\n(size_ratio|spacing)[^\n]*\n', 'kind = "flat"\n', s)
+open(p, "w").write(s)
+PY
+    else
+      sed -i "s/^spacing = .*/roughness = $2/" "$work/c.toml"
+    fi
+    "$basalt" solve "$work/c.toml" --model local --out "$work/in/$3" --no-plot >/dev/null || fail "solve $1 $2"
+  }
+  for th in 21.5 23 24 25 26; do mk $th 0 flat$th; done
+  for ra in 0.2 0.4 0.5; do mk 25 $ra r$ra; done
+  "$basalt" fit "$work"/in/*/profile.csv --out "$work/fit" --no-plot >/dev/null || fail "fit exit $?"
+  /usr/bin/python3 - "$work/fit/fits.json" <<'PY' || fail "fitted laws differ"
+import json, sys
+f = json.load(open(sys.argv[1]))
+want = {"alpha_alpha": 0.72, "muI_mu_s": 0.36, "muI_mu_inf": 0.98, "muI_I0": 0.90,
+        "phiI_linear_phi_c": 0.58, "phiI_linear_kappa": 0.14,
+        "slip_flat_a": 2.09, "slip_flat_b": 0.42, "slip_flat_c": 1.05, "slip_Ra_R_a_cr": 0.6}
+bad = {k: (f.get(k), v) for k, v in want.items() if f.get(k) is None or abs(f[k] - v) > 2e-3 * abs(v)}
+assert not bad, bad
+PY
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

@@ -1,0 +1,11 @@
+# Coarse-graining, LAMMPS/LIGGGHTS dump readers, GSL fits and the base energy balance
+# (issue 4). Included by coupling/CMakeLists.txt.
+target_sources(basalt_coupling PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/src/block_average.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/coarse_grain.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/lammps_dump.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/fits.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/base_energy.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/profile_reader.cpp
+)
+target_link_libraries(basalt_coupling PRIVATE GSL::gsl fmt::fmt)

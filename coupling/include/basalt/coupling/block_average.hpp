@@ -1,0 +1,68 @@
+// Time averages with standard errors from block averaging, one sample at a time.
+//
+// A BlockAverager keeps, for each of n channels, the running total over all samples (for the
+// reported mean) and a bounded list of block means (for the error): blocks start one sample
+// long; when the list reaches `max_blocks` neighbouring blocks are merged pairwise and the block
+// length doubles. Memory is therefore O(n_channels * max_blocks), whatever the run length.
+//
+// Errors of any function of the channel means (ratios such as u = <sum m v>/<sum m>, finite
+// differences such as du/dz, ...) come from a delete-one-block jackknife at block level k
+// (2^k stored blocks merged per jackknife block). The level is chosen per output by the
+// Lee, Needs & Towler (2011) rule for Flyvbjerg-Petersen blocking: the smallest block size B
+// (in stored blocks, N of them) with  B^3 > 2 N (s_B / s_1)^4,  s_B the standard error at block
+// size B. If no level with at least `min_jackknife_blocks` blocks satisfies it, the largest such
+// level is used and `plateau` is false for that output (the error is then a lower bound).
+// See docs/coarse-graining.md, "Standard errors".
+#pragma once
+
+#include <cstddef>
+#include <functional>
+#include <span>
+#include <vector>
+
+namespace basalt::coupling {
+
+struct BlockedEstimate {
+  std::vector<double> value;               // f(means over all samples)
+  std::vector<double> error;               // jackknife standard error at the chosen level
+  std::vector<std::size_t> block_samples;  // samples per jackknife block used, per output
+  std::vector<std::size_t> n_blocks;       // number of jackknife blocks used, per output
+  std::vector<bool> plateau;               // the blocking criterion was met, per output
+};
+
+class BlockAverager {
+ public:
+  using Function = std::function<std::vector<double>(std::span<const double> channel_means)>;
+
+  explicit BlockAverager(std::size_t n_channels, std::size_t max_blocks = 512);
+
+  void add(std::span<const double> sample);  // one value per channel
+
+  std::size_t channels() const { return n_channels_; }
+  std::size_t samples() const { return n_samples_; }
+  std::size_t stored_blocks() const { return n_blocks_; }
+  std::size_t samples_per_block() const { return block_length_; }
+  std::vector<double> mean() const;  // over all samples added
+
+  // Value and standard error of every output of f (f must return the same number of outputs
+  // for every argument; NaN outputs give NaN errors).
+  BlockedEstimate estimate(const Function& f) const;
+  // The channel means themselves.
+  BlockedEstimate estimate_channels() const;
+
+  static constexpr std::size_t min_jackknife_blocks = 8;
+
+ private:
+  void merge_pairs();
+
+  std::size_t n_channels_, max_blocks_;
+  std::size_t n_samples_ = 0;
+  std::vector<double> total_;    // sum over all samples
+  std::vector<double> partial_;  // sum over the samples of the block being filled
+  std::size_t partial_count_ = 0;
+  std::size_t block_length_ = 1;  // samples per stored block
+  std::vector<double> blocks_;    // n_blocks_ x n_channels_ block means, row-major
+  std::size_t n_blocks_ = 0;
+};
+
+}  // namespace basalt::coupling

@@ -1,0 +1,26 @@
+// Reader of the profile.csv files written by profile_csv() (DESIGN.md section 7), so that
+// `basalt fit` can fit profiles from basalt's own runs, imported dumps or continuum models.
+#pragma once
+
+#include <filesystem>
+#include <map>
+#include <string>
+
+#include "basalt/continuum/profile.hpp"
+#include "basalt/coupling/output.hpp"
+
+namespace basalt::coupling {
+
+struct ProfileTable {
+  continuum::Profile profile;
+  ProfileErrors errors;  // filled (NaN where missing) only when has_errors
+  bool has_errors = false;
+  std::map<std::string, std::string> header;  // "# key: value" comment lines (case, model, ...)
+};
+
+// Columns are found by name (z_over_d, phi, u, gammadot, T, P, tau, mu, I and optional
+// <name>_err), so their order does not matter; "nan" reads as NaN. Throws DumpFormatError-like
+// std::runtime_error "file:line: ..." on a missing column or a malformed number.
+ProfileTable read_profile_csv(const std::filesystem::path& file);
+
+}  // namespace basalt::coupling

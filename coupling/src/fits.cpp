@@ -1,0 +1,680 @@
+#include "basalt/coupling/fits.hpp"
+
+#include <gsl/gsl_blas.h>
+#include <gsl/gsl_errno.h>
+#include <gsl/gsl_multifit_nlinear.h>
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include <fmt/format.h>
+
+namespace basalt::coupling {
+
+namespace {
+constexpr double nan = std::numeric_limits<double>::quiet_NaN();
+constexpr double deg = std::numbers::pi / 180.0;
+
+// GSL's default error handler aborts the process; fits report errors through status codes, so
+// the handler is switched off for the duration of a fit and restored afterwards.
+struct GslHandlerOff {
+  gsl_error_handler_t* old;
+  GslHandlerOff() : old(gsl_set_error_handler_off()) {}
+  ~GslHandlerOff() { gsl_set_error_handler(old); }
+};
+
+struct Context {
+  const std::function<double(std::span<const double>, std::size_t)>* model;
+  std::span<const double> y, sigma;
+  const std::vector<ParameterBound>* bounds;
+  std::vector<double> p;  // external parameters of the current evaluation
+};
+
+double to_external(double q, const ParameterBound& b) {
+  switch (b.kind) {
+    case ParameterBound::above: return b.limit + std::exp(q);
+    case ParameterBound::below: return b.limit - std::exp(q);
+    default: return q;
+  }
+}
+double to_internal(double p, const ParameterBound& b) {
+  switch (b.kind) {
+    case ParameterBound::above: return std::log(std::max(p - b.limit, 1e-12));
+    case ParameterBound::below: return std::log(std::max(b.limit - p, 1e-12));
+    default: return p;
+  }
+}
+double derivative_external(double q, const ParameterBound& b) {
+  return b.kind == ParameterBound::none ? 1.0 : std::exp(q);  // |dp/dq|
+}
+
+int residuals(const gsl_vector* q, void* data, gsl_vector* f) {
+  auto& c = *static_cast<Context*>(data);
+  for (std::size_t j = 0; j < c.p.size(); ++j) c.p[j] = to_external(gsl_vector_get(q, j), (*c.bounds)[j]);
+  for (std::size_t i = 0; i < c.y.size(); ++i) {
+    const double s = c.sigma.empty() ? 1.0 : c.sigma[i];
+    double r;
+    try {
+      r = (c.y[i] - (*c.model)(c.p, i)) / s;
+    } catch (...) {  // e.g. std::domain_error of a closure: never let it cross GSL's C frames
+      r = std::numeric_limits<double>::infinity();
+    }
+    // A trial step outside the model's domain: a huge but finite residual makes the trust
+    // region reject the step instead of aborting the iteration.
+    if (!std::isfinite(r)) r = 1e100;
+    gsl_vector_set(f, i, r);
+  }
+  return GSL_SUCCESS;
+}
+
+bool all_positive_finite(std::span<const double> s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](double v) { return std::isfinite(v) && v > 0; });
+}
+}  // namespace
+
+double FitResult::value(std::string_view name) const {
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == name) return values[j];
+  throw std::out_of_range(fmt::format("fit {}: no parameter '{}'", law, name));
+}
+double FitResult::error(std::string_view name) const {
+  for (std::size_t j = 0; j < names.size(); ++j)
+    if (names[j] == name) return errors[j];
+  throw std::out_of_range(fmt::format("fit {}: no parameter '{}'", law, name));
+}
+const FitResult& FitResult::require_converged() const {
+  if (!converged) throw FitError(fmt::format("fit of {} failed: {}", law, message));
+  return *this;
+}
+
+FitResult least_squares(std::string law, std::vector<std::string> names, std::vector<double> initial,
+                        const std::function<double(std::span<const double>, std::size_t)>& model,
+                        std::span<const double> y, std::span<const double> sigma,
+                        std::vector<ParameterBound> bounds, const FitOptions& options) {
+  const std::size_t n = y.size(), p = initial.size();
+  if (names.size() != p) throw std::invalid_argument("least_squares: names and initial values differ in size");
+  if (!sigma.empty() && sigma.size() != n) throw std::invalid_argument("least_squares: sigma and y differ in size");
+  if (bounds.empty()) bounds.assign(p, {});
+  if (bounds.size() != p) throw std::invalid_argument("least_squares: bounds and parameters differ in size");
+  for (double v : y)
+    if (!std::isfinite(v)) throw std::invalid_argument("fit of " + law + ": non-finite data value");
+  if (!sigma.empty() && !all_positive_finite(sigma))
+    throw std::invalid_argument("fit of " + law + ": standard errors must be finite and > 0");
+
+  FitResult r;
+  r.law = std::move(law);
+  r.names = std::move(names);
+  r.values = initial;
+  r.errors.assign(p, nan);
+  r.covariance.assign(p * p, nan);
+  r.n_points = n;
+  r.weighted = !sigma.empty();
+  if (n <= p) {
+    r.message = fmt::format("{} data points for {} parameters: nothing to fit", n, p);
+    return r;
+  }
+  for (std::size_t j = 0; j < p; ++j) {
+    if (bounds[j].kind == ParameterBound::above && !(initial[j] > bounds[j].limit))
+      initial[j] = bounds[j].limit + 0.1 * std::max(1.0, std::abs(bounds[j].limit));
+    if (bounds[j].kind == ParameterBound::below && !(initial[j] < bounds[j].limit))
+      initial[j] = bounds[j].limit - 0.1 * std::max(1.0, std::abs(bounds[j].limit));
+  }
+
+  GslHandlerOff guard;
+  Context ctx{&model, y, sigma, &bounds, std::vector<double>(p)};
+  gsl_multifit_nlinear_fdf fdf;
+  fdf.f = residuals;
+  fdf.df = nullptr;  // Jacobian by finite differences
+  fdf.fvv = nullptr;
+  fdf.n = n;
+  fdf.p = p;
+  fdf.params = &ctx;
+  gsl_multifit_nlinear_parameters fp = gsl_multifit_nlinear_default_parameters();
+  fp.trs = gsl_multifit_nlinear_trs_lm;
+  fp.fdtype = GSL_MULTIFIT_NLINEAR_CTRDIFF;
+  gsl_multifit_nlinear_workspace* w = gsl_multifit_nlinear_alloc(gsl_multifit_nlinear_trust, &fp, n, p);
+  std::vector<double> q(p);
+  for (std::size_t j = 0; j < p; ++j) q[j] = to_internal(initial[j], bounds[j]);
+  gsl_vector_view q0 = gsl_vector_view_array(q.data(), p);
+  int status = gsl_multifit_nlinear_init(&q0.vector, &fdf, w);
+  int info = 0;
+  if (status == GSL_SUCCESS)
+    status = gsl_multifit_nlinear_driver(options.max_iterations, options.xtol, options.gtol, options.ftol,
+                                         nullptr, nullptr, &info, w);
+  const gsl_vector* x = gsl_multifit_nlinear_position(w);
+  const gsl_vector* f = gsl_multifit_nlinear_residual(w);
+  gsl_matrix* J = gsl_multifit_nlinear_jac(w);
+  r.iterations = gsl_multifit_nlinear_niter(w);
+  const double norm = gsl_blas_dnrm2(f);
+  r.chi2 = norm * norm;
+  r.residual_norm = norm;
+  r.reduced_chi2 = r.chi2 / static_cast<double>(n - p);
+  for (std::size_t j = 0; j < p; ++j) r.values[j] = to_external(gsl_vector_get(x, j), bounds[j]);
+
+  // "No progress" is also how GSL ends at an exact stationary point; accept it there, judged by
+  // the gradient test of gsl_multifit_nlinear_test: max_j |g_j| max(|x_j|, 1) <= gtol' max(chi2/2, 1).
+  // The driver also reports GSL_EMAXITER with info = GSL_ENOPROG when not even the first
+  // step improved on the start (a start at the optimum, e.g. the linear fits' closed-form guess).
+  const bool no_progress = status == GSL_ENOPROG || (status == GSL_EMAXITER && info == GSL_ENOPROG);
+  bool ok = status == GSL_SUCCESS;
+  if (no_progress) {
+    gsl_vector* g = gsl_vector_alloc(p);
+    gsl_blas_dgemv(CblasTrans, 1.0, J, f, 0.0, g);
+    double gmax = 0;
+    for (std::size_t j = 0; j < p; ++j)
+      gmax = std::max(gmax, std::abs(gsl_vector_get(g, j)) * std::max(std::abs(gsl_vector_get(x, j)), 1.0));
+    gsl_vector_free(g);
+    ok = gmax <= 1e-6 * std::max(0.5 * r.chi2, 1.0);
+  }
+  if (!ok) {
+    r.message = no_progress ? std::string("no step reduces the residual, and the start is not a stationary point")
+                : status == GSL_EMAXITER
+                    ? fmt::format("no convergence in {} iterations", options.max_iterations)
+                    : fmt::format("GSL stopped: {}", gsl_strerror(status));
+  } else if (r.chi2 >= 1e100) {
+    ok = false;
+    r.message = "the model is undefined at the data for every parameter tried";
+  } else {
+    gsl_matrix* C = gsl_matrix_alloc(p, p);
+    gsl_multifit_nlinear_covar(J, 1e-12, C);
+    const double scale = r.chi2 / static_cast<double>(n - p);
+    for (std::size_t a = 0; a < p; ++a) {
+      const double da = derivative_external(gsl_vector_get(x, a), bounds[a]);
+      for (std::size_t b = 0; b < p; ++b) {
+        const double db = derivative_external(gsl_vector_get(x, b), bounds[b]);
+        r.covariance[a * p + b] = gsl_matrix_get(C, a, b) * da * db * scale;
+      }
+    }
+    gsl_matrix_free(C);
+    for (std::size_t j = 0; j < p; ++j) {
+      const double v = r.covariance[j * p + j];
+      // gsl_multifit_nlinear_covar zeroes the rows of parameters J cannot resolve.
+      if (!(v > 0) && scale > 0) {
+        ok = false;
+        r.message = fmt::format("parameter '{}' is not determined by the data (singular J^T J)", r.names[j]);
+      }
+      r.errors[j] = v >= 0 ? std::sqrt(v) : nan;
+    }
+    if (ok) r.message = fmt::format("converged in {} iterations", r.iterations);
+  }
+  r.converged = ok;
+  gsl_multifit_nlinear_free(w);
+  return r;
+}
+
+// ---- velocity profiles -----------------------------------------------------------------------
+double bagnold_velocity(double z, const BagnoldBulk& b) {
+  const double depth = std::max(b.h - z, 0.0);
+  return 2.0 / 3.0 * b.I_bar * std::sqrt(b.phi_bar * std::cos(b.theta_deg * deg)) *
+         (std::pow(b.h, 1.5) - std::pow(depth, 1.5));
+}
+
+namespace {
+std::span<const double> weights_or_none(std::span<const double> sigma) {
+  return all_positive_finite(sigma) ? sigma : std::span<const double>{};
+}
+void check_sizes(std::size_t a, std::size_t b, std::span<const double> s, const char* law) {
+  if (a != b || (!s.empty() && s.size() != a))
+    throw std::invalid_argument(fmt::format("fit of {}: data columns differ in length", law));
+}
+}  // namespace
+
+FitResult fit_u_bag1(std::span<const double> z, std::span<const double> u, std::span<const double> sigma,
+                     const BagnoldBulk& b, const FitOptions& o) {
+  check_sizes(z.size(), u.size(), sigma, "u_Bag1");
+  double guess = 0;
+  for (std::size_t i = 0; i < z.size(); ++i) guess += u[i] - bagnold_velocity(z[i], b);
+  guess /= static_cast<double>(std::max<std::size_t>(z.size(), 1));
+  if (b.free_I_bar)
+    return least_squares(
+        "u_Bag1", {"u_b1", "I_bar"}, {guess, b.I_bar},
+        [&](std::span<const double> p, std::size_t i) {
+          BagnoldBulk bi = b;
+          bi.I_bar = p[1];
+          return p[0] + bagnold_velocity(z[i], bi);
+        },
+        u, weights_or_none(sigma), {}, o);
+  return least_squares(
+      "u_Bag1", {"u_b1"}, {guess},
+      [&](std::span<const double> p, std::size_t i) { return p[0] + bagnold_velocity(z[i], b); }, u,
+      weights_or_none(sigma), {}, o);
+}
+
+FitResult fit_u_bag2(std::span<const double> z, std::span<const double> u, std::span<const double> sigma,
+                     const BagnoldBulk& b, const FitOptions& o) {
+  check_sizes(z.size(), u.size(), sigma, "u_Bag2");
+  const auto s = weights_or_none(sigma);
+  auto model = [&](std::span<const double> p, std::size_t i) {
+    BagnoldBulk bi = b;
+    if (b.free_I_bar) bi.I_bar = p[3];
+    return p[0] + p[1] * (1.0 - std::exp(-z[i] / p[2])) + bagnold_velocity(z[i], bi);
+  };
+  FitResult best;
+  bool have = false;
+  for (double zc0 : {0.3, 1.0, 3.0}) {
+    // u_b2 and du by linear least squares of r_i = u_i - Bagnold = u_b2 + du e_i at fixed z_c.
+    double S = 0, Se = 0, See = 0, Sr = 0, Sre = 0;
+    for (std::size_t i = 0; i < z.size(); ++i) {
+      const double wgt = s.empty() ? 1.0 : 1.0 / (s[i] * s[i]);
+      const double e = 1.0 - std::exp(-z[i] / zc0), r = u[i] - bagnold_velocity(z[i], b);
+      S += wgt, Se += wgt * e, See += wgt * e * e, Sr += wgt * r, Sre += wgt * r * e;
+    }
+    const double det = S * See - Se * Se;
+    const double du0 = det != 0 ? (S * Sre - Se * Sr) / det : 0.0;
+    const double ub0 = S > 0 ? (Sr - du0 * Se) / S : 0.0;
+    std::vector<std::string> names{"u_b2", "du", "z_c"};
+    std::vector<double> start{ub0, du0, zc0};
+    std::vector<ParameterBound> bounds{{}, {}, {ParameterBound::above, 0.0}};
+    if (b.free_I_bar) names.push_back("I_bar"), start.push_back(b.I_bar), bounds.push_back({});
+    FitResult r = least_squares("u_Bag2", names, start, model, u, s, bounds, o);
+    if (!have || (r.converged && (!best.converged || r.chi2 < best.chi2))) {
+      best = std::move(r);
+      have = true;
+    }
+  }
+  return best;
+}
+
+VelocityProfileAnalysis analyse_velocity_profile(const continuum::Profile& p, const ProfileErrors* errors,
+                                                 double theta_deg, const LayerSelection& sel,
+                                                 const FitOptions& o) {
+  VelocityProfileAnalysis a;
+  const std::size_t n = p.size();
+  if (n < 4) throw FitError("velocity profile analysis: fewer than 4 rows");
+  a.theta_deg = theta_deg;
+  a.h = p.z.back();
+  a.z_bulk_hi = a.h - sel.top_exclusion;
+  std::vector<double> sig;
+  // Weights when every row used by a fit has a finite, positive error (decided per fit).
+  if (errors && errors->u.size() == n) sig = errors->u;
+
+  auto bulk_rows = [&](double lo) {
+    std::vector<bool> in(n, false);
+    for (std::size_t i = 0; i < n; ++i)
+      in[i] = p.z[i] >= lo && p.z[i] <= a.z_bulk_hi && std::isfinite(p.I[i]) && std::isfinite(p.phi[i]);
+    return in;
+  };
+  auto count = [](const std::vector<bool>& v) { return std::count(v.begin(), v.end(), true); };
+  // Start from twice the minimum (the paper's basal layers are ~3 d thick), unless that leaves
+  // fewer than 3 rows.
+  double z_lo = 2.0 * sel.bulk_min;
+  if (count(bulk_rows(z_lo)) < 3) z_lo = sel.bulk_min;
+  std::vector<bool> bulk = bulk_rows(z_lo);
+  if (count(bulk) < 3)
+    throw FitError(fmt::format("velocity profile analysis: fewer than 3 bulk rows between z = {} and h - {} = {}",
+                               z_lo, sel.top_exclusion, a.z_bulk_hi));
+  // All rows below the saltating top take part in u_Bag2.
+  std::vector<double> z2, u2, s2;
+  for (std::size_t i = 0; i < n; ++i)
+    if (p.z[i] <= a.z_bulk_hi && std::isfinite(p.u[i])) {
+      z2.push_back(p.z[i]);
+      u2.push_back(p.u[i]);
+      if (!sig.empty()) s2.push_back(sig[i]);
+    }
+  BagnoldBulk bb{0, 0, theta_deg, a.h, sel.free_I_bar};
+  bool settled = false;
+  for (a.iterations = 1; a.iterations <= sel.max_iterations; ++a.iterations) {
+    double Is = 0, phis = 0;
+    for (std::size_t i = 0; i < n; ++i)
+      if (bulk[i]) Is += p.I[i], phis += p.phi[i];
+    bb.I_bar = Is / static_cast<double>(count(bulk));
+    bb.phi_bar = phis / static_cast<double>(count(bulk));
+    a.bag2 = fit_u_bag2(z2, u2, s2, bb, o);
+    if (!a.bag2.converged) break;
+    const double lo = std::max(sel.bulk_min, sel.basal_factor * a.bag2.value("z_c"));
+    std::vector<bool> next = bulk_rows(lo);
+    if (count(next) < 3) break;  // keep the previous bulk
+    z_lo = lo;
+    if (next == bulk) {
+      settled = true;
+      break;
+    }
+    bulk = std::move(next);
+  }
+  a.I_bar = bb.I_bar;
+  a.phi_bar = bb.phi_bar;
+  a.z_bulk_lo = z_lo;
+  a.bulk = bulk;
+  a.basal.assign(n, false);
+  for (std::size_t i = 0; i < n; ++i) a.basal[i] = p.z[i] < z_lo;
+  std::vector<double> z1, u1, s1;
+  for (std::size_t i = 0; i < n; ++i)
+    if (bulk[i]) {
+      z1.push_back(p.z[i]);
+      u1.push_back(p.u[i]);
+      if (!sig.empty()) s1.push_back(sig[i]);
+    }
+  a.bag1 = fit_u_bag1(z1, u1, s1, bb, o);
+  a.u_b1 = a.bag1.values[0];
+  a.u_b1_err = a.bag1.errors[0];
+  a.u_b2 = a.bag2.values[0];
+  a.u_b2_err = a.bag2.errors[0];
+  a.h_b = sel.basal_factor * a.bag2.values[2];
+  a.h_b_err = sel.basal_factor * a.bag2.errors[2];
+  a.converged = settled && a.bag1.converged && a.bag2.converged;
+  BagnoldBulk bf = bb;
+  bf.free_I_bar = true;
+  const FitResult check = fit_u_bag1(z1, u1, s1, bf, o);
+  a.I_bar_fit = check.values[1];
+  a.I_bar_fit_err = check.errors[1];
+  a.I_bar_consistent = check.converged && std::abs(a.I_bar_fit - a.I_bar) <=
+                                              std::max(3.0 * a.I_bar_fit_err, 0.01 * std::abs(a.I_bar));
+  return a;
+}
+
+// ---- pointwise laws --------------------------------------------------------------------------
+FitResult fit_alpha(std::span<const double> gammadot, std::span<const double> T,
+                    std::span<const double> sigma_T, const FitOptions& o) {
+  check_sizes(gammadot.size(), T.size(), sigma_T, "alpha");
+  std::vector<double> y(T.size()), s;
+  for (std::size_t i = 0; i < T.size(); ++i) y[i] = std::sqrt(T[i]);
+  if (all_positive_finite(sigma_T)) {
+    s.resize(T.size());
+    for (std::size_t i = 0; i < T.size(); ++i) s[i] = sigma_T[i] / (2.0 * std::sqrt(T[i]));  // d sqrt(T)
+  }
+  double sxy = 0, sxx = 0;
+  for (std::size_t i = 0; i < y.size(); ++i) sxy += gammadot[i] * y[i], sxx += gammadot[i] * gammadot[i];
+  return least_squares(
+      "alpha", {"alpha"}, {sxx > 0 ? sxy / sxx : 0.7},
+      [&](std::span<const double> p, std::size_t i) { return p[0] * gammadot[i]; }, y, s, {}, o);
+}
+
+FitResult fit_mu_of_I(std::span<const double> I, std::span<const double> mu, std::span<const double> sigma,
+                      const FitOptions& o) {
+  check_sizes(I.size(), mu.size(), sigma, "mu(I)");
+  const double mu_min = mu.empty() ? 0.36 : *std::min_element(mu.begin(), mu.end());
+  const double mu_max = mu.empty() ? 0.98 : *std::max_element(mu.begin(), mu.end());
+  return least_squares(
+      "mu(I)", {"mu_s", "mu_inf", "I0"}, {std::min(0.36, mu_min), std::max(0.98, mu_max + 0.1), 0.9},
+      [&](std::span<const double> p, std::size_t i) {
+        return continuum::mu_of_I(I[i], {p[0], p[1], p[2]});
+      },
+      mu, weights_or_none(sigma), {{}, {}, {ParameterBound::above, 0.0}}, o);
+}
+
+FitResult fit_phi_of_I_linear(std::span<const double> I, std::span<const double> phi,
+                              std::span<const double> sigma, const FitOptions& o) {
+  check_sizes(I.size(), phi.size(), sigma, "phi(I) linear");
+  return least_squares(
+      "phi(I) linear", {"phi_c", "kappa"}, {0.58, 0.14},
+      [&](std::span<const double> p, std::size_t i) {
+        continuum::PhiIParameters q;
+        q.phi_c = p[0];
+        q.kappa = p[1];
+        return continuum::phi_of_I_linear(I[i], q);
+      },
+      phi, weights_or_none(sigma), {}, o);
+}
+
+FitResult fit_phi_of_I_cubic(std::span<const double> I, std::span<const double> phi,
+                             std::span<const double> sigma, std::optional<double> phi_c_fixed,
+                             const FitOptions& o) {
+  check_sizes(I.size(), phi.size(), sigma, "phi(I) cubic");
+  auto eval = [&](double phi_c, double kp, std::size_t i) {
+    continuum::PhiIParameters q;
+    q.phi_c = phi_c;
+    q.kappa_cubic = kp;
+    return continuum::phi_of_I_cubic(I[i], q);
+  };
+  if (phi_c_fixed) {
+    const double pc = *phi_c_fixed;
+    return least_squares(
+        "phi(I) cubic", {"kappa_prime"}, {0.13},
+        [&, pc](std::span<const double> p, std::size_t i) { return eval(pc, p[0], i); }, phi,
+        weights_or_none(sigma), {}, o);
+  }
+  return least_squares(
+      "phi(I) cubic", {"phi_c", "kappa_prime"}, {0.58, 0.13},
+      [&](std::span<const double> p, std::size_t i) { return eval(p[0], p[1], i); }, phi,
+      weights_or_none(sigma), {}, o);
+}
+
+FitResult fit_beta(std::span<const double> e_n, std::span<const double> h_b, std::span<const double> sigma,
+                   const FitOptions& o) {
+  check_sizes(e_n.size(), h_b.size(), sigma, "beta");
+  for (double e : e_n)
+    if (!(e >= 0 && e < 1)) throw std::invalid_argument("fit of beta: e_n must be in [0, 1)");
+  return least_squares(
+      "beta", {"beta"}, {1.42},
+      [&](std::span<const double> p, std::size_t i) { return continuum::basal_layer_thickness(e_n[i], p[0]); },
+      h_b, weights_or_none(sigma), {}, o);
+}
+
+FitResult fit_hstop(std::span<const double> theta_deg, std::span<const double> h_stop,
+                    std::span<const double> sigma, const FitOptions& o) {
+  check_sizes(theta_deg.size(), h_stop.size(), sigma, "h_stop");
+  if (theta_deg.empty()) return least_squares("h_stop", {"A", "theta1_deg", "theta2_deg"}, {1.45, 19.56, 37.24},
+                                              [](std::span<const double>, std::size_t) { return 0.0; }, h_stop);
+  const double tmin = *std::min_element(theta_deg.begin(), theta_deg.end());
+  const double tmax = *std::max_element(theta_deg.begin(), theta_deg.end());
+  return least_squares(
+      "h_stop", {"A", "theta1_deg", "theta2_deg"},
+      {1.45, std::min(19.56, tmin - 0.5), std::max(37.24, tmax + 0.5)},
+      [&](std::span<const double> p, std::size_t i) {
+        return continuum::hstop_over_d(theta_deg[i], {p[0], p[1], p[2]});
+      },
+      h_stop, weights_or_none(sigma),
+      {{}, {ParameterBound::below, tmin}, {ParameterBound::above, tmax}}, o);
+}
+
+// ---- slip law --------------------------------------------------------------------------------
+continuum::SlipLawParameters SlipLawFit::parameters() const {
+  continuum::SlipLawParameters p;
+  p.a = flat.value("a");
+  p.b = flat.value("b");
+  p.c = flat.value("c");
+  p.R_a_cr = roughness.value("R_a_cr");
+  return p;
+}
+
+SlipLawFit fit_slip_law(std::span<const SlipRun> runs, const FitOptions& o) {
+  std::vector<double> xf, yf, sf, Ra, xr, yr, sr;
+  bool wf = true, wr = true;
+  for (const SlipRun& r : runs) {
+    if (!(r.mu_pw > 0 && r.mu > 0)) throw std::invalid_argument("fit of the slip law: mu and mu_pw must be > 0");
+    const bool weighted = std::isfinite(r.l_s_err) && r.l_s_err > 0;
+    if (r.R_a <= 1e-9) {
+      xf.push_back(r.mu / r.mu_pw), yf.push_back(r.l_s), sf.push_back(r.l_s_err);
+      wf = wf && weighted;
+    } else {
+      Ra.push_back(r.R_a), xr.push_back(r.mu / r.mu_pw), yr.push_back(r.l_s), sr.push_back(r.l_s_err);
+      wr = wr && weighted;
+    }
+  }
+  if (!wf) sf.clear();
+  if (!wr) sr.clear();
+  SlipLawFit out;
+  const double xmax = xf.empty() ? 0.0 : *std::max_element(xf.begin(), xf.end());
+  // l_s0 = a (x/(c - x))^b with c > max x: continuum::flat_base_slip_length with mu_pw = 1.
+  out.flat = least_squares(
+      "slip law (flat base)", {"a", "b", "c"}, {2.09, 0.42, std::max(1.05, xmax + 0.05)},
+      [&](std::span<const double> p, std::size_t i) {
+        return continuum::flat_base_slip_length(xf[i], 1.0, {p[0], p[1], p[2], 0.6});
+      },
+      yf, sf, {{}, {}, {ParameterBound::above, xmax}}, o);
+  if (!out.flat.converged) {
+    out.roughness = least_squares("slip law (roughness)", {"R_a_cr"}, {0.6},
+                                  [](std::span<const double>, std::size_t) { return nan; }, {});
+    out.roughness.message = "not fitted: the flat-base fit failed (" + out.flat.message + ")";
+    return out;
+  }
+  const continuum::SlipLawParameters flat{out.flat.values[0], out.flat.values[1], out.flat.values[2], 0.6};
+  out.roughness = least_squares(
+      "slip law (roughness)", {"R_a_cr"}, {0.6},
+      [&](std::span<const double> p, std::size_t i) {
+        continuum::SlipLawParameters q = flat;
+        q.R_a_cr = p[0];
+        return continuum::slip_length(Ra[i], xr[i], 1.0, q);
+      },
+      yr, sr, {{ParameterBound::above, 0.0}}, o);
+  return out;
+}
+
+LawFits fit_laws(std::span<const RunProfile> runs, const LayerSelection& sel, const FitOptions& o) {
+  LawFits out;
+  struct Pool {
+    std::vector<double> x, y, s;
+    bool weighted = true;
+    void add(double xi, double yi, double si) {
+      if (!std::isfinite(xi) || !std::isfinite(yi)) return;
+      x.push_back(xi), y.push_back(yi), s.push_back(si);
+      weighted = weighted && std::isfinite(si) && si > 0;
+    }
+    std::span<const double> sigma() const { return weighted ? std::span<const double>(s) : std::span<const double>{}; }
+  } mu, phil, phic, alpha, beta;
+  std::vector<SlipRun> slip_runs;
+  auto err = [](const std::vector<double>& e, std::size_t i) { return i < e.size() ? e[i] : nan; };
+  for (const RunProfile& run : runs) {
+    RunAnalysis ra;
+    ra.name = run.name;
+    const ProfileErrors* e = run.errors.u.size() == run.profile.size() ? &run.errors : nullptr;
+    try {
+      ra.analysis = analyse_velocity_profile(run.profile, e, run.theta_deg, sel, o);
+      ra.ok = true;
+    } catch (const std::exception& ex) {
+      ra.message = ex.what();
+      out.runs.push_back(std::move(ra));
+      continue;
+    }
+    const auto& p = run.profile;
+    const auto& a = ra.analysis;
+    for (std::size_t i = 0; i < p.size(); ++i) {
+      if (p.z[i] > a.z_bulk_hi) continue;
+      if (a.bulk[i]) {
+        mu.add(p.I[i], p.mu[i], err(run.errors.mu, i));
+        phil.add(p.I[i], p.phi[i], err(run.errors.phi, i));
+      }
+      phic.add(p.I[i], p.phi[i], err(run.errors.phi, i));
+      if (p.gammadot[i] > 0 && p.T[i] > 0) alpha.add(p.gammadot[i], p.T[i], err(run.errors.T, i));
+    }
+    // Slip length at the paper's basal point z_b = 0.5 d (the lowest row of 1 d bins; a
+    // continuum profile, whose mesh starts at z = 0, is interpolated there, as summarize() does);
+    // its error from those of u_b and gammadot_b at the nearest row (their covariance, through
+    // u_0 in the one-sided difference, is neglected).
+    const double z_b = std::max(p.z[0], 0.5);
+    std::size_t ib = 0;
+    while (ib + 1 < p.size() && std::abs(p.z[ib + 1] - z_b) < std::abs(p.z[ib] - z_b)) ++ib;
+    const double ub = continuum::interpolate(p.z, p.u, z_b);
+    const double gb = continuum::interpolate(p.z, p.gammadot, z_b);
+    ra.l_s = gb > 0 ? ub / gb : nan;
+    ra.l_s_err = std::abs(ra.l_s) * std::hypot(err(run.errors.u, ib) / ub, err(run.errors.gammadot, ib) / gb);
+    if (std::isfinite(run.R_a) && std::isfinite(ra.l_s))
+      slip_runs.push_back({run.R_a, std::tan(run.theta_deg * deg), run.mu_pw, ra.l_s, ra.l_s_err});
+    if (std::isfinite(run.e_n) && a.bag2.converged) beta.add(run.e_n, a.h_b, a.h_b_err);
+    out.runs.push_back(std::move(ra));
+  }
+  auto keep = [](const Pool& p, FitData& d, bool sqrt_y) {
+    d.x = p.x;
+    d.y = p.y;
+    if (p.weighted) d.y_err = p.s;
+    if (sqrt_y)
+      for (std::size_t i = 0; i < d.y.size(); ++i) {
+        if (!d.y_err.empty()) d.y_err[i] /= 2.0 * std::sqrt(d.y[i]);
+        d.y[i] = std::sqrt(d.y[i]);
+      }
+  };
+  keep(alpha, out.alpha_data, true);
+  keep(mu, out.mu_data, false);
+  keep(phil, out.phi_linear_data, false);
+  keep(phic, out.phi_cubic_data, false);
+  keep(beta, out.beta_data, false);
+  for (const SlipRun& r : slip_runs) {
+    FitData& d = r.R_a <= 1e-9 ? out.slip_flat_data : out.slip_rough_data;
+    d.x.push_back(r.R_a <= 1e-9 ? r.mu / r.mu_pw : r.R_a);
+    d.y.push_back(r.l_s);
+    d.y_err.push_back(r.l_s_err);
+    if (r.R_a > 1e-9)
+      out.slip_rough_mu_ratio += r.mu / r.mu_pw;
+  }
+  if (!out.slip_rough_data.x.empty()) out.slip_rough_mu_ratio /= static_cast<double>(out.slip_rough_data.x.size());
+  out.alpha = fit_alpha(alpha.x, alpha.y, alpha.sigma(), o);
+  out.mu_of_I = fit_mu_of_I(mu.x, mu.y, mu.sigma(), o);
+  out.phi_of_I_linear = fit_phi_of_I_linear(phil.x, phil.y, phil.sigma(), o);
+  std::optional<double> phi_c;
+  if (out.phi_of_I_linear.converged) phi_c = out.phi_of_I_linear.value("phi_c");
+  out.phi_of_I_cubic = fit_phi_of_I_cubic(phic.x, phic.y, phic.sigma(), phi_c, o);
+  out.slip = fit_slip_law(slip_runs, o);
+  out.beta = fit_beta(beta.x, beta.y, beta.sigma(), o);
+  return out;
+}
+
+JsonObject law_fits_json(const LawFits& f) {
+  JsonObject j;
+  long long used = 0, failed = 0;
+  for (const auto& r : f.runs) (r.ok ? used : failed) += 1;
+  j.set("runs_used", used).set("runs_failed", failed);
+  add_fit_to_json(j, f.alpha, "alpha_");
+  add_fit_to_json(j, f.mu_of_I, "muI_");
+  add_fit_to_json(j, f.phi_of_I_linear, "phiI_linear_");
+  add_fit_to_json(j, f.phi_of_I_cubic, "phiI_cubic_");
+  add_fit_to_json(j, f.slip.flat, "slip_flat_");
+  add_fit_to_json(j, f.slip.roughness, "slip_Ra_");
+  add_fit_to_json(j, f.beta, "beta_");
+  return j;
+}
+
+std::vector<std::pair<std::string, std::string>> law_fits_plot_csv(const LawFits& f) {
+  std::vector<std::pair<std::string, std::string>> out;
+  auto table = [&](const std::string& name, const FitData& d, bool ok, const std::function<double(double)>& curve) {
+    std::string t = "kind,x,y,y_err\n";
+    for (std::size_t i = 0; i < d.x.size(); ++i)
+      t += fmt::format("data,{:.10g},{:.10g},{:.10g}\n", d.x[i], d.y[i], i < d.y_err.size() ? d.y_err[i] : nan);
+    if (ok && !d.x.empty()) {
+      double lo = *std::min_element(d.x.begin(), d.x.end()), hi = *std::max_element(d.x.begin(), d.x.end());
+      for (int k = 0; k < 200; ++k) {
+        const double x = lo + (hi - lo) * k / 199.0, y = curve(x);
+        if (std::isfinite(y)) t += fmt::format("fit,{:.10g},{:.10g},\n", x, y);
+      }
+    }
+    out.emplace_back(name, std::move(t));
+  };
+  auto v = [](const FitResult& r, std::size_t k) { return r.values[k]; };
+  table("alpha", f.alpha_data, f.alpha.converged, [&](double x) { return v(f.alpha, 0) * x; });
+  table("mu_I", f.mu_data, f.mu_of_I.converged, [&](double x) {
+    return continuum::mu_of_I(x, {v(f.mu_of_I, 0), v(f.mu_of_I, 1), v(f.mu_of_I, 2)});
+  });
+  table("phi_I_linear", f.phi_linear_data, f.phi_of_I_linear.converged,
+        [&](double x) { return v(f.phi_of_I_linear, 0) - v(f.phi_of_I_linear, 1) * x; });
+  table("phi_I_cubic", f.phi_cubic_data, f.phi_of_I_cubic.converged, [&](double x) {
+    const bool free = f.phi_of_I_cubic.names.size() == 2;
+    const double phi_c = free ? v(f.phi_of_I_cubic, 0) : v(f.phi_of_I_linear, 0);
+    const double kp = v(f.phi_of_I_cubic, free ? 1 : 0);
+    return phi_c / std::pow(kp * x + 1.0, 3);
+  });
+  table("slip_flat", f.slip_flat_data, f.slip.flat.converged, [&](double x) {
+    try {
+      return continuum::flat_base_slip_length(x, 1.0, {v(f.slip.flat, 0), v(f.slip.flat, 1), v(f.slip.flat, 2), 0.6});
+    } catch (const std::domain_error&) {
+      return nan;
+    }
+  });
+  table("slip_roughness", f.slip_rough_data, f.slip.flat.converged && f.slip.roughness.converged, [&](double x) {
+    try {
+      return continuum::slip_length(x, f.slip_rough_mu_ratio, 1.0, f.slip.parameters());
+    } catch (const std::domain_error&) {
+      return nan;
+    }
+  });
+  table("beta", f.beta_data, f.beta.converged,
+        [&](double x) { return continuum::basal_layer_thickness(x, v(f.beta, 0)); });
+  return out;
+}
+
+void add_fit_to_json(JsonObject& j, const FitResult& r, const std::string& prefix) {
+  // A fit that did not converge reports no values: its starting guess (often the paper's
+  // value) must never be read as a result.
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  for (std::size_t k = 0; k < r.names.size(); ++k) {
+    j.set(prefix + r.names[k], r.converged ? r.values[k] : none);
+    j.set(prefix + r.names[k] + "_err", r.converged ? r.errors[k] : none);
+  }
+  j.set(prefix + "converged", r.converged);
+  j.set(prefix + "residual_norm", r.residual_norm);
+  j.set(prefix + "reduced_chi2", r.reduced_chi2);
+  j.set(prefix + "n_points", static_cast<long long>(r.n_points));
+  if (!r.converged) j.set(prefix + "message", r.message);
+}
+
+}  // namespace basalt::coupling

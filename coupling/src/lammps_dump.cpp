@@ -1,0 +1,468 @@
+#include "basalt/coupling/lammps_dump.hpp"
+
+#include <algorithm>
+#include <charconv>
+#include <cmath>
+#include <numbers>
+#include <string_view>
+#include <unordered_map>
+
+#include <fmt/format.h>
+
+namespace basalt::coupling {
+namespace fs = std::filesystem;
+
+DumpFormatError::DumpFormatError(const fs::path& file, std::size_t line, const std::string& what)
+    : std::runtime_error(fmt::format("{}:{}: {}", file.string(), line, what)),
+      file_(file),
+      line_(line) {}
+
+namespace {
+
+std::vector<std::string_view> split(std::string_view s) {
+  std::vector<std::string_view> t;
+  std::size_t i = 0;
+  while (i < s.size()) {
+    while (i < s.size() && (s[i] == ' ' || s[i] == '\t' || s[i] == '\r')) ++i;
+    const std::size_t j = i;
+    while (i < s.size() && s[i] != ' ' && s[i] != '\t' && s[i] != '\r') ++i;
+    if (i > j) t.push_back(s.substr(j, i - j));
+  }
+  return t;
+}
+
+// Line-oriented reading with the line number kept for error messages.
+class Lines {
+ public:
+  explicit Lines(const fs::path& f) : path_(f), in_(f) {
+    if (!in_) throw std::runtime_error("cannot open dump file " + f.string());
+  }
+  bool get(std::string& s) {
+    if (!std::getline(in_, s)) return false;
+    ++line_;
+    return true;
+  }
+  // Next non-blank line, or false at the end of the file.
+  bool get_nonblank(std::string& s) {
+    while (get(s))
+      if (s.find_first_not_of(" \t\r") != std::string::npos) return true;
+    return false;
+  }
+  void require(std::string& s, const char* what) {
+    if (!get(s)) fail(fmt::format("file ends where {} was expected", what));
+  }
+  [[noreturn]] void fail(const std::string& msg) const { throw DumpFormatError(path_, line_, msg); }
+  std::size_t line() const { return line_; }
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  std::ifstream in_;
+  std::size_t line_ = 0;
+};
+
+template <class T>
+T parse_number(Lines& L, std::string_view tok, const char* what) {
+  T v{};
+  const char* b = tok.data();
+  const char* e = tok.data() + tok.size();
+  if (!tok.empty() && *b == '+') ++b;
+  const auto [ptr, ec] = std::from_chars(b, e, v);
+  if (ec != std::errc() || ptr != e)
+    L.fail(fmt::format("'{}' is not a valid {} ({})", tok, std::is_integral_v<T> ? "integer" : "number", what));
+  return v;
+}
+
+bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
+
+std::string_view trim(std::string_view s) {
+  const auto b = s.find_first_not_of(" \t\r");
+  if (b == std::string_view::npos) return {};
+  const auto e = s.find_last_not_of(" \t\r");
+  return s.substr(b, e - b + 1);
+}
+
+// The frame header common to `dump custom` and `dump local`: TIMESTEP, NUMBER OF ATOMS or
+// ENTRIES, BOX BOUNDS (and UNITS/TIME when dump_modify wrote them), up to the ITEM line that
+// names the columns. Returns false at a clean end of file.
+struct Header {
+  long long timestep = 0;
+  std::size_t count = 0;
+  DumpBox box;
+  std::vector<std::string> columns;
+};
+
+bool read_header(Lines& L, Header& h, std::string_view count_item, std::string_view columns_item) {
+  std::string s;
+  if (!L.get_nonblank(s)) return false;
+  // dump_modify units/time write ITEM: UNITS (first frame) and ITEM: TIME before TIMESTEP.
+  while (trim(s) == "ITEM: UNITS" || trim(s) == "ITEM: TIME") {
+    L.require(s, "a value");
+    L.require(s, "'ITEM: TIMESTEP'");
+  }
+  if (trim(s) != "ITEM: TIMESTEP") L.fail(fmt::format("expected 'ITEM: TIMESTEP', found '{}'", trim(s)));
+  L.require(s, "the timestep");
+  {
+    const auto t = split(s);
+    if (t.size() != 1) L.fail("expected one integer timestep");
+    h.timestep = parse_number<long long>(L, t[0], "timestep");
+  }
+  bool have_count = false, have_box = false;
+  for (;;) {
+    L.require(s, fmt::format("'ITEM: {}'", columns_item).c_str());
+    const std::string_view line = trim(s);
+    if (!starts_with(line, "ITEM:")) L.fail(fmt::format("expected an ITEM line, found '{}'", line));
+    const std::string_view item = trim(line.substr(5));
+    if (item == count_item) {
+      L.require(s, "a count");
+      const auto t = split(s);
+      if (t.size() != 1) L.fail("expected one integer count");
+      h.count = parse_number<std::size_t>(L, t[0], "count");
+      have_count = true;
+    } else if (starts_with(item, "BOX BOUNDS")) {
+      const auto flags = split(item.substr(10));
+      if (flags.size() == 6 || (flags.size() >= 1 && flags[0] == "xy"))
+        L.fail("triclinic boxes are not supported (orthogonal chute boxes only)");
+      for (int a = 0; a < 3; ++a) h.box.boundary[a] = a < static_cast<int>(flags.size()) ? std::string(flags[a]) : "pp";
+      for (int a = 0; a < 3; ++a) {
+        L.require(s, "box bounds");
+        const auto t = split(s);
+        if (t.size() != 2) L.fail("expected two numbers 'lo hi' for the box bounds");
+        h.box.lo[a] = parse_number<double>(L, t[0], "box bound");
+        h.box.hi[a] = parse_number<double>(L, t[1], "box bound");
+        if (!(h.box.hi[a] > h.box.lo[a])) L.fail("box bound hi must exceed lo");
+      }
+      have_box = true;
+    } else if (item == "UNITS" || item == "TIME") {
+      L.require(s, "a value");
+    } else if (starts_with(item, columns_item)) {
+      if (!have_count) L.fail(fmt::format("'ITEM: {}' comes before 'ITEM: {}'", columns_item, count_item));
+      if (!have_box) L.fail("'ITEM: BOX BOUNDS' is missing");
+      h.columns.clear();
+      for (auto c : split(item.substr(columns_item.size()))) h.columns.emplace_back(c);
+      if (h.columns.empty()) L.fail(fmt::format("'ITEM: {}' names no columns", columns_item));
+      return true;
+    } else {
+      L.fail(fmt::format("unexpected item 'ITEM: {}'", item));
+    }
+  }
+}
+
+int find_column(const std::vector<std::string>& cols, std::initializer_list<std::string_view> names) {
+  for (auto n : names)
+    for (std::size_t c = 0; c < cols.size(); ++c)
+      if (cols[c] == n) return static_cast<int>(c);
+  return -1;
+}
+
+// A column named by header or by position "#k" (1-based).
+int resolve_column(Lines& L, const std::vector<std::string>& cols, const std::string& spec) {
+  if (!spec.empty() && spec[0] == '#') {
+    const auto k = parse_number<int>(L, std::string_view(spec).substr(1), "column position");
+    if (k < 1 || k > static_cast<int>(cols.size()))
+      L.fail(fmt::format("column {} does not exist (the dump has {})", spec, cols.size()));
+    return k - 1;
+  }
+  const int c = find_column(cols, {spec});
+  if (c < 0) L.fail(fmt::format("no column '{}' in the ENTRIES header", spec));
+  return c;
+}
+
+}  // namespace
+
+// ---- particles -------------------------------------------------------------------------------
+struct AtomDumpReader::Impl {
+  Lines L;
+  explicit Impl(const fs::path& f) : L(f) {}
+};
+
+AtomDumpReader::AtomDumpReader(const fs::path& file) : impl_(std::make_unique<Impl>(file)) {}
+AtomDumpReader::~AtomDumpReader() = default;
+const fs::path& AtomDumpReader::file() const { return impl_->L.path(); }
+
+bool AtomDumpReader::next(AtomFrame& f) {
+  Lines& L = impl_->L;
+  Header h;
+  if (!read_header(L, h, "NUMBER OF ATOMS", "ATOMS")) return false;
+  const auto& c = h.columns;
+  const int cid = find_column(c, {"id"}), ctype = find_column(c, {"type"});
+  // Position: wrapped, unwrapped, or scaled (x = lo + s (hi - lo)).
+  int cpos[3];
+  bool scaled[3];
+  const char* axis_names[3] = {"x", "y", "z"};
+  for (int a = 0; a < 3; ++a) {
+    const std::string n = axis_names[a];
+    cpos[a] = find_column(c, {n, n + "u"});
+    scaled[a] = cpos[a] < 0;
+    if (scaled[a]) cpos[a] = find_column(c, {n + "s", n + "su"});
+  }
+  const int cv[3] = {find_column(c, {"vx"}), find_column(c, {"vy"}), find_column(c, {"vz"})};
+  const int crad = find_column(c, {"radius"}), cdiam = find_column(c, {"diameter"});
+  const int cmass = find_column(c, {"mass"}), cdens = find_column(c, {"density"});
+  std::vector<std::string> missing;
+  if (cid < 0) missing.push_back("id");
+  if (ctype < 0) missing.push_back("type");
+  for (int a = 0; a < 3; ++a)
+    if (cpos[a] < 0) missing.push_back(axis_names[a]);
+  for (int a = 0; a < 3; ++a)
+    if (cv[a] < 0) missing.push_back(std::string("v") + axis_names[a]);
+  if (crad < 0 && cdiam < 0) missing.push_back("radius (or diameter)");
+  if (!missing.empty()) {
+    std::string m;
+    for (const auto& s : missing) m += (m.empty() ? "" : ", ") + s;
+    L.fail("ITEM: ATOMS lacks the column(s) " + m);
+  }
+
+  f.timestep = h.timestep;
+  f.box = h.box;
+  const std::size_t n = h.count;
+  f.id.resize(n);
+  f.type.resize(n);
+  for (auto* v : {&f.x, &f.y, &f.z, &f.vx, &f.vy, &f.vz, &f.radius}) v->resize(n);
+  f.mass.assign(cmass >= 0 ? n : 0, 0.0);
+  f.density.assign(cdens >= 0 ? n : 0, 0.0);
+  std::vector<double>* pos[3] = {&f.x, &f.y, &f.z};
+  std::vector<double>* vel[3] = {&f.vx, &f.vy, &f.vz};
+  std::string s;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!L.get(s))
+      L.fail(fmt::format("file ends after {} of {} atoms of timestep {}", i, n, h.timestep));
+    const auto t = split(s);
+    if (t.size() != c.size())
+      L.fail(fmt::format("atom line has {} values, the ATOMS header names {} columns", t.size(), c.size()));
+    f.id[i] = parse_number<long long>(L, t[cid], "id");
+    f.type[i] = parse_number<int>(L, t[ctype], "type");
+    for (int a = 0; a < 3; ++a) {
+      double v = parse_number<double>(L, t[cpos[a]], axis_names[a]);
+      if (scaled[a]) v = h.box.lo[a] + v * h.box.length(a);
+      (*pos[a])[i] = v;
+      (*vel[a])[i] = parse_number<double>(L, t[cv[a]], "velocity");
+    }
+    const double r = crad >= 0 ? parse_number<double>(L, t[crad], "radius")
+                               : 0.5 * parse_number<double>(L, t[cdiam], "diameter");
+    if (!(r > 0)) L.fail("radius must be > 0");
+    f.radius[i] = r;
+    if (cmass >= 0) f.mass[i] = parse_number<double>(L, t[cmass], "mass");
+    if (cdens >= 0) f.density[i] = parse_number<double>(L, t[cdens], "density");
+  }
+  return true;
+}
+
+// ---- contacts --------------------------------------------------------------------------------
+struct ContactDumpReader::Impl {
+  Lines L;
+  ContactColumns cols;
+  Impl(const fs::path& f, ContactColumns c) : L(f), cols(std::move(c)) {}
+};
+
+ContactDumpReader::ContactDumpReader(const fs::path& file, ContactColumns columns)
+    : impl_(std::make_unique<Impl>(file, std::move(columns))) {}
+ContactDumpReader::~ContactDumpReader() = default;
+const fs::path& ContactDumpReader::file() const { return impl_->L.path(); }
+
+bool ContactDumpReader::next(ContactFrame& f) {
+  Lines& L = impl_->L;
+  const ContactColumns& cc = impl_->cols;
+  Header h;
+  if (!read_header(L, h, "NUMBER OF ENTRIES", "ENTRIES")) return false;
+  const int i1 = resolve_column(L, h.columns, cc.id1), i2 = resolve_column(L, h.columns, cc.id2);
+  const int fc[3] = {resolve_column(L, h.columns, cc.fx), resolve_column(L, h.columns, cc.fy),
+                     resolve_column(L, h.columns, cc.fz)};
+  const double sign = cc.force_on_first ? 1.0 : -1.0;
+  f.timestep = h.timestep;
+  const std::size_t n = h.count;
+  f.id1.resize(n);
+  f.id2.resize(n);
+  f.fx.resize(n);
+  f.fy.resize(n);
+  f.fz.resize(n);
+  f.line.resize(n);
+  std::vector<double>* F[3] = {&f.fx, &f.fy, &f.fz};
+  std::string s;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!L.get(s))
+      L.fail(fmt::format("file ends after {} of {} entries of timestep {}", k, n, h.timestep));
+    const auto t = split(s);
+    if (t.size() != h.columns.size())
+      L.fail(fmt::format("entry line has {} values, the ENTRIES header names {} columns", t.size(),
+                         h.columns.size()));
+    // Ids are often written as floating-point numbers by compute property/local.
+    const double a = parse_number<double>(L, t[i1], "id1"), b = parse_number<double>(L, t[i2], "id2");
+    if (a != std::floor(a) || b != std::floor(b)) L.fail("particle ids must be integers");
+    f.id1[k] = static_cast<long long>(a);
+    f.id2[k] = static_cast<long long>(b);
+    for (int c = 0; c < 3; ++c) (*F[c])[k] = sign * parse_number<double>(L, t[fc[c]], "force");
+    f.line[k] = L.line();
+  }
+  return true;
+}
+
+// ---- import ----------------------------------------------------------------------------------
+namespace {
+bool contains(const std::vector<int>& v, int t) { return std::find(v.begin(), v.end(), t) != v.end(); }
+
+double min_image(double dx, double L, bool periodic) {
+  return periodic ? dx - L * std::round(dx / L) : dx;
+}
+}  // namespace
+
+ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
+                          const std::vector<fs::path>& contact_dumps, const ImportSettings& s) {
+  if (atom_dumps.empty()) throw std::invalid_argument("import: no dump files given");
+  if (s.stride == 0) throw std::invalid_argument("import: stride must be >= 1");
+  ImportResult res;
+  std::unique_ptr<ProfileAccumulator> acc;
+  std::size_t contact_file = 0;
+  std::unique_ptr<ContactDumpReader> creader;
+  ContactFrame cframe;
+  bool cframe_valid = false;
+  // The contact frame with this timestep, reading forward through the contact dumps.
+  auto contacts_at = [&](long long ts, const fs::path& atom_file) -> const ContactFrame& {
+    for (;;) {
+      if (cframe_valid && cframe.timestep == ts) return cframe;
+      if (cframe_valid && cframe.timestep > ts) break;
+      if (!creader) {
+        if (contact_file >= contact_dumps.size()) break;
+        creader = std::make_unique<ContactDumpReader>(contact_dumps[contact_file++], s.contact_columns);
+      }
+      cframe_valid = creader->next(cframe);
+      if (!cframe_valid) creader.reset();
+    }
+    throw std::runtime_error(fmt::format("import: no contact frame for timestep {} of {} in the contact dumps",
+                                         ts, atom_file.string()));
+  };
+
+  long long last_ts = std::numeric_limits<long long>::min();
+  std::size_t in_window = 0;
+  AtomFrame f;
+  std::vector<double> x, y, z, vx, vy, vz, r, m;
+  std::vector<ContactSample> contacts;
+  for (const auto& file : atom_dumps) {
+    AtomDumpReader reader(file);
+    while (reader.next(f)) {
+      if (f.timestep <= last_ts) {
+        res.warnings.push_back(fmt::format("{}: timestep {} repeated or out of order, skipped",
+                                           file.string(), f.timestep));
+        continue;
+      }
+      last_ts = f.timestep;
+      if (f.timestep < s.first_timestep || f.timestep > s.last_timestep) continue;
+      if (in_window++ % s.stride != 0) continue;
+
+      // Split flow and base particles; index flow particles by id.
+      std::vector<std::size_t> flow, base;
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        const bool is_base = contains(s.base_types, f.type[i]);
+        const bool is_flow = !is_base && (s.flow_types.empty() || contains(s.flow_types, f.type[i]));
+        if (is_base) base.push_back(i);
+        else if (is_flow) flow.push_back(i);
+      }
+      if (flow.empty()) throw std::runtime_error(fmt::format("import: {} timestep {}: no flow particles",
+                                                             file.string(), f.timestep));
+      if (!acc) {
+        // Scales and the base height from the first frame used.
+        double z0;
+        if (s.z_base) z0 = *s.z_base;
+        else if (!base.empty()) {
+          double zs = 0, rs = 0;
+          for (auto i : base) zs += f.z[i], rs += f.radius[i];
+          z0 = (zs + rs) / static_cast<double>(base.size());
+        } else {
+          z0 = f.box.lo[2];
+        }
+        double dsum = 0, rho_sum = 0;
+        for (auto i : flow) {
+          dsum += 2 * f.radius[i];
+          const double V = 4.0 / 3.0 * std::numbers::pi * std::pow(f.radius[i], 3);
+          if (!f.density.empty()) rho_sum += f.density[i];
+          else if (!f.mass.empty()) rho_sum += f.mass[i] / V;
+        }
+        res.scales.d = dsum / static_cast<double>(flow.size());
+        res.scales.g = s.g;
+        if (!f.density.empty() || !f.mass.empty()) res.scales.rho_p = rho_sum / static_cast<double>(flow.size());
+        else if (s.rho_p > 0) res.scales.rho_p = s.rho_p;
+        else throw std::runtime_error(fmt::format("import: {} has neither a mass nor a density column; "
+                                                  "give the particle density (rho_p)", file.string()));
+        if (!f.box.periodic(0) || !f.box.periodic(1))
+          res.warnings.push_back("box is not periodic in x and y ('pp'); slabs still use Lx Ly as area");
+        res.box = {f.box.length(0), f.box.length(1)};
+        res.z_base = z0;
+        res.n_flow = flow.size();
+        res.n_base = base.size();
+        res.first_timestep = f.timestep;
+        acc = std::make_unique<ProfileAccumulator>(res.box, res.scales, s.coarse_graining);
+      }
+      const std::size_t n = flow.size();
+      for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &r, &m}) v->resize(n);
+      std::unordered_map<long long, std::size_t> flow_index, base_index;
+      flow_index.reserve(2 * n);
+      for (std::size_t k = 0; k < n; ++k) {
+        const std::size_t i = flow[k];
+        x[k] = f.x[i], y[k] = f.y[i], z[k] = f.z[i] - res.z_base;
+        vx[k] = f.vx[i], vy[k] = f.vy[i], vz[k] = f.vz[i];
+        r[k] = f.radius[i];
+        const double V = 4.0 / 3.0 * std::numbers::pi * r[k] * r[k] * r[k];
+        m[k] = !f.mass.empty() ? f.mass[i] : (!f.density.empty() ? f.density[i] * V : res.scales.rho_p * V);
+        flow_index[f.id[i]] = k;
+      }
+      contacts.clear();
+      if (!contact_dumps.empty()) {
+        for (auto i : base) base_index[f.id[i]] = i;
+        const ContactFrame& cf = contacts_at(f.timestep, file);
+        const double Lx = f.box.length(0), Ly = f.box.length(1);
+        const bool px = f.box.periodic(0), py = f.box.periodic(1);
+        for (std::size_t k = 0; k < cf.size(); ++k) {
+          long long a = cf.id1[k], b = cf.id2[k];
+          Vec3 F{cf.fx[k], cf.fy[k], cf.fz[k]};
+          auto fa = flow_index.find(a);
+          if (fa == flow_index.end() && b > 0) {  // id1 is not a flow particle: swap the pair
+            std::swap(a, b);
+            F = {-F[0], -F[1], -F[2]};
+            fa = flow_index.find(a);
+          }
+          if (fa == flow_index.end()) {
+            if (base_index.count(a) && base_index.count(b)) continue;  // base-base: not the flow
+            throw DumpFormatError(creader ? creader->file() : contact_dumps.back(), cf.line[k],
+                                  fmt::format("contact {} {} names no flow particle of timestep {}",
+                                              cf.id1[k], cf.id2[k], f.timestep));
+          }
+          ContactSample c;
+          c.i = fa->second;
+          c.force = F;
+          const std::size_t ia = flow[c.i];
+          if (b <= 0) {  // flat wall at z = z_base, contact point below the centre
+            c.base = true;
+            c.branch = {0.0, 0.0, f.z[ia] - res.z_base};
+          } else {
+            std::size_t ib;
+            if (auto fb = flow_index.find(b); fb != flow_index.end()) ib = flow[fb->second];
+            else if (auto bb = base_index.find(b); bb != base_index.end()) ib = bb->second, c.base = true;
+            else
+              throw DumpFormatError(creader ? creader->file() : contact_dumps.back(), cf.line[k],
+                                    fmt::format("contact partner {} is neither a flow nor a base particle of "
+                                                "timestep {} (missing from the atom dump, or of another type)",
+                                                b, f.timestep));
+            c.branch = {min_image(f.x[ia] - f.x[ib], Lx, px), min_image(f.y[ia] - f.y[ib], Ly, py),
+                        f.z[ia] - f.z[ib]};
+          }
+          contacts.push_back(c);
+        }
+      }
+      ParticleSample ps{x, y, z, vx, vy, vz, r, m};
+      acc->add_sample(ps, contacts);
+      res.last_timestep = f.timestep;
+      ++res.frames;
+    }
+  }
+  if (!acc) throw std::runtime_error("import: no frame inside the timestep window");
+  res.cg = acc->result();
+  if (res.cg.clipped_particles > 0)
+    res.warnings.push_back(fmt::format("{} particle-samples reached above the top depth point and were "
+                                       "partly ignored", res.cg.clipped_particles));
+  if (!res.cg.errors_converged)
+    res.warnings.push_back("the blocking analysis found no plateau for some columns: their standard "
+                           "errors are lower bounds (average over a longer window)");
+  return res;
+}
+
+}  // namespace basalt::coupling
