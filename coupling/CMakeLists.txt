@@ -6,6 +6,7 @@ add_library(basalt_coupling
   src/solve_command.cpp
   src/run_command.cpp
   src/import_fit_commands.cpp
+  src/compare_command.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings

@@ -16,6 +16,7 @@
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
+#include "basalt/coupling/compare_command.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
@@ -49,9 +50,8 @@ int cmd_solve(const std::string& path, std::vector<std::string> models, const fs
     bool known = false;
     for (const auto& n : coupling::continuum_model_names()) known |= (n == m);
     if (!known) {
-      std::string allowed;
-      for (const auto& n : coupling::continuum_model_names()) allowed += (allowed.empty() ? "" : ", ") + n;
-      throw CLI::ValidationError("--model", "'" + m + "' is not available (allowed: " + allowed + ")");
+      throw CLI::ValidationError("--model", "'" + m + "' is not available (allowed: " +
+                                                coupling::continuum_model_list() + ")");
     }
   }
   const bool plot = c.output.plot && !no_plot;
@@ -163,6 +163,15 @@ int main(int argc, char** argv) {
   fit->add_option("--out", out, "output directory")->required();
   fit->add_flag("--no-plot", no_plot, "do not write the PNG figures");
 
+  std::string reuse;
+  auto* compare = app.add_subcommand("compare", "DEM and every continuum model side by side");
+  compare->add_option("case", case_path, "case file (TOML)")->required();
+  compare->add_option("--out", out, "output directory")->required();
+  compare->add_option("--reuse", reuse, "a finished DEM run or import (its directory) instead of a new run")
+      ->check(CLI::ExistingDirectory);
+  compare->add_flag("--resume", resume, "resume the DEM run from OUT/dem/checkpoint.bin");
+  compare->add_flag("--quiet", quiet, "no progress line");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -186,6 +195,12 @@ int main(int argc, char** argv) {
     if (*fit) {
       std::vector<fs::path> files(fit_inputs.begin(), fit_inputs.end());
       return coupling::fit_command(files, out, !no_plot);
+    }
+    if (*compare) {
+      coupling::CompareRequest req;
+      if (!reuse.empty()) req.reuse = reuse;
+      req.run = {resume, !quiet};
+      return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {false, !quiet});
   } catch (const coupling::CaseError& e) {

@@ -128,7 +128,10 @@ std::optional<std::string_view> closest(std::string_view word,
 
 std::string join(std::initializer_list<std::string_view> names) {
   std::string s;
-  for (auto n : names) s += (s.empty() ? "" : ", ") + std::string(n);
+  for (auto n : names) {
+    if (!s.empty()) s += ", ";
+    s += n;
+  }
   return s;
 }
 
@@ -844,7 +847,10 @@ namespace {
 
 std::string models_list(const Case::Continuum& c) {
   std::string s;
-  for (auto m : c.models) s += (s.empty() ? "" : ", ") + std::string(to_string(m));
+  for (auto m : c.models) {
+    if (!s.empty()) s += ", ";
+    s += to_string(m);
+  }
   return s;
 }
 

@@ -4,7 +4,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <regex>
 #include <sstream>
 #include <stdexcept>
 
@@ -35,7 +34,10 @@ int import_command(const ImportRequest& r, const fs::path& out) {
   }
   const auto result = dem_model_result(im.cg, h_b);
   std::string source;
-  for (const auto& f : r.atom_dumps) source += (source.empty() ? "" : " ") + f.string();
+  for (const auto& f : r.atom_dumps) {
+    if (!source.empty()) source += ' ';
+    source += f.string();
+  }
   const OutputHeader header{r.name, "dem", source};
   write_file_atomically(out / "profile.csv", profile_csv(header, im.cg.profile, &im.cg.errors));
   JsonObject s = summary_json(header, result, r.theta_deg.value_or(std::nan("")),
@@ -67,27 +69,6 @@ int import_command(const ImportRequest& r, const fs::path& out) {
   return 0;
 }
 
-namespace {
-
-// The numbers of a flat summary.json (basalt's own writer: one "key": value per line).
-std::map<std::string, double> read_summary_numbers(const fs::path& file) {
-  std::map<std::string, double> v;
-  std::ifstream in(file);
-  if (!in) return v;
-  static const std::regex entry(R"re(^\s*"([A-Za-z0-9_]+)"\s*:\s*(-?[0-9.eE+-]+)\s*,?\s*$)re");
-  std::string line;
-  std::smatch m;
-  while (std::getline(in, line))
-    if (std::regex_match(line, m, entry)) v[m[1]] = std::stod(m[2]);
-  return v;
-}
-
-double get_or_nan(const std::map<std::string, double>& m, const std::string& k) {
-  const auto it = m.find(k);
-  return it == m.end() ? std::nan("") : it->second;
-}
-
-}  // namespace
 
 int fit_command(const std::vector<fs::path>& profiles, const fs::path& out, bool plot) {
   std::vector<RunProfile> runs;

@@ -209,7 +209,10 @@ bool AtomDumpReader::next(AtomFrame& f) {
   if (crad < 0 && cdiam < 0) missing.push_back("radius (or diameter)");
   if (!missing.empty()) {
     std::string m;
-    for (const auto& s : missing) m += (m.empty() ? "" : ", ") + s;
+    for (const auto& s : missing) {
+      if (!m.empty()) m += ", ";
+      m += s;
+    }
     L.fail("ITEM: ATOMS lacks the column(s) " + m);
   }
 

@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <regex>
 #include <stdexcept>
 #include <string_view>
 #include <vector>
@@ -91,6 +93,23 @@ ProfileTable read_profile_csv(const std::filesystem::path& file) {
   if (!have_header) fail(line, "no header line");
   if (p.size() == 0) fail(line, "no data rows");
   return t;
+}
+
+std::map<std::string, double> read_summary_numbers(const std::filesystem::path& file) {
+  std::map<std::string, double> v;
+  std::ifstream in(file);
+  if (!in) return v;
+  static const std::regex entry(R"re(^\s*"([A-Za-z0-9_]+)"\s*:\s*(-?[0-9.eE+-]+)\s*,?\s*$)re");
+  std::string line;
+  std::smatch m;
+  while (std::getline(in, line))
+    if (std::regex_match(line, m, entry)) v[m[1]] = std::stod(m[2]);
+  return v;
+}
+
+double get_or_nan(const std::map<std::string, double>& numbers, const std::string& key) {
+  const auto it = numbers.find(key);
+  return it == numbers.end() ? std::numeric_limits<double>::quiet_NaN() : it->second;
 }
 
 }  // namespace basalt::coupling

@@ -15,6 +15,15 @@ const std::vector<std::string>& continuum_model_names() {
   return names;
 }
 
+std::string continuum_model_list() {
+  std::string s;
+  for (const auto& n : continuum_model_names()) {
+    if (!s.empty()) s += ", ";
+    s += n;
+  }
+  return s;
+}
+
 continuum::ColumnOptions column_options(const Case& c) {
   continuum::ColumnOptions o;
   o.mesh_density = c.continuum.column.mesh_density;
@@ -36,9 +45,7 @@ SolvedModel solve_model(const Case& c, const std::string& model) {
   } else if (model == "column") {
     m.result = continuum::solve_column(scene, column_options(c));
   } else {
-    std::string allowed;
-    for (const auto& n : continuum_model_names()) allowed += (allowed.empty() ? "" : ", ") + n;
-    throw std::invalid_argument("unknown model '" + model + "' (allowed: " + allowed + ")");
+    throw std::invalid_argument("unknown model '" + model + "' (allowed: " + continuum_model_list() + ")");
   }
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return m;

@@ -87,6 +87,28 @@ bad = {k: (f.get(k), v) for k, v in want.items() if f.get(k) is None or abs(f[k]
 assert not bad, bad
 PY
   ;;
+compare_reuse_against_itself)
+  # A model compared with its own profile as the reference must show zero error, and the
+  # table must name every model of the case.
+  sed -e "s/^H_over_d = .*/H_over_d = 40.0/" "$src/cases/default.toml" >"$work/c.toml"
+  "$basalt" solve "$work/c.toml" --model local --out "$work/ref" --no-plot >/dev/null || fail "solve"
+  sed -i 's/^\[output\]$/[output]\nplot = false/' "$work/c.toml"
+  grep -q '^plot = false' "$work/c.toml" || fail "case edit"
+  "$basalt" compare "$work/c.toml" --reuse "$work/ref" --out "$work/cmp" >/dev/null || fail "compare exit $?"
+  [[ -f $work/cmp/errors.csv && -f $work/cmp/errors.md ]] || fail "no error table"
+  /usr/bin/python3 - "$work/cmp/errors.csv" <<'PY' || fail "self-comparison not exact: $(cat "$work/cmp/errors.csv")"
+import csv, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+models = {r["model"]: r for r in rows}
+assert set(models) == {"local", "local_basal", "column"}, models.keys()
+loc = models["local"]
+assert loc["status"] == "ok", loc
+for k in ("u_bulk_L2", "phi_bulk_L2", "T_bulk_L2", "u_basal_L2", "u_b_rel", "u_s_rel", "u_mean_rel"):
+    assert abs(float(loc[k])) < 1e-8, (k, loc[k])
+# a different model is measurably different
+assert float(models["local_basal"]["phi_bulk_L2"]) > 1e-3, models["local_basal"]
+PY
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

@@ -23,4 +23,10 @@ struct ProfileTable {
 // std::runtime_error "file:line: ..." on a missing column or a malformed number.
 ProfileTable read_profile_csv(const std::filesystem::path& file);
 
+// The numeric entries of a flat summary.json as basalt writes it (one "key": value a line);
+// null, strings and booleans are skipped. A missing file gives an empty map.
+std::map<std::string, double> read_summary_numbers(const std::filesystem::path& file);
+// The value of key, NaN when absent.
+double get_or_nan(const std::map<std::string, double>& numbers, const std::string& key);
+
 }  // namespace basalt::coupling
