@@ -21,6 +21,7 @@
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
+#include "basalt/coupling/sweep_command.hpp"
 
 namespace fs = std::filesystem;
 using namespace basalt;
@@ -172,6 +173,12 @@ int main(int argc, char** argv) {
   compare->add_flag("--resume", resume, "resume the DEM run from OUT/dem/checkpoint.bin");
   compare->add_flag("--quiet", quiet, "no progress line");
 
+  std::string sweep_path;
+  auto* sweep = app.add_subcommand("sweep", "continuum parameter study with continuation");
+  sweep->add_option("sweep", sweep_path, "sweep file (TOML)")->required();
+  sweep->add_option("--out", out, "output directory")->required();
+  sweep->add_flag("--no-plot", no_plot, "do not write the PNG figures");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -196,6 +203,7 @@ int main(int argc, char** argv) {
       std::vector<fs::path> files(fit_inputs.begin(), fit_inputs.end());
       return coupling::fit_command(files, out, !no_plot);
     }
+    if (*sweep) return coupling::sweep_command(coupling::load_sweep(sweep_path), out, !no_plot);
     if (*compare) {
       coupling::CompareRequest req;
       if (!reuse.empty()) req.reuse = reuse;

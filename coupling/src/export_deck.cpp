@@ -119,13 +119,36 @@ DeckPair pair_of(const dem::PairParams& p, double E_star, double G_star) {
 std::string g17(double v) { return fmt::format("{:.17g}", v); }
 std::string g(double v) { return fmt::format("{:.10g}", v); }
 
+// LIGGGHTS wants prime seeds > 10000 for its templates and insertions.
+constexpr int kSizeClasses = 11;
+constexpr long kPrimes[] = {15485863,  15485867,  32452843,  32452867,  49979687,  49979693,
+                            67867967,  67867979,  86028121,  86028157,  104395301, 104395303};
+long prime_seed(std::uint64_t seed) {
+  auto is_prime = [](long n) {
+    if (n < 2) return false;
+    for (long k = 2; k * k <= n; ++k)
+      if (n % k == 0) return false;
+    return true;
+  };
+  long n = 100000 + 1000 * static_cast<long>(seed % 100000);
+  while (!is_prime(n)) ++n;
+  return n;
+}
+
 }  // namespace
 
+DemSpecs dem_specs(const Case& c) {
+  return {material_of(c), base_of(c),
+          dem::FlowSpec{c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d},
+          run_of(c)};
+}
+
 DeckParameters deck_parameters(const Case& c) {
-  const dem::Material m = material_of(c);
-  const dem::BaseSpec b = base_of(c);
-  const dem::RunSpec r = run_of(c);
-  dem::FlowSpec f{c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
+  const DemSpecs specs = dem_specs(c);
+  const dem::Material& m = specs.material;
+  const dem::BaseSpec& b = specs.base;
+  const dem::RunSpec& r = specs.run;
+  const dem::FlowSpec& f = specs.flow;
   const dem::Simulation sim(m, b, f, r);
   const dem::Engine& e = sim.engine();
 
@@ -203,6 +226,34 @@ std::string base_data_file(const DeckParameters& p) {
   return o.str();
 }
 
+std::string state_data_file(const DeckParameters& p, const std::vector<double>& x,
+                            const std::vector<double>& y, const std::vector<double>& z,
+                            const std::vector<double>& radius, const std::vector<double>& v,
+                            const std::vector<double>& omega) {
+  const std::size_t n = x.size(), nb = p.base_x.size();
+  double z_top = p.box_z_hi;
+  for (std::size_t i = 0; i < n; ++i) z_top = std::max(z_top, z[i] + 2.0 * radius[i]);
+  std::ostringstream o;
+  o << "basalt state for case '" << p.case_name << "': " << n << " flow (type 1, first) + " << nb
+    << " base (type 2) atoms\n\n";
+  o << n + nb << " atoms\n2 atom types\n\n";
+  o << "0 " << g17(p.L) << " xlo xhi\n0 " << g17(p.W) << " ylo yhi\n" << g17(p.box_z_lo) << " "
+    << g17(z_top) << " zlo zhi\n\nAtoms\n\n";
+  auto wrap = [](double a, double len) { return a - len * std::floor(a / len); };
+  for (std::size_t i = 0; i < n; ++i)
+    o << i + 1 << " 1 " << g17(2.0 * radius[i]) << " " << g(p.density) << " " << g17(wrap(x[i], p.L))
+      << " " << g17(wrap(y[i], p.W)) << " " << g17(z[i]) << "\n";
+  for (std::size_t k = 0; k < nb; ++k)
+    o << n + k + 1 << " 2 " << g17(2.0 * p.base_radius) << " " << g(p.base_density) << " "
+      << g17(p.base_x[k]) << " " << g17(p.base_y[k]) << " " << g17(p.base_z[k]) << "\n";
+  o << "\nVelocities\n\n";
+  for (std::size_t i = 0; i < n; ++i)
+    o << i + 1 << " " << g17(v[3 * i]) << " " << g17(v[3 * i + 1]) << " " << g17(v[3 * i + 2]) << " "
+      << g17(omega[3 * i]) << " " << g17(omega[3 * i + 1]) << " " << g17(omega[3 * i + 2]) << "\n";
+  for (std::size_t k = 0; k < nb; ++k) o << n + k + 1 << " 0 0 0 0 0 0\n";
+  return o.str();
+}
+
 // ---- the input scripts ---------------------------------------------------------------------
 
 namespace {
@@ -216,15 +267,15 @@ void common_variables(std::ostringstream& o, const DeckParameters& p) {
   o << "variable settle_min index " << p.settle_min_steps << "        # free fall of the insertion column\n";
   o << "variable settle_max_chunks index " << p.settle_max_chunks << "  # 20 s of settling at most\n";
   o << "variable settle_ke index " << g(p.settle_ke_per_particle) << "      # J per particle: settled\n";
-  o << "variable seed index " << 100003 + 2 * p.seed << "            # odd, > 10000 (LIGGGHTS primes)\n\n";
+  o << "variable seed index " << prime_seed(p.seed) << "            # a prime > 10000 (LIGGGHTS)\n\n";
 }
 
-void settle_loop(std::ostringstream& o, const DeckParameters& p) {
+void settle_loop(std::ostringstream& o, const DeckParameters& p, bool define_gravity) {
   o << "# ---- settle with gravity normal to the base (basalt: KE/N < settle_ke after free fall)\n";
-  o << "fix grav flow gravity " << g(p.g) << " vector 0.0 0.0 -1.0\n";
+  if (define_gravity) o << "fix grav flow gravity " << g(p.g) << " vector 0.0 0.0 -1.0\n";
   o << "compute ket flow ke\n";
   o << "compute ker flow erotate/sphere\n";
-  o << "variable ke_pp equal (c_ket+c_ker)/count(flow)\n";
+  o << "variable ke_pp equal (c_ket+c_ker)/(count(flow)+1e-30)\n";
   o << "thermo_style custom step atoms c_ket c_ker v_ke_pp\n";
   o << "thermo 1000\n";
   o << "thermo_modify lost ignore norm no\n";
@@ -236,7 +287,9 @@ void settle_loop(std::ostringstream& o, const DeckParameters& p) {
   o << "next k\n";
   o << "jump SELF settle\n";
   o << "label settled\n";
-  o << "print \"basalt-deck: settled, KE per particle ${ke_pp} J\"\n\n";
+  o << "print \"basalt-deck: settled, KE per particle ${ke_pp} J\"\n";
+  if (!define_gravity) o << "unfix ins\n";
+  o << "\n";
   o << "# ---- cut at H (centres above H), tilt gravity to theta\n";
   o << "region above block INF INF INF INF " << g17(p.H) << " INF units box\n";
   o << "delete_atoms region above\n";
@@ -267,13 +320,11 @@ std::string header(const DeckParameters& p, PeerEngine e) {
   return o.str();
 }
 
-std::string liggghts_script(const DeckParameters& p) {
-  std::ostringstream o;
-  o << header(p, PeerEngine::liggghts);
-  common_variables(o, p);
-  o << "atom_style granular\natom_modify map array\nboundary p p fm\nnewton off\n";
-  o << "communicate single vel yes\nunits si\nprocessors * * 1\n\n";
-  if (p.flat_wall) {
+// The scene: box and base (from base.data, or the state file of a benchmark deck).
+void scene_block(std::ostringstream& o, const DeckParameters& p, const DeckVariant& v) {
+  if (!v.state_data.empty()) {
+    o << "read_data " << v.state_data << "   # basalt state: flow type 1 (with velocities), base type 2\n";
+  } else if (p.flat_wall) {
     o << "region box block 0 " << g17(p.L) << " 0 " << g17(p.W) << " " << g17(p.box_z_lo) << " "
       << g17(p.box_z_hi) << " units box\n";
     o << "create_box 2 box\n";
@@ -282,6 +333,28 @@ std::string liggghts_script(const DeckParameters& p) {
   }
   o << "neighbor " << g(p.skin) << " bin\n";
   o << "neigh_modify delay 0" << (p.flat_wall ? "" : " exclude type 2 2") << "\n\n";
+}
+
+// Benchmark / continuation: gravity tilted at once, warm-up, timed run.
+void state_run_block(std::ostringstream& o, const DeckParameters& p, const DeckVariant& v) {
+  o << "fix grav flow gravity " << g(p.g) << " vector " << g17(p.gravity[0] / p.g) << " 0.0 "
+    << g17(p.gravity[2] / p.g) << "\n";
+  o << "fix integr flow nve/sphere\n";
+  o << "compute ket flow ke\n";
+  o << "thermo_style custom step atoms c_ket cpu\nthermo 1000\nthermo_modify lost ignore norm no\n";
+  if (v.dumps) dumps_header(o);
+  o << "run " << v.warmup_steps << "   # warm-up (neighbour lists, caches), not timed\n";
+  o << "run ${run_steps}\n";
+  o << "print \"basalt-deck: done\"\n";
+}
+
+std::string liggghts_script(const DeckParameters& p, const DeckVariant& v) {
+  std::ostringstream o;
+  o << header(p, PeerEngine::liggghts);
+  common_variables(o, p);
+  o << "atom_style granular\natom_modify map array\nboundary p p fm\nnewton off\n";
+  o << "communicate single vel yes\nunits si\nprocessors * * 1\n\n";
+  scene_block(o, p, v);
   o << "# ---- contact law: Hertz + Mindlin history + Coulomb; type 1 flow, type 2 base/wall\n";
   o << "# coefficientRestitution holds the e whose closed-form damping equals basalt's c_n\n";
   o << "# (target e_n: flow-flow " << g(p.flow_flow.restitution) << ", flow-base "
@@ -304,10 +377,31 @@ std::string liggghts_script(const DeckParameters& p) {
   if (p.flat_wall)
     o << "fix wall flow wall/gran model hertz tangential history limitForce on primitive type 2 "
          "zplane 0.0\n";
-  o << "\n# ---- fill: insert the estimated number at phi ~ 0.3 without overlap\n";
-  o << "fix pts flow particletemplate/sphere 15485863 atom_type 1 density constant "
-    << g(p.density) << " radius uniform number " << g17(p.r_min) << " " << g17(p.r_max) << "\n";
-  o << "fix pdd flow particledistribution/discrete 32452843 1 pts 1.0\n";
+  if (!v.state_data.empty()) {
+    o << "\n";
+    state_run_block(o, p, v);
+    return o.str();
+  }
+  o << "\n# ---- fill: insert the estimated number at phi ~ 0.3 without overlap. LIGGGHTS 3.8 has\n";
+  o << "# no uniform radius distribution: " << kSizeClasses << " equal-number size classes at the bin\n";
+  o << "# centres of [r_min, r_max] (weights are mass fractions, hence proportional to r^3).\n";
+  {
+    double wsum = 0;
+    std::vector<double> rk(kSizeClasses), wk(kSizeClasses);
+    for (int k = 0; k < kSizeClasses; ++k) {
+      rk[k] = p.r_min + (p.r_max - p.r_min) * (k + 0.5) / kSizeClasses;
+      wk[k] = rk[k] * rk[k] * rk[k];
+      wsum += wk[k];
+    }
+    for (int k = 0; k < kSizeClasses; ++k)
+      o << "fix pts" << k << " flow particletemplate/sphere " << kPrimes[k]
+        << " atom_type 1 density constant " << g(p.density) << " radius constant " << g17(rk[k])
+        << "\n";
+    o << "fix pdd flow particledistribution/discrete " << kPrimes[kSizeClasses] << " "
+      << kSizeClasses;
+    for (int k = 0; k < kSizeClasses; ++k) o << " pts" << k << " " << g17(wk[k] / wsum);
+    o << "\n";
+  }
   o << "region ins block 0 " << g17(p.L) << " 0 " << g17(p.W) << " " << g17(p.insert_z_lo - p.r_max)
     << " " << g17(p.insert_z_hi + p.r_max) << " units box\n";
   o << "fix ins flow insert/pack seed ${seed} distributiontemplate pdd maxattempt 500 "
@@ -316,13 +410,15 @@ std::string liggghts_script(const DeckParameters& p) {
   o << "fix integr flow nve/sphere\n";
   o << "run 1\n";
   o << "unfix ins\n\n";
-  settle_loop(o, p);
-  dumps_header(o);
-  o << "# contacts (dump local; columns by position: 1 id1, 2 id2, 3 periodic flag, 4-6 force\n";
-  o << "# on id1 from id2; see README.md for the `basalt import` column mapping)\n";
-  o << "compute pc all pair/gran/local id force\n";
-  o << "dump contacts all local ${dump_every} contacts.dump c_pc[1] c_pc[2] c_pc[3] c_pc[4] "
-       "c_pc[5] c_pc[6]\n";
+  settle_loop(o, p, true);
+  if (v.dumps) {
+    dumps_header(o);
+    o << "# contacts (dump local; columns by position: 1 id1, 2 id2, 3 periodic flag, 4-6 force\n";
+    o << "# on id1 from id2; see README.md for the `basalt import` column mapping)\n";
+    o << "compute pc all pair/gran/local id force\n";
+    o << "dump contacts all local ${dump_every} contacts.dump c_pc[1] c_pc[2] c_pc[3] c_pc[4] "
+         "c_pc[5] c_pc[6]\n";
+  }
   o << "thermo_style custom step atoms c_ket c_ker cpu\n";
   o << "run ${run_steps}\n";
   o << "print \"basalt-deck: done\"\n";
@@ -336,21 +432,14 @@ std::string lammps_pair_coeff(const DeckParameters& p, const DeckPair& q) {
       g17(q.lammps_tangential_damping), g(q.mu));
 }
 
-std::string lammps_script(const DeckParameters& p) {
+std::string lammps_script(const DeckParameters& p, const DeckVariant& v) {
   std::ostringstream o;
   o << header(p, PeerEngine::lammps);
   common_variables(o, p);
-  o << "atom_style sphere\natom_modify map array\nboundary p p fm\nnewton off\n";
+  // (no `atom_modify map array`: with fix pour it crashes LAMMPS 29Sep2021 in Comm::exchange)
+  o << "atom_style sphere\nboundary p p fm\nnewton off\n";
   o << "comm_modify vel yes\nunits si\nprocessors * * 1\n\n";
-  if (p.flat_wall) {
-    o << "region box block 0 " << g17(p.L) << " 0 " << g17(p.W) << " " << g17(p.box_z_lo) << " "
-      << g17(p.box_z_hi) << " units box\n";
-    o << "create_box 2 box\n";
-  } else {
-    o << "read_data base.data   # the base layer basalt builds, type 2, never integrated\n";
-  }
-  o << "neighbor " << g(p.skin) << " bin\n";
-  o << "neigh_modify delay 0" << (p.flat_wall ? "" : " exclude type 2 2") << "\n\n";
+  scene_block(o, p, v);
   o << "# ---- contact law: Hertz (E, nu) + Mindlin history + Coulomb; type 1 flow, 2 base.\n";
   o << "# 'damping tsuji' with the e whose polynomial alpha gives basalt's c_n (target e_n:\n";
   o << "# flow-flow " << g(p.flow_flow.restitution) << ", flow-base " << g(p.flow_base.restitution)
@@ -364,25 +453,30 @@ std::string lammps_script(const DeckParameters& p) {
   if (p.flat_wall)
     o << "fix wall flow wall/gran granular " << lammps_pair_coeff(p, p.flow_base)
       << " zplane 0.0 NULL\n";
-  o << "\n# ---- fill: insert the estimated number without overlap (centre distance >= d_max)\n";
+  if (!v.state_data.empty()) {
+    o << "\n";
+    state_run_block(o, p, v);
+    return o.str();
+  }
+  o << "\n# ---- fill: fix pour inserts the estimated number without overlap, d uniform in\n";
+  o << "# [d_min, d_max], at volume fraction 0.3 in the insertion column (batches until all are in)\n";
+  o << "fix grav flow gravity " << g(p.g) << " vector 0.0 0.0 -1.0\n";
   o << "region ins block 0 " << g17(p.L) << " 0 " << g17(p.W) << " " << g17(p.insert_z_lo) << " "
     << g17(p.insert_z_hi) << " units box\n";
-  o << "create_atoms 1 random " << p.n_insert << " ${seed} ins overlap " << g17(2.0 * p.r_max)
-    << " maxtry 1000\n";
-  o << "group flow type 1\n";
-  o << "variable dia atom " << g17(2.0 * p.r_min) << "+" << g17(2.0 * (p.r_max - p.r_min))
-    << "*random(0,1,${seed})\n";
-  o << "set group flow diameter v_dia\n";
-  o << "set group flow density " << g(p.density) << "\n";
+  o << "fix ins flow pour " << p.n_insert << " 1 ${seed} region ins diam range " << g17(2.0 * p.r_min)
+    << " " << g17(2.0 * p.r_max) << " dens " << g(p.density) << " " << g(p.density)
+    << " vol 0.3 200\n";
   o << "fix integr flow nve/sphere\n\n";
-  settle_loop(o, p);
-  dumps_header(o);
-  o << "# contacts (dump local): ids, normal force magnitude, tangential force on id1 and the\n";
-  o << "# branch x1 - x2; the force on id1 is Fn (x1-x2)/|x1-x2| + Ft (README.md).\n";
-  o << "compute pid all property/local patom1 patom2\n";
-  o << "compute pf all pair/local dist force p1 p2 p3 p10 p11 p12\n";
-  o << "dump contacts all local ${dump_every} contacts.dump index c_pid[1] c_pid[2] c_pf[1] "
-       "c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6] c_pf[7] c_pf[8]\n";
+  settle_loop(o, p, false);
+  if (v.dumps) {
+    dumps_header(o);
+    o << "# contacts (dump local): ids, normal force magnitude, tangential force on id1 and the\n";
+    o << "# branch x1 - x2; the force on id1 is Fn (x1-x2)/|x1-x2| + Ft (README.md).\n";
+    o << "compute pid all property/local patom1 patom2\n";
+    o << "compute pf all pair/local dist force p1 p2 p3 p10 p11 p12\n";
+    o << "dump contacts all local ${dump_every} contacts.dump index c_pid[1] c_pid[2] c_pf[1] "
+         "c_pf[2] c_pf[3] c_pf[4] c_pf[5] c_pf[6] c_pf[7] c_pf[8]\n";
+  }
   o << "thermo_style custom step atoms c_ket c_ker cpu\n";
   o << "run ${run_steps}\n";
   o << "print \"basalt-deck: done\"\n";
@@ -391,8 +485,8 @@ std::string lammps_script(const DeckParameters& p) {
 
 }  // namespace
 
-std::string deck_script(const DeckParameters& p, PeerEngine engine) {
-  return engine == PeerEngine::liggghts ? liggghts_script(p) : lammps_script(p);
+std::string deck_script(const DeckParameters& p, PeerEngine engine, const DeckVariant& v) {
+  return engine == PeerEngine::liggghts ? liggghts_script(p, v) : lammps_script(p, v);
 }
 
 std::string deck_readme(const DeckParameters& p, PeerEngine engine) {

@@ -109,6 +109,33 @@ for k in ("u_bulk_L2", "phi_bulk_L2", "T_bulk_L2", "u_basal_L2", "u_b_rel", "u_s
 assert float(models["local_basal"]["phi_bulk_L2"]) > 1e-3, models["local_basal"]
 PY
   ;;
+sweep_hstop_brackets_the_law)
+  # The local model has eq. 2.2 built in: the h_stop the sweep extracts must bracket it.
+  "$basalt" sweep "$src/cases/sweeps/hstop_local.toml" --out "$work/sw" --no-plot >/dev/null || fail "sweep exit $?"
+  /usr/bin/python3 - "$work/sw/local_hstop.csv" <<'PY' || fail "h_stop: $(cat "$work/sw/local_hstop.csv")"
+import csv, math, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+assert len(rows) == 5, rows
+t1, t2 = math.tan(math.radians(19.56)), math.tan(math.radians(37.24))
+for r in rows:
+    t = math.tan(math.radians(float(r["theta_deg"])))
+    law = 1.45 * (t2 - t) / (t - t1)
+    upper = float(r["h_stop_upper"])
+    step = (float(r["hold_up_over_d_upper"]) - float(r["hold_up_over_d_lower"])) / 0.5  # hold-up step over phi >= 0.5
+    assert upper - step <= law <= upper + 1e-9, (r, law)
+PY
+  ;;
+sweep_refuses_bad_axis)
+  abs=$(cd "$src" && pwd)/cases/default.toml
+  printf 'case = "%s"\n[[axis]]\nparameter = "R_a"\nvalues = [0.2, 1.5]\n' "$abs" >"$work/s.toml"
+  "$basalt" sweep "$work/s.toml" --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc"
+  grep -q "s.toml:4: axis\[0\].values = 1.5" "$work/err" || fail "message: $(cat "$work/err")"
+  printf 'case = "%s"\n[[axis]]\nparamter = "R_a"\n' "$abs" >"$work/s.toml"
+  "$basalt" sweep "$work/s.toml" --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc (typo)"
+  grep -q "paramter" "$work/err" || fail "message: $(cat "$work/err")"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

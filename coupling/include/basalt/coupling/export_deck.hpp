@@ -26,6 +26,7 @@
 #include <vector>
 
 #include "basalt/coupling/case.hpp"
+#include "basalt/dem/params.hpp"
 
 namespace basalt::coupling {
 
@@ -86,8 +87,33 @@ struct DeckParameters {
   double tilt_time = 0;
 };
 
+// The DEM specs `basalt run` builds from a case (threads = 1; set RunSpec::threads after).
+struct DemSpecs {
+  dem::Material material;
+  dem::BaseSpec base;
+  dem::FlowSpec flow;
+  dem::RunSpec run;
+};
+DemSpecs dem_specs(const Case& c);
+
 DeckParameters deck_parameters(const Case& c);
-std::string deck_script(const DeckParameters& p, PeerEngine engine);
+
+// What the script does. Default: the full protocol (fill, settle, cut, tilt, run with dumps).
+// state_data non-empty: a benchmark/continuation deck that reads every atom (flow type 1 with
+// velocities, base type 2) from that data file instead, tilts gravity at once, runs
+// `warmup_steps` then ${run_steps} (dumps only when `dumps`).
+struct DeckVariant {
+  std::string state_data;
+  bool dumps = true;
+  long warmup_steps = 50;
+};
+std::string deck_script(const DeckParameters& p, PeerEngine engine, const DeckVariant& v = {});
+// A read_data file with the flow particles of a running basalt state (type 1, with velocities
+// and angular velocities) and the base (type 2), for a DeckVariant::state_data deck.
+std::string state_data_file(const DeckParameters& p, const std::vector<double>& x,
+                            const std::vector<double>& y, const std::vector<double>& z,
+                            const std::vector<double>& radius, const std::vector<double>& v,
+                            const std::vector<double>& omega);
 std::string base_data_file(const DeckParameters& p);
 std::string deck_readme(const DeckParameters& p, PeerEngine engine);
 

@@ -1,0 +1,51 @@
+// `basalt sweep SWEEP.toml --out DIR`: a continuum parameter study. The sweep file names a base
+// case and one or more axes; the first axis is the continuation direction (each solve starts
+// from its neighbour's solution), the others span independent paths solved in parallel.
+//
+//   case = "../cases/default.toml"   # required; relative to the sweep file
+//   models = ["column"]              # optional: column (default), local, local_basal
+//   threads = 0                      # optional: paths solved concurrently (0: all cores)
+//   [[axis]]
+//   parameter = "R_a"                # R_a | theta_deg | hold_up_over_d | H_over_d | e_n | mu_p | e_n_base
+//   values = [0.05, 0.15, 0.25]      # or: start = 0.05, stop = 0.75, count = 15
+//
+// Outputs: table.csv (one row per point and model: parameters, status, summary quantities,
+// regime), hstop.csv (when a thickness axis is swept: the thinnest steady layer per group),
+// and the plots of coupling/scripts/plot_sweep.py. See docs/user-guide.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "basalt/coupling/case.hpp"
+
+namespace basalt::coupling {
+
+enum class SweepAxisParameter { R_a, theta_deg, hold_up_over_d, H_over_d, e_n, mu_p, e_n_base };
+
+struct SweepAxis {
+  SweepAxisParameter parameter;
+  std::string name;
+  std::vector<double> values;
+};
+
+struct SweepSpec {
+  std::string source;
+  Case base;
+  std::vector<std::string> models{"column"};
+  std::vector<SweepAxis> axes;
+  unsigned threads = 0;
+};
+
+// Validates like a case file: every problem is a CaseError naming file, line, key and value.
+SweepSpec load_sweep(const std::string& path);
+
+// Regime of a steady solution from u_b/u_s (docs/user-guide.md): no-slip below 0.02, slip at
+// 0.15 and above (the paper's u_b/u_s at R_a = 0.45, the end of its slip regime), transition
+// between.
+std::string slip_regime(double u_b_over_u_s);
+
+int sweep_command(const SweepSpec& s, const std::filesystem::path& out, bool plot);
+
+}  // namespace basalt::coupling
