@@ -80,6 +80,15 @@ std::string_view to_string(ContinuumModel m) {
   }
   return "?";
 }
+std::string_view to_string(DemStart s) {
+  switch (s) {
+    case DemStart::rest: return "rest";
+    case DemStart::column: return "column";
+    case DemStart::local: return "local";
+  }
+  return "?";
+}
+
 std::string_view to_string(SnapshotFormat f) {
   switch (f) {
     case SnapshotFormat::vtu: return "vtu";
@@ -510,7 +519,7 @@ Case::Flow read_flow(const Section& s) {
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
   s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_tolerance", "average_time",
-          "sample_interval", "checkpoint_interval"});
+          "sample_interval", "checkpoint_interval", "start", "target_error"});
   Case::Dem m;
   if (auto x = s.number("dt")) m.dt = positive(s, "dt", *x, "s");
   if (auto x = s.number("t_max")) m.t_max = positive(s, "t_max", *x, "s");
@@ -532,6 +541,14 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   if (auto x = s.number("sample_interval")) m.sample_interval = positive(s, "sample_interval", *x, "s");
   if (auto x = s.number("checkpoint_interval"))
     m.checkpoint_interval = non_negative(s, "checkpoint_interval", *x, " s (0 = only at the end)");
+  if (auto f = s.string("start")) {
+    if (*f == "rest") m.start = DemStart::rest;
+    else if (*f == "column") m.start = DemStart::column;
+    else if (*f == "local") m.start = DemStart::local;
+    else s.fail("start", "must be \"rest\", \"column\" or \"local\" (the flow the DEM starts from)");
+  }
+  if (auto x = s.number("target_error"))
+    m.target_error = non_negative(s, "target_error", *x, " (standard error of u in sqrt(g d); 0 = average for average_time)");
 
   // Consistency: what the run protocol needs must fit into the bounds given.
   if (m.sample_interval < m.dt)
@@ -933,6 +950,8 @@ std::string describe_case(const Case& c) {
   line(out, "average_time", g(m.average_time) + " s");
   line(out, "sample_interval", g(m.sample_interval) + " s");
   line(out, "checkpoint_interval", g(m.checkpoint_interval) + " s");
+  line(out, "start", std::string(to_string(m.start)));
+  line(out, "target_error", g(m.target_error), m.target_error > 0 ? "stop averaging when every bin's u and T errors are below it" : "off");
 
   const auto& cc = c.continuum;
   out += "[continuum]\n";

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <iostream>
 #include <numbers>
+#include <algorithm>
+#include <random>
 #include <string>
 
 #include <fmt/format.h>
@@ -16,6 +18,7 @@
 #include "basalt/coupling/coarse_grain.hpp"
 #include "basalt/coupling/fits.hpp"
 #include "basalt/coupling/output.hpp"
+#include "basalt/coupling/solve_command.hpp"
 #include "basalt/dem/simulation.hpp"
 
 namespace basalt::coupling {
@@ -97,7 +100,7 @@ ContactSample to_contact_sample(const dem::ContactRecord& r) {
   return s;
 }
 
-std::string run_json(const Case& c, const dem::Simulation& sim, const dem::SteadyReport& s,
+JsonObject run_json(const Case& c, const dem::Simulation& sim, const dem::SteadyReport& s,
                      const dem::RunStats& st, double wall) {
   JsonObject j;
   j.set("case", c.name)
@@ -119,7 +122,68 @@ std::string run_json(const Case& c, const dem::Simulation& sim, const dem::Stead
       .set("L", sim.L())
       .set("W", sim.W())
       .set("base", sim.base_report());
-  return j.str();
+  return j;
+}
+
+// Exact hold-up of the flow particles: particle volume per base area, in units of d.
+double hold_up_of(std::span<const double> radius, double area, double d) {
+  double v = 0;
+  for (double r : radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
+  return v / (area * d);
+}
+
+// Continuum start (docs/dem.md): the settled pile is denser than the flow it becomes, so each
+// particle gets the continuum velocity at its own mass coordinate (volume of particles above
+// it per base area, in d) rather than at its height; fluctuations are Gaussian with the
+// model's T per component. Returns the model used, or "" when it has no steady flow here.
+std::string start_from_continuum(const Case& c, dem::Simulation& sim) {
+  const std::string model(to_string(c.dem.start));
+  const auto v = sim.view();
+  Case cc = c;
+  cc.continuum.hold_up_given = true;
+  cc.continuum.hold_up_over_d = hold_up_of(v.radius, sim.L() * sim.W(), c.particles.d);
+  SolvedModel m;
+  try {
+    m = solve_model(cc, model);
+  } catch (const continuum::NoSteadyFlow& e) {
+    std::cerr << "basalt run: continuum start: model " << model << " has no steady flow (" << e.what()
+              << "); starting from rest\n";
+    return "";
+  }
+  const auto& p = m.result.profile;
+  // Mass coordinate of the profile, from the top: M(z) = int_z^h phi dz'.
+  std::vector<double> m_of_z(p.size(), 0.0);
+  for (std::size_t i = p.size() - 1; i-- > 0;)
+    m_of_z[i] = m_of_z[i + 1] + 0.5 * (p.z[i + 1] - p.z[i]) * (p.phi[i + 1] + p.phi[i]);
+  std::vector<double> m_rev(m_of_z.rbegin(), m_of_z.rend()), u_rev(p.u.rbegin(), p.u.rend()),
+      T_rev(p.T.rbegin(), p.T.rend());
+  // The DEM's own mass coordinate: particles sorted from the top.
+  const std::size_t n = v.z.size();
+  std::vector<std::size_t> order(n);
+  for (std::size_t i = 0; i < n; ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v.z[a] > v.z[b]; });
+  const double area_d = sim.L() * sim.W() * c.particles.d;
+  const double ug = std::sqrt(9.81 * c.particles.d);
+  std::mt19937_64 rng(c.dem.seed * 7919 + 17);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  double above = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    const std::size_t i = order[k];
+    const double vol = 4.0 / 3.0 * std::numbers::pi * std::pow(v.radius[i], 3) / area_d;
+    const double mc = above + 0.5 * vol;
+    above += vol;
+    const double u = continuum::interpolate(m_rev, u_rev, mc) * ug;
+    const double s = std::sqrt(std::max(continuum::interpolate(m_rev, T_rev, mc), 0.0)) * ug;
+    sim.engine().set_velocity(i, u + s * normal(rng), s * normal(rng), s * normal(rng));
+  }
+  return model;
+}
+
+double largest_error(const std::vector<double>& err, const std::vector<double>& phi) {
+  double e = 0;
+  for (std::size_t i = 0; i < err.size(); ++i)
+    if (phi[i] >= 0.1 && std::isfinite(err[i])) e = std::max(e, err[i]);
+  return e;
 }
 
 }  // namespace
@@ -137,7 +201,15 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   sim.open_series((out / "series.csv").string(),
                   fmt::format("case: {}\nmodel: dem\ncode: basalt {}\nunits: SI (s, J, m, kg/s)",
                               c.name, code_version()));
-  if (!resumed) sim.fill();
+  std::string started_from = "rest";
+  if (!resumed) {
+    sim.fill();
+    if (c.dem.start != DemStart::rest) {
+      const std::string used = start_from_continuum(c, sim);
+      if (!used.empty()) started_from = used;
+    }
+  }
+  const double t_flow_start = sim.engine().time();
   const dem::SteadyReport steady = sim.run_to_steady();
   if (o.progress) std::cerr << "\n";
 
@@ -154,28 +226,54 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   std::vector<ContactSample> contacts;
   double last_t = -1, last_work = 0, last_diss = 0;
   double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
+  const auto observer = [&](const dem::SampleView& v) {
+    if (hold_up == 0) hold_up = hold_up_of(v.radius, box.area(), c.particles.d);
+    contacts.clear();
+    for (const auto& r : v.contacts) contacts.push_back(to_contact_sample(r));
+    profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
+    const auto& e = sim.engine().energy();
+    if (last_t >= 0 && v.t > last_t)
+      base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss,
+                             v.t - last_t);
+    last_t = v.t;
+    last_work = e.base_work_on_flow;
+    last_diss = e.dissipation_fb();
+  };
+  // Averaging: the whole average_time, or, with a target error, in chunks until every bin's
+  // standard errors of u and T are below it (average_time is then the bound).
+  std::string error_log = "# t_average (s), wall (s), largest standard error of u (sqrt(g d)) and T (g d) over bins with phi >= 0.1\nt_average,wall_s,u_err_max,T_err_max\n";
+  double averaged = 0;
+  bool target_met = false;
   if (steady.reached) {
-    sim.average(c.dem.average_time, [&](const dem::SampleView& v) {
-      if (hold_up == 0) {
-        for (double r : v.radius) hold_up += 4.0 / 3.0 * std::numbers::pi * r * r * r;
-        hold_up /= box.area() * c.particles.d;
+    const double chunk = c.dem.target_error > 0 ? std::max(0.5, 20 * c.dem.sample_interval) : c.dem.average_time;
+    while (averaged < c.dem.average_time - 1e-12) {
+      const double window = std::min(chunk, c.dem.average_time - averaged);
+      sim.average(window, observer, /*with_contacts=*/true);
+      averaged += window;
+      if (c.dem.target_error <= 0 || profiles.samples() < 16) continue;
+      const auto cg_now = profiles.result();
+      const double eu = largest_error(cg_now.errors.u, cg_now.profile.phi);
+      const double eT = largest_error(cg_now.errors.T, cg_now.profile.phi);
+      error_log += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g}\n", averaged,
+                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), eu, eT);
+      if (eu < c.dem.target_error && eT < c.dem.target_error) {
+        target_met = true;
+        break;
       }
-      contacts.clear();
-      for (const auto& r : v.contacts) contacts.push_back(to_contact_sample(r));
-      profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
-      const auto& e = sim.engine().energy();
-      if (last_t >= 0 && v.t > last_t)
-        base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss,
-                               v.t - last_t);
-      last_t = v.t;
-      last_work = e.base_work_on_flow;
-      last_diss = e.dissipation_fb();
-    }, /*with_contacts=*/true);
+    }
   }
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto st = sim.stats();
   sim.save_checkpoint(checkpoint.string());
-  write_file_atomically(out / "run.json", run_json(c, sim, steady, st, wall));
+  JsonObject rj = run_json(c, sim, steady, st, wall);
+  rj.set("start", started_from)
+      .set("t_flow_start", t_flow_start)
+      .set("time_to_steady", steady.t_steady - t_flow_start)
+      .set("t_average", averaged)
+      .set("target_error", c.dem.target_error)
+      .set("target_error_met", target_met);
+  write_file_atomically(out / "run.json", rj.str());
+  if (c.dem.target_error > 0) write_file_atomically(out / "error_vs_time.csv", error_log);
   if (!steady.reached) {
     std::cerr << fmt::format(
         "basalt run: steady state not reached within t_max = {} s (last relative KE change "

@@ -59,6 +59,10 @@ std::string_view to_string(RoughnessInput);
 std::string_view to_string(ContinuumModel);
 
 enum class SnapshotFormat { vtu, lammps };
+// What the DEM flow starts from after the fill: rest, or a continuum model's velocity profile
+// with its granular temperature as random fluctuations (docs/dem.md, "Continuum start").
+enum class DemStart { rest, column, local };
+std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
 
 // The scene. The section types are nested so that their short names (Particles, Base, ...) stay
@@ -103,6 +107,10 @@ struct Case {
     double average_time = 10.0;        // s, averaging time after steady state
     double sample_interval = 0.01;     // s, between profile samples and series.csv rows
     double checkpoint_interval = 5.0;  // s of simulated time; 0 = only at the end and on signals
+    DemStart start = DemStart::rest;   // initial flow after the fill
+    // > 0: stop averaging once the standard error of u and of T/(u-scale) in every bin is below
+    // it (units of sqrt(g d)); average_time is then the upper bound. 0: average average_time.
+    double target_error = 0.0;
   };
 
   struct ColumnNumerics {  // [continuum.column], all optional (names follow ColumnOptions)
