@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/sweep_command.hpp"
 
 namespace fs = std::filesystem;
 using namespace basalt::coupling;
@@ -77,6 +78,10 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   for (const auto& e : fs::recursive_directory_iterator(kSource / "cases")) {
     if (!e.is_regular_file() || e.path().extension() != ".toml") continue;
     SCOPED_TRACE(e.path().string());
+    if (e.path().parent_path().filename() == "sweeps") {  // sweep files name a case: see below
+      ASSERT_NO_THROW(load_sweep(e.path().string())) << e.path();
+      continue;
+    }
     Case c;
     ASSERT_NO_THROW(c = load_case(e.path().string())) << e.path();
     EXPECT_FALSE(describe_case(c).empty());
