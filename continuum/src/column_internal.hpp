@@ -41,6 +41,10 @@ struct NodeFields {
   double f2;
 };
 bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFields& out);
+// The same plus the total derivatives d a/d lnT and d FQ/d lnT (phi moving with T along the
+// pressure relation), for the analytic band Jacobian.
+bool evaluate_node_derivatives(const Physics& p, double m, double lnT, double& zeta,
+                               NodeFields& out, double& da_dy, double& dFQ_dy);
 
 struct BaseState {
   double u_b, work, D_b, Q_b, gamma_b;

@@ -84,9 +84,12 @@ double solve_phi(double p, const KineticConstants& k, double guess_logit) {
     if (g > 0.0) hi = std::min(hi, zeta); else lo = std::max(lo, zeta);
     const double dphi_dzeta = phi * (k.phi_c - phi) / k.phi_c;
     const double dg = df1 / f1 * dphi_dzeta;
+    if (g == 0.0) return zeta;
     double next = zeta - g / dg;
     if (!(next > lo && next < hi)) next = 0.5 * (std::max(lo, -700.0) + std::min(hi, 36.0));
-    if (std::abs(next - zeta) <= 4e-15 * (1.0 + std::abs(zeta))) return next;
+    // Converged when the step no longer moves phi by more than a few ulps (in zeta the
+    // iterates can oscillate at round-off near jamming, where phi_c - phi is tiny).
+    if (std::abs(phi_from_logit(next, k.phi_c) - phi) <= 4e-16 * phi) return next;
     zeta = next;
   }
   return zeta;  // bracket width at round-off; the result is as accurate as doubles allow
@@ -148,7 +151,7 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
   p.e_w = std::isnan(opt.e_w) ? scene.e_n_base : opt.e_w;
   if (!(p.e_w >= 0.0 && p.e_w <= 1.0)) throw std::invalid_argument("column: e_w must be in [0,1]");
   p.mu_pw = scene.mu_pw;
-  p.energy = opt.base_energy;
+  p.energy = p.flat ? opt.flat_base_energy : opt.base_energy;
   p.custom = opt.custom_base_dissipation ? &opt.custom_base_dissipation : nullptr;
   if (!p.flat && p.energy == BaseEnergyModel::jenkins_louge_flat && !p.custom)
     throw std::invalid_argument("column: the Jenkins-Louge energy condition is for R_a = 0 only");
@@ -169,13 +172,9 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
   return p;
 }
 
-bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFields& out) {
-  if (!(lnT > -40.0 && lnT < 40.0)) return false;
-  const double T = std::exp(lnT);
-  // (A1) algebraic pressure relation f1(phi) T = cos(theta) m.
-  zeta = solve_phi(p.c * m / T, p.k, zeta);
-  const double phi = phi_from_logit(zeta, p.k.phi_c);
-  if (!(phi > 0.0 && phi < p.k.phi_c)) return false;
+// Node fields at given (phi, T): the constitutive relations (A2)-(A4), (E1), (E2).
+static void fields_at(const Physics& p, double m, double phi, double T, NodeFields& out,
+                      double* dlnGamma_dlnT = nullptr) {
   const TransportCoefficients tc = transport_coefficients(phi, p.k);
   const double sqT = std::sqrt(T);
   const double f4 = tc.f4 * p.cond_scale;
@@ -183,7 +182,8 @@ bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFie
   const double gamma = p.s * m / (tc.f2 * sqT);
   // (A3) correlation length L/d = sqrt(f2/f3) X^{3/2} gamma / sqrt(T); (A4) Gamma = f3 T^1.5/L.
   double L = std::sqrt(tc.f2 / tc.f3) * tc.X * std::sqrt(tc.X) * gamma / sqT;
-  if (p.L_floor) L = std::max(L, 1.0);
+  double dlnG = 2.5;  // Gamma ~ T^{5/2} at fixed phi (L ~ gamma/sqrt T ~ 1/T)
+  if (p.L_floor && L < 1.0) { L = 1.0; dlnG = 1.5; }
   const double Gamma = tc.f3 * T * sqT / L;
   const double production = p.s * m * gamma;  // S u'
   out.phi = phi;
@@ -193,7 +193,42 @@ bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFie
   out.gamma = gamma;
   out.Gamma = Gamma;
   out.f2 = tc.f2;
-  return true;
+  if (dlnGamma_dlnT) *dlnGamma_dlnT = dlnG;
+}
+
+bool evaluate_node(const Physics& p, double m, double lnT, double& zeta, NodeFields& out) {
+  if (!(lnT > -40.0 && lnT < 40.0)) return false;
+  const double T = std::exp(lnT);
+  // (A1) algebraic pressure relation f1(phi) T = cos(theta) m.
+  zeta = solve_phi(p.c * m / T, p.k, zeta);
+  const double phi = phi_from_logit(zeta, p.k.phi_c);
+  if (!(phi > 0.0 && phi < p.k.phi_c)) return false;
+  fields_at(p, m, phi, T, out);
+  return std::isfinite(out.a) && std::isfinite(out.FQ);
+}
+
+bool evaluate_node_derivatives(const Physics& p, double m, double lnT, double& zeta,
+                               NodeFields& out, double& da_dy, double& dFQ_dy) {
+  if (!evaluate_node(p, m, lnT, zeta, out)) return false;
+  const double phi = out.phi, T = out.T;
+  // phi follows T along f1(phi) T = c m:  dphi/dlnT = -f1/f1'.
+  double f1, df1;
+  f1_and_derivative(phi, p.k, f1, df1);
+  const double dphi_dy = -f1 / df1;
+  // Explicit T dependence at fixed phi: a ~ T^{-3/2}, production ~ T^{-1/2}, Gamma ~ T^{5/2}.
+  double dlnG = 2.5;
+  fields_at(p, m, phi, T, out, &dlnG);
+  const double production = -out.FQ * phi + out.Gamma;
+  const double dFQ_dy_phi = -(-0.5 * production - dlnG * out.Gamma) / phi;
+  const double da_dy_phi = -1.5 * out.a;
+  // Dependence through phi: central differences of the closures (no phi solve needed).
+  const double h = 1e-6 * std::min(phi, p.k.phi_c - phi);
+  NodeFields up{}, dn{};
+  fields_at(p, m, phi + h, T, up);
+  fields_at(p, m, phi - h, T, dn);
+  da_dy = da_dy_phi + (up.a - dn.a) / (2.0 * h) * dphi_dy;
+  dFQ_dy = dFQ_dy_phi + (up.FQ - dn.FQ) / (2.0 * h) * dphi_dy;
+  return std::isfinite(da_dy) && std::isfinite(dFQ_dy);
 }
 
 BaseState evaluate_base(const Physics& p, double T_b, double phi_b) {
@@ -221,7 +256,7 @@ std::vector<double> graded_mesh(double M, double m_eps, double density) {
   // k_top nodes per unit ln m near the free surface (the isothermal atmosphere is smooth in
   // ln m), a uniform bulk, and a refined band of width l_b at the base (the basal layer is a
   // few d thick, i.e. about 1-2 in m).
-  const double k_top = 2.5, dm_bulk = 0.6, dm_base = 0.08, l_b = 0.8;
+  const double k_top = 1.25, dm_bulk = 1.2, dm_base = 0.16, l_b = 0.8;
   auto W = [&](double m) {
     return density * (k_top * std::log(m / m_eps) + (m - m_eps) / dm_bulk +
                       (1.0 / dm_base - 1.0 / dm_bulk) * l_b *

@@ -8,7 +8,7 @@
 //                            const ColumnSolution* warm_start = nullptr);
 //       One steady solve. Returns a ModelResult with model = "column", the profile from the base
 //       (z = 0) upward in the schema of profile.hpp, summary = summarize(profile, h) with
-//       h = 2 z_cm, h_b (see docs), and extras (T_wall, phi_wall, u_slip, Q_base, D_base,
+//       h = 2 z_cm, h_b (see docs), and extras (T_wall, phi_wall, u_wall, Q_base, D_base,
 //       energy_residual, newton_iterations, mesh_nodes, wall_time_s, ...).
 //       Throws NoSteadyFlow (local_model.hpp) when the scene has no steady solution (below the
 //       model's onset, above its steepest steady slope, flat-base sliding, basal runaway), and
@@ -24,8 +24,10 @@
 //   std::vector<ContinuumScene> sweep_path(const ContinuumScene& base, SweepParameter which,
 //                                          const std::vector<double>& values);
 //       The path that varies one of R_a, theta, hold-up, e_n, mu_p, e_n_base.
+//   sweep_parallel(paths, options, threads): several independent paths on several threads.
 #pragma once
 
+#include <cstddef>
 #include <functional>
 #include <limits>
 #include <memory>
@@ -54,10 +56,12 @@ struct BaseConditions {
 // the slip work of the base traction minus the energy the base collisions dissipate).
 enum class BaseEnergyModel {
   // D_b = sqrt(2/pi) (1 - e_w) N_b sqrt(T_b) 2/(1 + cos psi): Jenkins-Richman structure with the
-  // reconstructed bumpy-wall factor of COLUMN_BVP.md 4.2 (factor 1 on the flat base). Default.
+  // reconstructed bumpy-wall factor of COLUMN_BVP.md 4.2 (factor 1 on the flat base). Default
+  // for bumpy bases (R_a > 0).
   reconstructed_richman,
   // Flat frictional wall in the small-friction limit (Jenkins & Louge 1997, via MFiX):
-  // Q_b = [(21/16) mu_pw^2 (1 + e_w) - (3/8)(1 - e_w)] sqrt(3 T_b) N_b; only for R_a = 0.
+  // Q_b = [(21/16) mu_pw^2 (1 + e_w) - (3/8)(1 - e_w)] sqrt(3 T_b) N_b; only for R_a = 0,
+  // where it is the default.
   jenkins_louge_flat,
 };
 double base_dissipation(BaseEnergyModel model, const BaseConditions& b);
@@ -76,8 +80,9 @@ struct ColumnOptions {
   double m_eps = 1e-6;              // free-surface cutoff in mass coordinate (Q = 0 there)
   double conductivity_scale = 1.0;  // multiplies f4 (the no-conduction limit test uses << 1)
   bool correlation_length_floor = false;  // L = max(L, d); off = the seed's L
-  BaseEnergyModel base_energy = BaseEnergyModel::reconstructed_richman;
-  // When set, replaces base_dissipation(base_energy, .): D_b as a function of the base state.
+  BaseEnergyModel base_energy = BaseEnergyModel::reconstructed_richman;        // R_a > 0
+  BaseEnergyModel flat_base_energy = BaseEnergyModel::jenkins_louge_flat;     // R_a = 0
+  // When set, replaces the built-in condition on every base: D_b as a function of the base state.
   std::function<double(const BaseConditions&)> custom_base_dissipation;
   double e_w = std::numeric_limits<double>::quiet_NaN();  // NaN: use scene.e_n_base
   SlipLawParameters flat_slip{};    // Navier slip length of the flat base (paper eq. 3.5)
@@ -92,6 +97,10 @@ struct ColumnOptions {
   int max_homotopy_steps = 60;      // steps of the base-flux homotopy lambda: 0 -> 1
   bool pseudo_transient = true;     // damped implicit time stepping when Newton fails
   int max_time_steps = 800;
+  // Hard budget of one solve (guarantees termination on any input): total Newton iterations
+  // over all stages and wall time. Exceeding either is reported as ColumnSolveError.
+  long max_total_newton_iterations = 6000;
+  double time_limit_s = 10.0;
   const ManufacturedSource* manufactured = nullptr;
 };
 
@@ -140,6 +149,8 @@ class ColumnSolver {
   // The last converged solution (empty m when there is none).
   const ColumnSolution& solution() const;
   const ColumnOptions& options() const;
+  // The attempts of the last solve (stage, parameter, Newton iterations, residual, flag).
+  const std::vector<IterationRecord>& history() const;
   void reset();  // forget the last solution (the next solve starts cold)
 
  private:
@@ -163,6 +174,12 @@ struct SweepPoint {
 };
 std::vector<SweepPoint> sweep(const std::vector<ContinuumScene>& path,
                               const ColumnOptions& options = {});
+// Independent continuation paths solved concurrently (one ColumnSolver per thread; threads = 0
+// uses std::thread::hardware_concurrency()). Result i belongs to paths[i]. The options (and
+// any custom_base_dissipation) are shared read-only by the threads.
+std::vector<std::vector<SweepPoint>> sweep_parallel(
+    const std::vector<std::vector<ContinuumScene>>& paths, const ColumnOptions& options = {},
+    unsigned threads = 0);
 
 // ---- model pieces exposed for tests and the independent implementation -----------------------
 namespace column {

@@ -1,0 +1,47 @@
+// Prints basalt's column solution summary as JSON, for the independent scipy implementation
+// (bench/column_scipy.py) and the work-precision script (bench/column_work_precision.py).
+//   column_reference THETA R_A M [mesh_density refine_tolerance max_refinements repeats]
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <string>
+
+#include "basalt/continuum/column.hpp"
+
+using namespace basalt::continuum;
+
+int main(int argc, char** argv) {
+  if (argc < 4) {
+    std::fprintf(stderr, "usage: %s THETA R_A M [density refine_tol max_refinements repeats]\n",
+                 argv[0]);
+    return 2;
+  }
+  ContinuumScene s;
+  s.theta_deg = std::atof(argv[1]);
+  s.R_a = std::atof(argv[2]);
+  s.hold_up = std::atof(argv[3]);
+  ColumnOptions o;
+  if (argc > 4) o.mesh_density = std::atof(argv[4]);
+  if (argc > 5) o.refine_tolerance = std::atof(argv[5]);
+  if (argc > 6) o.max_refinements = std::atoi(argv[6]);
+  const int repeats = argc > 7 ? std::atoi(argv[7]) : 1;
+  o.max_nodes = 200000;
+  try {
+    ModelResult r;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int i = 0; i < repeats; ++i) r = solve_column(s, o);
+    const double wall =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() / repeats;
+    std::printf("{\"u_wall\": %.12g, \"T_wall\": %.12g, \"phi_wall\": %.12g, \"Q_base\": %.12g, "
+                "\"D_base\": %.12g, \"u_s\": %.12g, \"u_b\": %.12g, \"h\": %.12g, \"h_b\": %.12g, "
+                "\"nodes\": %g, \"newton_iterations\": %g, \"wall_time_s\": %.6g}\n",
+                r.extras.at("u_wall"), r.extras.at("T_wall"), r.extras.at("phi_wall"),
+                r.extras.at("Q_base"), r.extras.at("D_base"), r.summary.u_s, r.summary.u_b,
+                r.summary.h, r.h_b, r.extras.at("mesh_nodes"), r.extras.at("newton_iterations"),
+                wall);
+  } catch (const std::exception& e) {
+    std::printf("{\"error\": \"%s\"}\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,10 @@
+# Column BVP of extended kinetic theory (SUNDIALS KINSOL + band linear solver).
+target_sources(basalt_continuum PRIVATE
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_model.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_solver.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_sweep.cpp)
+target_link_libraries(basalt_continuum PRIVATE
+  SUNDIALS::kinsol_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsolband_shared
+  SUNDIALS::sunmatrixband_shared)
+find_package(Threads REQUIRED)
+target_link_libraries(basalt_continuum PRIVATE Threads::Threads)

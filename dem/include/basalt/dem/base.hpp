@@ -1,0 +1,62 @@
+#pragma once
+// Bases of the chute (paper section 2.2): the fixed base particles and their roughness R_a.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "basalt/dem/params.hpp"
+
+namespace basalt::dem {
+
+/// Fixed base spheres, all of diameter d_b, centred at z = -d_b/2 (z = 0 is the apparent bottom).
+struct BaseLayer {
+  std::vector<double> x, y, z;
+  double radius = 0;  ///< d_b / 2
+  std::size_t size() const { return x.size(); }
+};
+
+/// A periodic triangular lattice fitted to the box. The spacing (1+eps) d_b is kept exactly
+/// (so R_a is exact) and the box is adjusted: L = n_x a, W = n_y a sqrt(3)/2 with n_y even.
+struct LatticeFit {
+  BaseLayer layer;
+  double L = 0, W = 0;      ///< adjusted box [m]
+  int n_x = 0, n_y = 0;     ///< lattice columns and rows
+  double spacing = 0;       ///< (1+eps) d_b [m]
+};
+LatticeFit make_lattice_base(double d_b, double epsilon, double L, double W);
+
+/// Random sequential insertion of non-overlapping spheres of diameter d_b covering the areal
+/// fraction N pi d_b^2 / (4 L W) (refused above 0.5: random insertion jams near 0.547).
+BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W,
+                           std::uint64_t seed);
+
+/// epsilon from R_a and r: eps = (1+r) sqrt(3 R_a / 4) - 1. Throws for R_a > 1 (void
+/// filling), R_a <= 0 or a negative epsilon (base spheres would overlap).
+double lattice_spacing_for_roughness(double R_a, double size_ratio);
+
+/// R_a of a perfect lattice, (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1).
+inline double lattice_roughness(double epsilon, double size_ratio) {
+  const double s = (1.0 + epsilon) / (1.0 + size_ratio);
+  return 4.0 / 3.0 * s * s;
+}
+
+struct RoughnessStats {
+  double mean = 0;          ///< mean of R_a^i = A_i / A_m
+  double stddev = 0;        ///< population standard deviation of R_a^i
+  std::size_t triangles = 0;
+  std::string method;       ///< "periodic_delaunay" (CGAL P2T2 on a square tiling) or
+                            ///< "delaunay_3x3_images" (CGAL DT2 on periodic images)
+};
+
+enum class RoughnessMethod : std::uint8_t {
+  automatic,   ///< periodic when the box tiles a square, else images_3x3
+  periodic,    ///< CGAL Periodic_2_Delaunay_triangulation_2 on the box tiled to a square
+  images_3x3,  ///< CGAL Delaunay_triangulation_2 of 3x3 periodic images, triangles by centroid
+};
+
+/// R_a of any base from the periodic Delaunay triangulation of the centres (x, y), with
+/// A_m = (3 sqrt3 / 16) (1+r)^2 d_b^2, r = d / d_b. Implemented with CGAL (roughness_cgal.cpp).
+RoughnessStats measure_roughness(const BaseLayer& base, double L, double W, double d_flow,
+                                 RoughnessMethod method = RoughnessMethod::automatic);
+
+}  // namespace basalt::dem

@@ -1,0 +1,253 @@
+#pragma once
+// The time-stepping core: particle state (structure of arrays), neighbour lists, contact force
+// loop, velocity Verlet, energy ledger and checkpoints. Protocols (fill, steady state, h_stop)
+// live in simulation.hpp on top of this.
+#include <cstdint>
+#include <span>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include "basalt/dem/base.hpp"
+#include "basalt/dem/contact_law.hpp"
+#include "basalt/dem/params.hpp"
+
+namespace basalt::dem {
+
+/// A run that went wrong (NaN, overlap beyond the bound, lost particles). The message is the
+/// diagnosis; checkpoint() names the file written just before throwing (empty if none).
+class SimulationError : public std::runtime_error {
+ public:
+  SimulationError(const std::string& what, std::string checkpoint)
+      : std::runtime_error(what), checkpoint_(std::move(checkpoint)) {}
+  const std::string& checkpoint() const { return checkpoint_; }
+
+ private:
+  std::string checkpoint_;
+};
+
+/// Thrown by Engine::step when SIGINT/SIGTERM was received (after writing the checkpoint).
+class Interrupted : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+enum class ContactKind : std::uint8_t { flow_flow = 0, flow_base = 1, flow_wall = 2 };
+
+/// One contact as handed to observers on sampling steps. f is the force on flow particle i;
+/// branch_i is the vector from i's centre to the contact point, branch_j from j's centre
+/// (flow or base particle; zero for the flat wall). The centre-to-centre vector is
+/// branch_i - branch_j.
+struct ContactRecord {
+  std::uint32_t i = 0, j = 0;  ///< particle index of i; j: flow index, base index or 0 (wall)
+  ContactKind kind = ContactKind::flow_flow;
+  double f[3] = {0, 0, 0};
+  double branch_i[3] = {0, 0, 0};
+  double branch_j[3] = {0, 0, 0};
+};
+
+/// Work and dissipation accumulated since the start (J). "base" channels include the flat wall.
+struct EnergyLedger {
+  double gravity_work = 0;
+  double normal_damping_ff = 0, tangential_damping_ff = 0, sliding_ff = 0;
+  double normal_damping_fb = 0, tangential_damping_fb = 0, sliding_fb = 0;
+  double base_work_on_flow = 0;  ///< work of base (and wall) contact forces on flow particles
+  /// Energy put into tangential springs by the change of k_t with overlap (see
+  /// TangentialEnergy::stiffness); balance: W_g + this = dKE + dU + dissipation.
+  double tangential_stiffness_work = 0;
+  double dissipation_ff() const { return normal_damping_ff + tangential_damping_ff + sliding_ff; }
+  double dissipation_fb() const { return normal_damping_fb + tangential_damping_fb + sliding_fb; }
+  double dissipation() const { return dissipation_ff() + dissipation_fb(); }
+};
+
+struct ElasticEnergy {
+  double normal = 0, tangential = 0;
+  double total() const { return normal + tangential; }
+};
+
+/// Wall-clock bookkeeping of the force/integration loop.
+struct PerformanceCounters {
+  std::uint64_t steps = 0, particle_steps = 0, rebuilds = 0, sorts = 0;
+  double wall_time_s = 0;
+  /// Largest normal approach speed seen in any contact [m/s]: compare with
+  /// RunSpec::max_impact_speed, the assumption of the time-step check.
+  double max_approach_speed = 0;
+  std::size_t cells = 0;  ///< cells of the last neighbour grid (bounded by ~2N, open top)
+};
+
+class Engine {
+ public:
+  /// L, W: periodic box [m]. base: fixed base spheres (may be empty). flat_wall: a frictional
+  /// plane z = 0 (mu = base.wall_friction). Throws std::invalid_argument for bad parameters,
+  /// including a time step that cannot resolve a collision (docs/dem.md, "Time-step check").
+  Engine(const Material& material, const BaseSpec& base, const RunSpec& run, double L, double W,
+         BaseLayer base_layer, bool flat_wall);
+
+  // ---- scene editing (invalidates neighbour lists; history is kept by particle id)
+  std::size_t add_particle(double x, double y, double z, double radius, double vx = 0,
+                           double vy = 0, double vz = 0);
+  /// Remove every flow particle for which remove(index) is true.
+  template <class Pred>
+  void remove_particles_if(Pred remove);
+  void set_theta_deg(double theta_deg);
+  void set_velocity(std::size_t i, double vx, double vy, double vz);
+  void set_angular_velocity(std::size_t i, double wx, double wy, double wz);
+  void set_gravity_vector(double gx, double gy, double gz);
+
+  // ---- stepping
+  void step();
+  void run_steps(std::uint64_t n);
+  /// Record contacts (with forces and branch vectors) during the next force evaluation.
+  void request_contacts() { record_contacts_ = true; }
+  std::span<const ContactRecord> contacts() const { return contacts_; }
+
+  // ---- state views (flow particles; index order changes at spatial sorts, id() does not)
+  std::size_t size() const { return x_.size(); }
+  std::span<const double> x() const { return x_; }
+  std::span<const double> y() const { return y_; }
+  std::span<const double> z() const { return z_; }
+  std::span<const double> vx() const { return vx_; }
+  std::span<const double> vy() const { return vy_; }
+  std::span<const double> vz() const { return vz_; }
+  std::span<const double> wx() const { return wx_; }
+  std::span<const double> wy() const { return wy_; }
+  std::span<const double> wz() const { return wz_; }
+  std::span<const double> fx() const { return fx_; }
+  std::span<const double> fy() const { return fy_; }
+  std::span<const double> fz() const { return fz_; }
+  std::span<const double> radius() const { return radius_; }
+  std::span<const double> mass() const { return mass_; }
+  std::span<const std::uint32_t> id() const { return id_; }
+  const BaseLayer& base_layer() const { return base_; }
+  bool has_flat_wall() const { return flat_wall_; }
+
+  double time() const { return time_; }
+  std::uint64_t step_count() const { return step_; }
+  double dt() const { return run_.dt; }
+  double L() const { return L_; }
+  double W() const { return W_; }
+  const Material& material() const { return material_; }
+  const RunSpec& run_spec() const { return run_; }
+  const PairParams& pair_params(ContactKind k) const { return pair_[static_cast<int>(k)]; }
+  const double* gravity() const { return g_; }
+
+  // ---- diagnostics
+  double kinetic_energy() const;  ///< translational + rotational
+  double z_center_of_mass() const;
+  double total_mass() const;
+  double mass_flux() const;  ///< sum m v_x / (L W): depth-integrated flux per width [kg/(m s)]
+  ElasticEnergy elastic_energy() const;
+  const EnergyLedger& energy() const { return ledger_; }
+  /// The base's share per unit base area (J/m^2): work of base contact forces on the flow and
+  /// the energy dissipated in base contacts, since the start (for the continuum base energy
+  /// condition: divide differences by the elapsed time for a power per area).
+  struct BaseShare {
+    double work_on_flow_per_area = 0, dissipation_per_area = 0;
+  };
+  BaseShare base_share() const {
+    return {ledger_.base_work_on_flow / (L_ * W_), ledger_.dissipation_fb() / (L_ * W_)};
+  }
+  const PerformanceCounters& performance() const { return perf_; }
+  /// Smallest Hertz contact time at run.max_impact_speed over the pair types present.
+  double min_contact_time() const;
+  std::size_t contact_count() const;
+
+  // ---- checkpoints (binary, atomic: temp file, fsync, rename)
+  void save_checkpoint(const std::string& path) const;
+  /// Restore a state written by save_checkpoint. The parameters of this engine must be the
+  /// ones the checkpoint was written with (checked).
+  void load_checkpoint(const std::string& path);
+
+ private:
+  void setup_pair_types();
+  void check_time_step() const;
+  void rebuild_lists();
+  void spatial_sort();
+  void compute_forces(bool kick);
+  template <bool Friction, bool Energy, bool Record>
+  void force_loop(bool kick);
+  void check_health();
+  [[noreturn]] void fail(const std::string& why);
+  void invalidate() { lists_valid_ = false; forces_valid_ = false; }
+  void compact_after_removal(const std::vector<char>& keep);
+
+  Material material_;
+  BaseSpec base_spec_;
+  RunSpec run_;
+  double L_, W_;
+  BaseLayer base_;
+  bool flat_wall_;
+  PairParams pair_[3];
+  bool any_friction_ = false;
+  double g_[3] = {0, 0, -9.81};
+  double time_ = 0;
+  std::uint64_t step_ = 0;
+  std::uint32_t next_id_ = 0;
+
+  // particle state: structure of arrays
+  std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
+  std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
+  std::vector<double> pvx_, pvy_, pvz_;  // predicted v_{n+1} (normal damping)
+  /// Per-particle data read by the contact loop, packed into two cache lines: geometry,
+  /// predicted velocity and mass (all a frictionless contact needs), then mid-step velocity and
+  /// spin. Written by the drift loop of every step (refresh_jdata elsewhere).
+  struct alignas(64) JData {
+    double x, y, z, r, pvx, pvy, pvz, m;
+    double vx, vy, vz, pad0, wx, wy, wz, pad1;
+  };
+  std::vector<JData> jdata_;
+  struct alignas(64) ForceAcc {
+    double f[3] = {0, 0, 0}, t[3] = {0, 0, 0}, pad[2] = {0, 0};
+  };
+  std::vector<ForceAcc> facc_;  // threads x N force/torque accumulators
+  void refresh_jdata();
+  std::vector<std::uint32_t> id_;
+  std::vector<TangentialHistory> wall_hist_;  // per particle: the flat wall is one contact
+
+  // neighbour lists (half list flow-flow; flow-base) with per-contact history records
+  std::vector<std::uint32_t> ff_start_, ff_j_, fb_start_, fb_j_;
+  std::vector<TangentialHistory> ff_hist_, fb_hist_;
+  std::vector<double> x_ref_, y_ref_, z_ref_;
+  std::vector<std::uint32_t> thread_begin_;
+  bool lists_valid_ = false, forces_valid_ = false;
+  int threads_eff_ = 1;  // threads actually used, set at each rebuild (RunSpec::min_particles_per_thread)
+  std::uint64_t rebuild_count_ = 0;
+  double skin_ = 0;
+  double r_max_ = 0;
+
+  // base binning (built once)
+  int base_nx_ = 0, base_ny_ = 0;
+  std::vector<std::uint32_t> base_cell_start_, base_cell_items_;
+
+  // scratch (reused: no allocation in the step loop after warm-up)
+  std::vector<std::uint32_t> cell_start_, cell_items_, cell_of_;
+  struct ThreadLists {
+    std::vector<std::uint32_t> ff, fb;
+  };
+  std::vector<ThreadLists> thread_lists_;  // per-thread list blocks of a rebuild
+  std::vector<ContactRecord> contacts_;
+  std::vector<std::vector<ContactRecord>> thread_contacts_;
+  bool record_contacts_ = false;
+
+  EnergyLedger ledger_;
+  PerformanceCounters perf_;
+};
+
+template <class Pred>
+void Engine::remove_particles_if(Pred remove) {
+  std::vector<char> keep(size(), 1);
+  bool any = false;
+  for (std::size_t i = 0; i < size(); ++i)
+    if (remove(i)) { keep[i] = 0; any = true; }
+  if (any) compact_after_removal(keep);
+}
+
+/// Install SIGINT/SIGTERM handlers that set a flag; every Engine::step checks it, writes the
+/// checkpoint (RunSpec::checkpoint_path) and throws Interrupted.
+void install_signal_handlers();
+/// The flag itself (for tests and for callers with their own handlers).
+bool stop_requested();
+void request_stop();
+void clear_stop_request();
+
+}  // namespace basalt::dem

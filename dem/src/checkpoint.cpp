@@ -1,0 +1,170 @@
+// Binary checkpoints of the Engine: everything the next step depends on (state, forces, lists,
+// histories, reference positions, counters, ledger), so that a resumed single-thread run
+// continues bitwise identically. Written atomically: temp file, fsync, rename, fsync(dir).
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <type_traits>
+#include <array>
+
+#include "basalt/dem/engine.hpp"
+
+namespace basalt::dem {
+
+namespace {
+
+constexpr char kMagic[8] = {'B', 'S', 'L', 'T', 'D', 'E', 'M', '1'};
+constexpr std::uint32_t kVersion = 2;
+
+struct Writer {
+  std::string buf;
+  template <class T>
+  void pod(const T& v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    buf.append(reinterpret_cast<const char*>(&v), sizeof(T));
+  }
+  template <class T>
+  void vec(const std::vector<T>& v) {
+    pod(static_cast<std::uint64_t>(v.size()));
+    if (!v.empty()) buf.append(reinterpret_cast<const char*>(v.data()), v.size() * sizeof(T));
+  }
+};
+
+struct Reader {
+  std::string buf;
+  std::size_t pos = 0;
+  std::string path;
+  void need(std::size_t n) {
+    if (pos + n > buf.size()) throw std::runtime_error("checkpoint " + path + " is truncated");
+  }
+  template <class T>
+  T pod() {
+    T v;
+    need(sizeof(T));
+    std::memcpy(&v, buf.data() + pos, sizeof(T));
+    pos += sizeof(T);
+    return v;
+  }
+  template <class T>
+  void vec(std::vector<T>& v) {
+    const auto n = pod<std::uint64_t>();
+    need(n * sizeof(T));
+    v.resize(n);
+    if (n) std::memcpy(v.data(), buf.data() + pos, n * sizeof(T));
+    pos += n * sizeof(T);
+  }
+};
+
+void write_atomically(const std::string& path, const std::string& data) {
+  const std::string tmp = path + ".tmp";
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  if (fd < 0) throw std::runtime_error("cannot write checkpoint " + tmp + ": " + std::strerror(errno));
+  std::size_t done = 0;
+  while (done < data.size()) {
+    const ssize_t w = ::write(fd, data.data() + done, data.size() - done);
+    if (w < 0) {
+      if (errno == EINTR) continue;
+      ::close(fd);
+      throw std::runtime_error("cannot write checkpoint " + tmp + ": " + std::strerror(errno));
+    }
+    done += static_cast<std::size_t>(w);
+  }
+  if (::fsync(fd) != 0 || ::close(fd) != 0)
+    throw std::runtime_error("cannot flush checkpoint " + tmp + ": " + std::strerror(errno));
+  if (std::rename(tmp.c_str(), path.c_str()) != 0)
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
+  // make the rename itself durable
+  auto dir = std::filesystem::absolute(path).parent_path();
+  const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);
+  if (dfd >= 0) {
+    ::fsync(dfd);
+    ::close(dfd);
+  }
+}
+
+}  // namespace
+
+void Engine::save_checkpoint(const std::string& path) const {
+  Writer w;
+  w.buf.append(kMagic, sizeof(kMagic));
+  w.pod(kVersion);
+  // identity of the scene (checked on load)
+  w.pod(L_); w.pod(W_); w.pod(run_.dt); w.pod(static_cast<std::uint64_t>(base_.size()));
+  w.pod(flat_wall_);
+  for (const auto& p : pair_) { w.pod(p.E_star); w.pod(p.c_n); w.pod(p.mu); }
+  // dynamic state
+  w.pod(time_); w.pod(step_); w.pod(next_id_);
+  w.pod(std::array<double, 3>{g_[0], g_[1], g_[2]}); w.pod(rebuild_count_);
+  w.pod(lists_valid_); w.pod(forces_valid_);
+  for (const auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_,
+                        &tx_, &ty_, &tz_, &radius_, &mass_, &inv_mass_, &inv_inertia_, &x_ref_,
+                        &y_ref_, &z_ref_})
+    w.vec(*v);
+  w.vec(id_);
+  w.vec(wall_hist_);
+  w.vec(ff_start_); w.vec(ff_j_); w.vec(ff_hist_);
+  w.vec(fb_start_); w.vec(fb_j_); w.vec(fb_hist_);
+  w.vec(thread_begin_);
+  w.pod(threads_eff_);
+  w.pod(ledger_);
+  w.vec(base_.x); w.vec(base_.y); w.vec(base_.z); w.pod(base_.radius);
+  write_atomically(path, w.buf);
+}
+
+void Engine::load_checkpoint(const std::string& path) {
+  Reader r;
+  r.path = path;
+  {
+    std::ifstream in(path, std::ios::binary);
+    if (!in) throw std::runtime_error("cannot open checkpoint " + path);
+    r.buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  r.need(sizeof(kMagic));
+  if (std::memcmp(r.buf.data(), kMagic, sizeof(kMagic)) != 0)
+    throw std::runtime_error(path + " is not a basalt DEM checkpoint");
+  r.pos = sizeof(kMagic);
+  if (r.pod<std::uint32_t>() != kVersion)
+    throw std::runtime_error("checkpoint " + path + " has an unsupported version");
+  const double L = r.pod<double>(), W = r.pod<double>(), dt = r.pod<double>();
+  const auto nb = r.pod<std::uint64_t>();
+  const bool flat = r.pod<bool>();
+  bool same = L == L_ && W == W_ && dt == run_.dt && nb == base_.size() && flat == flat_wall_;
+  for (const auto& p : pair_) {
+    const double E = r.pod<double>(), c = r.pod<double>(), mu = r.pod<double>();
+    same = same && E == p.E_star && c == p.c_n && mu == p.mu;
+  }
+  if (!same)
+    throw std::runtime_error("checkpoint " + path +
+                             " was written for a different scene (box, dt, base or materials)");
+  time_ = r.pod<double>();
+  step_ = r.pod<std::uint64_t>();
+  next_id_ = r.pod<std::uint32_t>();
+  const auto g = r.pod<std::array<double, 3>>();
+  g_[0] = g[0]; g_[1] = g[1]; g_[2] = g[2];
+  rebuild_count_ = r.pod<std::uint64_t>();
+  lists_valid_ = r.pod<bool>();
+  forces_valid_ = r.pod<bool>();
+  for (auto* v : {&x_, &y_, &z_, &vx_, &vy_, &vz_, &wx_, &wy_, &wz_, &fx_, &fy_, &fz_, &tx_,
+                  &ty_, &tz_, &radius_, &mass_, &inv_mass_, &inv_inertia_, &x_ref_, &y_ref_,
+                  &z_ref_})
+    r.vec(*v);
+  r.vec(id_);
+  r.vec(wall_hist_);
+  r.vec(ff_start_); r.vec(ff_j_); r.vec(ff_hist_);
+  r.vec(fb_start_); r.vec(fb_j_); r.vec(fb_hist_);
+  r.vec(thread_begin_);
+  threads_eff_ = r.pod<int>();
+  ledger_ = r.pod<EnergyLedger>();
+  r.vec(base_.x); r.vec(base_.y); r.vec(base_.z);
+  base_.radius = r.pod<double>();
+  pvx_.clear();  // predicted velocities are rebuilt from the state by the next step
+  refresh_jdata();
+  // the thread partition belongs to the thread count that wrote it
+  if (threads_eff_ > run_.threads) lists_valid_ = false;
+}
+
+}  // namespace basalt::dem

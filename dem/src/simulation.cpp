@@ -1,0 +1,351 @@
+#include "basalt/dem/simulation.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+
+namespace basalt::dem {
+
+namespace {
+double wall_now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
+const char* to_string(FlowState s) {
+  switch (s) {
+    case FlowState::accelerating: return "accelerating";
+    case FlowState::steady: return "steady";
+    case FlowState::decelerating: return "decelerating";
+    case FlowState::stopped: return "stopped";
+  }
+  return "?";
+}
+
+std::size_t estimate_particle_count(const Material& m, double L, double W, double H, double phi) {
+  const double v_mean = M_PI / 6.0 * m.d * m.d * m.d * (1.0 + m.size_spread * m.size_spread);
+  return static_cast<std::size_t>(std::lround(phi * L * W * H / v_mean));
+}
+
+double relative_trend(std::span<const double> t, std::span<const double> y) {
+  const std::size_t n = t.size();
+  if (n < 3) return 1e300;
+  double mt = 0, my = 0;
+  for (std::size_t i = 0; i < n; ++i) { mt += t[i]; my += y[i]; }
+  mt /= static_cast<double>(n);
+  my /= static_cast<double>(n);
+  double sty = 0, stt = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    sty += (t[i] - mt) * (y[i] - my);
+    stt += (t[i] - mt) * (t[i] - mt);
+  }
+  if (stt <= 0 || my == 0) return 1e300;
+  return std::abs(sty / stt) * (t[n - 1] - t[0]) / std::abs(my);
+}
+
+Simulation::Simulation(const Material& material, const BaseSpec& base, const FlowSpec& flow,
+                       const RunSpec& run)
+    : material_(material), base_spec_(base), flow_(flow), run_(run), theta_deg_(flow.theta_deg) {
+  std::ostringstream why;
+  if (!(flow.theta_deg >= 0 && flow.theta_deg < 90))
+    throw std::invalid_argument("flow.theta_deg must lie in [0, 90), got " + std::to_string(flow.theta_deg));
+  if (!(flow.H_over_d > 0 && flow.L_over_d > 0 && flow.W_over_d > 0))
+    throw std::invalid_argument("flow.H_over_d, L_over_d and W_over_d must be > 0");
+  const double d = material.d;
+  double L = flow.L_over_d * d, W = flow.W_over_d * d;
+  BaseLayer layer;
+  bool flat = false;
+  std::ostringstream rep;
+  if (base.kind == BaseKind::flat) {
+    flat = true;
+    rep << "flat frictional wall z = 0, mu_pw = " << base.wall_friction << "; box " << L << " x " << W << " m";
+  } else {
+    if (!(base.size_ratio > 0))
+      throw std::invalid_argument("base.size_ratio must be > 0, got " + std::to_string(base.size_ratio));
+    const double d_b = d / base.size_ratio;
+    if (base.kind == BaseKind::lattice) {
+      double eps = base.spacing;
+      if (eps < 0) {
+        if (base.roughness < 0)
+          throw std::invalid_argument("lattice base needs base.spacing (epsilon) or base.roughness (R_a)");
+        eps = lattice_spacing_for_roughness(base.roughness, base.size_ratio);
+      }
+      const double eps_max = std::sqrt(3.0) / 2.0 * (1.0 + base.size_ratio) - 1.0;
+      if (eps > eps_max) {
+        why << "base.spacing epsilon = " << eps << " gives R_a = " << lattice_roughness(eps, base.size_ratio)
+            << " > 1 (void filling); for r = " << base.size_ratio << " epsilon must be <= " << eps_max;
+        throw std::invalid_argument(why.str());
+      }
+      LatticeFit fit = make_lattice_base(d_b, eps, L, W);
+      rep << "triangular lattice r = " << base.size_ratio << ", epsilon = " << eps << ", spacing "
+          << fit.spacing << " m, " << fit.n_x << " x " << fit.n_y
+          << " spheres; spacing kept exact, box adjusted from " << L << " x " << W << " m to "
+          << fit.L << " x " << fit.W << " m";
+      L = fit.L;
+      W = fit.W;
+      layer = std::move(fit.layer);
+    } else {
+      // The mean of A_i/A_m over a periodic triangulation is exactly L W / (2 N A_m) (Euler:
+      // 2N triangles), so a target R_a fixes the areal fraction N pi d_b^2 / (4 L W).
+      double fraction = base.areal_fraction;
+      if (base.roughness > 0) {
+        const double A_m = 3.0 * std::sqrt(3.0) / 16.0 * (1 + base.size_ratio) * (1 + base.size_ratio) * d_b * d_b;
+        fraction = M_PI * d_b * d_b / (8.0 * A_m * base.roughness);
+      }
+      layer = make_random_base(d_b, fraction, L, W, run.seed ^ 0x9e3779b97f4a7c15ULL);
+      rep << "random base r = " << base.size_ratio << ", areal fraction " << fraction
+          << ", " << layer.size() << " spheres; box " << L << " x " << W << " m";
+    }
+    roughness_ = measure_roughness(layer, L, W, d);
+    rep << "; measured R_a = " << roughness_.mean << " +- " << roughness_.stddev << " ("
+        << roughness_.triangles << " triangles, " << roughness_.method << ")";
+  }
+  base_report_ = rep.str();
+  engine_ = std::make_unique<Engine>(material, base, run, L, W, std::move(layer), flat);
+  engine_->set_theta_deg(theta_deg_);
+}
+
+void Simulation::set_theta_deg(double theta) {
+  theta_deg_ = theta;
+  engine_->set_theta_deg(theta);
+}
+
+void Simulation::set_progress(ProgressCallback cb, double every_wall_s) {
+  progress_ = std::move(cb);
+  progress_every_ = every_wall_s;
+}
+
+void Simulation::open_series(const std::string& path, const std::string& comment) {
+  series_ = SeriesWriter(path, comment);
+}
+
+void Simulation::write_snapshot(const std::string& path, bool include_base) const {
+  append_lammps_dump(path, *engine_, include_base);
+}
+
+void Simulation::save_checkpoint(const std::string& path) const { engine_->save_checkpoint(path); }
+
+void Simulation::resume(const std::string& path) {
+  engine_->load_checkpoint(path);
+  // the checkpoint carries gravity: recover the slope angle from it (h_stop may have lowered it)
+  const double* g = engine_->gravity();
+  theta_deg_ = std::atan2(g[0], -g[2]) * 180.0 / M_PI;
+}
+
+SampleView Simulation::view() const {
+  const Engine& e = *engine_;
+  SampleView v;
+  v.t = e.time();
+  v.step = e.step_count();
+  v.L = e.L();
+  v.W = e.W();
+  v.x = e.x(); v.y = e.y(); v.z = e.z();
+  v.vx = e.vx(); v.vy = e.vy(); v.vz = e.vz();
+  v.wx = e.wx(); v.wy = e.wy(); v.wz = e.wz();
+  v.radius = e.radius();
+  v.mass = e.mass();
+  v.id = e.id();
+  if (type_scratch_.size() != e.size()) type_scratch_.assign(e.size(), 1);
+  v.type = type_scratch_;
+  v.base_x = e.base_layer().x;
+  v.base_y = e.base_layer().y;
+  v.base_z = e.base_layer().z;
+  v.base_radius = e.base_layer().radius;
+  v.flat_wall = e.has_flat_wall();
+  v.contacts = e.contacts();
+  return v;
+}
+
+RunStats Simulation::stats() const {
+  const auto& p = engine_->performance();
+  RunStats s;
+  s.steps = engine_->step_count();
+  s.n_flow = n_flow();
+  s.n_base = n_base();
+  s.wall_time_s = p.wall_time_s;
+  s.particle_steps_per_s = p.wall_time_s > 0 ? static_cast<double>(p.particle_steps) / p.wall_time_s : 0;
+  s.threads = run_.threads;
+  s.rebuilds = p.rebuilds;
+  s.max_approach_speed = p.max_approach_speed;
+  s.impact_speed_exceeded = p.max_approach_speed > run_.max_impact_speed;
+  return s;
+}
+
+void Simulation::report_progress(const std::string& phase, double t_end, bool force) {
+  if (!progress_) return;
+  const double now = wall_now();
+  if (!force && now - last_progress_wall_ < progress_every_) return;
+  last_progress_wall_ = now;
+  Progress p;
+  p.phase = phase;
+  p.t = engine_->time();
+  p.t_end = t_end;
+  const double wall = now - phase_wall0_;
+  const double steps = (p.t - phase_t0_) / engine_->dt();
+  p.steps_per_s = wall > 0 ? steps / wall : 0;
+  p.eta_s = p.steps_per_s > 0 ? (t_end - p.t) / engine_->dt() / p.steps_per_s : 0;
+  p.steady = steady_;
+  p.steady_measure = steady_measure_;
+  progress_(p);
+}
+
+void Simulation::advance(std::uint64_t steps, const std::string& phase, double t_end,
+                         const Observer* obs, bool with_contacts) {
+  if (phase != phase_) {
+    phase_ = phase;
+    phase_wall0_ = wall_now();
+    phase_t0_ = engine_->time();
+  }
+  const auto every = static_cast<std::uint64_t>(run_.sample_every);
+  for (std::uint64_t s = 0; s < steps; ++s) {
+    const bool sample = (engine_->step_count() + 1) % every == 0;
+    if (sample && obs && with_contacts) engine_->request_contacts();
+    engine_->step();
+    if (!sample) continue;
+    if (series_.is_open()) series_.write(*engine_);
+    if (obs && *obs) (*obs)(view());
+    report_progress(phase, t_end, false);
+  }
+}
+
+void Simulation::fill() {
+  Engine& e = *engine_;
+  const double d = material_.d, L = e.L(), W = e.W(), H = flow_.H_over_d * d;
+  // Estimate: a settled random packing (phi ~ 0.6) to H, plus 5% that the cut at H removes.
+  const std::size_t n = estimate_particle_count(material_, L, W, H, 0.6 * 1.05);
+  const double r_max = 0.5 * d * (1 + material_.size_spread);
+  // Insert in a taller box at packing fraction ~0.3, where random insertion is easy.
+  const double v_mean = M_PI / 6.0 * d * d * d * (1.0 + material_.size_spread * material_.size_spread);
+  const double z_lo = r_max * 1.01, z_hi = z_lo + static_cast<double>(n) * v_mean / (0.3 * L * W);
+  std::mt19937_64 rng(run_.seed);
+  std::uniform_real_distribution<double> u01(0.0, 1.0);
+  // grid of side >= 2 r_max for the overlap test
+  const int gx = std::max(1, static_cast<int>(L / (2 * r_max))), gy = std::max(1, static_cast<int>(W / (2 * r_max)));
+  const int gz = std::max(1, static_cast<int>((z_hi - z_lo + 2 * r_max) / (2 * r_max)));
+  std::vector<std::vector<std::uint32_t>> grid(static_cast<std::size_t>(gx) * gy * gz);
+  std::vector<double> px, py, pz, pr;
+  std::size_t tries = 0;
+  while (px.size() < n) {
+    if (++tries > 200 * n + 10000)
+      throw std::runtime_error("fill: could not insert " + std::to_string(n) + " particles without overlap");
+    const double r = 0.5 * d * (1 + material_.size_spread * (2 * u01(rng) - 1));
+    const double x = u01(rng) * L, y = u01(rng) * W, z = z_lo + u01(rng) * (z_hi - z_lo);
+    const int cx = std::min(gx - 1, static_cast<int>(x / L * gx)), cy = std::min(gy - 1, static_cast<int>(y / W * gy));
+    const int cz = std::min(gz - 1, static_cast<int>((z - z_lo) / (2 * r_max)));
+    bool ok = true;
+    for (int dz = -1; dz <= 1 && ok; ++dz) {
+      const int qz = cz + dz;
+      if (qz < 0 || qz >= gz) continue;
+      for (int dy = -1; dy <= 1 && ok; ++dy)
+        for (int dx = -1; dx <= 1 && ok; ++dx) {
+          const int qx = (cx + dx + gx) % gx, qy = (cy + dy + gy) % gy;
+          for (std::uint32_t k : grid[static_cast<std::size_t>((qz * gy + qy) * gx + qx)]) {
+            double ex = x - px[k], ey = y - py[k];
+            const double ez = z - pz[k];
+            ex -= L * std::round(ex / L);
+            ey -= W * std::round(ey / W);
+            if (ex * ex + ey * ey + ez * ez < (r + pr[k]) * (r + pr[k])) { ok = false; break; }
+          }
+        }
+    }
+    if (!ok) continue;
+    grid[static_cast<std::size_t>((cz * gy + cy) * gx + cx)].push_back(static_cast<std::uint32_t>(px.size()));
+    px.push_back(x); py.push_back(y); pz.push_back(z); pr.push_back(r);
+  }
+  for (std::size_t i = 0; i < n; ++i) e.add_particle(px[i], py[i], pz[i], pr[i]);
+  // Settle with gravity normal to the base (no down-slope drive).
+  e.set_theta_deg(0.0);
+  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
+  const double t_settle_end = std::min(run_.t_max, e.time() + 20.0);
+  const double ke_stop = run_.settle_ke_per_particle * static_cast<double>(n);
+  double min_settle = e.time() + std::sqrt(2.0 * (z_hi - z_lo) / run_.gravity);  // free fall
+  while (e.time() < t_settle_end) {
+    advance(chunk, "settle", t_settle_end, nullptr, false);
+    if (e.time() > min_settle && e.kinetic_energy() < ke_stop) break;
+  }
+  e.remove_particles_if([&](std::size_t i) { return e.z()[i] > H; });
+  e.set_theta_deg(theta_deg_);
+  report_progress("settle", t_settle_end, true);
+}
+
+SteadyReport Simulation::run_to_steady() {
+  Engine& e = *engine_;
+  SteadyReport rep;
+  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
+  const double dt_sample = static_cast<double>(chunk) * e.dt();
+  const auto window = static_cast<std::size_t>(std::max(3.0, std::round(run_.steady_window / dt_sample)) + 1);
+  std::vector<double> ts, ke;
+  steady_ = false;
+  while (e.time() < run_.t_max) {
+    advance(chunk, "steady", run_.t_max, nullptr, false);
+    ts.push_back(e.time());
+    ke.push_back(e.kinetic_energy());
+    if (ts.size() < window) continue;
+    const std::span<const double> tw(ts.data() + ts.size() - window, window);
+    const std::span<const double> kw(ke.data() + ke.size() - window, window);
+    steady_measure_ = relative_trend(tw, kw);
+    if (steady_measure_ < run_.steady_tolerance) {
+      steady_ = true;
+      rep.reached = true;
+      rep.t_steady = e.time();
+      rep.relative_change = steady_measure_;
+      double m = 0;
+      for (double k : kw) m += k;
+      rep.ke_mean = m / static_cast<double>(window);
+      break;
+    }
+  }
+  if (!rep.reached) rep.relative_change = steady_measure_;
+  report_progress("steady", run_.t_max, true);
+  return rep;
+}
+
+void Simulation::average(double window, const Observer& obs, bool with_contacts) {
+  const auto steps = static_cast<std::uint64_t>(std::llround(window / engine_->dt()));
+  advance(steps, "average", engine_->time() + window, &obs, with_contacts);
+  report_progress("average", engine_->time(), true);
+}
+
+HstopResult Simulation::run_hstop(const HstopSpec& spec) {
+  Engine& e = *engine_;
+  HstopResult res;
+  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
+  const auto hold_chunks = static_cast<std::size_t>(std::max(3.0, std::round(spec.hold_time / (static_cast<double>(chunk) * e.dt()))));
+  const double n = static_cast<double>(std::max<std::size_t>(1, e.size()));
+  const double ke_unit = e.total_mass() / n * run_.gravity * material_.d * n;  // N m g d
+  while (e.time() < run_.t_max && theta_deg_ > 0) {
+    HstopStage st;
+    st.theta_deg = theta_deg_;
+    st.ke_start = e.kinetic_energy();
+    std::vector<double> ts, ke;
+    for (std::size_t c = 0; c < hold_chunks && e.time() < run_.t_max; ++c) {
+      advance(chunk, "hstop", run_.t_max, nullptr, false);
+      ts.push_back(e.time());
+      ke.push_back(e.kinetic_energy());
+    }
+    st.ke_end = e.kinetic_energy();
+    // Trend over the second half of the hold (the first half relaxes from the previous angle).
+    const std::size_t h = ts.size() / 2;
+    st.relative_change = relative_trend(std::span<const double>(ts.data() + h, ts.size() - h),
+                                        std::span<const double>(ke.data() + h, ke.size() - h));
+    const double slope_sign = (ke.back() - ke[h]);
+    if (st.ke_end < spec.ke_negligible * ke_unit) st.state = FlowState::stopped;
+    else if (st.relative_change < spec.trend_tolerance) st.state = FlowState::steady;
+    else st.state = slope_sign > 0 ? FlowState::accelerating : FlowState::decelerating;
+    res.stages.push_back(st);
+    if (st.state == FlowState::stopped) {
+      res.found = true;
+      res.theta_stop_deg = theta_deg_;
+      res.h_stop = 2.0 * e.z_center_of_mass();
+      res.h_stop_over_d = res.h_stop / material_.d;
+      break;
+    }
+    set_theta_deg(theta_deg_ - spec.step_deg);
+  }
+  return res;
+}
+
+}  // namespace basalt::dem

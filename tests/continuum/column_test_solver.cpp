@@ -1,0 +1,215 @@
+// The column solver as callers see it: the result schema, roughness trends, failure paths,
+// warm starts and sweeps with continuation.
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <numbers>
+
+#include "basalt/continuum/column.hpp"
+
+using namespace basalt::continuum;
+
+namespace {
+ContinuumScene main_case() {
+  ContinuumScene s;
+  s.theta_deg = 25.0;
+  s.R_a = 0.45;
+  s.hold_up = 22.0;
+  return s;
+}
+
+void expect_finite_profile(const ModelResult& r) {
+  const Profile& p = r.profile;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    for (double v : {p.z[i], p.phi[i], p.u[i], p.gammadot[i], p.T[i], p.P[i], p.tau[i], p.mu[i],
+                     p.I[i]})
+      ASSERT_TRUE(std::isfinite(v)) << "row " << i;
+  }
+  for (const auto& [k, v] : r.extras) {
+    if (k != "h_b_5pct") {
+      EXPECT_TRUE(std::isfinite(v)) << k;
+    }
+  }
+}
+}  // namespace
+
+TEST(ColumnSolver, MainCaseResultSchema) {
+  const ModelResult r = solve_column(main_case());
+  EXPECT_EQ(r.model, "column");
+  const Profile& p = r.profile;
+  ASSERT_GT(p.size(), 50u);
+  EXPECT_DOUBLE_EQ(p.z.front(), 0.0);
+  for (std::size_t i = 1; i < p.size(); ++i) ASSERT_GT(p.z[i], p.z[i - 1]);
+  const double c = std::cos(25.0 * std::numbers::pi / 180.0);
+  EXPECT_NEAR(p.P.front(), c * 22.0, 1e-12);                 // base pressure = cos(theta) M
+  EXPECT_NEAR(p.tau.front() / p.P.front(), std::tan(25.0 * std::numbers::pi / 180.0), 1e-12);
+  EXPECT_NEAR(p.I[5], p.gammadot[5] / std::sqrt(p.P[5]), 1e-12);
+  expect_finite_profile(r);
+  // values of the trial solve recorded in COLUMN_BVP.md 5 (same equations): T_b = 2.48,
+  // phi_b = 0.485, u_b = 3.37, u_top = 23.7, h = 39.6
+  EXPECT_NEAR(r.extras.at("T_wall"), 2.48, 0.01);
+  EXPECT_NEAR(r.extras.at("phi_wall"), 0.485, 0.002);
+  EXPECT_NEAR(r.extras.at("u_wall"), 3.37, 0.01);
+  EXPECT_NEAR(r.summary.u_s, 23.7, 0.05);
+  EXPECT_NEAR(r.summary.h, 39.6, 0.05);
+  EXPECT_GT(r.h_b, 3.0);
+  EXPECT_LT(r.h_b, 8.0);
+  EXPECT_LT(r.extras.at("residual_norm"), 1e-10);
+}
+
+TEST(ColumnSolver, SlipDecreasesTowardVeryRoughBase) {
+  double previous = 1e9;
+  for (double Ra : {0.45, 0.6, 0.75, 0.85}) {
+    ContinuumScene s = main_case();
+    s.R_a = Ra;
+    const ModelResult r = solve_column(s);
+    const double ratio = r.extras.at("u_wall") / r.summary.u_s;
+    EXPECT_LT(ratio, previous) << Ra;
+    previous = ratio;
+  }
+  // Richman's slip ratio u_b/sqrt(T_b) stays finite (about 1.4) even at R_a = 0.85, so slip
+  // is small against the surface velocity but not zero (see docs/continuum.md)
+  EXPECT_LT(previous, 0.08);
+}
+
+TEST(ColumnSolver, FlatBaseUsesNavierSlip) {
+  ContinuumScene s = main_case();
+  s.R_a = 0.0;
+  s.theta_deg = 23.0;
+  const ModelResult r = solve_column(s);
+  expect_finite_profile(r);
+  const double l_s0 = flat_base_slip_length(std::tan(23.0 * std::numbers::pi / 180.0), 0.5, {});
+  EXPECT_NEAR(r.extras.at("u_wall") / r.extras.at("gammadot_wall"), l_s0, 1e-9);
+}
+
+TEST(ColumnSolver, NoSteadyFlowIsReportedNotReturned) {
+  ContinuumScene below = main_case();
+  below.theta_deg = 20.0;  // below the model's onset (tan < mu_EKT at jamming)
+  EXPECT_THROW(solve_column(below), NoSteadyFlow);
+  ContinuumScene steep = main_case();
+  steep.theta_deg = 32.0;  // above the maximum of the dense branch
+  EXPECT_THROW(solve_column(steep), NoSteadyFlow);
+  ContinuumScene flat = main_case();
+  flat.R_a = 0.0;
+  flat.theta_deg = 28.0;  // tan(theta)/mu_pw > c = 1.05: the flat-base slip law diverges
+  EXPECT_THROW(solve_column(flat), NoSteadyFlow);
+  ContinuumScene smooth = main_case();
+  smooth.R_a = 0.05;  // basal runaway under the reconstructed energy condition
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_THROW(solve_column(smooth), NoSteadyFlow);
+  EXPECT_LT(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), 5.0);
+}
+
+TEST(ColumnSolver, SolverFailureCarriesDiagnosis) {
+  ColumnOptions o;
+  o.max_newton_iterations = 1;
+  o.max_homotopy_steps = 0;
+  o.pseudo_transient = false;
+  try {
+    solve_column(main_case(), o);
+    FAIL() << "expected ColumnSolveError";
+  } catch (const ColumnSolveError& e) {
+    EXPECT_FALSE(e.history().empty());
+    EXPECT_TRUE(std::isfinite(e.residual_norm()));
+    EXPECT_GT(e.residual_norm(), o.tolerance);
+    EXPECT_NE(std::string(e.what()).find("theta=25"), std::string::npos);
+  }
+}
+
+TEST(ColumnSolver, InvalidInputIsRefused) {
+  ContinuumScene s = main_case();
+  s.R_a = 1.2;
+  EXPECT_THROW(solve_column(s), std::invalid_argument);
+  s = main_case();
+  s.hold_up = -1.0;
+  EXPECT_THROW(solve_column(s), std::invalid_argument);
+}
+
+TEST(ColumnSolver, WarmStartConvergesInFewIterations) {
+  ColumnSolver solver;
+  const ModelResult cold = solver.solve(main_case());
+  const ColumnSolution warm = solver.solution();
+  ContinuumScene next = main_case();
+  next.R_a = 0.5;
+  const ModelResult r = solver.solve(next, &warm);
+  EXPECT_LE(r.extras.at("newton_iterations"), 12.0);
+  EXPECT_EQ(r.extras.at("homotopy_steps"), 0.0);
+  const ModelResult again = solve_column(next);
+  EXPECT_NEAR(r.summary.u_b / again.summary.u_b, 1.0, 1e-4);
+  (void)cold;
+}
+
+TEST(ColumnSolver, SweepContinuesAlongRoughnessAndHoldUp) {
+  const auto path =
+      sweep_path(main_case(), SweepParameter::R_a, {0.85, 0.75, 0.65, 0.55, 0.45, 0.4});
+  const auto points = sweep(path);
+  ASSERT_EQ(points.size(), path.size());
+  for (const auto& p : points) {
+    ASSERT_EQ(p.status, SweepPoint::Status::converged) << p.message;
+    expect_finite_profile(p.result);
+  }
+  // a later point agrees with a cold solve of the same scene (mesh differs: discretisation)
+  const ModelResult cold = solve_column(path.back());
+  EXPECT_NEAR(points.back().result.summary.u_b / cold.summary.u_b, 1.0, 1e-4);
+  const auto hold = sweep(sweep_path(main_case(), SweepParameter::hold_up, {11, 22, 44}));
+  for (const auto& p : hold) ASSERT_EQ(p.status, SweepPoint::Status::converged) << p.message;
+  EXPECT_GT(hold[2].result.summary.u_s, hold[1].result.summary.u_s);
+}
+
+TEST(ColumnSolver, SweepReportsNoSteadyFlowAndRecovers) {
+  const auto points =
+      sweep(sweep_path(main_case(), SweepParameter::theta_deg, {24.0, 20.0, 25.0}));
+  ASSERT_EQ(points.size(), 3u);
+  EXPECT_EQ(points[0].status, SweepPoint::Status::converged);
+  EXPECT_EQ(points[1].status, SweepPoint::Status::no_steady_flow);
+  EXPECT_FALSE(points[1].message.empty());
+  EXPECT_EQ(points[2].status, SweepPoint::Status::converged) << points[2].message;
+}
+
+TEST(ColumnSolver, LambdaSwitchAndRestitutionSweep) {
+  ContinuumScene s = main_case();
+  s.kinetic.berzi_lambda = false;
+  s.theta_deg = 24.0;
+  EXPECT_NO_THROW(solve_column(s));
+  const auto pts = sweep(sweep_path(main_case(), SweepParameter::e_n, {0.8, 0.85, 0.9}));
+  for (const auto& p : pts) EXPECT_NE(p.status, SweepPoint::Status::failed) << p.message;
+}
+
+TEST(ColumnSolver, ParallelSweepMatchesSequential) {
+  const auto a = sweep_path(main_case(), SweepParameter::R_a, {0.75, 0.6, 0.45});
+  const auto b = sweep_path(main_case(), SweepParameter::theta_deg, {24.0, 25.0, 26.0});
+  const auto par = sweep_parallel({a, b}, {}, 2);
+  const auto seq_a = sweep(a), seq_b = sweep(b);
+  ASSERT_EQ(par.size(), 2u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    ASSERT_EQ(par[0][i].status, SweepPoint::Status::converged);
+    ASSERT_EQ(par[1][i].status, SweepPoint::Status::converged);
+    EXPECT_DOUBLE_EQ(par[0][i].result.summary.u_s, seq_a[i].result.summary.u_s);
+    EXPECT_DOUBLE_EQ(par[1][i].result.summary.u_s, seq_b[i].result.summary.u_s);
+  }
+}
+
+TEST(ColumnSolver, BaseEnergyConditionIsSwappable) {
+  // Flat base, default Jenkins-Louge condition: a dense (non-levitated) basal layer.
+  ContinuumScene flat = main_case();
+  flat.R_a = 0.0;
+  const ModelResult jl = solve_column(flat);
+  EXPECT_GT(jl.extras.at("phi_wall"), 0.4);
+  EXPECT_LT(std::abs(jl.extras.at("energy_residual_discrete")), 1e-9);
+  // A custom D_b equal to the slip work makes the base adiabatic: Q_b = 0.
+  ColumnOptions o;
+  int calls = 0;
+  o.custom_base_dissipation = [&calls](const BaseConditions& b) {
+    ++calls;
+    return b.S_b * b.u_b;
+  };
+  const ModelResult r = solve_column(main_case(), o);
+  EXPECT_GT(calls, 0);
+  EXPECT_NEAR(r.extras.at("Q_base"), 0.0, 1e-9);
+  EXPECT_NEAR(r.extras.at("D_base"), r.extras.at("slip_work"), 1e-12);
+  // Jenkins-Louge is refused on a bumpy base
+  ColumnOptions bad;
+  bad.base_energy = BaseEnergyModel::jenkins_louge_flat;
+  EXPECT_THROW(solve_column(main_case(), bad), std::invalid_argument);
+}

@@ -1,0 +1,90 @@
+// Bases: lattice fitting, R_a by periodic Delaunay triangulation, random bases, refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+
+#include "basalt/dem/base.hpp"
+
+using namespace basalt::dem;
+
+namespace {
+struct LatticeRow {
+  double r, eps;
+};
+// The lattice rows of the paper's Table 1.
+const LatticeRow kPaperRows[] = {
+    {2, 0.006}, {2, 0.162}, {2, 0.299}, {2, 0.423}, {2, 0.537}, {2, 0.643}, {2, 0.743},
+    {2, 0.927}, {2, 1.095}, {2, 1.250}, {5, 0.162}, {5, 0.643}, {0.67, 0.070}, {0.67, 0.164},
+    {0.67, 0.250}, {2.5, 0.516}, {2.5, 1.033}, {1.67, 0.155}, {1.67, 0.549}};
+constexpr double kD = 0.005;
+}  // namespace
+
+TEST(LatticeBase, MeasuredRoughnessEqualsFormulaForPaperRows) {
+  for (const auto& row : kPaperRows) {
+    const double d_b = kD / row.r;
+    const LatticeFit fit = make_lattice_base(d_b, row.eps, 20 * kD, 10 * kD);
+    const RoughnessStats s = measure_roughness(fit.layer, fit.L, fit.W, kD);
+    const double expected = lattice_roughness(row.eps, row.r);
+    std::printf("r = %4.2f eps = %.3f: box %.5f x %.5f m (%d x %d), R_a = %.12f (formula %.12f), "
+                "std %.1e, %zu triangles, %s\n", row.r, row.eps, fit.L, fit.W, fit.n_x, fit.n_y,
+                s.mean, expected, s.stddev, s.triangles, s.method.c_str());
+    EXPECT_NEAR(s.mean, expected, 1e-10) << "r = " << row.r << ", eps = " << row.eps;
+    EXPECT_LT(s.stddev, 1e-10);
+    EXPECT_EQ(s.triangles, static_cast<std::size_t>(2 * fit.n_x * fit.n_y));
+    // the fitted box differs from the requested one by less than half a lattice cell
+    EXPECT_LE(std::abs(fit.L - 20 * kD), 0.5 * fit.spacing + 1e-15);
+    EXPECT_LE(std::abs(fit.W - 10 * kD), fit.spacing * std::sqrt(3.0) / 2 + 1e-15);
+  }
+}
+
+TEST(LatticeBase, SpacingFromRoughnessRoundTrips) {
+  EXPECT_NEAR(lattice_spacing_for_roughness(0.25, 2.0), 0.299, 5e-4);
+  for (double Ra : {0.15, 0.45, 0.75, 1.0}) {
+    const double eps = lattice_spacing_for_roughness(Ra, 2.0);
+    EXPECT_NEAR(lattice_roughness(eps, 2.0), Ra, 1e-14);
+  }
+}
+
+TEST(LatticeBase, RefusesVoidFillingAndOverlap) {
+  EXPECT_THROW(lattice_spacing_for_roughness(1.01, 2.0), std::invalid_argument);
+  EXPECT_THROW(lattice_spacing_for_roughness(0.0, 2.0), std::invalid_argument);
+  // r = 2: R_a(eps = 0) = 4/27 ~ 0.148, so R_a = 0.1 needs a negative epsilon
+  EXPECT_THROW(lattice_spacing_for_roughness(0.10, 2.0), std::invalid_argument);
+  EXPECT_THROW(make_lattice_base(0.0025, -0.1, 0.1, 0.05), std::invalid_argument);
+}
+
+TEST(RandomBase, NoOverlapAndStableRoughnessAcrossSeeds) {
+  const double d_b = kD / 2, L = 20 * kD, W = 10 * kD;
+  double means[3], stds[3];
+  for (int s = 0; s < 3; ++s) {
+    const BaseLayer b = make_random_base(d_b, 0.40, L, W, 1000 + static_cast<std::uint64_t>(s));
+    for (std::size_t i = 0; i < b.size(); ++i)
+      for (std::size_t j = i + 1; j < b.size(); ++j) {
+        double dx = b.x[i] - b.x[j], dy = b.y[i] - b.y[j];
+        dx -= L * std::round(dx / L);
+        dy -= W * std::round(dy / W);
+        ASSERT_GE(dx * dx + dy * dy, d_b * d_b * (1 - 1e-12));
+      }
+    const RoughnessStats st = measure_roughness(b, L, W, kD);
+    // same points through the other CGAL path: identical triangulation
+    const RoughnessStats st2 = measure_roughness(b, L, W, kD, RoughnessMethod::images_3x3);
+    EXPECT_EQ(st.method, "periodic_delaunay");
+    EXPECT_NEAR(st.mean, st2.mean, 1e-12);
+    EXPECT_NEAR(st.stddev, st2.stddev, 1e-12);
+    EXPECT_EQ(st.triangles, st2.triangles);
+    EXPECT_EQ(st.triangles, 2 * b.size());  // Euler: a periodic triangulation has 2N triangles
+    means[s] = st.mean;
+    stds[s] = st.stddev;
+    std::printf("seed %d: %zu spheres, R_a = %.4f +- %.4f (%zu triangles)\n", s, b.size(), st.mean,
+                st.stddev, st.triangles);
+  }
+  for (int s = 1; s < 3; ++s) {
+    EXPECT_NEAR(means[s], means[0], 0.05 * means[0]);
+    EXPECT_NEAR(stds[s], stds[0], 0.2 * stds[0]);
+  }
+}
+
+TEST(RandomBase, RefusesJammingFraction) {
+  EXPECT_THROW(make_random_base(0.0025, 0.6, 0.1, 0.05, 1), std::invalid_argument);
+}

@@ -1,0 +1,222 @@
+// Protocols on a tiny scene: fill, steady-state criterion, h_stop, sampling hook, outputs,
+// refusal of bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "basalt/dem/simulation.hpp"
+
+using namespace basalt::dem;
+
+namespace {
+struct Scene {
+  Material m;
+  BaseSpec b;
+  FlowSpec f;
+  RunSpec r;
+};
+Scene tiny_scene() {
+  Scene s;
+  s.b.kind = BaseKind::lattice;
+  s.b.size_ratio = 2;
+  s.b.roughness = 0.25;
+  s.f.theta_deg = 20;
+  s.f.H_over_d = 3;
+  s.f.L_over_d = 5;
+  s.f.W_over_d = 5;
+  s.r.dt = 5e-6;
+  s.r.t_max = 3.0;
+  s.r.settle_ke_per_particle = 1e-8;
+  s.r.steady_window = 0.1;
+  return s;
+}
+std::string tmp(const std::string& n) {
+  return (std::filesystem::temp_directory_path() / ("basalt_dem_proto_" + n)).string();
+}
+}  // namespace
+
+TEST(Protocols, RelativeTrendCriterion) {
+  std::vector<double> t, flat, ramp;
+  for (int i = 0; i <= 100; ++i) {
+    t.push_back(0.01 * i);
+    flat.push_back(1.0 + 0.01 * std::sin(37.0 * i));
+    ramp.push_back(1.0 + 0.5 * t.back());
+  }
+  EXPECT_LT(relative_trend(t, flat), 0.01);
+  EXPECT_NEAR(relative_trend(t, ramp), 0.5 / 1.25, 1e-12);  // |slope| * span / mean
+}
+
+TEST(Protocols, FillHStopObserverAndOutputs) {
+  Scene s = tiny_scene();
+  Simulation sim(s.m, s.b, s.f, s.r);
+  std::printf("%s\n", sim.base_report().c_str());
+  EXPECT_NEAR(sim.roughness().mean, 0.25, 1e-3);
+  int progress_calls = 0;
+  sim.set_progress([&](const Progress&) { ++progress_calls; }, 0.0);
+  const std::string series = tmp("series.csv"), dump = tmp("dump.lammpstrj");
+  std::filesystem::remove(dump);
+  sim.open_series(series, "case tiny\nunits SI");
+  sim.fill();
+  const double H = s.f.H_over_d * s.m.d;
+  ASSERT_GT(sim.n_flow(), 30u);
+  for (double z : sim.engine().z()) EXPECT_LE(z, H);
+  std::printf("filled: %zu flow, %zu base particles, z_com = %.2f d, t = %.3f s\n", sim.n_flow(),
+              sim.n_base(), sim.engine().z_center_of_mass() / s.m.d, sim.engine().time());
+  EXPECT_GT(progress_calls, 0);
+
+  // h_stop from 20 deg on a thin layer: the pile stops at once
+  HstopSpec hs;
+  hs.hold_time = 0.05;
+  const HstopResult h = sim.run_hstop(hs);
+  ASSERT_TRUE(h.found);
+  EXPECT_LE(h.theta_stop_deg, 20.0 + 1e-12);
+  EXPECT_GT(h.h_stop_over_d, 1.0);
+  EXPECT_LT(h.h_stop_over_d, 2 * s.f.H_over_d);
+  std::printf("h_stop: theta_stop %.1f deg, h_stop %.2f d after %zu stage(s)\n", h.theta_stop_deg,
+              h.h_stop_over_d, h.stages.size());
+
+  // sampling hook with contacts: at rest the base carries the weight normal to it
+  int calls = 0;
+  double base_fz = 0, weight_n = 0;
+  bool branches_ok = true;
+  sim.average(0.005, [&](const SampleView& v) {
+    ++calls;
+    base_fz = 0;
+    for (const auto& c : v.contacts) {
+      if (c.kind != ContactKind::flow_flow) base_fz += c.f[2];
+      if (c.kind == ContactKind::flow_flow) {
+        double dx = v.x[c.i] - v.x[c.j], dy = v.y[c.i] - v.y[c.j];
+        const double dz = v.z[c.i] - v.z[c.j];
+        dx -= v.L * std::round(dx / v.L);
+        dy -= v.W * std::round(dy / v.W);
+        const double bx = c.branch_j[0] - c.branch_i[0], by = c.branch_j[1] - c.branch_i[1],
+                     bz = c.branch_j[2] - c.branch_i[2];
+        if (std::abs(bx - dx) > 1e-12 || std::abs(by - dy) > 1e-12 || std::abs(bz - dz) > 1e-12)
+          branches_ok = false;
+      }
+    }
+    double m = 0;
+    for (double mi : v.mass) m += mi;
+    weight_n = m * 9.81 * std::cos(sim.theta_deg() * M_PI / 180);
+    EXPECT_EQ(v.type.size(), v.x.size());
+  }, true);
+  EXPECT_EQ(calls, static_cast<int>(std::lround(0.005 / s.r.dt)) / s.r.sample_every);
+  EXPECT_TRUE(branches_ok);
+  std::printf("base normal force %.6e N vs weight normal component %.6e N\n", base_fz, weight_n);
+  EXPECT_NEAR(base_fz, weight_n, 0.02 * weight_n);
+
+  sim.write_snapshot(dump);
+  std::ifstream in(dump);
+  std::string line;
+  int atoms = -1, lines = 0;
+  bool header = false;
+  while (std::getline(in, line)) {
+    if (line == "ITEM: ATOMS id type x y z vx vy vz radius") header = true;
+    else if (header) ++lines;
+    if (line == "ITEM: NUMBER OF ATOMS") { std::getline(in, line); atoms = std::stoi(line); }
+  }
+  EXPECT_TRUE(header);
+  EXPECT_EQ(atoms, static_cast<int>(sim.n_flow() + sim.n_base()));
+  EXPECT_EQ(lines, atoms);
+  std::ifstream sc(series);
+  std::getline(sc, line);
+  EXPECT_EQ(line, "# case tiny");
+  std::getline(sc, line);
+  std::getline(sc, line);
+  EXPECT_EQ(line, "t,kinetic_energy,z_com,mass_flux");
+  const RunStats st = sim.stats();
+  EXPECT_GT(st.particle_steps_per_s, 0);
+  EXPECT_EQ(st.n_base, sim.n_base());
+  std::printf("stats: %llu steps, %.3g particle-steps/s, %.2f s wall\n",
+              static_cast<unsigned long long>(st.steps), st.particle_steps_per_s, st.wall_time_s);
+  std::filesystem::remove(series);
+  std::filesystem::remove(dump);
+}
+
+TEST(Protocols, RunToSteadyReportsTheCriterion) {
+  Scene s = tiny_scene();
+  s.f.theta_deg = 24;
+  s.f.H_over_d = 4;
+  s.b.kind = BaseKind::flat;  // a frictional wall below atan(mu_pw): the layer decelerates
+  s.r.t_max = 1.0;
+  Simulation sim(s.m, s.b, s.f, s.r);
+  sim.fill();
+  const SteadyReport rep = sim.run_to_steady();
+  std::printf("steady reached %d at t = %.3f s, relative change %.3g, KE %.3g J\n", rep.reached,
+              rep.t_steady, rep.relative_change, rep.ke_mean);
+  if (rep.reached) {
+    EXPECT_LT(rep.relative_change, s.r.steady_tolerance);
+    EXPECT_LE(rep.t_steady, s.r.t_max + s.r.dt * s.r.sample_every);
+  } else {
+    EXPECT_GE(sim.engine().time(), s.r.t_max);
+  }
+}
+
+TEST(Protocols, RefusesBadInput) {
+  Scene s = tiny_scene();
+  {
+    Scene t = s;
+    t.r.dt = 1e-4;  // ~2 steps per contact
+    try {
+      Simulation sim(t.m, t.b, t.f, t.r);
+      FAIL();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("time step"), std::string::npos) << e.what();
+    }
+  }
+  {
+    Scene t = s;
+    t.b.roughness = 1.2;
+    EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);
+  }
+  {
+    Scene t = s;
+    t.b.roughness = -1;
+    t.b.spacing = 2.0;  // r = 2: epsilon <= 1.598
+    EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);
+  }
+  {
+    Scene t = s;
+    t.f.theta_deg = 90;
+    EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);
+  }
+  {
+    Scene t = s;
+    t.m.restitution = 1.5;
+    EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);
+  }
+}
+
+TEST(Protocols, FrictionlessSceneFillsWithoutHistory) {
+  Scene s = tiny_scene();
+  s.m.friction = 0;
+  s.b.particle_friction = 0;
+  s.f.H_over_d = 2;
+  Simulation sim(s.m, s.b, s.f, s.r);
+  sim.fill();
+  EXPECT_GT(sim.n_flow(), 10u);
+  sim.engine().run_steps(200);
+  // no friction anywhere: no spin can arise
+  double spin = 0;
+  for (double w : sim.engine().wy()) spin += std::abs(w);
+  EXPECT_EQ(spin, 0.0);
+  EXPECT_EQ(sim.engine().energy().sliding_ff + sim.engine().energy().tangential_damping_fb, 0.0);
+}
+
+TEST(Protocols, RandomBaseHitsRequestedMeanRoughness) {
+  // The mean R_a of a periodic triangulation is L W / (2 N A_m): a target R_a fixes N.
+  Scene s = tiny_scene();
+  s.b.kind = BaseKind::random;
+  s.b.roughness = 0.45;
+  s.f.L_over_d = 20;
+  s.f.W_over_d = 10;
+  Simulation sim(s.m, s.b, s.f, s.r);
+  std::printf("%s\n", sim.base_report().c_str());
+  EXPECT_EQ(sim.roughness().method, "periodic_delaunay");
+  EXPECT_NEAR(sim.roughness().mean, 0.45, 0.002);  // N is rounded to an integer
+  EXPECT_GT(sim.roughness().stddev, 0.05);
+}
