@@ -115,12 +115,10 @@ int fit_command(const std::vector<fs::path>& profiles, const fs::path& out, bool
   show("slip roughness", f.slip.roughness);
   show("beta", f.beta);
   if (plot) {
-    const char* env_python = std::getenv("BASALT_PYTHON");
-    const std::string python = env_python ? env_python : "/usr/bin/python3";
-    const std::string script = std::string(BASALT_SOURCE_DIR) + "/coupling/scripts/plot_fits.py";
-    std::string cmd = "'" + python + "' '" + script + "' --out '" + out.string() + "'";
-    for (const auto& t : tables) cmd += " '" + t.string() + "'";
-    if (std::system(cmd.c_str()) != 0) std::cerr << "basalt fit: plots not written (" << cmd << ")\n";
+    std::vector<std::string> args{"--out", out.string()};
+    for (const auto& t : tables) args.push_back(t.string());
+    std::string why;
+    if (!run_plot_script("plot_fits.py", args, &why)) std::cerr << "basalt fit: plots not written: " << why << "\n";
   }
   return 0;
 }

@@ -158,20 +158,29 @@ JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, 
   return j;
 }
 
-bool plot_profiles(const std::vector<fs::path>& csv_files, const fs::path& png,
-                   const std::string& title, std::string* why_not) {
+bool run_plot_script(const std::string& script_name, const std::vector<std::string>& args,
+                     std::string* why_not) {
   const char* env_python = std::getenv("BASALT_PYTHON");
   const std::string python = env_python ? env_python : "/usr/bin/python3";
-  const char* env_script = std::getenv("BASALT_PLOT_SCRIPT");
+  const char* env_dir = std::getenv("BASALT_SCRIPT_DIR");
   const std::string script =
-      env_script ? env_script : std::string(BASALT_SOURCE_DIR) + "/coupling/scripts/plot_profiles.py";
+      (env_dir ? std::string(env_dir) : std::string(BASALT_SOURCE_DIR) + "/coupling/scripts") + "/" + script_name;
   if (!fs::exists(python) || !fs::exists(script)) {
     if (why_not) *why_not = "plotting needs " + python + " and " + script;
     return false;
   }
-  std::string cmd = "'" + python + "' '" + script + "' --out '" + png.string() + "' --title '" +
-                    title + "'";
-  for (const auto& f : csv_files) cmd += " '" + f.string() + "'";
+  auto quoted = [](const std::string& a) {
+    std::string q = "'";
+    for (char ch : a) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
+    return q + "'";
+  };
+  std::string cmd = quoted(python);
+  cmd += ' ';
+  cmd += quoted(script);
+  for (const auto& a : args) {
+    cmd += ' ';
+    cmd += quoted(a);
+  }
   cmd += " 2>&1";
   FILE* pipe = ::popen(cmd.c_str(), "r");
   if (!pipe) {
@@ -181,12 +190,18 @@ bool plot_profiles(const std::vector<fs::path>& csv_files, const fs::path& png,
   std::string output;
   char buf[512];
   while (std::fgets(buf, sizeof buf, pipe)) output += buf;
-  const int rc = ::pclose(pipe);
-  if (rc != 0) {
-    if (why_not) *why_not = "plot script failed: " + output;
+  if (::pclose(pipe) != 0) {
+    if (why_not) *why_not = script_name + " failed: " + output;
     return false;
   }
   return true;
+}
+
+bool plot_profiles(const std::vector<fs::path>& csv_files, const fs::path& png,
+                   const std::string& title, std::string* why_not) {
+  std::vector<std::string> args{"--out", png.string(), "--title", title};
+  for (const auto& f : csv_files) args.push_back(f.string());
+  return run_plot_script("plot_profiles.py", args, why_not);
 }
 
 }  // namespace basalt::coupling

@@ -1,5 +1,10 @@
 #include "basalt/coupling/scene_mapping.hpp"
 
+#include <omp.h>
+
+#include <cmath>
+#include <numbers>
+
 namespace basalt::coupling {
 
 continuum::ContinuumScene continuum_scene(const Case& c) {
@@ -21,6 +26,57 @@ continuum::LocalModelParameters local_parameters(const Case& c) {
   p.beta = c.continuum.beta;
   p.slip_height = 0.5 * c.output.bin_over_d;  // centre of the lowest bin, where u_b is read
   return p;
+}
+
+dem::Material dem_material(const Case& c) {
+  dem::Material m;
+  m.d = c.particles.d;
+  m.size_spread = c.particles.size_spread;
+  m.density = c.particles.density;
+  m.youngs_modulus = c.particles.youngs_modulus;
+  m.poisson_ratio = c.particles.poisson_ratio;
+  m.restitution = c.particles.restitution;
+  m.friction = c.particles.friction;
+  return m;
+}
+
+dem::BaseSpec dem_base(const Case& c) {
+  dem::BaseSpec b;
+  switch (c.base.kind) {
+    case BaseKind::flat: b.kind = dem::BaseKind::flat; break;
+    case BaseKind::lattice: b.kind = dem::BaseKind::lattice; break;
+    case BaseKind::random: b.kind = dem::BaseKind::random; break;
+  }
+  b.size_ratio = c.base.size_ratio > 0 ? c.base.size_ratio : 1.0;
+  if (c.base.kind == BaseKind::lattice) b.spacing = c.base.spacing;
+  if (c.base.kind == BaseKind::random) {
+    b.roughness = c.base.roughness;
+    // areal density per d_b^2 -> covered area fraction N pi d_b^2/4 / A
+    b.areal_fraction = c.base.areal_density * std::numbers::pi / 4.0;
+  }
+  b.wall_friction = c.base.wall_friction;
+  b.restitution = c.base.restitution;
+  return b;
+}
+
+dem::FlowSpec dem_flow(const Case& c) {
+  return {c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
+}
+
+dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out) {
+  dem::RunSpec r;
+  r.dt = c.dem.dt;
+  r.t_max = c.dem.t_max;
+  r.seed = c.dem.seed;
+  r.threads = c.dem.threads > 0 ? c.dem.threads : omp_get_max_threads();  // 0: OpenMP default
+  r.steady_window = c.dem.steady_window;
+  r.steady_tolerance = c.dem.steady_tolerance;
+  r.sample_every = std::max(1, static_cast<int>(std::lround(c.dem.sample_interval / c.dem.dt)));
+  r.checkpoint_interval = c.dem.checkpoint_interval;
+  r.checkpoint_path = (out / "checkpoint.bin").string();
+  // One rule for the whole program: the case check (docs/case-format.md, "Time step").
+  r.min_steps_per_contact = kMinStepsPerContact;
+  return r;
 }
 
 }  // namespace basalt::coupling

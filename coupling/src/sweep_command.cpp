@@ -327,12 +327,9 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
                            "{:.3f} s wall, slowest column solve {:.3g} s -> {}\n",
                            rows.size(), converged, no_flow, failed, wall, worst, (out / "table.csv").string());
   if (plot) {
-    const char* env_python = std::getenv("BASALT_PYTHON");
-    const std::string python = env_python ? env_python : "/usr/bin/python3";
-    const std::string script = std::string(BASALT_SOURCE_DIR) + "/coupling/scripts/plot_sweep.py";
-    const std::string cmd = "'" + python + "' '" + script + "' --out '" + out.string() + "' '" +
-                            (out / "table.csv").string() + "'";
-    if (std::system(cmd.c_str()) != 0) std::cerr << "basalt sweep: plots not written (" << cmd << ")\n";
+    std::string why;
+    if (!run_plot_script("plot_sweep.py", {"--out", out.string(), (out / "table.csv").string()}, &why))
+      std::cerr << "basalt sweep: plots not written: " << why << "\n";
   }
   return failed > 0 ? 1 : 0;
 }

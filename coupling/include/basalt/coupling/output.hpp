@@ -46,6 +46,12 @@ class JsonObject {
 JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, double theta_deg,
                         double R_a, double H_over_d, double wall_time_s);
 
+// Runs coupling/scripts/<script_name> with Debian's /usr/bin/python3 (BASALT_PYTHON and
+// BASALT_SCRIPT_DIR override both). Returns false, with the reason, when Python, matplotlib or
+// the script is missing or the script fails.
+bool run_plot_script(const std::string& script_name, const std::vector<std::string>& args,
+                     std::string* why_not = nullptr);
+
 // Runs the plotting script on the given profile.csv files (several models overlaid) and writes
 // `png`. Returns false (and the reason) when Python with matplotlib is not available.
 bool plot_profiles(const std::vector<std::filesystem::path>& csv_files,

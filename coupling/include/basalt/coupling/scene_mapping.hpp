@@ -5,10 +5,20 @@
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/continuum/scene.hpp"
 #include "basalt/coupling/case.hpp"
+#include "basalt/dem/params.hpp"
+
+#include <filesystem>
 
 namespace basalt::coupling {
 
 continuum::ContinuumScene continuum_scene(const Case& c);
 continuum::LocalModelParameters local_parameters(const Case& c);
+
+// The DEM's parameter types. dem_run puts checkpoints into out/checkpoint.bin and applies the
+// case check's time-step rule (kMinStepsPerContact at kMaxImpactSpeed), so one rule holds.
+dem::Material dem_material(const Case& c);
+dem::BaseSpec dem_base(const Case& c);
+dem::FlowSpec dem_flow(const Case& c);
+dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out);
 
 }  // namespace basalt::coupling
