@@ -1,6 +1,10 @@
 basalt_add_test(test_coupling
   SOURCES test_case.cpp test_output.cpp
   LIBS basalt_coupling)
+# DEM -> coarse-graining chain against the momentum balance of a steady chute.
+basalt_add_test(test_chute_momentum
+  SOURCES test_chute_momentum.cpp
+  LIBS basalt_coupling basalt_dem)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
 endif()

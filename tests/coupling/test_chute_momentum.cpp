@@ -1,0 +1,90 @@
+// The whole chain DEM -> sampling hook -> coarse-graining checked against the momentum balance
+// of a steady chute flow (issue 4): tau/P = tan(theta) in the bulk, and P(z) = the weight of
+// the material above, cos(theta) int_z^h phi dz'. A small rough-base scene that reaches steady
+// state in about a second of simulated time.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+#include <vector>
+
+#include "basalt/coupling/coarse_grain.hpp"
+#include "basalt/dem/simulation.hpp"
+
+using namespace basalt;
+
+TEST(ChuteMomentumBalance, SteadyFlowOnARoughBaseCarriesItsWeight) {
+  dem::Material m;  // the paper's material
+  dem::BaseSpec b;
+  b.kind = dem::BaseKind::lattice;
+  b.size_ratio = 2.0;
+  b.roughness = 0.75;  // no-slip regime: steady quickly
+  const double theta = 24.0;
+  dem::FlowSpec f{theta, 8.0, 8.0, 6.0};
+  dem::RunSpec r;
+  r.threads = 1;
+  r.min_steps_per_contact = 10;
+  r.t_max = 6.0;
+  r.steady_window = 0.5;
+  r.steady_tolerance = 0.02;
+  r.seed = 3;
+  dem::Simulation sim(m, b, f, r);
+  sim.fill();
+  const auto steady = sim.run_to_steady();
+  ASSERT_TRUE(steady.reached) << "no steady state within " << r.t_max << " s";
+
+  coupling::ProfileAccumulator acc({sim.L(), sim.W()}, {m.d, m.density, 9.81}, {});
+  std::vector<coupling::ContactSample> contacts;
+  sim.average(1.5, [&](const dem::SampleView& v) {
+    contacts.clear();
+    for (const auto& c : v.contacts) {
+      coupling::ContactSample s;
+      s.i = c.i;
+      s.base = c.kind != dem::ContactKind::flow_flow;
+      for (int a = 0; a < 3; ++a) {
+        s.force[a] = c.f[a];
+        s.branch[a] = c.branch_j[a] - c.branch_i[a];
+      }
+      contacts.push_back(s);
+    }
+    acc.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
+  }, /*with_contacts=*/true);
+  const auto cg = acc.result();
+  const auto& p = cg.profile;
+  const double tan_theta = std::tan(theta * std::numbers::pi / 180.0);
+  const double cos_theta = std::cos(theta * std::numbers::pi / 180.0);
+  // Weight above each slab centre from the coarse-grained phi (slabs of 1 d: the half slab
+  // above the centre plus every slab above).
+  std::vector<double> weight(p.size(), 0.0);
+  double above = 0.0;
+  for (std::size_t i = p.size(); i-- > 0;) {
+    weight[i] = cos_theta * (above + 0.5 * p.phi[i]);
+    above += p.phi[i];
+  }
+  // Bulk: away from the base and from the saltating top. tau/P = tan(theta) is tested on the
+  // bulk mean (each row carries about 1 % statistical error); P against the weight row by row.
+  int bulk_rows = 0;
+  double tau_sum = 0, P_sum = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    std::printf("z %.1f phi %.3f P %.4f weight %.4f mu %.4f (+-%.4f)\n", p.z[i], p.phi[i], p.P[i],
+                weight[i], p.mu[i], cg.errors.mu[i]);
+    if (p.z[i] < 2.0 || p.z[i] > cg.h - 2.5) continue;
+    ++bulk_rows;
+    tau_sum += p.tau[i];
+    P_sum += p.P[i];
+    EXPECT_NEAR(p.P[i], weight[i], 0.02 * weight[i]) << "z = " << p.z[i];
+  }
+  ASSERT_GE(bulk_rows, 3);
+  EXPECT_NEAR(tau_sum / P_sum, tan_theta, 0.02 * tan_theta);
+  // The base carries the whole weight, including the particles that sit in the base's voids
+  // below z = 0 (not in any slab): P_base = cos(theta) M with the exact hold-up M.
+  const auto v = sim.view();
+  double M = 0;
+  for (double rad : v.radius) M += 4.0 / 3.0 * std::numbers::pi * rad * rad * rad;
+  M /= sim.L() * sim.W() * m.d;
+  std::printf("hold-up %.4f, sum of slab phi %.4f, P_base %.4f (+-%.4f), mu_w %.4f, tau/P bulk %.4f\n",
+              M, above, cg.P_base, cg.P_base_err, cg.mu_w, tau_sum / P_sum);
+  EXPECT_NEAR(cg.P_base, cos_theta * M, 0.01 * cos_theta * M);
+  EXPECT_NEAR(cg.mu_w, tan_theta, 0.02 * tan_theta);
+}
