@@ -8,6 +8,7 @@ add_library(basalt_coupling
   src/import_fit_commands.cpp
   src/compare_command.cpp
   src/sweep_command.cpp
+  src/export_deck.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings

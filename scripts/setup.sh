@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Installs every Debian package basalt needs. Idempotent: packages already present are skipped,
-# and apt-get is not called at all when nothing is missing.
+# Installs every Debian package basalt needs (with --peers also LIGGGHTS and LAMMPS, for the
+# peer benchmark and the export test). Idempotent: packages already present are skipped, and
+# apt-get is not called at all when nothing is missing.
 set -euo pipefail
 
 packages=(
@@ -15,6 +16,11 @@ packages=(
   libcgal-dev libgmp-dev libmpfr-dev   # periodic Delaunay triangulation of base particles
   python3 python3-matplotlib python3-numpy python3-scipy   # plots, independent BVP check
 )
+
+# --peers: also the peer DEM engines of the benchmarks and cross-validation tests.
+if [[ ${1:-} == --peers ]]; then
+  packages+=(liggghts lammps)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

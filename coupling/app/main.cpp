@@ -17,6 +17,7 @@
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
 #include "basalt/coupling/compare_command.hpp"
+#include "basalt/coupling/export_deck.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
@@ -157,6 +158,13 @@ int main(int argc, char** argv) {
   import->add_option("--R-a", R_a_in, "base roughness, recorded in summary.json")->check(CLI::Range(0.0, 1.0));
   import->add_flag("--no-plot", no_plot, "do not write the PNG plot");
 
+  std::string export_engine = "liggghts";
+  auto* exp = app.add_subcommand("export", "LIGGGHTS/LAMMPS input deck for the same scene");
+  exp->add_option("case", case_path, "case file (TOML)")->required();
+  exp->add_option("--engine", export_engine, "liggghts (default) or lammps")
+      ->check(CLI::IsMember({"liggghts", "lammps"}));
+  exp->add_option("--out", out, "output directory")->required();
+
   std::vector<std::string> fit_inputs;
   auto* fit = app.add_subcommand("fit", "fit the paper's laws to profiles (own or imported DEM)");
   fit->add_option("profiles", fit_inputs, "profile.csv files (summary.json beside each)")
@@ -203,6 +211,9 @@ int main(int argc, char** argv) {
       std::vector<fs::path> files(fit_inputs.begin(), fit_inputs.end());
       return coupling::fit_command(files, out, !no_plot);
     }
+    if (*exp)
+      return coupling::export_command(coupling::load_case(case_path),
+                                      coupling::parse_peer_engine(export_engine), out);
     if (*sweep) return coupling::sweep_command(coupling::load_sweep(sweep_path), out, !no_plot);
     if (*compare) {
       coupling::CompareRequest req;

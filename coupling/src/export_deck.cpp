@@ -1,4 +1,5 @@
 #include "basalt/coupling/export_deck.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 
 #include <cmath>
 #include <fstream>
@@ -60,48 +61,6 @@ double tsuji_restitution_for_alpha(double alpha) {
 
 namespace {
 
-// The same mapping as `basalt run` (run_command.cpp) for the fields that define the scene.
-dem::Material material_of(const Case& c) {
-  dem::Material m;
-  m.d = c.particles.d;
-  m.size_spread = c.particles.size_spread;
-  m.density = c.particles.density;
-  m.youngs_modulus = c.particles.youngs_modulus;
-  m.poisson_ratio = c.particles.poisson_ratio;
-  m.restitution = c.particles.restitution;
-  m.friction = c.particles.friction;
-  return m;
-}
-
-dem::BaseSpec base_of(const Case& c) {
-  dem::BaseSpec b;
-  switch (c.base.kind) {
-    case BaseKind::flat: b.kind = dem::BaseKind::flat; break;
-    case BaseKind::lattice: b.kind = dem::BaseKind::lattice; break;
-    case BaseKind::random: b.kind = dem::BaseKind::random; break;
-  }
-  b.size_ratio = c.base.size_ratio > 0 ? c.base.size_ratio : 1.0;
-  if (c.base.kind == BaseKind::lattice) b.spacing = c.base.spacing;
-  if (c.base.kind == BaseKind::random) {
-    b.roughness = c.base.roughness;
-    b.areal_fraction = c.base.areal_density * std::numbers::pi / 4.0;
-  }
-  b.wall_friction = c.base.wall_friction;
-  b.restitution = c.base.restitution;
-  return b;
-}
-
-dem::RunSpec run_of(const Case& c) {
-  dem::RunSpec r;
-  r.dt = c.dem.dt;
-  r.t_max = c.dem.t_max;
-  r.seed = c.dem.seed;
-  r.threads = 1;
-  r.sample_every = std::max(1, static_cast<int>(std::lround(c.dem.sample_interval / c.dem.dt)));
-  r.min_steps_per_contact = kMinStepsPerContact;
-  return r;
-}
-
 DeckPair pair_of(const dem::PairParams& p, double E_star, double G_star) {
   DeckPair q;
   q.restitution = p.restitution;
@@ -137,10 +96,12 @@ long prime_seed(std::uint64_t seed) {
 
 }  // namespace
 
+// The scene exactly as `basalt run` builds it (scene_mapping.hpp), on one thread.
 DemSpecs dem_specs(const Case& c) {
-  return {material_of(c), base_of(c),
-          dem::FlowSpec{c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d},
-          run_of(c)};
+  dem::RunSpec r = dem_run(c, {});
+  r.threads = 1;
+  r.checkpoint_path.clear();
+  return {dem_material(c), dem_base(c), dem_flow(c), r};
 }
 
 DeckParameters deck_parameters(const Case& c) {
@@ -483,6 +444,54 @@ std::string lammps_script(const DeckParameters& p, const DeckVariant& v) {
   return o.str();
 }
 
+// LAMMPS 2021 cannot combine per-contact vectors in a dump: this converts its contacts.dump
+// (index id1 id2 dist Fn Ft_x Ft_y Ft_z dx dy dz) into the columns `basalt import` reads.
+const char* kLammpsContactConverter = R"PY(#!/usr/bin/python3
+"""contacts_to_basalt.py IN OUT: LAMMPS contacts.dump of this deck -> `basalt import --contacts`.
+
+In: ENTRIES index c_pid[1] c_pid[2] c_pf[1..8] = index, id1, id2, |x1-x2|, Fn (normal force
+magnitude, > 0 repulsive), Ft on id1 (3), x1 - x2 (3). Out: ENTRIES id1 id2 fx fy fz with the
+force on id1 from id2, F = Fn (x1-x2)/|x1-x2| + Ft; neighbour pairs without contact (F = 0)
+are dropped.
+"""
+import math
+import sys
+
+
+def main(src, dst):
+    with open(src) as f, open(dst, "w") as out:
+        lines = f.read().splitlines()
+        i = 0
+        while i < len(lines):
+            if lines[i].startswith("ITEM: TIMESTEP"):
+                step = lines[i + 1]
+                n = int(lines[i + 3])
+                box = lines[i + 4:i + 8]
+                rows = []
+                for line in lines[i + 9:i + 9 + n]:
+                    v = line.split()
+                    fn, ft = float(v[4]), [float(x) for x in v[5:8]]
+                    d = [float(x) for x in v[8:11]]
+                    r = math.sqrt(sum(x * x for x in d))
+                    if r == 0 or (fn == 0 and not any(ft)):
+                        continue
+                    f_ = [fn * d[k] / r + ft[k] for k in range(3)]
+                    rows.append(f"{v[1]} {v[2]} {f_[0]:.9g} {f_[1]:.9g} {f_[2]:.9g}")
+                out.write(f"ITEM: TIMESTEP\n{step}\nITEM: NUMBER OF ENTRIES\n{len(rows)}\n")
+                out.write("\n".join(box) + "\nITEM: ENTRIES id1 id2 fx fy fz\n")
+                if rows:
+                    out.write("\n".join(rows) + "\n")
+                i += 9 + n
+            else:
+                i += 1
+
+
+if __name__ == "__main__":
+    if len(sys.argv) != 3:
+        sys.exit(__doc__)
+    main(sys.argv[1], sys.argv[2])
+)PY";
+
 }  // namespace
 
 std::string deck_script(const DeckParameters& p, PeerEngine engine, const DeckVariant& v) {
@@ -536,7 +545,7 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
   o << "| fill: " << p.n_insert << " particles, d uniform in [" << g(2 * p.r_min) << ", "
     << g(2 * p.r_max) << "] m, z in [" << g(p.insert_z_lo) << ", " << g(p.insert_z_hi) << "] m | "
     << (lig ? "`insert/pack` with `radius uniform number`"
-            : "`create_atoms random ... overlap d_max`, `set diameter v_dia`")
+            : "`fix pour` with `diam range d_min d_max` (batches at volume fraction 0.3)")
     << " |\n";
   o << "| settle (theta = 0) until KE/N < " << g(p.settle_ke_per_particle)
     << " J, then delete centres above H = " << g(p.H) << " m, tilt | loop `settle`, "
@@ -559,12 +568,17 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
   o << "- Steady state is not detected in the deck; choose `--first-step` for `basalt import` "
        "from the kinetic energy in the log.\n";
   if (lig)
-    o << "- contacts.dump columns are `c_pc[k]`: `basalt import` needs them by position: id1 = "
-         "`#1`, id2 = `#2`, fx fy fz = `#4 #5 #6` (force on id1 from id2).\n";
+    o << "- contacts.dump columns are `c_pc[k]` (1 id1, 2 id2, 3 periodic flag, 4-6 force on id1 "
+         "from id2): give them the names `basalt import` expects, then pass `--contacts`:\n\n"
+         "  ```\n  sed 's/^ITEM: ENTRIES .*/ITEM: ENTRIES id1 id2 periodic fx fy fz/' contacts.dump "
+         "> contacts_named.dump\n  ```\n\n  (or `ContactColumns{\"#1\", \"#2\", \"#4\", "
+         "\"#5\", \"#6\"}` from C++).\n";
   else
     o << "- contacts.dump holds id1 id2 (cols 2 3), |r| (4), the normal force magnitude Fn (5), the "
          "tangential force on id1 (6-8) and x1 - x2 (9-11): the force on id1 is "
-         "Fn (x1-x2)/|r| + Ft; convert before `basalt import --contacts`.\n";
+         "Fn (x1-x2)/|r| + Ft. LAMMPS 2021 cannot write that sum itself; convert before "
+         "`basalt import --contacts`:\n\n  ```\n  ./contacts_to_basalt.py contacts.dump "
+         "contacts_basalt.dump\n  ```\n";
   return o.str();
 }
 
@@ -588,6 +602,11 @@ ExportResult export_deck(const Case& c, PeerEngine engine, const fs::path& out_d
   }
   r.readme = out_dir / "README.md";
   write(r.readme, deck_readme(r.parameters, engine));
+  if (engine == PeerEngine::lammps) {
+    write(out_dir / "contacts_to_basalt.py", kLammpsContactConverter);
+    fs::permissions(out_dir / "contacts_to_basalt.py", fs::perms::owner_exec | fs::perms::group_exec |
+                    fs::perms::others_exec, fs::perm_options::add, ec);
+  }
   r.run_command = engine == PeerEngine::liggghts ? "liggghts -in in.basalt" : "lmp -in in.basalt";
   r.import_command = fmt::format(
       "basalt import atoms.dump --flow-types 1 --base-types 2 --theta {} --R-a {} --out profiles",

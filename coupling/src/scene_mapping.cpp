@@ -55,6 +55,9 @@ dem::BaseSpec dem_base(const Case& c) {
     b.areal_fraction = c.base.areal_density * std::numbers::pi / 4.0;
   }
   b.wall_friction = c.base.wall_friction;
+  // docs/case-format.md: base.wall_friction is the friction of every flow-base contact, the
+  // flat plane's and the base particles' alike.
+  b.particle_friction = c.base.wall_friction;
   b.restitution = c.base.restitution;
   return b;
 }

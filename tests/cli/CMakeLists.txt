@@ -6,3 +6,5 @@ foreach(t check_accepts_default check_refuses_bad_case check_refuses_missing_fil
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})
 endforeach()
+add_test(NAME cli.export_runs_in_liggghts_and_imports
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export_test.sh $<TARGET_FILE:basalt> ${CMAKE_SOURCE_DIR})
