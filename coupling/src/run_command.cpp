@@ -14,6 +14,7 @@
 #include <fmt/format.h>
 
 #include "basalt/coupling/base_energy.hpp"
+#include "basalt/coupling/block_average.hpp"
 #include "basalt/coupling/coarse_grain.hpp"
 #include "basalt/coupling/fits.hpp"
 #include "basalt/coupling/output.hpp"
@@ -172,13 +173,27 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   }
   ProfileAccumulator profiles(box, scales, cgs);
   BaseEnergyAccumulator base_energy(box.area(), scales);
+  // Slip work (docs/coarse-graining.md, "Base energy balance"): the power of the base forces
+  // against the mean flow, -sum F_x u(z_i). Per sample the base contacts' F_x is summed per
+  // slab of the flow particle; the time-averaged profile u supplies u(z) at the end.
+  constexpr std::size_t kBaseForceSlabs = 8;
+  BlockAverager base_force_slabs(kBaseForceSlabs);
+  std::vector<double> slab_fx(kBaseForceSlabs);
   std::vector<ContactSample> contacts;
   double last_t = -1, last_work = 0, last_diss = 0;
   double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
   const auto observer = [&](const dem::SampleView& v) {
     if (hold_up == 0) hold_up = hold_up_of(v.radius, box.area(), c.particles.d);
     contacts.clear();
-    for (const auto& r : v.contacts) contacts.push_back(to_contact_sample(r));
+    std::fill(slab_fx.begin(), slab_fx.end(), 0.0);
+    for (const auto& r : v.contacts) {
+      contacts.push_back(to_contact_sample(r));
+      if (r.kind == dem::ContactKind::flow_flow) continue;
+      const double zd = v.z[r.i] / (c.output.bin_over_d * c.particles.d);
+      const auto k = static_cast<std::size_t>(std::clamp(zd, 0.0, static_cast<double>(kBaseForceSlabs) - 0.5));
+      slab_fx[k] += r.f[0];
+    }
+    base_force_slabs.add(slab_fx);
     profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
     const auto& e = sim.engine().energy();
     if (last_t >= 0 && v.t > last_t)
@@ -246,15 +261,32 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   JsonObject summary = summary_json(header, result, c.flow.theta_deg, sim.roughness().mean,
                                     c.flow.H_over_d, wall);
   const auto be = base_energy.result();
+  // W_slip = -sum_k <F_x>_k u(z_k) / A in rho_p (g d)^1.5 (the profile's own error is not
+  // propagated); Q_base = W_slip - D_base, the fluctuation-energy flux into the flow.
+  const double u_unit = std::sqrt(scales.g * scales.d);
+  const double power_unit = scales.rho_p * std::pow(scales.g * scales.d, 1.5);
+  std::vector<double> u_slab(kBaseForceSlabs);
+  for (std::size_t k = 0; k < kBaseForceSlabs; ++k)
+    u_slab[k] = continuum::interpolate(cg.profile.z, cg.profile.u, (static_cast<double>(k) + 0.5) * c.output.bin_over_d) * u_unit;
+  const auto slip = base_force_slabs.estimate([&](std::span<const double> fx) {
+    double w = 0;
+    for (std::size_t k = 0; k < fx.size(); ++k) w -= fx[k] * u_slab[k];
+    return std::vector<double>{w / box.area() / power_unit};
+  });
+  const double W_slip = slip.value[0], W_slip_err = slip.error[0];
+  const double Q_base = W_slip - be.D_base;
+  const double Q_base_err = std::hypot(W_slip_err, be.D_base_err);
   summary.set("hold_up", hold_up)
       .set("e_n", c.particles.restitution)
       .set("mu_pw", c.base.wall_friction)
-      .set("Q_base", be.Q_base)
-      .set("Q_base_err", be.Q_base_err)
+      .set("Q_base", Q_base)
+      .set("Q_base_err", Q_base_err)
       .set("D_base", be.D_base)
       .set("D_base_err", be.D_base_err)
-      .set("W_base", be.W_base)
-      .set("W_base_err", be.W_base_err)
+      .set("W_slip", W_slip)
+      .set("W_slip_err", W_slip_err)
+      .set("W_base_total", be.W_base)
+      .set("W_base_total_err", be.W_base_err)
       .set("mu_w", cg.mu_w)
       .set("samples", static_cast<long long>(cg.n_samples))
       .set("errors_converged", cg.errors_converged)
