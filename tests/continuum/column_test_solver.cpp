@@ -7,17 +7,12 @@
 #include <numbers>
 
 #include "basalt/continuum/column.hpp"
+#include "column_test_scenes.hpp"
 
 using namespace basalt::continuum;
 
 namespace {
-ContinuumScene main_case() {
-  ContinuumScene s;
-  s.theta_deg = 25.0;
-  s.R_a = 0.45;
-  s.hold_up = 22.0;
-  return s;
-}
+using test::main_case;
 
 void expect_finite_profile(const ModelResult& r) {
   const Profile& p = r.profile;

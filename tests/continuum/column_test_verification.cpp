@@ -9,17 +9,12 @@
 
 #include "basalt/continuum/column.hpp"
 #include "column_internal.hpp"
+#include "column_test_scenes.hpp"
 
 using namespace basalt::continuum;
 
 namespace {
-ContinuumScene main_case() {
-  ContinuumScene s;
-  s.theta_deg = 25.0;
-  s.R_a = 0.45;
-  s.hold_up = 22.0;
-  return s;
-}
+using test::main_case;
 
 double rel(double a, double b) { return std::abs(a - b) / std::abs(b); }
 
