@@ -138,22 +138,29 @@ TEST(Protocols, FillHStopObserverAndOutputs) {
 }
 
 TEST(Protocols, RunToSteadyReportsTheCriterion) {
+  // A layer on a rough base above its h_stop (paper eq. 2.2: 5.1 d at 24 deg) reaches a steady
+  // flow; the report must say so, at a time within t_max, with the criterion met.
   Scene s = tiny_scene();
+  s.b.roughness = 0.75;
   s.f.theta_deg = 24;
-  s.f.H_over_d = 4;
-  s.b.kind = BaseKind::flat;  // a frictional wall below atan(mu_pw): the layer decelerates
-  s.r.t_max = 1.0;
+  s.f.H_over_d = 8;
+  s.r.dt = 1e-5;
+  s.r.min_steps_per_contact = 10;
+  s.r.t_max = 6.0;
+  s.r.steady_window = 0.5;
   Simulation sim(s.m, s.b, s.f, s.r);
   sim.fill();
+  const double t0 = sim.engine().time();
   const SteadyReport rep = sim.run_to_steady();
   std::printf("steady reached %d at t = %.3f s, relative change %.3g, KE %.3g J\n", rep.reached,
               rep.t_steady, rep.relative_change, rep.ke_mean);
-  if (rep.reached) {
-    EXPECT_LT(rep.relative_change, s.r.steady_tolerance);
-    EXPECT_LE(rep.t_steady, s.r.t_max + s.r.dt * s.r.sample_every);
-  } else {
-    EXPECT_GE(sim.engine().time(), s.r.t_max);
-  }
+  ASSERT_TRUE(rep.reached);
+  EXPECT_LT(rep.relative_change, s.r.steady_tolerance);
+  EXPECT_GE(rep.t_steady, t0 + s.r.steady_window);  // a full window of flow was examined
+  EXPECT_LE(rep.t_steady, s.r.t_max + s.r.dt * s.r.sample_every);
+  // Steady means flowing here, not stopped: the mean speed is well above zero.
+  const double v_mean = std::sqrt(2.0 * rep.ke_mean / sim.engine().total_mass());
+  EXPECT_GT(v_mean, 0.05);
 }
 
 TEST(Protocols, RefusesBadInput) {
