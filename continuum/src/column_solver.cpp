@@ -552,6 +552,18 @@ struct ColumnSolver::Impl {
     return true;
   }
 
+  // Replace the mesh and put the state (ln T, Q, zeta per node) carried over to it in place.
+  void install_mesh(std::vector<double> mesh, const std::vector<double>& lnT,
+                    const std::vector<double>& Q, const std::vector<double>& z) {
+    set_mesh(std::move(mesh));
+    double* v = X();
+    for (std::size_t j = 0; j < N; ++j) {
+      v[2 * j] = lnT[j];
+      v[2 * j + 1] = Q[j];
+      zeta[j] = z[j];
+    }
+  }
+
   // Coarsening before a warm solve: a mesh adapted to a previous scene keeps nodes the new one
   // does not need. Removes interior nodes whose two intervals both have an error estimate below
   // tolerance/16 (merging doubles h, i.e. 8x the error), never two neighbours in one pass, and
@@ -581,13 +593,7 @@ struct ColumnSolver::Impl {
       nq.push_back(u[2 * j + 1]);
       nz.push_back(zeta[j]);
     }
-    set_mesh(std::move(nm));
-    double* v = X();
-    for (std::size_t j = 0; j < N; ++j) {
-      v[2 * j] = ny[j];
-      v[2 * j + 1] = nq[j];
-      zeta[j] = nz[j];
-    }
+    install_mesh(std::move(nm), ny, nq, nz);
   }
 
   bool refine_once() {
@@ -643,13 +649,7 @@ struct ColumnSolver::Impl {
         }
       }
     }
-    set_mesh(std::move(nm));
-    double* v = X();
-    for (std::size_t j = 0; j < N; ++j) {
-      v[2 * j] = ny[j];
-      v[2 * j + 1] = nq[j];
-      zeta[j] = nz[j];
-    }
+    install_mesh(std::move(nm), ny, nq, nz);
     ++refinements;
     return true;
   }
