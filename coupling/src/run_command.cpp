@@ -186,6 +186,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                   fmt::format("case: {}\nmodel: dem\ncode: basalt {}\nunits: SI (s, J, m, kg/s)",
                               c.name, code_version()),
                   /*continue_existing=*/resumed);
+  // The energy ledger is read only while averaging (the base energy budget): not summed in the
+  // fill and the approach to steady state.
+  sim.engine().set_energy_tracking(false);
   std::string started_from = resumed ? "checkpoint" : "rest";
   // A checkpoint written while settling resumes the fill; the flow then starts as a fresh
   // run's would. Any later checkpoint continues the protocol where it stood.
@@ -198,6 +201,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     }
   }
   const dem::SteadyReport steady = sim.run_to_steady();
+  sim.engine().set_energy_tracking(true);
   const double t_flow_start = sim.protocol().t_flow_start;
   if (o.progress) std::cerr << "\n";
   // The profile accumulators are not checkpointed: after steady state, a resumed run averages
@@ -363,6 +367,7 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   dem::install_signal_handlers();
   sim.open_series((out / "series.csv").string(),
                   fmt::format("case: {}\nmodel: dem hstop\ncode: basalt {}", c.name, code_version()));
+  sim.engine().set_energy_tracking(false);  // h_stop reads only the kinetic energy
   sim.fill();
   const auto h = sim.run_hstop(dem::HstopSpec{});
   if (o.progress) std::cerr << "\n";

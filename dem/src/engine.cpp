@@ -1178,7 +1178,7 @@ void Engine::step() {
   double max_low2 = 0;
   bool finite = true;
   for (int t = 0; t < T; ++t) {
-    ledger_.gravity_work += gw[t];
+    if (run_.track_energy) ledger_.gravity_work += gw[t];
     max_low2 = std::max(max_low2, md[t]);
     finite = finite && bad[t] == bad[t];
   }

@@ -55,3 +55,31 @@ TEST(EnergyBalance, FrictionalChuteClosesToFirstOrderInDt) {
   const double e2 = check_balance(0.5, 2.5e-6, 0.01);
   EXPECT_LT(std::abs(e2), 0.6 * std::abs(e1)) << "the balance error must fall with dt";
 }
+
+// basalt run sums the ledger only while averaging: switched off, nothing may accumulate;
+// switched on mid-flow, the ledger's differences over the window must close the balance as
+// in a run tracked from the start (a channel left out, or gravity work summed while off,
+// breaks one of the two).
+TEST(EnergyBalance, LedgerSwitchedOnMidRunBalancesOverItsWindow) {
+  const double dt = 5e-6;
+  Engine eng = small_chute(dt, 5, 4, 4, 5, 0.5, 25.0);
+  eng.set_energy_tracking(false);
+  eng.run_steps(static_cast<std::uint64_t>(0.06 / dt));
+  const EnergyLedger off = eng.energy();
+  EXPECT_EQ(off.gravity_work, 0.0);
+  EXPECT_EQ(off.dissipation(), 0.0);
+  EXPECT_EQ(off.base_work_on_flow, 0.0);
+  EXPECT_EQ(off.tangential_stiffness_work, 0.0);
+  EXPECT_GT(eng.kinetic_energy(), 0.0) << "the chute must be flowing while the ledger is off";
+  eng.set_energy_tracking(true);
+  const double K0 = eng.kinetic_energy(), U0 = eng.elastic_energy().total();
+  eng.run_steps(static_cast<std::uint64_t>(0.12 / dt));
+  const auto& L = eng.energy();
+  const double lhs = L.gravity_work + L.tangential_stiffness_work;
+  const double rhs = (eng.kinetic_energy() - K0) + (eng.elastic_energy().total() - U0) + L.dissipation();
+  EXPECT_GT(L.dissipation_fb(), 0.0);
+  EXPECT_GT(L.sliding_ff + L.sliding_fb, 0.0);
+  EXPECT_GT(L.dissipation(), 0.2 * lhs);
+  // same tolerance as the tracked-from-the-start frictional chute at this dt
+  EXPECT_LT(std::abs((lhs - rhs) / L.gravity_work), 0.02);
+}

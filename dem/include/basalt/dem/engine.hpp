@@ -140,6 +140,12 @@ class Engine {
   double mass_flux() const;  ///< sum m v_x / (L W): depth-integrated flux per width [kg/(m s)]
   ElasticEnergy elastic_energy() const;
   const EnergyLedger& energy() const { return ledger_; }
+  /// Turns the energy ledger on or off from the next step (RunSpec::track_energy). Off, no
+  /// channel accumulates, gravity work included, and the force loop skips the energy sums
+  /// (about 6 % of a step): a protocol switches it on only for the window whose differences
+  /// it uses, e.g. `basalt run` while averaging. Differences of the ledger over a window
+  /// tracked throughout balance as they would in a run tracked from the start.
+  void set_energy_tracking(bool on) { run_.track_energy = on; }
   /// The base's share per unit base area (J/m^2): work of base contact forces on the flow and
   /// the energy dissipated in base contacts, since the start (for the continuum base energy
   /// condition: divide differences by the elapsed time for a power per area).
