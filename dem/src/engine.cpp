@@ -128,6 +128,7 @@ Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& ru
   // (with a margin of one skin: "low" only selects the particles whose displacement is tested)
   for (double zb : base_.z) z_base_reach_ = std::max(z_base_reach_, zb + base_.radius + r_max_ + skin_);
   check_time_step();
+  setup_overlap_bounds();
   g_[0] = 0;
   g_[1] = 0;
   g_[2] = -run.gravity;
@@ -155,6 +156,26 @@ double Engine::min_contact_time() const {
                                          pair_[1].E_star, v));
   if (flat_wall_) tc = std::min(tc, hertz_contact_time(m, r, pair_[2].E_star, v));
   return tc;
+}
+
+void Engine::setup_overlap_bounds() {
+  const double v = run_.max_impact_speed;
+  const auto mass = [&](double r) { return material_.density * 4.0 / 3.0 * M_PI * r * r * r; };
+  // delta/r is size independent for flow-flow and flow-wall pairs; against a fixed sphere it
+  // grows with the flow particle's size: take the larger of the two ends of the size range.
+  const double r_lo = 0.5 * material_.d * (1.0 - material_.size_spread), r_hi = r_max_;
+  double frac[3] = {0, 0, 0};
+  for (double r : {r_lo, r_hi}) {
+    frac[0] = std::max(frac[0], hertz_peak_overlap(0.5 * mass(r), 0.5 * r, pair_[0].E_star, v) / r);
+    if (!base_.x.empty()) {
+      const double Rb = base_.radius;
+      frac[1] = std::max(frac[1], hertz_peak_overlap(mass(r), r * Rb / (r + Rb), pair_[1].E_star, v) /
+                                      std::min(r, Rb));
+    }
+    frac[2] = std::max(frac[2], hertz_peak_overlap(mass(r), r, pair_[2].E_star, v) / r);
+  }
+  for (int k = 0; k < 3; ++k)
+    overlap_bound_[k] = std::max(run_.max_overlap_fraction, kOverlapLoadMargin * frac[k]);
 }
 
 void Engine::check_time_step() const {
@@ -608,7 +629,7 @@ struct alignas(64) ThreadAccum {
   // [0..3] ff: normal damping, tangential damping, sliding, stiffness work; [4..7] the same
   // for flow-base and wall contacts; [8] work of base forces on the flow
   double e[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
-  double max_overlap = 0;
+  double max_overlap[3] = {0, 0, 0};  // largest overlap / (min radius x overlap_bound), per kind
   double max_approach = 0;  // largest normal approach speed -v_n over the contacts
 };
 }  // namespace
@@ -637,7 +658,9 @@ void Engine::force_loop(bool kick) {
   }
   const PairParams pff = pair_[0], pfb = pair_[1], pw = pair_[2];
   const bool base_present = !base_.x.empty();
-  const double ov_bound = run_.max_overlap_fraction;
+  // overlap bounds folded into the radius that divides the overlap: the loops track
+  // overlap / (r_min x bound), and > 1 fails
+  const double ob_ff = overlap_bound_[0], ob_fb = overlap_bound_[1], ob_w = overlap_bound_[2];
 
 #pragma omp parallel num_threads(T) if (T > 1)
   {
@@ -878,7 +901,7 @@ void Engine::force_loop(bool kick) {
         const std::uint32_t* __restrict const CI = bff.i.data();
         std::uint32_t* __restrict const CJ = bff.j.data();
         const std::uint32_t* __restrict const CK = bff.k.data();
-        double max_app = a.max_approach, max_ov = a.max_overlap;
+        double max_app = a.max_approach, max_ov = a.max_overlap[0];
         for (std::uint32_t q = 0; q < nff; ++q) {
           const std::uint32_t k = CK[q], j = FFJ[k];
           CJ[q] = j;
@@ -896,8 +919,9 @@ void Engine::force_loop(bool kick) {
           const double inv_den = 1.0 / (rs * (mi + mj));
           const double vn = (pi.pvx - pj.pvx) * n[0] + (pi.pvy - pj.pvy) * n[1] + (pi.pvz - pj.pvz) * n[2];
           max_app = std::max(max_app, -vn);
-          // overlap relative to the smaller radius; divide only when a new maximum appears
-          const double rmin = std::min(Ri, Rj);
+          // overlap relative to the smaller radius and the bound; divide only when a new
+          // maximum appears
+          const double rmin = std::min(Ri, Rj) * ob_ff;
           if (delta > max_ov * rmin) max_ov = delta / rmin;
           NX[q] = n[0]; NY[q] = n[1]; NZ[q] = n[2];
           DL[q] = delta;
@@ -919,7 +943,7 @@ void Engine::force_loop(bool kick) {
           }
         }
         a.max_approach = max_app;
-        a.max_overlap = max_ov;
+        a.max_overlap[0] = max_ov;
       }
       {  // flow-base (fixed spheres: infinite mass, no velocity)
         double* const c = bfb.col.data();
@@ -939,7 +963,7 @@ void Engine::force_loop(bool kick) {
         const std::uint32_t* __restrict const CI = bfb.i.data();
         std::uint32_t* __restrict const CJ = bfb.j.data();
         const std::uint32_t* __restrict const CK = bfb.k.data();
-        double max_app = a.max_approach, max_ov = a.max_overlap;
+        double max_app = a.max_approach, max_ov = a.max_overlap[1];
         for (std::uint32_t q = 0; q < nfb; ++q) {
           const std::uint32_t k = CK[q], b = FBJ[k];
           CJ[q] = b;
@@ -953,7 +977,7 @@ void Engine::force_loop(bool kick) {
           const double delta = rs - r, ai = Ri - 0.5 * delta, ab = Rb - 0.5 * delta;
           const double vn = pi.pvx * n[0] + pi.pvy * n[1] + pi.pvz * n[2];
           max_app = std::max(max_app, -vn);
-          const double rmin = std::min(Ri, Rb);
+          const double rmin = std::min(Ri, Rb) * ob_fb;
           if (delta > max_ov * rmin) max_ov = delta / rmin;
           NX[q] = n[0]; NY[q] = n[1]; NZ[q] = n[2];
           DL[q] = delta;
@@ -972,7 +996,7 @@ void Engine::force_loop(bool kick) {
           }
         }
         a.max_approach = max_app;
-        a.max_overlap = max_ov;
+        a.max_overlap[1] = max_ov;
       }
       if (nwl > 0) {  // flat wall z = 0 (one analytic contact per particle)
         double* const c = bwl.col.data();
@@ -991,7 +1015,7 @@ void Engine::force_loop(bool kick) {
           c[B::m_star * cap + q] = pi.m;
           c[B::vn * cap + q] = pi.pvz;
           a.max_approach = std::max(a.max_approach, -pi.pvz);
-          if (delta > a.max_overlap * Ri) a.max_overlap = delta / Ri;
+          if (delta > a.max_overlap[2] * Ri * ob_w) a.max_overlap[2] = delta / (Ri * ob_w);
           // v_contact = v - a (w x n), w x e_z = (wy, -wx, 0); already tangential
           c[B::vtx * cap + q] = pi.vx - ai * pi.wy;
           c[B::vty * cap + q] = pi.vy + ai * pi.wx;
@@ -1038,9 +1062,9 @@ void Engine::force_loop(bool kick) {
     }
   }
   facc_primed_ = true;
-  double max_overlap = 0;
+  double max_overlap[3] = {0, 0, 0};
   for (int t = 0; t < T; ++t) {
-    max_overlap = std::max(max_overlap, acc[t].max_overlap);
+    for (int k = 0; k < 3; ++k) max_overlap[k] = std::max(max_overlap[k], acc[t].max_overlap[k]);
     perf_.max_approach_speed = std::max(perf_.max_approach_speed, acc[t].max_approach);
     if constexpr (Energy) {
       ledger_.normal_damping_ff += acc[t].e[0];
@@ -1057,11 +1081,17 @@ void Engine::force_loop(bool kick) {
     contacts_.clear();
     for (auto& r : thread_contacts_) contacts_.insert(contacts_.end(), r.begin(), r.end());
   }
-  if (max_overlap > ov_bound) {
+  for (int k = 0; k < 3; ++k) {
+    if (!(max_overlap[k] > 1.0)) continue;
+    static const char* const kind[3] = {"flow-flow", "flow-base", "flow-wall"};
     std::ostringstream why;
-    why << "overlap of " << max_overlap << " x radius exceeds the bound "
-        << run_.max_overlap_fraction << " at t = " << time_ << " s (step " << step_
-        << "): the contacts are too soft for the impact speeds or dt is too large";
+    why << "overlap of " << max_overlap[k] * overlap_bound_[k] << " x the smaller radius in a "
+        << kind[k] << " contact exceeds the bound " << overlap_bound_[k] << " (the larger of "
+        << "max_overlap_fraction = " << run_.max_overlap_fraction << " and " << kOverlapLoadMargin
+        << " x the Hertz overlap of a head-on impact at max_impact_speed = " << run_.max_impact_speed
+        << " m/s) at t = " << time_ << " s (step " << step_ << "); largest approach speed so far "
+        << perf_.max_approach_speed << " m/s: impacts faster than the time-step check assumed, "
+        << "or dt too large";
     fail(why.str());
   }
 }

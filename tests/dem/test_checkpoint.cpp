@@ -109,6 +109,66 @@ TEST(Checkpoint, ExcessiveOverlapStopsTheRun) {
   EXPECT_THROW(eng.step(), SimulationError);
 }
 
+namespace {
+// The largest flow particle (d (1 + spread) / 2) dropped head-on onto one sphere of the
+// paper's r = 2 lattice at speed v, no gravity; returns the peak overlap / R_b. Throws what
+// the engine throws.
+double head_on_base_impact(double v, double& bound) {
+  Material m;
+  m.size_spread = 0.1;
+  BaseSpec b;
+  b.kind = BaseKind::lattice;
+  RunSpec r = test_run(1e-5);  // the paper's step; max_impact_speed = 3 m/s
+  r.min_steps_per_contact = 10;
+  const LatticeFit fit = make_lattice_base(m.d / 2, 0.299, 0.04, 0.04);
+  Engine eng(m, b, r, fit.L, fit.W, fit.layer, false);
+  bound = eng.overlap_bound(ContactKind::flow_base);
+  eng.set_gravity_vector(0, 0, 0);
+  const double R = 0.5 * m.d * 1.1, Rb = fit.layer.radius;
+  const double xb = fit.layer.x[7], yb = fit.layer.y[7], zb = fit.layer.z[7];
+  eng.add_particle(xb, yb, zb + R + Rb + 2 * v * r.dt, R, 0, 0, -v);
+  double peak = 0;
+  for (int s = 0; s < 400; ++s) {
+    eng.step();
+    const double dx = eng.x()[0] - xb, dy = eng.y()[0] - yb, dz = eng.z()[0] - zb;
+    peak = std::max(peak, R + Rb - std::sqrt(dx * dx + dy * dy + dz * dz));
+  }
+  EXPECT_GT(eng.vz()[0], 0.0) << "the particle must have rebounded";
+  return peak / Rb;
+}
+}  // namespace
+
+// An impact at the speed the case declares possible (max_impact_speed, which the time-step
+// check resolves) is physics, not a failure, even where it overlaps the small base spheres
+// by more than max_overlap_fraction (a campaign run at R_a = 0.25 was stopped so).
+TEST(Checkpoint, BaseImpactAtTheDeclaredSpeedDoesNotStopTheRun) {
+  double bound = 0, peak = 0;
+  ASSERT_NO_THROW(peak = head_on_base_impact(2.9, bound));
+  std::printf("head-on at 2.9 m/s: peak overlap %.4f R_b, bound %.4f\n", peak, bound);
+  EXPECT_GT(peak, 0.2) << "the scene must exceed the plain max_overlap_fraction to test anything";
+  // the Hertz peak (elastic) bounds the damped one from above; e_n = 0.8 takes off little
+  Material m;
+  const double R = 0.5 * m.d * 1.1, Rb = 0.25 * m.d, mass = m.density * 4.0 / 3.0 * M_PI * R * R * R;
+  const double E_star = m.youngs_modulus / (2 * (1 - m.poisson_ratio * m.poisson_ratio));
+  const double hertz = hertz_peak_overlap(mass, R * Rb / (R + Rb), E_star, 2.9) / Rb;
+  EXPECT_LT(peak, hertz);
+  EXPECT_GT(peak, 0.85 * hertz);
+  EXPECT_LT(peak, bound);
+}
+
+TEST(Checkpoint, BaseImpactFarAboveTheDeclaredSpeedStopsWithDiagnosis) {
+  double bound = 0;
+  try {
+    head_on_base_impact(9.0, bound);
+    FAIL() << "a 9 m/s impact, 3x the declared speed, must stop the run";
+  } catch (const SimulationError& e) {
+    const std::string w = e.what();
+    EXPECT_NE(w.find("flow-base contact exceeds the bound"), std::string::npos) << w;
+    EXPECT_NE(w.find("max_impact_speed = 3"), std::string::npos) << w;
+    std::filesystem::remove(e.checkpoint());
+  }
+}
+
 TEST(Checkpoint, LostParticleStopsTheRun) {
   Material m;
   BaseSpec b;

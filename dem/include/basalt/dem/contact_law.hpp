@@ -47,6 +47,12 @@ inline double hertz_contact_time(double m_star, double R_star, double E_star, do
   return 2.868 * std::pow(m_star * m_star / (R_star * E_star * E_star * v), 0.2);
 }
 
+/// Largest overlap of an elastic Hertz collision at impact speed v,
+/// delta_max = (15 m* v^2 / (16 E* sqrt(R*)))^{2/5} (energy balance at the turning point).
+inline double hertz_peak_overlap(double m_star, double R_star, double E_star, double v) {
+  return std::pow(15.0 * m_star * v * v / (16.0 * E_star * std::sqrt(R_star)), 0.4);
+}
+
 /// Result of the normal law at one contact.
 struct NormalForce {
   double elastic;  ///< k_n delta (>0)

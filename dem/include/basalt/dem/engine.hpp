@@ -131,6 +131,15 @@ class Engine {
   const Material& material() const { return material_; }
   const RunSpec& run_spec() const { return run_; }
   const PairParams& pair_params(ContactKind k) const { return pair_[static_cast<int>(k)]; }
+  /// Overlap, as a fraction of the smaller radius, at which a contact of this kind stops the
+  /// run: max(RunSpec::max_overlap_fraction, kOverlapLoadMargin x the elastic Hertz overlap
+  /// of a head-on impact at RunSpec::max_impact_speed, for the flow particle size that
+  /// overlaps most). An overlap the declared impact speed can produce is not a failure;
+  /// the margin covers the weight and neighbours pressing on an impacting particle (a
+  /// flow-base contact measured at 0.208 R_b for a 1.51 m/s approach, where a binary
+  /// impact gives 0.144).
+  double overlap_bound(ContactKind k) const { return overlap_bound_[static_cast<int>(k)]; }
+  static constexpr double kOverlapLoadMargin = 1.5;
   const double* gravity() const { return g_; }
 
   // ---- diagnostics
@@ -210,6 +219,8 @@ class Engine {
   BaseLayer base_;
   bool flat_wall_;
   PairParams pair_[3];
+  double overlap_bound_[3] = {0, 0, 0};  // see overlap_bound()
+  void setup_overlap_bounds();
   bool any_friction_ = false;
   double g_[3] = {0, 0, -9.81};
   double time_ = 0;

@@ -67,7 +67,10 @@ struct RunSpec {
   double skin_over_d = 0.2;        ///< Verlet skin in mean diameters
   int sort_every_rebuilds = 20;    ///< spatial sort of particles every this many rebuilds
   // --- robustness
-  double max_overlap_fraction = 0.2;  ///< stop when overlap / min(radius) exceeds this
+  /// Stop when overlap / min(radius) of a contact exceeds the larger of this and
+  /// kOverlapLoadMargin x the elastic Hertz overlap of a head-on impact at max_impact_speed
+  /// for that pair type (Engine::overlap_bound; docs/dem.md, "Robustness").
+  double max_overlap_fraction = 0.2;
   int check_every = 100;           ///< steps between NaN / lost-particle checks
   // --- bookkeeping
   bool track_energy = true;        ///< accumulate work and dissipation channels
