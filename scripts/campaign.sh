@@ -29,7 +29,9 @@ mkdir -p "$work/bin"
 bin=$work/bin/basalt
 if [ ! -x "$bin" ] || [ "${BASALT_CAMPAIGN_REFRESH:-0}" = 1 ]; then
   cp "${BASALT_BUILD_DIR:-$root/build}/basalt" "$bin.tmp" && mv "$bin.tmp" "$bin"
-  git -C "$root" describe --always --dirty >"$work/bin/REVISION" 2>/dev/null || echo unknown >"$work/bin/REVISION"
+  # REVISION keeps one line per binary: which code ran which stretch of a resumed case
+  rev=$(git -C "$root" describe --always --dirty 2>/dev/null || echo unknown)
+  echo "from $(date -u +%FT%TZ): $rev" >>"$work/bin/REVISION"
 fi
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 
@@ -42,7 +44,10 @@ run_one() {
   mkdir -p "$dir"
   echo "[$name] started $(date -u +%FT%TZ)"
   local rc=0
-  nice -n 5 "$bin" compare "$case" --out "$dir" --resume --quiet >"$dir/log.txt" 2>&1 || rc=$?
+  [ -f "$work/STOP" ] && return 0
+  echo "== $(date -u +%FT%TZ) $(tail -1 "$work/bin/REVISION")" >>"$dir/log.txt"
+  nice -n 5 "$bin" compare "$case" --out "$dir" --resume --quiet >>"$dir/log.txt" 2>&1 || rc=$?
+  [ -f "$work/STOP" ] && { echo "[$name] stopped, resumes on the next start"; return 0; }
   if [ $rc -ne 0 ]; then echo "[$name] basalt compare exited $rc (see $dir/log.txt)"; return 0; fi
   mkdir -p "$dest.tmp"
   cp "$dir"/errors.csv "$dir"/errors.md "$dir"/compare.png "$dest.tmp"/ 2>/dev/null || true
@@ -59,7 +64,8 @@ run_one() {
     echo
     echo "- case: cases/validation/$name.toml (copied here as case.toml)"
     echo "- command: basalt compare cases/validation/$name.toml --out DIR --resume (scripts/campaign.sh)"
-    echo "- code: git $(cat "$work/bin/REVISION") (the tree the executable was built from)"
+    echo "- code: the git trees the executable was built from, one line per binary (out/campaign/bin/REVISION):"
+    sed 's/^/  - /' "$work/bin/REVISION"
     echo "- seed: $(sed -n 's/^seed *= *\([0-9]*\).*/\1/p' "$case"), threads: 1"
     echo "- machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
     echo "- finished: $(date -u +%FT%TZ)"
@@ -71,4 +77,10 @@ run_one() {
 }
 export -f run_one
 export root work bin
-printf '%s\n' "${cases[@]}" | xargs -P "$workers" -I{} bash -c 'run_one "$@"' _ {}
+# Stopping the campaign (SIGTERM or Ctrl-C to this script) stops every run with a checkpoint
+# and starts no further case.
+rm -f "$work/STOP"
+trap 'touch "$work/STOP"; pkill -TERM -f "$bin compare" || true' TERM INT
+printf '%s\n' "${cases[@]}" | xargs -P "$workers" -I{} bash -c 'run_one "$@"' _ {} &
+wait $! || true
+wait || true
