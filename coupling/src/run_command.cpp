@@ -250,7 +250,10 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   };
   // Averaging: the whole average_time, or, with a target error, in chunks until every bin's
   // standard errors of u and T are below it (average_time is then the bound).
-  std::string error_log = "# t_average (s), wall (s), largest standard error of u (sqrt(g d)) and T (g d) over bins with phi >= 0.1\nt_average,wall_s,u_err_max,T_err_max\n";
+  std::string error_log =
+      "# t_average (s), wall (s), largest standard error of u (sqrt(g d)) and T (g d) over bins with phi >= 0.1,\n"
+      "# errors_converged: 1 once every column met the block length rule (before, the errors are lower bounds)\n"
+      "t_average,wall_s,u_err_max,T_err_max,errors_converged\n";
   double averaged = 0;
   bool target_met = false;
   if (steady.reached) {
@@ -263,8 +266,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
       const auto cg_now = profiles.result();
       const double eu = largest_error(cg_now.errors.u, cg_now.profile.phi);
       const double eT = largest_error(cg_now.errors.T, cg_now.profile.phi);
-      error_log += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g}\n", averaged,
-                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), eu, eT);
+      error_log += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{}\n", averaged,
+                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), eu, eT,
+                               cg_now.errors_converged ? 1 : 0);
       if (eu < c.dem.target_error && eT < c.dem.target_error) {
         target_met = true;
         break;

@@ -3,7 +3,7 @@ foreach(t check_accepts_default check_refuses_bad_case check_refuses_missing_fil
           solve_local_writes_schema solve_all_models_with_plot solve_no_steady_flow
           solve_unknown_model closures_json fit_recovers_local_model_laws
           compare_reuse_against_itself sweep_hstop_brackets_the_law sweep_refuses_bad_axis
-          run_writes_snapshots run_resume_keeps_steady_state
+          run_writes_snapshots run_resume_keeps_steady_state run_stops_at_target_error
           run_continuum_start_checks_impact_speed)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})

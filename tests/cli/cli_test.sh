@@ -208,6 +208,35 @@ files = [d.get("file") for d in ET.parse(sys.argv[3]).getroot().iter("DataSet")]
 assert files == ["snap_%09d.vtu" % (5000 * k) for k in range(b["steps"] // 5000 + 1)], files
 PY
   ;;
+run_stops_at_target_error)
+  # dem.target_error: averaging in 0.5 s chunks stops once every bin's errors of u and T are
+  # below it. A first run with an unreachable target averages the whole average_time and logs
+  # the errors after each chunk; the same run (bitwise: one thread, same seed) with the target
+  # just above the first chunk's errors must stop after that chunk.
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  sed -e 's/^average_time = .*/average_time = 1.0/' -e 's/^t_max = .*/t_max = 2.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
+      -e 's/^threads = 1/threads = 1\ntarget_error = 1.0e-9/' "$src/tests/cli/data/tiny_run.toml" >"$work/a.toml"
+  "$basalt" run "$work/a.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  target=$(/usr/bin/python3 - "$work/a" <<'PY'
+import csv, json, sys
+d = sys.argv[1]
+rows = list(csv.DictReader(l for l in open(d + "/error_vs_time.csv") if not l.startswith("#")))
+assert [float(r["t_average"]) for r in rows] == [0.5, 1.0], rows
+for r in rows:
+    assert 0 < float(r["u_err_max"]) < 10 and 0 < float(r["T_err_max"]) < 10 and r["errors_converged"] in "01", r
+run = json.load(open(d + "/run.json"))
+assert run["target_error_met"] is False and abs(run["t_average"] - 1.0) < 1e-12, run
+print(1.01 * max(float(rows[0]["u_err_max"]), float(rows[0]["T_err_max"])))
+PY
+) || fail "first run: $target"
+  sed -e "s/^target_error = .*/target_error = $target/" "$work/a.toml" >"$work/b.toml"
+  "$basalt" run "$work/b.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  /usr/bin/python3 - "$work/b" <<'PY' || fail "second run: $(cat "$work/b/run.json")"
+import json, sys
+run = json.load(open(sys.argv[1] + "/run.json"))
+assert run["target_error_met"] is True and abs(run["t_average"] - 0.5) < 1e-12, run
+PY
+  ;;
 run_continuum_start_checks_impact_speed)
   # dem.start = "column" on a scene the column model levitates: the predicted state would
   # collide faster than the time step was checked for, so the run starts from rest and says so.
