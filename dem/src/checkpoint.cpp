@@ -138,8 +138,7 @@ void Engine::load_checkpoint(const std::string& path) {
   // version 2 had no protocol state: the layer above sees an empty extension
   loaded_checkpoint_extension_ = version >= 3 ? r.str() : std::string();
   checkpoint_version_ = version;
-  pvx_.clear();  // predicted velocities are rebuilt from the state by the next step
-  refresh_jdata();
+  refresh_jdata();  // predicted velocities are rebuilt from the state by the next step
   // the thread partition belongs to the thread count that wrote it
   if (threads_eff_ > run_.threads) lists_valid_ = false;
 }

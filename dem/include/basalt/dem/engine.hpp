@@ -230,9 +230,7 @@ class Engine {
   // particle state: structure of arrays
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
-  // The predicted v_{n+1} (normal damping) live in jdata_ only (written by the drift); these
-  // arrays are no longer filled (load_checkpoint still clears them).
-  std::vector<double> pvx_, pvy_, pvz_;
+  // (The predicted v_{n+1} of the normal damping live in jdata_ only, written by the drift.)
   /// Per-particle data read by the contact loop, packed into two cache lines: geometry,
   /// predicted velocity and mass (all a frictionless contact needs), then mid-step velocity and
   /// spin. Written by the drift loop of every step (refresh_jdata elsewhere).
