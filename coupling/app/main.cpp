@@ -131,6 +131,7 @@ int main(int argc, char** argv) {
   auto* hstop = app.add_subcommand("hstop", "DEM h_stop protocol (paper section 2.3)");
   hstop->add_option("case", case_path, "case file (TOML)")->required();
   hstop->add_option("--out", out, "output directory")->required();
+  hstop->add_flag("--resume", resume, "continue from OUT/checkpoint.bin when it exists");
   hstop->add_flag("--quiet", quiet, "no progress line");
 
   coupling::ImportRequest imp;
@@ -231,7 +232,7 @@ int main(int argc, char** argv) {
       req.run = {resume, !quiet};
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
-    if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {false, !quiet});
+    if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {resume, !quiet});
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";
     return kBadInput;

@@ -709,6 +709,32 @@ std::vector<double> number_array(const Section& s, std::string_view key, double 
   return out;
 }
 
+Case::Hstop read_hstop(const Section& s, const Case::Flow& flow, const Case::Dem& dem) {
+  s.only({"hold_time", "step_deg", "ke_negligible", "trend_tolerance"});
+  Case::Hstop h;
+  if (auto x = s.number("hold_time")) {
+    // the hold's trend is fitted over its second half: at least 3 samples there
+    if (!(*x >= 6 * dem.sample_interval))
+      s.fail("hold_time", fmt::format("must be >= 6 dem.sample_interval = {:.6g} s (the trend is "
+                                      "fitted over the hold's second half)", 6 * dem.sample_interval));
+    h.hold_time = *x;
+  }
+  if (auto x = s.number("step_deg")) {
+    if (!(*x > 0 && *x < flow.theta_deg))
+      s.fail("step_deg", fmt::format("must be in (0, flow.theta_deg = {:.6g})", flow.theta_deg));
+    h.step_deg = *x;
+  }
+  if (auto x = s.number("ke_negligible")) {
+    if (!(*x > 0 && *x < 1)) s.fail("ke_negligible", "must be in (0, 1) (kinetic energy per particle in m g d)");
+    h.ke_negligible = *x;
+  }
+  if (auto x = s.number("trend_tolerance")) {
+    if (!(*x > 0 && *x < 1)) s.fail("trend_tolerance", "must be in (0, 1)");
+    h.trend_tolerance = *x;
+  }
+  return h;
+}
+
 Case::Series read_series(const Section& s) {
   s.only({"name", "row", "table_R_a", "H_over_d", "theta_deg", "note"});
   Case::Series r;
@@ -756,7 +782,7 @@ Case parse_case(std::string_view toml_text, const std::string& source_name) {
     throw CaseError(source_name, 1, 0, "name", "(missing)",
                     "the case file is empty; a case needs at least name, [particles], [base] and "
                     "[flow] (see docs/case-format.md)");
-  top.only({"name", "particles", "base", "flow", "dem", "continuum", "output", "series"});
+  top.only({"name", "particles", "base", "flow", "dem", "continuum", "output", "hstop", "series"});
 
   Case c;
   c.source = source_name;
@@ -773,6 +799,7 @@ Case parse_case(std::string_view toml_text, const std::string& source_name) {
   c.dem = read_dem(top.table("dem", false, ""), particles, c.particles);
   c.continuum = read_continuum(top.table("continuum", false, ""), c.flow);
   c.output = read_output(top.table("output", false, ""), c.flow, c.dem);
+  c.hstop = read_hstop(top.table("hstop", false, ""), c.flow, c.dem);
   c.series = read_series(top.table("series", false, ""));
   return c;
 }

@@ -181,6 +181,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const bool resumed = o.resume && fs::exists(checkpoint);
   dem::ResumeInfo resume_info;
   if (resumed) resume_info = sim.resume(checkpoint.string());
+  if (resumed && resume_info.phase == dem::ProtocolPhase::hstop)
+    throw std::runtime_error(checkpoint.string() + ": checkpoint of basalt hstop (phase hstop); basalt run "
+                             "resumes only its own checkpoints: use another --out, or remove the file");
   if (resumed) report_resume(checkpoint, resume_info, c);
   sim.open_series((out / "series.csv").string(),
                   fmt::format("case: {}\nmodel: dem\ncode: basalt {}\nunits: SI (s, J, m, kg/s)",
@@ -369,11 +372,31 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   if (o.progress) sim.set_progress(print_progress, 2.0);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();
+  // A checkpoint of the fill or of h_stop itself resumes; one of `basalt run` (flowing or
+  // steady) or without protocol state is refused: h_stop must start from its own fill.
+  const fs::path checkpoint = out / "checkpoint.bin";
+  const bool resumed = o.resume && fs::exists(checkpoint);
+  if (resumed) {
+    const dem::ResumeInfo r = sim.resume(checkpoint.string());
+    if (r.phase != dem::ProtocolPhase::settling && r.phase != dem::ProtocolPhase::hstop)
+      throw std::runtime_error(fmt::format(
+          "{}: checkpoint in protocol phase {} (format version {}); basalt hstop resumes only its "
+          "own checkpoints (phase settling or hstop): use another --out, or remove the file",
+          checkpoint.string(), dem::to_string(r.phase), r.version));
+    std::cerr << fmt::format("basalt hstop: resumed at t = {:.6g} s in phase {}{}\n", r.t,
+                             dem::to_string(r.phase),
+                             r.phase == dem::ProtocolPhase::hstop
+                                 ? fmt::format(", theta = {:.4g} deg, {} stages done", sim.theta_deg(),
+                                               sim.protocol().hstop_stages.size())
+                                 : std::string());
+  }
   sim.open_series((out / "series.csv").string(),
-                  fmt::format("case: {}\nmodel: dem hstop\ncode: basalt {}", c.name, code_version()));
+                  fmt::format("case: {}\nmodel: dem hstop\ncode: basalt {}", c.name, code_version()),
+                  /*continue_existing=*/resumed);
   sim.engine().set_energy_tracking(false);  // h_stop reads only the kinetic energy
-  sim.fill();
-  const auto h = sim.run_hstop(dem::HstopSpec{});
+  if (!resumed || sim.protocol().phase == dem::ProtocolPhase::settling) sim.fill();
+  const auto h = sim.run_hstop(dem::HstopSpec{c.hstop.hold_time, c.hstop.step_deg,
+                                               c.hstop.ke_negligible, c.hstop.trend_tolerance});
   if (o.progress) std::cerr << "\n";
   std::string stages = "theta_deg,state,ke_start,ke_end,relative_change\n";
   for (const auto& s : h.stages)

@@ -36,6 +36,7 @@ const char* to_string(ProtocolPhase p) {
     case ProtocolPhase::settling: return "settling";
     case ProtocolPhase::flowing: return "flowing";
     case ProtocolPhase::steady: return "steady";
+    case ProtocolPhase::hstop: return "hstop";
   }
   return "?";
 }
@@ -45,7 +46,8 @@ namespace {
 // The protocol state as stored in the checkpoint's extension, tagged and versioned on its
 // own so that it can change without touching the engine's format.
 constexpr char kProtocolTag[4] = {'P', 'R', 'O', 'T'};
-constexpr std::uint32_t kProtocolVersion = 1;
+// Version 2 added the h_stop state; version 1 (no h_stop) is still read.
+constexpr std::uint32_t kProtocolVersion = 2;
 
 std::string encode_protocol(const ProtocolState& p) {
   detail::Writer w;
@@ -65,6 +67,13 @@ std::string encode_protocol(const ProtocolState& p) {
     w.pod(s.t);
     w.str(s.file);
   }
+  w.pod(static_cast<std::uint64_t>(p.hstop_stages.size()));
+  for (const auto& st : p.hstop_stages) {
+    w.pod(st.theta_deg); w.pod(st.state); w.pod(st.ke_start); w.pod(st.ke_end); w.pod(st.relative_change);
+  }
+  w.pod(p.hstop_ke_start);
+  w.pod(p.hstop_theta_deg);
+  w.pod(p.hstop_done);
   return std::move(w.buf);
 }
 
@@ -77,13 +86,13 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     throw std::runtime_error("checkpoint " + path + ": the protocol state is not basalt's");
   r.pos = sizeof(kProtocolTag);
   const auto version = r.pod<std::uint32_t>();
-  if (version != kProtocolVersion)
+  if (version != kProtocolVersion && version != 1)
     throw std::runtime_error("checkpoint " + path + " has protocol state version " +
-                             std::to_string(version) + "; this basalt reads version " +
+                             std::to_string(version) + "; this basalt reads versions 1 to " +
                              std::to_string(kProtocolVersion));
   ProtocolState p;
   p.phase = r.pod<ProtocolPhase>();
-  if (p.phase > ProtocolPhase::steady)
+  if (p.phase > (version >= 2 ? ProtocolPhase::hstop : ProtocolPhase::steady))
     throw std::runtime_error("checkpoint " + path + ": unknown protocol phase");
   p.settle_t_end = r.pod<double>(); p.settle_t_min = r.pod<double>();
   p.settle_ke_stop = r.pod<double>(); p.settle_next_check = r.pod<std::uint64_t>();
@@ -101,6 +110,21 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     e.t = r.pod<double>();
     e.file = r.str();
     p.snapshots.push_back(std::move(e));
+  }
+  if (version >= 2) {
+    const auto ns = r.pod<std::uint64_t>();
+    for (std::uint64_t k = 0; k < ns; ++k) {
+      HstopStage st;
+      st.theta_deg = r.pod<double>();
+      st.state = r.pod<FlowState>();
+      if (st.state > FlowState::stopped)
+        throw std::runtime_error("checkpoint " + path + ": unknown h_stop stage state");
+      st.ke_start = r.pod<double>(); st.ke_end = r.pod<double>(); st.relative_change = r.pod<double>();
+      p.hstop_stages.push_back(st);
+    }
+    p.hstop_ke_start = r.pod<double>();
+    p.hstop_theta_deg = r.pod<double>();
+    p.hstop_done = r.pod<bool>();
   }
   if (!r.at_end() || p.sample_t.size() != p.sample_ke.size())
     throw std::runtime_error("checkpoint " + path + ": the protocol state is malformed");
@@ -262,6 +286,7 @@ ResumeInfo Simulation::resume(const std::string& path) {
   proto_ = ext.empty() ? ProtocolState{} : decode_protocol(ext, path);
   // while settling, gravity is normal to the base: the slope is the one to tilt to afterwards
   if (proto_.phase == ProtocolPhase::settling) theta_deg_ = proto_.settle_theta_deg;
+  if (proto_.phase == ProtocolPhase::hstop) theta_deg_ = proto_.hstop_theta_deg;
   ResumeInfo info;
   info.t = engine_->time();
   info.version = engine_->loaded_checkpoint_version();
@@ -524,23 +549,43 @@ void Simulation::average(double window, const Observer& obs, bool with_contacts)
 
 HstopResult Simulation::run_hstop(const HstopSpec& spec) {
   Engine& e = *engine_;
-  HstopResult res;
+  ProtocolState& p = proto_;
   const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
   const auto hold_chunks = static_cast<std::size_t>(std::max(3.0, std::round(spec.hold_time / (static_cast<double>(chunk) * e.dt()))));
   const double n = static_cast<double>(std::max<std::size_t>(1, e.size()));
   const double ke_unit = e.total_mass() / n * run_.gravity * material_.d * n;  // N m g d
-  while (e.time() < run_.t_max && theta_deg_ > 0) {
+  // A stage's state lives in proto_ (sample_t / sample_ke, next_sample_step), so that a
+  // checkpoint written during a hold resumes it; a sample due on the checkpoint's own step is
+  // taken after the resume, as in run_to_steady().
+  const auto begin_stage = [&] {
+    p.sample_t.clear();
+    p.sample_ke.clear();
+    p.hstop_ke_start = e.kinetic_energy();
+    p.hstop_theta_deg = theta_deg_;
+    p.next_sample_step = e.step_count() + chunk;
+  };
+  if (p.phase != ProtocolPhase::hstop) {
+    p.phase = ProtocolPhase::hstop;
+    p.hstop_stages.clear();
+    p.hstop_done = false;
+    begin_stage();
+  }
+  while (!p.hstop_done && (e.time() < run_.t_max || e.step_count() + chunk > p.next_sample_step) &&
+         theta_deg_ > 0) {
+    while (p.sample_t.size() < hold_chunks &&
+           (e.time() < run_.t_max || e.step_count() + chunk > p.next_sample_step)) {
+      advance(steps_until(e, p.next_sample_step), "hstop", run_.t_max, nullptr, false);
+      p.sample_t.push_back(e.time());
+      p.sample_ke.push_back(e.kinetic_energy());
+      p.next_sample_step += chunk;
+    }
     HstopStage st;
     st.theta_deg = theta_deg_;
-    st.ke_start = e.kinetic_energy();
-    std::vector<double> ts, ke;
-    for (std::size_t c = 0; c < hold_chunks && e.time() < run_.t_max; ++c) {
-      advance(chunk, "hstop", run_.t_max, nullptr, false);
-      ts.push_back(e.time());
-      ke.push_back(e.kinetic_energy());
-    }
+    st.ke_start = p.hstop_ke_start;
     st.ke_end = e.kinetic_energy();
     // Trend over the second half of the hold (the first half relaxes from the previous angle).
+    const auto& ts = p.sample_t;
+    const auto& ke = p.sample_ke;
     const std::size_t h = ts.size() / 2;
     st.relative_change = relative_trend(std::span<const double>(ts.data() + h, ts.size() - h),
                                         std::span<const double>(ke.data() + h, ke.size() - h));
@@ -548,15 +593,21 @@ HstopResult Simulation::run_hstop(const HstopSpec& spec) {
     if (st.ke_end < spec.ke_negligible * ke_unit) st.state = FlowState::stopped;
     else if (st.relative_change < spec.trend_tolerance) st.state = FlowState::steady;
     else st.state = slope_sign > 0 ? FlowState::accelerating : FlowState::decelerating;
-    res.stages.push_back(st);
+    p.hstop_stages.push_back(st);
     if (st.state == FlowState::stopped) {
-      res.found = true;
-      res.theta_stop_deg = theta_deg_;
-      res.h_stop = 2.0 * e.z_center_of_mass();
-      res.h_stop_over_d = res.h_stop / material_.d;
+      p.hstop_done = true;
       break;
     }
     set_theta_deg(theta_deg_ - spec.step_deg);
+    begin_stage();
+  }
+  HstopResult res;
+  res.stages = p.hstop_stages;
+  if (p.hstop_done) {
+    res.found = true;
+    res.theta_stop_deg = p.hstop_stages.back().theta_deg;
+    res.h_stop = 2.0 * e.z_center_of_mass();
+    res.h_stop_over_d = res.h_stop / material_.d;
   }
   return res;
 }

@@ -237,6 +237,32 @@ run = json.load(open(sys.argv[1] + "/run.json"))
 assert run["target_error_met"] is True and abs(run["t_average"] - 0.5) < 1e-12, run
 PY
   ;;
+hstop_resumes_where_it_stopped)
+  # basalt hstop on the tiny scene with coarse steps (4 deg, 0.05 s holds): it finds the stop;
+  # resumed from its last interval checkpoint (inside a hold) it repeats the remaining holds
+  # bitwise (one thread), so the stage table and the result are the same bytes. A checkpoint of
+  # h_stop is refused by basalt run, and a bad [hstop] key by the case check.
+  sed -e 's/^t_max = .*/t_max = 4.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
+      "$src/tests/cli/data/tiny_run.toml" >"$work/h.toml"
+  printf '\n[hstop]\nhold_time = 0.05\nstep_deg = 4.0\n' >>"$work/h.toml"
+  "$basalt" hstop "$work/h.toml" --out "$work/o" --quiet >"$work/out1" 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  grep -q "found = true" "$work/out1" || fail "not found: $(cat "$work/out1")"
+  [[ -f $work/o/checkpoint.bin ]] || fail "no interval checkpoint"
+  cp "$work/o/hstop_stages.csv" "$work/stages1"; cp "$work/o/hstop.json" "$work/json1"
+  n1=$(($(wc -l <"$work/stages1") - 1))
+  (( n1 >= 3 )) || fail "only $n1 stages"
+  "$basalt" hstop "$work/h.toml" --out "$work/o" --quiet --resume >"$work/out2" 2>"$work/err" || fail "resume exit $?: $(cat "$work/err")"
+  grep -q "basalt hstop: resumed at t = .* in phase hstop, theta = .* deg, .* stages done" "$work/err" || fail "message: $(cat "$work/err")"
+  cmp -s "$work/stages1" "$work/o/hstop_stages.csv" || fail "stages differ: $(diff "$work/stages1" "$work/o/hstop_stages.csv")"
+  cmp -s "$work/json1" "$work/o/hstop.json" || fail "result differs"
+  "$basalt" run "$work/h.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc != 0 ]] || fail "basalt run resumed an h_stop checkpoint"
+  grep -q "checkpoint of basalt hstop (phase hstop); basalt run resumes only its own checkpoints" "$work/err" || fail "message: $(cat "$work/err")"
+  sed -e 's/^step_deg = .*/step_deg = 30.0/' "$work/h.toml" >"$work/bad.toml"
+  "$basalt" check "$work/bad.toml" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "bad step_deg: exit $rc"
+  grep -q "bad.toml:.*hstop.step_deg = 30.*must be in (0, flow.theta_deg = 24)" "$work/err" || fail "message: $(cat "$work/err")"
+  ;;
 run_continuum_start_checks_impact_speed)
   # dem.start = "column" on a scene the column model levitates: the predicted state would
   # collide faster than the time step was checked for, so the run starts from rest and says so.

@@ -254,3 +254,69 @@ TEST(ProtocolResume, VersionTwoIsReadWithoutProtocolAndOthersAreRefused) {
   }
   for (const auto& p : {v3, v2, v99}) fs::remove(p);
 }
+
+// h_stop resumes too: from a checkpoint written while a stage was being held, the same stages
+// (every number bitwise), the same theta_stop and h_stop and the same final state; from one
+// written after it finished, the stored result without a step.
+TEST(ProtocolResume, HstopResumesTheStageItWasHolding) {
+  Scene s = flowing_scene();
+  s.r.t_max = 4.0;
+  s.r.checkpoint_path = tmp("hstop_a.bin");
+  const std::string mid = tmp("hstop_mid.bin"), done = tmp("hstop_done.bin");
+  for (const auto& p : {s.r.checkpoint_path, mid, done}) fs::remove_all(p);
+  HstopSpec spec;
+  spec.hold_time = 0.05;
+  spec.step_deg = 3.7;  // angles 20.3, 16.6, ...: not all recovered exactly from gravity
+  Simulation a(s.m, s.b, s.f, s.r);
+  a.set_progress([&](const Progress& p) {
+    if (p.phase == "hstop" && a.protocol().hstop_stages.size() == 2 && !fs::exists(mid))
+      fs::copy_file(s.r.checkpoint_path, mid);
+  }, 0.0);
+  a.fill();
+  const HstopResult ra = a.run_hstop(spec);
+  ASSERT_TRUE(ra.found);
+  ASSERT_GE(ra.stages.size(), 3u) << "the resume must fall inside the protocol";
+  ASSERT_TRUE(fs::exists(mid));
+  std::printf("h_stop: %zu stages, theta_stop = %.1f deg, h_stop = %.3f d, t = %.3f s\n",
+              ra.stages.size(), ra.theta_stop_deg, ra.h_stop_over_d, a.engine().time());
+  const State at_end = state_of(a.engine());
+  a.save_checkpoint(done);
+
+  RunSpec rb = s.r;
+  rb.checkpoint_interval = 0;
+  rb.checkpoint_path = tmp("hstop_b.bin");
+  const auto expect_same_result = [&](const HstopResult& r) {
+    EXPECT_EQ(r.found, ra.found);
+    EXPECT_EQ(r.theta_stop_deg, ra.theta_stop_deg);
+    EXPECT_EQ(r.h_stop, ra.h_stop);
+    ASSERT_EQ(r.stages.size(), ra.stages.size());
+    for (std::size_t k = 0; k < r.stages.size(); ++k) {
+      EXPECT_EQ(r.stages[k].theta_deg, ra.stages[k].theta_deg) << k;
+      EXPECT_EQ(r.stages[k].state, ra.stages[k].state) << k;
+      EXPECT_EQ(r.stages[k].ke_start, ra.stages[k].ke_start) << k;
+      EXPECT_EQ(r.stages[k].ke_end, ra.stages[k].ke_end) << k;
+      EXPECT_EQ(r.stages[k].relative_change, ra.stages[k].relative_change) << k;
+    }
+  };
+  {
+    Simulation b(s.m, s.b, s.f, rb);
+    const ResumeInfo info = b.resume(mid);
+    EXPECT_EQ(info.phase, ProtocolPhase::hstop);
+    EXPECT_LT(info.t, a.engine().time());
+    // (the last interval checkpoint before the second stage ended: inside stage 1 or 2)
+    const std::size_t held = b.protocol().hstop_stages.size();
+    EXPECT_GE(held, 1u);
+    ASSERT_LT(held, ra.stages.size());
+    EXPECT_EQ(b.theta_deg(), ra.stages[held].theta_deg) << "the slope of the stage being held";
+    expect_same_result(b.run_hstop(spec));
+    expect_same_state(state_of(b.engine()), at_end);
+  }
+  {
+    Simulation b(s.m, s.b, s.f, rb);
+    b.resume(done);
+    const std::uint64_t step0 = b.engine().step_count();
+    expect_same_result(b.run_hstop(spec));
+    EXPECT_EQ(b.engine().step_count(), step0) << "a finished h_stop must not step again";
+  }
+  for (const auto& p : {s.r.checkpoint_path, rb.checkpoint_path, mid, done}) fs::remove_all(p);
+}

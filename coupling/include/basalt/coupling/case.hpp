@@ -145,6 +145,13 @@ struct Case {
     bool plot = true;                  // write the PNG plot of the profiles
   };
 
+  struct Hstop {  // [hstop], all optional: the h_stop protocol (paper section 2.3)
+    double hold_time = 1.0;        // s at each slope
+    double step_deg = 0.1;         // decrement of the slope between holds
+    double ke_negligible = 1e-6;   // KE / (N m_mean g d) below which the flow has stopped
+    double trend_tolerance = 0.05; // relative KE trend over the hold's second half: steady
+  };
+
   // [series]: optional metadata for the paper's series files; no model reads it.
   struct Series {
     std::string name;                // e.g. "main"
@@ -163,6 +170,7 @@ struct Case {
   Dem dem;
   Continuum continuum;
   Output output;
+  Hstop hstop;
   Series series;
 };
 

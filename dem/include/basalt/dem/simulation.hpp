@@ -65,11 +65,20 @@ struct SteadyReport {
   double ke_mean = 0;          ///< mean KE over the window [J]
 };
 
-/// Where the fill / steady-state protocol stands. none: no protocol has run (or the state came
-/// from a version-2 checkpoint, which had none); settling: fill() is settling the pile;
-/// flowing: filled and tilted, the steady-state detector is collecting; steady: the
-/// criterion was met (SteadyReport known). h_stop is not tracked (it is not resumable).
-enum class ProtocolPhase : std::uint8_t { none, settling, flowing, steady };
+enum class FlowState : std::uint8_t { accelerating, steady, decelerating, stopped };
+const char* to_string(FlowState s);
+/// One angle of the h_stop protocol: the slope held, what the flow did over the hold.
+struct HstopStage {
+  double theta_deg = 0;
+  FlowState state = FlowState::steady;
+  double ke_start = 0, ke_end = 0, relative_change = 0;
+};
+
+/// Where the protocol stands. none: no protocol has run (or the state came from a version-2
+/// checkpoint, which had none); settling: fill() is settling the pile; flowing: filled and
+/// tilted, the steady-state detector is collecting; steady: the criterion was met
+/// (SteadyReport known); hstop: run_hstop() is lowering the slope (stages so far known).
+enum class ProtocolPhase : std::uint8_t { none, settling, flowing, steady, hstop };
 const char* to_string(ProtocolPhase p);
 
 /// The protocol's state, stored in every checkpoint (docs/dem.md, "Checkpoints") so that a
@@ -93,6 +102,14 @@ struct ProtocolState {
   SteadyReport steady;                 ///< reached once phase == steady
   // snapshots written so far (for the .pvd collection)
   std::vector<SnapshotEntry> snapshots;
+  // h_stop (phase hstop; protocol state version 2): the finished stages and the stage being
+  // held, whose KE samples are sample_t / sample_ke and whose next one is at next_sample_step
+  std::vector<HstopStage> hstop_stages;
+  double hstop_ke_start = 0;  ///< KE at the start of the stage being held [J]
+  /// Slope of the stage being held: the next is this minus the step (the angle recovered from
+  /// the gravity vector may differ in the last bit, which would change the next gravity).
+  double hstop_theta_deg = 0;
+  bool hstop_done = false;    ///< the last stage found the flow stopped
 };
 
 /// What resume() found.
@@ -114,19 +131,12 @@ struct SnapshotSpec {
   bool include_base = true;  ///< also write the fixed base spheres (type 2)
 };
 
-enum class FlowState { accelerating, steady, decelerating, stopped };
-const char* to_string(FlowState s);
 
 struct HstopSpec {
   double hold_time = 1.0;        ///< seconds at each angle
   double step_deg = 0.1;         ///< decrement of theta
   double ke_negligible = 1e-6;   ///< KE / (N m_mean g d) below which the flow has stopped
   double trend_tolerance = 0.05; ///< |relative KE change over a hold| below this: steady
-};
-struct HstopStage {
-  double theta_deg = 0;
-  FlowState state = FlowState::steady;
-  double ke_start = 0, ke_end = 0, relative_change = 0;
 };
 struct HstopResult {
   bool found = false;
@@ -182,7 +192,9 @@ class Simulation {
   const ProtocolState& protocol() const { return proto_; }
   /// Run for `window` simulated seconds, calling obs once per sampling step.
   void average(double window, const Observer& obs, bool with_contacts = false);
-  /// h_stop protocol of paper section 2.3, starting at the current theta.
+  /// h_stop protocol of paper section 2.3, starting at the current theta. After resuming a
+  /// checkpoint written during h_stop, continues the stage it was holding (bitwise with one
+  /// thread); once done, returns the stored result without stepping.
   HstopResult run_hstop(const HstopSpec& spec);
   double theta_deg() const { return theta_deg_; }
   void set_theta_deg(double theta);
