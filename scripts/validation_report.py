@@ -120,6 +120,17 @@ def fit_slip(cases, l0_fixed=None):
     return dict(l0=l0_fixed, l0_err=0.0, rcr=l0_fixed / k, rcr_err=l0_fixed * k_err / k**2, chi2=chi2, dof=dof)
 
 
+def paper_l_s0(theta_deg, mu_pw=0.5):
+    """The paper's flat-base slip length (eq. 3.5 with a = 2.09, b = 0.42, c = 1.05)."""
+    x = math.tan(math.radians(theta_deg)) / mu_pw
+    return 2.09 * (x / (1.05 - x)) ** 0.42
+
+
+def paper_l_s(theta_deg, R_a, R_a_cr=0.6):
+    """The paper's slip law l_s = l_s0 (1 - R_a/R_a_cr), 0 beyond R_a_cr (eq. 3.4)."""
+    return paper_l_s0(theta_deg) * max(0.0, 1 - R_a / R_a_cr)
+
+
 def fmt(x, n=3):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "–"
@@ -137,13 +148,14 @@ def main():
         sys.exit(f"validation_report: no finished case under {a.data}")
     out = []
     w = out.append
-    w("| case | R_a | θ | t_steady (s) | h/d | u_b | u_s | u_b/u_s | l_s | u_b/√T_b | h_b/d | φ_b | φ bulk | α | Q_base | D_base | regime |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    w("| case | R_a | θ | t_steady (s) | h/d | u_b | u_s | u_b/u_s | paper 0.6(1−R_a/0.6) | l_s | paper's law | u_b/√T_b | h_b/d | φ_b | φ bulk | α | Q_base | D_base | regime |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for c in cases:
         s = c["s"]
         w(f"| {c['name']} | {s['R_a']:.2f} | {s['theta_deg']:g} | {fmt(c['run'].get('t_steady'))} | {fmt(s['h_over_d'])} "
           f"| {fmt(s['u_b'])} | {fmt(s['u_s'])} | {s['u_b_over_u_s']:.3f} ± {c['ratio_err']:.3f} "
-          f"| {s['l_s']:.2f} ± {c['ls_err']:.2f} | {fmt(s['u_b_over_sqrt_T_b'])} "
+          f"| {max(0.0, 0.6 * (1 - s['R_a'] / 0.6)):.2f} ± 0.1 "
+          f"| {s['l_s']:.2f} ± {c['ls_err']:.2f} | {paper_l_s(s['theta_deg'], s['R_a']):.2f} | {fmt(s['u_b_over_sqrt_T_b'])} "
           f"| {fmt(s['h_b_over_d'])} ± {fmt(s.get('h_b_err'), 2)} | {s['phi_b']:.3f} | {c['phi_bulk']:.3f} "
           f"| {c['alpha']:.3f} ± {c['alpha_err']:.3f} | {fmt(s.get('Q_base'))} ± {fmt(s.get('Q_base_err'), 2)} "
           f"| {fmt(s.get('D_base'))} | {c['regime']} |")
@@ -155,7 +167,7 @@ def main():
         fits["free l_s0"] = fit_slip(rough)
         if flat:
             fits[f"l_s0 = flat run's {flat[0]['s']['l_s']:.2f}"] = fit_slip(rough, flat[0]["s"]["l_s"])
-        fits["l_s0 = paper's law at 25° (2.91)"] = fit_slip(rough, 2.09 * ((math.tan(math.radians(25)) / 0.5) / (1.05 - math.tan(math.radians(25)) / 0.5)) ** 0.42)
+        fits[f"l_s0 = paper's flat-base law at 25° ({paper_l_s0(25):.2f})"] = fit_slip(rough, paper_l_s0(25))
         w("")
         w(f"Slip law l_s = l_s0 (1 − R_a/R_a^cr), fitted to the θ = 25° runs with R_a > 0 and l_s > 0.05 ({len(rough)} runs, weighted):")
         w("")
