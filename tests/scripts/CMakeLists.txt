@@ -1,0 +1,4 @@
+# Tests of the Python report scripts (scripts/), run with the system Python that setup.sh
+# provides numpy and matplotlib for.
+add_test(NAME scripts.validation_report
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_validation_report.py ${CMAKE_SOURCE_DIR})
