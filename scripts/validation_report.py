@@ -193,6 +193,10 @@ def main():
               f"| {g('u_mean_rel')} | {g('h_b_rel')} |")
     text = "\n".join(out) + "\n"
     if a.out:
+        text = ("# Validation campaign: generated tables\n\n"
+                f"Written by `/usr/bin/python3 scripts/validation_report.py --data {a.data} --figures {a.figures} "
+                f"--out {a.out}` from the stored cases ({len(cases)}); do not edit by hand. The discussion is in "
+                "[validation.md](validation.md).\n\n" + text)
         Path(a.out).write_text(text)
     else:
         sys.stdout.write(text)
@@ -245,6 +249,8 @@ def figures(cases, at25, fits, fig_dir):
     L = np.array([c["s"]["l_s"] for c in at25])
     Lerr = np.array([c["ls_err"] for c in at25])
     ax[1].errorbar(R, L, yerr=Lerr, fmt="o", label="basalt DEM, θ = 25°")
+    rr = np.linspace(0, 0.6, 50)
+    ax[1].plot(rr, [paper_l_s(25, x) for x in rr], "k--", label=f"paper: {paper_l_s0(25):.2f} (1 − R_a/0.6), θ = 25°")
     for k, f in fits.items():
         rr = np.linspace(0, max(f["rcr"], 0.01), 50)
         ax[1].plot(rr, f["l0"] * (1 - rr / f["rcr"]), label=f"fit, {k}: R_a^cr = {f['rcr']:.2f}")
