@@ -85,6 +85,9 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
     Case c;
     ASSERT_NO_THROW(c = load_case(e.path().string())) << e.path();
     EXPECT_FALSE(describe_case(c).empty());
+    // cases/reference/ keeps, with each stored result, a copy of the case that made it
+    // (provenance): it must still load, and it repeats its source's name
+    if (e.path().string().find("/cases/reference/") != std::string::npos) continue;
     EXPECT_TRUE(names.insert(c.name).second) << "duplicate case name " << c.name;
     ++n;
   }
@@ -112,8 +115,11 @@ TEST(CaseFiles, DefaultIsThePaperSceneAtHOverD10) {
   EXPECT_DOUBLE_EQ(c.flow.L_over_d, 20);
   EXPECT_DOUBLE_EQ(c.flow.W_over_d, 10);
   EXPECT_GT(c.dem.t_max, 0);
-  // the bound of a run that must finish in minutes on 2 cores: fill, ~27 s to steady, average
-  EXPECT_LE(c.dem.t_max, 50);
+  // A bound, not the run length. Measured realisations were steady at 27.2 s (1 thread) and
+  // 37.6 s (2 threads); the rule needs a further 6 s, then 3 s of averaging: leave room for
+  // the spread. At most 90 s keeps a flow that never settles within about 25 min on 2 cores.
+  EXPECT_GE(c.dem.t_max, 60);
+  EXPECT_LE(c.dem.t_max, 90);
   EXPECT_GE(c.dem.steady_window, 2.0);  // docs/dem.md: shorter windows pass accelerating flows
   const CaseDerived dv = derive(c);
   // 0.6 * 20 * 10 * 10 / ((pi/6)(1 + 0.01)) = 2269.1
