@@ -44,10 +44,11 @@ def read_errors(path):
 
 
 def alpha_fit(p):
-    """sqrt(T) = alpha gammadot d over every row with phi >= 0.3 below the saltating top
-    (weighted least squares through the origin; eq. 3.2)."""
+    """sqrt(T) = alpha gammadot d over the bulk rows, 4 d above the base to 4 d below the top
+    (the paper's eq. 3.2 describes the bulk; the basal layer and the saltating top deviate),
+    weighted least squares through the origin."""
     h = p["z_over_d"][p["phi"] >= 0.1].max()
-    sel = (p["phi"] >= 0.3) & (p["z_over_d"] <= h - 3) & (p["gammadot"] > 0)
+    sel = (p["phi"] >= 0.3) & (p["z_over_d"] >= 4) & (p["z_over_d"] <= h - 4) & (p["gammadot"] > 0)
     x, y = p["gammadot"][sel], np.sqrt(p["T"][sel])
     s = p["T_err"][sel] / (2 * y)
     w = 1 / s**2
