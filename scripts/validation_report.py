@@ -184,12 +184,15 @@ def main():
     for c in cases:
         for e in c["errors"]:
             def g(k):
+                if e["status"] != "ok":  # no solution: no error (older files wrote 0 here)
+                    return "–"
                 v = e.get(k, "-")
                 try:
                     return f"{float(v):+.2f}" if k.endswith("_rel") else f"{float(v):.3g}"
                 except ValueError:
                     return "–"
-            w(f"| {c['name']} | {e['model']} | {e['status']} | {g('u_bulk_L2')} | {g('phi_bulk_L2')} | {g('T_bulk_L2')} "
+            status = e["status"] if e["status"] == "ok" else e["status"].split(":")[0] + " (see errors.md)"
+            w(f"| {c['name']} | {e['model']} | {status} | {g('u_bulk_L2')} | {g('phi_bulk_L2')} | {g('T_bulk_L2')} "
               f"| {g('u_basal_L2')} | {g('phi_basal_L2')} | {g('T_basal_L2')} | {g('u_b_rel')} | {g('u_s_rel')} "
               f"| {g('u_mean_rel')} | {g('h_b_rel')} |")
     text = "\n".join(out) + "\n"

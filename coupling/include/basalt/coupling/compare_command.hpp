@@ -3,6 +3,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -21,13 +22,15 @@ struct CompareRegions {
   double top_exclusion = 3.0;  // d: the saltating top is neither bulk nor basal
 };
 
+// NaN (written "-") where a model has no solution: a failed model must not read as error 0.
 struct ModelErrors {
+  static constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
   std::string model;
   std::string status;          // "ok", "no steady flow: ...", "failed: ..."
-  double u_bulk = 0, phi_bulk = 0, T_bulk = 0;     // relative L2 errors over the bulk rows
-  double u_basal = 0, phi_basal = 0, T_basal = 0;  // and over the basal rows
-  double u_b = 0, u_s = 0, u_mean = 0, h_b = 0;    // relative errors (model - DEM)/DEM
-  double wall_time_s = 0;
+  double u_bulk = kNone, phi_bulk = kNone, T_bulk = kNone;     // relative L2 errors over the bulk rows
+  double u_basal = kNone, phi_basal = kNone, T_basal = kNone;  // and over the basal rows
+  double u_b = kNone, u_s = kNone, u_mean = kNone, h_b = kNone;  // relative errors (model - DEM)/DEM
+  double wall_time_s = kNone;
 };
 
 // Relative L2 distance sqrt(sum (m - d)^2 / sum d^2) of a model profile, interpolated at the
