@@ -41,10 +41,10 @@ run_one() {
   dest=$root/cases/reference/validation/$name
   dir=$work/$name
   if [ -f "$dest/PROVENANCE.md" ]; then echo "[$name] stored already, skipped"; return 0; fi
+  [ -f "$work/STOP" ] && return 0  # the campaign is being stopped: start nothing new
   mkdir -p "$dir"
   echo "[$name] started $(date -u +%FT%TZ)"
   local rc=0
-  [ -f "$work/STOP" ] && return 0
   echo "== $(date -u +%FT%TZ) $(tail -1 "$work/bin/REVISION")" >>"$dir/log.txt"
   nice -n 5 "$bin" compare "$case" --out "$dir" --resume --quiet >>"$dir/log.txt" 2>&1 || rc=$?
   [ -f "$work/STOP" ] && { echo "[$name] stopped, resumes on the next start"; return 0; }
