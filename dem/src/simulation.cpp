@@ -136,6 +136,13 @@ std::uint64_t steps_until(const Engine& e, std::uint64_t target) {
   return target > e.step_count() ? target - e.step_count() : 0;
 }
 
+// Whether a sampling loop goes on: time is left before t_end, or the sample due at step
+// `next` lies inside the current chunk (a checkpoint written inside that chunk resumes it and
+// takes its sample whatever the time, as the uninterrupted run did).
+bool time_left_or_sample_owed(const Engine& e, double t_end, std::uint64_t next, std::uint64_t chunk) {
+  return e.time() < t_end || e.step_count() + chunk > next;
+}
+
 }  // namespace
 
 std::size_t estimate_particle_count(const Material& m, double L, double W, double H, double phi) {
@@ -443,9 +450,7 @@ void Simulation::settle_cut_and_tilt() {
   Engine& e = *engine_;
   ProtocolState& p = proto_;
   const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
-  // A checkpoint written inside a chunk (step past the previous check) resumes that chunk and
-  // its check whatever the time, as the uninterrupted run did.
-  while (e.time() < p.settle_t_end || e.step_count() + chunk > p.settle_next_check) {
+  while (time_left_or_sample_owed(e, p.settle_t_end, p.settle_next_check, chunk)) {
     advance(steps_until(e, p.settle_next_check), "settle", p.settle_t_end, nullptr, false);
     if (e.time() > p.settle_t_min && e.kinetic_energy() < p.settle_ke_stop) break;
     p.settle_next_check += chunk;
@@ -528,10 +533,7 @@ SteadyReport Simulation::run_to_steady() {
   const double dt_sample = static_cast<double>(chunk) * e.dt();
   const auto window = static_cast<std::size_t>(std::max(3.0, std::round(run_.steady_window / dt_sample)) + 1);
   bool steady = false;
-  // A checkpoint written inside a chunk (step past the previous sample, up to the step of the
-  // due sample itself) resumes that chunk and takes its sample whatever the time, as the
-  // uninterrupted run did.
-  while (!steady && (e.time() < run_.t_max || e.step_count() + chunk > p.next_sample_step)) {
+  while (!steady && time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk)) {
     advance(steps_until(e, p.next_sample_step), "steady", run_.t_max, nullptr, false);
     steady = take_steady_sample(window);
   }
@@ -555,8 +557,7 @@ HstopResult Simulation::run_hstop(const HstopSpec& spec) {
   const double n = static_cast<double>(std::max<std::size_t>(1, e.size()));
   const double ke_unit = e.total_mass() / n * run_.gravity * material_.d * n;  // N m g d
   // A stage's state lives in proto_ (sample_t / sample_ke, next_sample_step), so that a
-  // checkpoint written during a hold resumes it; a sample due on the checkpoint's own step is
-  // taken after the resume, as in run_to_steady().
+  // checkpoint written during a hold resumes it.
   const auto begin_stage = [&] {
     p.sample_t.clear();
     p.sample_ke.clear();
@@ -570,10 +571,10 @@ HstopResult Simulation::run_hstop(const HstopSpec& spec) {
     p.hstop_done = false;
     begin_stage();
   }
-  while (!p.hstop_done && (e.time() < run_.t_max || e.step_count() + chunk > p.next_sample_step) &&
+  while (!p.hstop_done && time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk) &&
          theta_deg_ > 0) {
     while (p.sample_t.size() < hold_chunks &&
-           (e.time() < run_.t_max || e.step_count() + chunk > p.next_sample_step)) {
+           time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk)) {
       advance(steps_until(e, p.next_sample_step), "hstop", run_.t_max, nullptr, false);
       p.sample_t.push_back(e.time());
       p.sample_ke.push_back(e.kinetic_energy());
