@@ -145,37 +145,42 @@ void Engine::setup_pair_types() {
                   (flat_wall_ && pair_[2].frictional());
 }
 
+bool Engine::kind_present(int k) const {
+  return k == 0 || (k == 1 && !base_.x.empty()) || (k == 2 && flat_wall_);
+}
+
+Engine::ImpactPair Engine::impact_pair(int k, double r) const {
+  const double m = material_.density * 4.0 / 3.0 * M_PI * r * r * r;
+  if (k == 0) return {0.5 * m, 0.5 * r, r};  // two equal flow particles
+  if (k == 1) return {m, r * base_.radius / (r + base_.radius), std::min(r, base_.radius)};  // fixed sphere
+  return {m, r, r};  // flat wall
+}
+
 double Engine::min_contact_time() const {
   // t_c grows with particle size, so the smallest flow particle gives the shortest contacts.
   const double r = 0.5 * material_.d * (1.0 - material_.size_spread);
-  const double m = material_.density * 4.0 / 3.0 * M_PI * r * r * r;
-  const double v = run_.max_impact_speed;
-  double tc = hertz_contact_time(0.5 * m, 0.5 * r, pair_[0].E_star, v);
-  if (!base_.x.empty())
-    tc = std::min(tc, hertz_contact_time(m, r * base_.radius / (r + base_.radius),
-                                         pair_[1].E_star, v));
-  if (flat_wall_) tc = std::min(tc, hertz_contact_time(m, r, pair_[2].E_star, v));
+  double tc = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < 3; ++k) {
+    if (!kind_present(k)) continue;
+    const ImpactPair q = impact_pair(k, r);
+    tc = std::min(tc, hertz_contact_time(q.m_star, q.R_star, pair_[k].E_star, run_.max_impact_speed));
+  }
   return tc;
 }
 
 void Engine::setup_overlap_bounds() {
-  const double v = run_.max_impact_speed;
-  const auto mass = [&](double r) { return material_.density * 4.0 / 3.0 * M_PI * r * r * r; };
   // delta/r is size independent for flow-flow and flow-wall pairs; against a fixed sphere it
   // grows with the flow particle's size: take the larger of the two ends of the size range.
   const double r_lo = 0.5 * material_.d * (1.0 - material_.size_spread), r_hi = r_max_;
-  double frac[3] = {0, 0, 0};
-  for (double r : {r_lo, r_hi}) {
-    frac[0] = std::max(frac[0], hertz_peak_overlap(0.5 * mass(r), 0.5 * r, pair_[0].E_star, v) / r);
-    if (!base_.x.empty()) {
-      const double Rb = base_.radius;
-      frac[1] = std::max(frac[1], hertz_peak_overlap(mass(r), r * Rb / (r + Rb), pair_[1].E_star, v) /
-                                      std::min(r, Rb));
-    }
-    frac[2] = std::max(frac[2], hertz_peak_overlap(mass(r), r, pair_[2].E_star, v) / r);
+  for (int k = 0; k < 3; ++k) {
+    double frac = 0;
+    if (kind_present(k))
+      for (double r : {r_lo, r_hi}) {
+        const ImpactPair q = impact_pair(k, r);
+        frac = std::max(frac, hertz_peak_overlap(q.m_star, q.R_star, pair_[k].E_star, run_.max_impact_speed) / q.r_min);
+      }
+    overlap_bound_[k] = std::max(run_.max_overlap_fraction, kOverlapLoadMargin * frac);
   }
-  for (int k = 0; k < 3; ++k)
-    overlap_bound_[k] = std::max(run_.max_overlap_fraction, kOverlapLoadMargin * frac[k]);
 }
 
 void Engine::check_time_step() const {

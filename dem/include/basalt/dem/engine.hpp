@@ -221,6 +221,14 @@ class Engine {
   PairParams pair_[3];
   double overlap_bound_[3] = {0, 0, 0};  // see overlap_bound()
   void setup_overlap_bounds();
+  // The worst-case impact of a flow particle of radius r in contact kind k (0 flow-flow with
+  // an equal particle, 1 a fixed base sphere, 2 the flat wall): reduced mass, effective radius
+  // and the smaller radius. Shared by the time-step check and the overlap bounds.
+  struct ImpactPair {
+    double m_star, R_star, r_min;
+  };
+  bool kind_present(int k) const;
+  ImpactPair impact_pair(int k, double r) const;
   bool any_friction_ = false;
   double g_[3] = {0, 0, -9.81};
   double time_ = 0;
