@@ -10,8 +10,21 @@ using namespace basalt::dem;
 using namespace basalt::dem::test;
 
 namespace {
-double check_balance(double mu, double dt, double tol) {
+// t_off > 0: the ledger is switched off for the first t_off seconds (nothing may accumulate)
+// and the balance is taken over the window after it, as `basalt run` does while averaging.
+double check_balance(double mu, double dt, double tol, double t_off = 0) {
   Engine eng = small_chute(dt, 5, 4, 4, 5, mu, 25.0);
+  if (t_off > 0) {
+    eng.set_energy_tracking(false);
+    eng.run_steps(static_cast<std::uint64_t>(t_off / dt));
+    const EnergyLedger off = eng.energy();
+    EXPECT_EQ(off.gravity_work, 0.0);
+    EXPECT_EQ(off.dissipation(), 0.0);
+    EXPECT_EQ(off.base_work_on_flow, 0.0);
+    EXPECT_EQ(off.tangential_stiffness_work, 0.0);
+    EXPECT_GT(eng.kinetic_energy(), 0.0) << "the chute must be flowing while the ledger is off";
+    eng.set_energy_tracking(true);
+  }
   const double K0 = eng.kinetic_energy(), U0 = eng.elastic_energy().total();
   eng.run_steps(static_cast<std::uint64_t>(0.12 / dt));
   const auto& L = eng.energy();
@@ -59,27 +72,7 @@ TEST(EnergyBalance, FrictionalChuteClosesToFirstOrderInDt) {
 // basalt run sums the ledger only while averaging: switched off, nothing may accumulate;
 // switched on mid-flow, the ledger's differences over the window must close the balance as
 // in a run tracked from the start (a channel left out, or gravity work summed while off,
-// breaks one of the two).
+// breaks one of the two). Same tolerance as the tracked-from-the-start chute at this dt.
 TEST(EnergyBalance, LedgerSwitchedOnMidRunBalancesOverItsWindow) {
-  const double dt = 5e-6;
-  Engine eng = small_chute(dt, 5, 4, 4, 5, 0.5, 25.0);
-  eng.set_energy_tracking(false);
-  eng.run_steps(static_cast<std::uint64_t>(0.06 / dt));
-  const EnergyLedger off = eng.energy();
-  EXPECT_EQ(off.gravity_work, 0.0);
-  EXPECT_EQ(off.dissipation(), 0.0);
-  EXPECT_EQ(off.base_work_on_flow, 0.0);
-  EXPECT_EQ(off.tangential_stiffness_work, 0.0);
-  EXPECT_GT(eng.kinetic_energy(), 0.0) << "the chute must be flowing while the ledger is off";
-  eng.set_energy_tracking(true);
-  const double K0 = eng.kinetic_energy(), U0 = eng.elastic_energy().total();
-  eng.run_steps(static_cast<std::uint64_t>(0.12 / dt));
-  const auto& L = eng.energy();
-  const double lhs = L.gravity_work + L.tangential_stiffness_work;
-  const double rhs = (eng.kinetic_energy() - K0) + (eng.elastic_energy().total() - U0) + L.dissipation();
-  EXPECT_GT(L.dissipation_fb(), 0.0);
-  EXPECT_GT(L.sliding_ff + L.sliding_fb, 0.0);
-  EXPECT_GT(L.dissipation(), 0.2 * lhs);
-  // same tolerance as the tracked-from-the-start frictional chute at this dt
-  EXPECT_LT(std::abs((lhs - rhs) / L.gravity_work), 0.02);
+  check_balance(0.5, 5e-6, 0.02, 0.06);
 }
