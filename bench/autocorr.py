@@ -17,11 +17,16 @@ import math
 import numpy as np
 
 
-def acf(x):
+def autocov(x):
+    """Autocovariance C(k), k = 0 .. n-1, of a series about its mean (FFT, zero-padded)."""
     x = np.asarray(x, float) - np.mean(x)
     n = len(x)
     f = np.fft.rfft(x, 2 * n)
-    c = np.fft.irfft(f * np.conj(f))[:n] / n
+    return np.fft.irfft(f * np.conj(f))[:n] / n
+
+
+def acf(x):
+    c = autocov(x)
     return c / c[0]
 
 

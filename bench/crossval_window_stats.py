@@ -21,15 +21,10 @@ import math
 
 import numpy as np
 
+from autocorr import autocov, tau_int  # (same folder)
+
 QUANTITIES = {"mass_flux": ("mass_flux", None), "u_layer": ("u_layer", None),
               "u_b": ("u0", "phi0"), "T_b": ("T0", "phi0"), "phi_bulk": ("phi3", None)}
-
-
-def autocov(x):
-    x = np.asarray(x, float) - np.mean(x)
-    n = len(x)
-    f = np.fft.rfft(x, 2 * n)
-    return np.fft.irfft(f * np.conj(f))[:n] / n
 
 
 def window_variance(x, w):
@@ -43,17 +38,6 @@ def window_variance(x, w):
     means = np.array([np.mean(x[i * w:(i + 1) * w]) for i in range(nb)])
     v_blocks = np.var(means, ddof=1) if nb >= 2 else float("nan")
     return v_acf, v_blocks
-
-
-def sokal_tau(x):
-    rho = autocov(x)
-    rho = rho / rho[0]
-    tau = 0.5
-    for k in range(1, len(x) // 2):
-        tau += rho[k]
-        if k >= 6 * tau:
-            break
-    return tau
 
 
 def record_error(x, w):
@@ -104,7 +88,7 @@ def main():
         print(f'  "{p}sd_window_acf_{name}": {math.sqrt(v_acf):.6g},')
         print(f'  "{p}sd_window_blocks_{name}": {math.sqrt(v_blocks):.6g},')
         print(f'  "{p}se_record_{name}": {record_error(y, a.window):.6g},')
-        print(f'  "{p}tau_int_sokal_{name}": {sokal_tau(y):.4g},')
+        print(f'  "{p}tau_int_sokal_{name}": {tau_int(y)[0]:.4g},')
         print(f'  "{p}sd_sample_{name}": {math.sqrt(autocov(y)[0]):.6g},')
         print(f'  "{p}mean_{name}": {np.mean(y):.8g},')
 
