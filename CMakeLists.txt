@@ -30,14 +30,15 @@ find_package(CLI11 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(TOMLPP REQUIRED IMPORTED_TARGET tomlplusplus)
 
-# The code version, written into every output header.
-execute_process(COMMAND git describe --always --dirty --tags
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE BASALT_GIT_DESCRIBE
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT BASALT_GIT_DESCRIBE)
-  set(BASALT_GIT_DESCRIBE "unknown")
-endif()
-set(BASALT_VERSION_STRING "${PROJECT_VERSION}+${BASALT_GIT_DESCRIBE}")
+# The code version, written into every output header. It is taken at build time, not at
+# configure time: a build directory configured once and rebuilt many times must not stamp its
+# outputs with the commit it was configured at.
+set(BASALT_VERSION_HEADER ${CMAKE_BINARY_DIR}/generated/basalt_version.hpp)
+add_custom_target(basalt_version
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${CMAKE_SOURCE_DIR} -DOUT=${BASALT_VERSION_HEADER}
+          -DPROJECT_VERSION=${PROJECT_VERSION} -P ${CMAKE_SOURCE_DIR}/cmake/write_version.cmake
+  BYPRODUCTS ${BASALT_VERSION_HEADER}
+  COMMENT "basalt version from git describe")
 
 add_subdirectory(dem)
 add_subdirectory(continuum)

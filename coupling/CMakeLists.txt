@@ -13,8 +13,9 @@ add_library(basalt_coupling
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings
   PkgConfig::TOMLPP fmt::fmt)
-target_compile_definitions(basalt_coupling PRIVATE
-  BASALT_VERSION_STRING="${BASALT_VERSION_STRING}" BASALT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_compile_definitions(basalt_coupling PRIVATE BASALT_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_include_directories(basalt_coupling PRIVATE ${CMAKE_BINARY_DIR}/generated)
+add_dependencies(basalt_coupling basalt_version)
 # Coarse-graining, dump readers and fits (GSL) add their sources here when present.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
@@ -23,5 +24,4 @@ target_link_libraries(basalt_coupling PUBLIC basalt_dem)
 
 add_executable(basalt app/main.cpp)
 target_link_libraries(basalt PRIVATE basalt_coupling basalt_warnings CLI11::CLI11 fmt::fmt)
-target_compile_definitions(basalt PRIVATE BASALT_VERSION_STRING="${BASALT_VERSION_STRING}")
 set_target_properties(basalt PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})

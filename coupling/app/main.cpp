@@ -95,7 +95,7 @@ int cmd_solve(const std::string& path, std::vector<std::string> models, const fs
 
 int main(int argc, char** argv) {
   CLI::App app{"basalt: granular flow down smooth and rough inclines, DEM and continuum side by side"};
-  app.set_version_flag("--version", std::string("basalt ") + BASALT_VERSION_STRING);
+  app.set_version_flag("--version", "basalt " + basalt::coupling::code_version());
   app.require_subcommand(1);
 
   std::string case_path;

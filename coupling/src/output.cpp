@@ -12,6 +12,8 @@
 
 #include <fmt/format.h>
 
+#include "basalt_version.hpp"
+
 namespace basalt::coupling {
 namespace fs = std::filesystem;
 

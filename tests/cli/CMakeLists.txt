@@ -1,5 +1,5 @@
 # End-to-end tests of the basalt executable (exit codes, files, messages).
-foreach(t check_accepts_default check_refuses_bad_case check_refuses_missing_file
+foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_case check_refuses_missing_file
           solve_local_writes_schema solve_all_models_with_plot solve_no_steady_flow
           solve_unknown_model closures_json fit_recovers_local_model_laws
           compare_reuse_against_itself sweep_hstop_brackets_the_law sweep_refuses_bad_axis

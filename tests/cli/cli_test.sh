@@ -13,6 +13,16 @@ check_accepts_default)
   grep -q "steps per contact" <<<"$out" || fail "no steps per contact in: $out"
   grep -q "derived R_a" <<<"$out" || fail "no derived R_a"
   ;;
+version_names_the_built_tree)
+  # The version is taken at build time: it must name the tree the tests run against, not the
+  # commit the build directory was first configured at.
+  git -C "$src" rev-parse --git-dir >/dev/null 2>&1 || { echo "skipped: $src is not a git checkout"; exit 0; }
+  want="0.1.0+$(git -C "$src" describe --always --dirty --tags)"
+  got=$("$basalt" --version) || fail "exit $?"
+  [[ $got == "basalt $want" ]] || fail "--version says '$got', the tree is $want"
+  "$basalt" solve "$src/cases/default.toml" --model local --out "$work/o" --no-plot >/dev/null || fail "solve exit $?"
+  grep -q "\"code_version\": \"$want\"" "$work/o/summary.json" || fail "summary: $(grep code_version "$work/o/summary.json")"
+  ;;
 check_refuses_bad_case)
   printf 'name = "x"\n[particles]\nd = -0.005\n' >"$work/bad.toml"
   "$basalt" check "$work/bad.toml" 2>"$work/err"; rc=$?
