@@ -132,6 +132,15 @@ def paper_l_s(theta_deg, R_a, R_a_cr=0.6):
     return paper_l_s0(theta_deg) * max(0.0, 1 - R_a / R_a_cr)
 
 
+def slope_series(cases):
+    """The cases grouped by roughness, for each R_a run at two or more slopes, sorted by slope."""
+    by = {}
+    for c in cases:
+        by.setdefault(round(c["s"]["R_a"], 3), []).append(c)
+    return {R: sorted(cs, key=lambda c: c["s"]["theta_deg"])
+            for R, cs in sorted(by.items()) if len({c["s"]["theta_deg"] for c in cs}) >= 2}
+
+
 def fmt(x, n=3):
     if x is None or (isinstance(x, float) and not math.isfinite(x)):
         return "–"
@@ -176,6 +185,19 @@ def main():
         w("|---|---|---|---|")
         for k, f in fits.items():
             w(f"| {k} | {f['l0']:.2f} ± {f['l0_err']:.2f} | {f['rcr']:.3f} ± {f['rcr_err']:.3f} | {f['chi2']:.1f}/{f['dof']} |")
+    for R, cs in slope_series(cases).items():
+        w("")
+        w(f"Slope dependence at R_a = {R:g} (paper's law: eq. 3.4–3.5 at each θ; μ_w = τ/P at the base against tan θ):")
+        w("")
+        w("| θ | h/d | u_mean | u_b/u_s | l_s | paper's law | l_s/law | u_b/√T_b | h_b/d | μ_w | tan θ |")
+        w("|---|---|---|---|---|---|---|---|---|---|---|")
+        for c in cs:
+            s = c["s"]
+            law = paper_l_s(s["theta_deg"], s["R_a"])
+            w(f"| {s['theta_deg']:g} | {fmt(s['h_over_d'])} | {fmt(s['u_mean'])} | {s['u_b_over_u_s']:.3f} ± {c['ratio_err']:.3f} "
+              f"| {s['l_s']:.2f} ± {c['ls_err']:.2f} | {law:.2f} | {fmt(s['l_s'] / law if law > 0 else None)} "
+              f"| {fmt(s['u_b_over_sqrt_T_b'])} | {fmt(s['h_b_over_d'])} | {fmt(s.get('mu_w'))} "
+              f"| {math.tan(math.radians(s['theta_deg'])):.3f} |")
     w("")
     w("Continuum models against the DEM (relative L2 errors over the bulk and the basal layer; (model − DEM)/DEM for u_b, u_s, u_mean, h_b):")
     w("")
@@ -258,6 +280,14 @@ def figures(cases, at25, fits, fig_dir):
     for k, f in fits.items():
         rr = np.linspace(0, max(f["rcr"], 0.01), 50)
         ax[1].plot(rr, f["l0"] * (1 - rr / f["rcr"]), label=f"fit, {k}: R_a^cr = {f['rcr']:.2f}")
+    for c in cases:
+        if abs(c["s"]["theta_deg"] - 25) > 1e-9:
+            th = c["s"]["theta_deg"]
+            col = "tab:red" if th > 25 else "tab:blue"
+            ax[1].errorbar([c["s"]["R_a"]], [c["s"]["l_s"]], yerr=[c["ls_err"]], fmt="s", color=col,
+                           label=f"basalt DEM, θ = {th:g}°")
+            ax[1].plot([c["s"]["R_a"]], [paper_l_s(th, c["s"]["R_a"])], "x", color=col, ms=8,
+                       label=f"paper's law at θ = {th:g}°")
     ax[1].set_xlabel("R_a")
     ax[1].set_ylabel("l_s = u_b/(γ̇_b d)")
     ax[1].legend(fontsize=7)

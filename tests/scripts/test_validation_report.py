@@ -83,6 +83,16 @@ class PaperLaw(unittest.TestCase):
         self.assertEqual(vr.paper_l_s(25, 0.7), 0.0)
 
 
+class SlopeSeries(unittest.TestCase):
+    def test_groups_only_roughnesses_run_at_two_or_more_slopes_sorted_by_slope(self):
+        def c(R_a, th):
+            return dict(s={"R_a": R_a, "theta_deg": th})
+        cases = [c(0.25, 27), c(0.0, 25), c(0.25, 23), c(0.2500000001, 25), c(0.45, 25), c(0.45, 25)]
+        got = vr.slope_series(cases)
+        self.assertEqual(list(got), [0.25])  # 0.45 twice at the same slope is not a series
+        self.assertEqual([x["s"]["theta_deg"] for x in got[0.25]], [23, 25, 27])
+
+
 class StoredCampaign(unittest.TestCase):
     def test_report_quotes_the_stored_summaries(self):
         data = SRC / "cases" / "reference" / "validation"
