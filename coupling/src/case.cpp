@@ -517,6 +517,28 @@ Case::Flow read_flow(const Section& s) {
   return f;
 }
 
+// A size spread lets the smallest flow spheres through a lattice that holds the mean one
+// (R_a <= 1 is exactly the condition for the mean sphere). A triangular hole passes a sphere of
+// radius a when a + d_b/2 <= spacing/sqrt(3); 1 % of allowance covers the contact overlap. The
+// DEM refuses the same scene (dem/src/simulation.cpp); this says so at `basalt check` time.
+void check_lattice_holds_smallest_sphere(const Section& particles_section, const Case::Particles& p,
+                                         const Case::Base& b) {
+  if (b.kind != BaseKind::lattice) return;
+  const double d_b = p.d / b.size_ratio;
+  const double hole = (1.0 + b.spacing) * d_b / std::sqrt(3.0);
+  const double a_min = 0.5 * (1.0 - p.size_spread) * p.d;
+  if (a_min + 0.5 * d_b > 1.01 * hole) return;
+  const double s_max = 1.0 - 2.0 * (1.01 * hole - 0.5 * d_b) / p.d;
+  const std::string problem = fmt::format(
+      "the smallest flow spheres (diameter (1 - size_spread) d = {:.4g} m) fall through the holes "
+      "of the [base] lattice (r = {}, epsilon = {:.6g}, R_a = {:.4g}: a sphere of diameter up to "
+      "{:.4g} m passes); size_spread must be < {:.4g} for this base",
+      2 * a_min, b.size_ratio, b.spacing, b.roughness, 2 * (1.01 * hole - 0.5 * d_b), s_max);
+  if (particles_section.has("size_spread")) particles_section.fail("size_spread", problem);
+  particles_section.fail_default("size_spread", fmt::format("{}", p.size_spread),
+                                 particles_section.line(), problem);
+}
+
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
   s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_tolerance", "average_time",
           "sample_interval", "checkpoint_interval", "start", "target_error"});
@@ -795,6 +817,7 @@ Case parse_case(std::string_view toml_text, const std::string& source_name) {
   c.particles = read_particles(particles);
   c.base = read_base(top.table("base", true, "table [base] with kind = \"flat\" | \"lattice\" | "
                                              "\"random\""));
+  check_lattice_holds_smallest_sphere(particles, c.particles, c.base);
   c.flow = read_flow(top.table("flow", true, "table [flow] with theta_deg and H_over_d"));
   c.dem = read_dem(top.table("dem", false, ""), particles, c.particles);
   c.continuum = read_continuum(top.table("continuum", false, ""), c.flow);

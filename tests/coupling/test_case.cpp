@@ -340,6 +340,12 @@ std::vector<Malformed> malformed_cases() {
        "particles.size_spread", "0.5", "[0, 0.5)"},
       {"NegativeSizeSpread", edit("size_spread = 0.1", "size_spread = -0.1"), "size_spread",
        "particles.size_spread", "-0.1", "[0, 0.5)"},
+      // R_a = 0.75 holds the mean sphere, but with a +-20 % spread the 0.8 d spheres fall through
+      {"SmallestSpheresFallThroughLattice",
+       edit("size_spread = 0.1", "size_spread = 0.2", edit("spacing = 0.299", "spacing = 1.25")),
+       "size_spread", "particles.size_spread", "0.2", "fall through the holes of the [base] lattice"},
+      {"SpreadFallsThroughOpenLattice", edit("spacing = 0.299", "spacing = 1.5"), "size_spread",
+       "particles.size_spread", "0.1", "size_spread must be < 0.04219"},
       {"ZeroThickness", edit("H_over_d = 10.0", "H_over_d = 0"), "H_over_d", "flow.H_over_d", "0",
        "must be > 0"},
       {"BoxTooShort", edit("H_over_d = 10.0", "H_over_d = 10.0\nL_over_d = 2"), "L_over_d",
