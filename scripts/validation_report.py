@@ -60,13 +60,19 @@ def alpha_fit(p):
 
 
 def classify(s, p):
+    """The paper's three regimes. No-slip: the velocity at the base surface, extrapolated from the
+    lowest bin with its own shear rate, u(0) = u_b - gammadot_b z_1, is below 2 % of u_s (u_b
+    itself is measured at the bin centre z_1 = 0.5 d, where a flow that does not slip still moves
+    at gammadot_b z_1). Slip: u_b/u_s >= 0.15 over a dilated lowest bin (phi_b <= 0.85 phi_bulk).
+    Anything between is the transition."""
     bulk = (p["z_over_d"] >= 4) & (p["z_over_d"] <= p["z_over_d"].max() - 4)
     phi_bulk = float(np.nanmean(p["phi"][bulk])) if bulk.any() else math.nan
     ratio = s["u_b_over_u_s"]
+    u0_ratio = (p["u"][0] - p["gammadot"][0] * p["z_over_d"][0]) / p["u"][-1]
     dilated = s["phi_b"] <= 0.85 * phi_bulk
     if ratio >= 0.15 and dilated:
         return "slip", phi_bulk
-    if ratio < 0.05:
+    if u0_ratio < 0.02:
         return "no-slip", phi_bulk
     return "transition", phi_bulk
 
@@ -85,19 +91,37 @@ def load(data):
         i0 = 0
         ls_err = s["l_s"] * math.hypot(p["u_err"][i0] / p["u"][i0], p["gammadot_err"][i0] / p["gammadot"][i0])
         ratio_err = s["u_b_over_u_s"] * math.hypot(p["u_err"][i0] / p["u"][i0], p["u_err"][-1] / p["u"][-1])
+        # u_b is the lowest bin's velocity, at its centre z_1 (0.5 d): a flow that does not slip
+        # at z = 0 still has u_b = gammadot_b z_1 there. u(0) = u_b - gammadot_b z_1 is the
+        # velocity extrapolated to the apparent base surface, l0 = u(0)/(gammadot_b d) = l_s - z_1.
+        z1 = float(p["z_over_d"][i0])
+        u0 = s["u_b"] - s["gammadot_b"] * z1
+        u0_err = math.hypot(p["u_err"][i0], z1 * p["gammadot_err"][i0])
+        ls_z0 = u0 / s["gammadot_b"]
+        ls_z0_err = math.hypot(u0_err / s["gammadot_b"], ls_z0 * p["gammadot_err"][i0] / s["gammadot_b"])
         a, a_err = alpha_fit(p)
         regime, phi_bulk = classify(s, p)
         cases.append(dict(name=d.name, s=s, p=p, run=run, errors=err, ls_err=ls_err,
                           ratio_err=ratio_err, alpha=a, alpha_err=a_err, regime=regime,
-                          phi_bulk=phi_bulk))
+                          phi_bulk=phi_bulk, z1=z1, u0=u0, u0_err=u0_err, ls_z0=ls_z0,
+                          ls_z0_err=ls_z0_err))
     return cases
 
 
-def fit_slip(cases, l0_fixed=None):
-    """Weighted linear least squares of l_s = l0 - (l0/Ra_cr) R_a over cases with l_s > 0."""
+def slip_at_bin_centre(c):
+    return c["s"]["l_s"], c["ls_err"]
+
+
+def slip_at_surface(c):
+    return c["ls_z0"], c["ls_z0_err"]
+
+
+def fit_slip(cases, l0_fixed=None, slip=slip_at_bin_centre):
+    """Weighted linear least squares of l_s = l0 - (l0/Ra_cr) R_a over cases with l_s > 0;
+    slip(case) gives the slip length and its error (default: the paper's l_s = u_b/(gammadot_b d))."""
     R = np.array([c["s"]["R_a"] for c in cases])
-    L = np.array([c["s"]["l_s"] for c in cases])
-    S = np.array([max(c["ls_err"], 1e-3) for c in cases])
+    L = np.array([slip(c)[0] for c in cases])
+    S = np.array([max(slip(c)[1], 1e-3) for c in cases])
     w = 1 / S**2
     if l0_fixed is None:
         A = np.vstack([np.ones_like(R), R]).T
@@ -158,19 +182,22 @@ def main():
         sys.exit(f"validation_report: no finished case under {a.data}")
     out = []
     w = out.append
-    w("| case | R_a | θ | t_steady (s) | h/d | u_b | u_s | u_b/u_s | paper 0.6(1−R_a/0.6) | l_s | paper's law | u_b/√T_b | h_b/d | φ_b | φ bulk | α | Q_base | D_base | regime |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    w("| case | R_a | θ | t_steady (s) | h/d | u_b | u_s | u_b/u_s | u(0)/u_s | paper 0.6(1−R_a/0.6) | l_s | u(0)/(γ̇_b d) | paper's law | u_b/√T_b | h_b/d | φ_b | φ bulk | α | Q_base | D_base | regime |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for c in cases:
         s = c["s"]
         w(f"| {c['name']} | {s['R_a']:.2f} | {s['theta_deg']:g} | {fmt(c['run'].get('t_steady'))} | {fmt(s['h_over_d'])} "
           f"| {fmt(s['u_b'])} | {fmt(s['u_s'])} | {s['u_b_over_u_s']:.3f} ± {c['ratio_err']:.3f} "
+          f"| {c['u0'] / s['u_s']:+.3f} ± {c['u0_err'] / s['u_s']:.3f} "
           f"| {max(0.0, 0.6 * (1 - s['R_a'] / 0.6)):.2f} ± 0.1 "
-          f"| {s['l_s']:.2f} ± {c['ls_err']:.2f} | {paper_l_s(s['theta_deg'], s['R_a']):.2f} | {fmt(s['u_b_over_sqrt_T_b'])} "
+          f"| {s['l_s']:.2f} ± {c['ls_err']:.2f} | {c['ls_z0']:+.2f} ± {c['ls_z0_err']:.2f} "
+          f"| {paper_l_s(s['theta_deg'], s['R_a']):.2f} | {fmt(s['u_b_over_sqrt_T_b'])} "
           f"| {fmt(s['h_b_over_d'])} ± {fmt(s.get('h_b_err'), 2)} | {s['phi_b']:.3f} | {c['phi_bulk']:.3f} "
           f"| {c['alpha']:.3f} ± {c['alpha_err']:.3f} | {fmt(s.get('Q_base'))} ± {fmt(s.get('Q_base_err'), 2)} "
           f"| {fmt(s.get('D_base'))} | {c['regime']} |")
     at25 = [c for c in cases if abs(c["s"]["theta_deg"] - 25) < 1e-9]
-    rough = [c for c in at25 if c["s"]["R_a"] > 0 and c["s"]["l_s"] > 0.05]
+    # the law holds below R_a^cr only (u_b = 0 beyond): the no-slip runs are not on its line
+    rough = [c for c in at25 if c["s"]["R_a"] > 0 and c["regime"] != "no-slip"]
     flat = [c for c in at25 if c["s"]["R_a"] == 0]
     fits = {}
     if len(rough) >= 3:
@@ -179,12 +206,20 @@ def main():
             fits[f"l_s0 = flat run's {flat[0]['s']['l_s']:.2f}"] = fit_slip(rough, flat[0]["s"]["l_s"])
         fits[f"l_s0 = paper's flat-base law at 25° ({paper_l_s0(25):.2f})"] = fit_slip(rough, paper_l_s0(25))
         w("")
-        w(f"Slip law l_s = l_s0 (1 − R_a/R_a^cr), fitted to the θ = 25° runs with R_a > 0 and l_s > 0.05 ({len(rough)} runs, weighted):")
+        w(f"Slip law l_s = l_s0 (1 − R_a/R_a^cr), fitted to the θ = 25° runs with R_a > 0 that are not no-slip ({len(rough)} runs, weighted):")
         w("")
         w("| l_s0 | l_s0 value | R_a^cr | χ²/dof |")
         w("|---|---|---|---|")
         for k, f in fits.items():
             w(f"| {k} | {f['l0']:.2f} ± {f['l0_err']:.2f} | {f['rcr']:.3f} ± {f['rcr_err']:.3f} | {f['chi2']:.1f}/{f['dof']} |")
+    slipping = [c for c in at25 if c["s"]["R_a"] > 0 and c["regime"] != "no-slip"]
+    if len(slipping) >= 3:
+        f0 = fit_slip(slipping, slip=slip_at_surface)
+        w("")
+        w(f"The same law for the slip at the base surface, u(0)/(γ̇_b d) = l_s − z_1 (u(0) = u_b − γ̇_b z_1, "
+          f"z_1 = {slipping[0]['z1']:g} d the lowest bin's centre), fitted to the same runs "
+          f"({len(slipping)}, weighted): l_s0 = {f0['l0']:.2f} ± {f0['l0_err']:.2f}, "
+          f"R_a^cr = {f0['rcr']:.3f} ± {f0['rcr_err']:.3f}, χ²/dof = {f0['chi2']:.1f}/{f0['dof']}.")
     for R, cs in slope_series(cases).items():
         w("")
         w(f"Slope dependence at R_a = {R:g} (paper's law: eq. 3.4–3.5 at each θ; μ_w = τ/P at the base against tan θ):")
@@ -262,6 +297,9 @@ def figures(cases, at25, fits, fig_dir):
     ratio = np.array([c["s"]["u_b_over_u_s"] for c in at25])
     rerr = np.array([c["ratio_err"] for c in at25])
     ax[0].errorbar(R, ratio, yerr=rerr, fmt="o", label="basalt DEM, θ = 25°")
+    ax[0].errorbar(R, [c["u0"] / c["s"]["u_s"] for c in at25], yerr=[c["u0_err"] / c["s"]["u_s"] for c in at25],
+                   fmt="o", mfc="none", color="tab:blue", label="basalt DEM, θ = 25°, u(0)/u_s")
+    ax[0].axhline(0, color="0.7", lw=0.8)
     for c in cases:
         if abs(c["s"]["theta_deg"] - 25) > 1e-9:
             ax[0].errorbar([c["s"]["R_a"]], [c["s"]["u_b_over_u_s"]], yerr=[c["ratio_err"]], fmt="s",
@@ -280,6 +318,9 @@ def figures(cases, at25, fits, fig_dir):
     for k, f in fits.items():
         rr = np.linspace(0, max(f["rcr"], 0.01), 50)
         ax[1].plot(rr, f["l0"] * (1 - rr / f["rcr"]), label=f"fit, {k}: R_a^cr = {f['rcr']:.2f}")
+    ax[1].errorbar(R, [c["ls_z0"] for c in at25], yerr=[c["ls_z0_err"] for c in at25], fmt="o", mfc="none",
+                   color="tab:blue", label="basalt DEM, θ = 25°, u(0)/(γ̇_b d) = l_s − z_1")
+    ax[1].axhline(0, color="0.7", lw=0.8)
     for c in cases:
         if abs(c["s"]["theta_deg"] - 25) > 1e-9:
             th = c["s"]["theta_deg"]

@@ -68,7 +68,10 @@ class ProfileRules(unittest.TestCase):
         self.assertLess(err, 1e-3)
 
     def test_regimes(self):
-        for u_b, phi_b, want in ((3.0, 0.40, "slip"), (3.0, 0.56, "transition"), (0.2, 0.56, "no-slip")):
+        # profile(u0, ...) has u(0) = u0 and the lowest bin at z = 0.5 d: u_b = u0 + 0.25.
+        # u0 = 0.3: u(0)/u_s = 0.03, transition; u0 = 0.1: 0.01, no-slip, though u_b/u_s = 0.035
+        for u_b, phi_b, want in ((3.0, 0.40, "slip"), (3.0, 0.56, "transition"), (0.3, 0.56, "transition"),
+                                 (0.1, 0.56, "no-slip"), (0.0, 0.56, "no-slip")):
             p = self.profile(u_b, phi_b)
             s = {"u_b_over_u_s": p["u"][0] / p["u"][-1], "phi_b": phi_b}
             self.assertEqual(vr.classify(s, p)[0], want, (u_b, phi_b))
