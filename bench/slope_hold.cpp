@@ -1,9 +1,11 @@
 // Slope-drop driver for the h_stop cross-check against LIGGGHTS (docs/dem.md section 8):
 //
 //   basalt_slope_hold CASE.toml --theta DEG --t1 S1 --t2 S2 --out DIR [--dump-every S]
+//                    [--from CHECKPOINT]
 //
-// Fill as `basalt run` does (insert, settle, cut at H, tilt to the case's slope), flow S1 seconds
-// at that slope, set the slope to DEG, flow S2 seconds more. Writes DIR/series.csv (t, theta,
+// Fill as `basalt run` does (insert, settle, cut at H, tilt to the case's slope), or start from
+// a `basalt run`/`compare` checkpoint of the same case (--from), flow S1 seconds at that slope,
+// set the slope to DEG, flow S2 seconds more. Writes DIR/series.csv (t, theta,
 // KE, mass flux, z_com/d every 0.1 s) and DIR/particles.dump (LAMMPS text frames every
 // --dump-every s of the second phase, default 0.5 s, read by scripts/basal_order.py). The
 // LIGGGHTS deck of bench/slope_hold_liggghts.sh runs the same schedule.
@@ -27,11 +29,11 @@ using namespace basalt;
 int main(int argc, char** argv) {
   if (argc < 2) {
     std::cerr << "usage: basalt_slope_hold CASE.toml --theta DEG --t1 S --t2 S --out DIR "
-                 "[--dump-every S]\n";
+                 "[--dump-every S] [--from CHECKPOINT]\n";
     return 2;
   }
   double theta = -1, t1 = -1, t2 = -1, dump_every = 0.5;
-  std::string out;
+  std::string out, from;
   for (int i = 2; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--theta") theta = std::atof(v.c_str());
@@ -39,6 +41,7 @@ int main(int argc, char** argv) {
     else if (k == "--t2") t2 = std::atof(v.c_str());
     else if (k == "--out") out = v;
     else if (k == "--dump-every") dump_every = std::atof(v.c_str());
+    else if (k == "--from") from = v;
     else { std::cerr << "basalt_slope_hold: unknown option " << k << "\n"; return 2; }
   }
   if (!(theta > 0 && theta < 90) || !(t1 >= 0) || !(t2 > 0) || out.empty() || !(dump_every > 0)) {
@@ -60,7 +63,8 @@ int main(int argc, char** argv) {
            << t2 << " s at " << theta << " deg; code " << coupling::code_version() << "\n"
            << "t,theta_deg,kinetic_energy,mass_flux,z_com_over_d\n";
     dem::Simulation sim(s.material, s.base, s.flow, s.run);
-    sim.fill();
+    if (from.empty()) sim.fill();
+    else sim.resume(from);
     auto& e = sim.engine();
     const double dt = s.run.dt, d = c.particles.d;
     const long chunk = std::lround(0.1 / dt);
