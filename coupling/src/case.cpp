@@ -24,6 +24,7 @@
 #include "basalt/coupling/case.hpp"
 
 #include "basalt/continuum/closures.hpp"
+#include "basalt/dem/base.hpp"
 
 namespace basalt::coupling {
 
@@ -518,22 +519,19 @@ Case::Flow read_flow(const Section& s) {
 }
 
 // A size spread lets the smallest flow spheres through a lattice that holds the mean one
-// (R_a <= 1 is exactly the condition for the mean sphere). A triangular hole passes a sphere of
-// radius a when a + d_b/2 <= spacing/sqrt(3); 1 % of allowance covers the contact overlap. The
-// DEM refuses the same scene (dem/src/simulation.cpp); this says so at `basalt check` time.
+// (R_a <= 1 is the condition for the mean sphere). The DEM refuses the same scene; this says so
+// at `basalt check` time, naming the key.
 void check_lattice_holds_smallest_sphere(const Section& particles_section, const Case::Particles& p,
                                          const Case::Base& b) {
   if (b.kind != BaseKind::lattice) return;
-  const double d_b = p.d / b.size_ratio;
-  const double hole = (1.0 + b.spacing) * d_b / std::sqrt(3.0);
-  const double a_min = 0.5 * (1.0 - p.size_spread) * p.d;
-  if (a_min + 0.5 * d_b > 1.01 * hole) return;
-  const double s_max = 1.0 - 2.0 * (1.01 * hole - 0.5 * d_b) / p.d;
+  const double d_pass = dem::lattice_hole_passage_diameter(p.d / b.size_ratio, b.spacing);
+  const double d_min = (1.0 - p.size_spread) * p.d;
+  if (d_min > d_pass) return;
   const std::string problem = fmt::format(
       "the smallest flow spheres (diameter (1 - size_spread) d = {:.4g} m) fall through the holes "
       "of the [base] lattice (r = {}, epsilon = {:.6g}, R_a = {:.4g}: a sphere of diameter up to "
       "{:.4g} m passes); size_spread must be < {:.4g} for this base",
-      2 * a_min, b.size_ratio, b.spacing, b.roughness, 2 * (1.01 * hole - 0.5 * d_b), s_max);
+      d_min, b.size_ratio, b.spacing, b.roughness, d_pass, 1.0 - d_pass / p.d);
   if (particles_section.has("size_spread")) particles_section.fail("size_spread", problem);
   particles_section.fail_default("size_spread", fmt::format("{}", p.size_spread),
                                  particles_section.line(), problem);

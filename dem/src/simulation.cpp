@@ -199,18 +199,13 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
             << " > 1 (void filling); for r = " << base.size_ratio << " epsilon must be <= " << eps_max;
         throw std::invalid_argument(why.str());
       }
-      // R_a <= 1 keeps the mean sphere out of the triangular holes (R_a = 1 is exactly where a
-      // sphere of diameter d touches all three base spheres in the base plane); a size spread
-      // lets the smallest spheres through earlier. A hole passes a sphere of radius a when
-      // a + d_b/2 <= spacing/sqrt(3); 1 % of allowance covers the contact overlap.
-      const double a_min = 0.5 * (1.0 - material.size_spread) * d;
-      const double hole = (1.0 + eps) * d_b / std::sqrt(3.0);
-      if (a_min + 0.5 * d_b <= 1.01 * hole) {
-        const double s_max = 1.0 - 2.0 * (1.01 * hole - 0.5 * d_b) / d;
+      // R_a <= 1 holds the mean sphere; a size spread lets the smallest through earlier.
+      const double d_pass = lattice_hole_passage_diameter(d_b, eps);
+      if ((1.0 - material.size_spread) * d <= d_pass) {
         why << "particles.size_spread = " << material.size_spread << ": the smallest flow spheres (diameter "
-            << 2 * a_min << " m) fall through the holes of this lattice (r = " << base.size_ratio
-            << ", epsilon = " << eps << ", R_a = " << lattice_roughness(eps, base.size_ratio)
-            << "); size_spread must be < " << s_max << " here, or the base denser";
+            << (1.0 - material.size_spread) * d << " m) fall through the holes of this lattice (r = "
+            << base.size_ratio << ", epsilon = " << eps << ", R_a = " << lattice_roughness(eps, base.size_ratio)
+            << "); size_spread must be < " << 1.0 - d_pass / d << " here, or the base denser";
         throw std::invalid_argument(why.str());
       }
       LatticeFit fit = make_lattice_base(d_b, eps, L, W);

@@ -54,6 +54,28 @@ TEST(LatticeBase, RefusesVoidFillingAndOverlap) {
   EXPECT_THROW(make_lattice_base(0.0025, -0.1, 0.1, 0.05), std::invalid_argument);
 }
 
+TEST(LatticeBase, HolePassageDiameterFromTheBuiltLattice) {
+  // The largest sphere through a hole, measured on the lattice make_lattice_base builds: the
+  // circumcentre of three mutually neighbouring base spheres, its distance c to them, and a
+  // sphere of radius c - d_b/2 touching all three in the base plane (+1 % on c for overlap).
+  for (const auto& row : kPaperRows) {
+    const double d_b = kD / row.r;
+    const LatticeFit fit = make_lattice_base(d_b, row.eps, 20 * kD, 10 * kD);
+    const auto& b = fit.layer;
+    // spheres 0 and 1 (same row) and n_x (next row, shifted by half a spacing)
+    const double cx = (b.x[0] + b.x[1] + b.x[fit.n_x]) / 3, cy = (b.y[0] + b.y[1] + b.y[fit.n_x]) / 3;
+    const double c = std::hypot(b.x[0] - cx, b.y[0] - cy);
+    EXPECT_NEAR(std::hypot(b.x[fit.n_x] - cx, b.y[fit.n_x] - cy), c, 1e-15);
+    EXPECT_NEAR(lattice_hole_passage_diameter(d_b, row.eps), 2 * (1.01 * c - 0.5 * d_b), 1e-15)
+        << "r = " << row.r << ", eps = " << row.eps;
+  }
+  // R_a = 1 is where the hole passes the mean sphere, d = r d_b (here with the 1 % allowance)
+  for (double r : {0.67, 1.0, 2.0, 5.0}) {
+    const double d_b = kD / r, eps = std::sqrt(3.0) / 2 * (1 + r) - 1;
+    EXPECT_NEAR(lattice_hole_passage_diameter(d_b, eps), 1.01 * kD + 0.01 * d_b, 1e-15) << r;
+  }
+}
+
 TEST(RandomBase, NoOverlapAndStableRoughnessAcrossSeeds) {
   const double d_b = kD / 2, L = 20 * kD, W = 10 * kD;
   double means[3], stds[3];

@@ -235,6 +235,23 @@ TEST(Protocols, RefusesBadInput) {
     EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);
   }
   {
+    // R_a = 0.75 holds the mean sphere, not the smallest of a +-20 % spread (0.8 d < 0.812 d)
+    Scene t = s;
+    t.b.kind = BaseKind::lattice;
+    t.b.size_ratio = 2.0;
+    t.b.spacing = -1;
+    t.b.roughness = 0.75;
+    t.m.size_spread = 0.2;
+    try {
+      Simulation sim(t.m, t.b, t.f, t.r);
+      FAIL();
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("fall through the holes"), std::string::npos) << e.what();
+    }
+    t.m.size_spread = 0.15;  // 0.85 d passes no hole
+    EXPECT_NO_THROW(Simulation(t.m, t.b, t.f, t.r));
+  }
+  {
     Scene t = s;
     t.m.restitution = 1.5;
     EXPECT_THROW(Simulation(t.m, t.b, t.f, t.r), std::invalid_argument);

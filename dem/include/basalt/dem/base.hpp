@@ -40,6 +40,15 @@ inline double lattice_roughness(double epsilon, double size_ratio) {
   return 4.0 / 3.0 * s * s;
 }
 
+/// The largest flow-sphere diameter that passes a triangular hole of a lattice of base spheres of
+/// diameter d_b at spacing (1 + epsilon) d_b: a sphere of radius a passes when a + d_b/2 <=
+/// (1 + epsilon) d_b / sqrt(3), the hole's in-plane circumradius; 1 % of allowance on that radius
+/// covers the contact overlap. R_a = 1 (eq. 2.1) is exactly where this diameter reaches d for
+/// r = d/d_b without the allowance; a size spread lets the smallest spheres through earlier.
+inline double lattice_hole_passage_diameter(double d_b, double epsilon) {
+  return 2.0 * (1.01 * (1.0 + epsilon) * d_b / 1.7320508075688772 - 0.5 * d_b);
+}
+
 struct RoughnessStats {
   double mean = 0;          ///< mean of R_a^i = A_i / A_m
   double stddev = 0;        ///< population standard deviation of R_a^i
