@@ -59,6 +59,17 @@ def alpha_fit(p):
     return a, err
 
 
+def surface_slip(p):
+    """u_b is the lowest bin's velocity, at its centre z_1 (0.5 d): a flow that does not slip at
+    z = 0 still moves at gammadot_b z_1 there. Returns z_1 and u(0) = u_b - gammadot_b z_1, the
+    velocity extrapolated to the apparent base surface with the bin's own shear rate, with its
+    error."""
+    z1 = float(p["z_over_d"][0])
+    u0 = float(p["u"][0] - p["gammadot"][0] * z1)
+    u0_err = math.hypot(p["u_err"][0], z1 * p["gammadot_err"][0]) if "u_err" in p else math.nan
+    return z1, u0, u0_err
+
+
 def classify(s, p):
     """The paper's three regimes. No-slip: the velocity at the base surface, extrapolated from the
     lowest bin with its own shear rate, u(0) = u_b - gammadot_b z_1, is below 2 % of u_s (u_b
@@ -68,7 +79,7 @@ def classify(s, p):
     bulk = (p["z_over_d"] >= 4) & (p["z_over_d"] <= p["z_over_d"].max() - 4)
     phi_bulk = float(np.nanmean(p["phi"][bulk])) if bulk.any() else math.nan
     ratio = s["u_b_over_u_s"]
-    u0_ratio = (p["u"][0] - p["gammadot"][0] * p["z_over_d"][0]) / p["u"][-1]
+    u0_ratio = surface_slip(p)[1] / p["u"][-1]
     dilated = s["phi_b"] <= 0.85 * phi_bulk
     if ratio >= 0.15 and dilated:
         return "slip", phi_bulk
@@ -91,12 +102,8 @@ def load(data):
         i0 = 0
         ls_err = s["l_s"] * math.hypot(p["u_err"][i0] / p["u"][i0], p["gammadot_err"][i0] / p["gammadot"][i0])
         ratio_err = s["u_b_over_u_s"] * math.hypot(p["u_err"][i0] / p["u"][i0], p["u_err"][-1] / p["u"][-1])
-        # u_b is the lowest bin's velocity, at its centre z_1 (0.5 d): a flow that does not slip
-        # at z = 0 still has u_b = gammadot_b z_1 there. u(0) = u_b - gammadot_b z_1 is the
-        # velocity extrapolated to the apparent base surface, l0 = u(0)/(gammadot_b d) = l_s - z_1.
-        z1 = float(p["z_over_d"][i0])
-        u0 = s["u_b"] - s["gammadot_b"] * z1
-        u0_err = math.hypot(p["u_err"][i0], z1 * p["gammadot_err"][i0])
+        # the slip length at the base surface, u(0)/(gammadot_b d) = l_s - z_1/d
+        z1, u0, u0_err = surface_slip(p)
         ls_z0 = u0 / s["gammadot_b"]
         ls_z0_err = math.hypot(u0_err / s["gammadot_b"], ls_z0 * p["gammadot_err"][i0] / s["gammadot_b"])
         a, a_err = alpha_fit(p)
@@ -212,13 +219,12 @@ def main():
         w("|---|---|---|---|")
         for k, f in fits.items():
             w(f"| {k} | {f['l0']:.2f} ± {f['l0_err']:.2f} | {f['rcr']:.3f} ± {f['rcr_err']:.3f} | {f['chi2']:.1f}/{f['dof']} |")
-    slipping = [c for c in at25 if c["s"]["R_a"] > 0 and c["regime"] != "no-slip"]
-    if len(slipping) >= 3:
-        f0 = fit_slip(slipping, slip=slip_at_surface)
+    if len(rough) >= 3:
+        f0 = fit_slip(rough, slip=slip_at_surface)
         w("")
         w(f"The same law for the slip at the base surface, u(0)/(γ̇_b d) = l_s − z_1 (u(0) = u_b − γ̇_b z_1, "
-          f"z_1 = {slipping[0]['z1']:g} d the lowest bin's centre), fitted to the same runs "
-          f"({len(slipping)}, weighted): l_s0 = {f0['l0']:.2f} ± {f0['l0_err']:.2f}, "
+          f"z_1 = {rough[0]['z1']:g} d the lowest bin's centre), fitted to the same runs "
+          f"({len(rough)}, weighted): l_s0 = {f0['l0']:.2f} ± {f0['l0_err']:.2f}, "
           f"R_a^cr = {f0['rcr']:.3f} ± {f0['rcr_err']:.3f}, χ²/dof = {f0['chi2']:.1f}/{f0['dof']}.")
     for R, cs in slope_series(cases).items():
         w("")
