@@ -2,3 +2,5 @@
 # provides numpy and matplotlib for.
 add_test(NAME scripts.validation_report
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_validation_report.py ${CMAKE_SOURCE_DIR})
+add_test(NAME scripts.basal_order
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_basal_order.py ${CMAKE_SOURCE_DIR})
