@@ -155,6 +155,13 @@ struct ProfileAccumulator::Impl {
   void add_contact(const ContactSample& c, double zi) {
     const double z1 = zi, z0 = zi - c.branch[2];
     const double A = box.area();
+    // The base traction counts every base contact, before the profile's z range is applied:
+    // a small sphere sitting in a lattice hole has its centre and the whole branch below z = 0
+    // and still carries part of the weight into the base.
+    if (c.base) {
+      double* g = &sample[n * per_point];
+      for (int a = 0; a < 3; ++a) g[a] += c.force[a] / A;
+    }
     auto deposit = [&](std::size_t p, double lambda) {
       double* s = &sample[p * per_point + c_sc];
       for (int a = 0; a < 3; ++a)
@@ -178,10 +185,6 @@ struct ProfileAccumulator::Impl {
       const auto p0 = static_cast<std::size_t>(std::max(0.0, lo - reach) / dz);
       const auto p1 = std::min(n - 1, static_cast<std::size_t>(std::max(0.0, hi + reach) / dz));
       for (std::size_t p = p0; p <= p1; ++p) deposit(p, segment_kernel_density(z_point(p), z0, z1, w));
-    }
-    if (c.base) {
-      double* g = &sample[n * per_point];
-      for (int a = 0; a < 3; ++a) g[a] += c.force[a] / A;
     }
   }
 };

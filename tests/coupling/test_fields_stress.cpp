@@ -122,6 +122,26 @@ TEST(FieldsStress, StaticLayeredColumnCarriesItsWeight) {
   EXPECT_NEAR(r.tau_base, 0.0, 1e-12);
 }
 
+TEST(FieldsStress, BaseTractionCountsContactsBelowTheBaseSurface) {
+  // The static column with its lowest layer lowered into the base (centres at -0.1 d, as the
+  // smallest spheres of a +-15 % spread sit in the holes of an R_a = 0.75 lattice): those
+  // spheres' base contacts lie wholly below z = 0 and the base must still carry the whole weight.
+  const double d = 0.005, rho = 2650, g = 9.81, a = 1.2 * d;
+  const int n = 4, layers = 10;
+  Column c = layered_column(d, rho, g, a, n, layers);
+  const double shift = d / 2 + 0.1 * d;
+  for (double& z : c.z) z -= shift;
+  for (auto& k : c.contacts)
+    if (k.base) k.branch[2] = 0.2 * d;  // base sphere centre 0.2 d below the flow sphere's
+  ProfileAccumulator acc({n * a, n * a}, {d, rho, g}, {});
+  acc.add_sample(c.sample(), c.contacts);
+  const auto r = acc.result();
+  double total = 0;
+  for (double m : c.m) total += m * g;
+  const double area = n * a * n * a, unit = rho * g * d;
+  EXPECT_NEAR(r.P_base, total / area / unit, 1e-9 * total / area / unit);
+}
+
 TEST(FieldsStress, TiltedChainsGiveMuEqualTanTheta) {
   // Vertical chains on an incline at rest: each contact pushes the upper particle against
   // gravity (g sin th, 0, -g cos th), so tau/P = tan th in every slab and tau > 0.
