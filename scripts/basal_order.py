@@ -76,7 +76,6 @@ def main():
     a = ap.parse_args()
     d = a.d
     edges = np.arange(-0.5, 12.0 + 1e-9, a.dz)
-    hist = np.zeros(len(edges) - 1)
     flux, kept = [], []
     L = W = None
     for step, box, c in frames(a.dump):
@@ -87,15 +86,12 @@ def main():
         x, y, z, u, r = c["x"][f], c["y"][f], c["z"][f] / d, c["vx"][f], c["radius"][f]
         m = a.density * 4.0 / 3.0 * math.pi * r**3
         flux.append((step, float(np.sum(m * u)) / (L * W)))
-        hist += np.histogram(z, bins=edges)[0]
         kept.append((x, y, z, u))
     if a.last > 0:
         flux, kept = flux[-a.last:], kept[-a.last:]
-        hist = np.zeros(len(edges) - 1)
-        for _, _, z, _ in kept:
-            hist += np.histogram(z, bins=edges)[0]
     if not kept:
         sys.exit(f"basal_order: no frame at or after step {a.first_step} in {a.dump}")
+    hist = sum(np.histogram(z, bins=edges)[0] for _, _, z, _ in kept)
     nf = len(kept)
     centres = 0.5 * (edges[1:] + edges[:-1])
     dens = hist / nf / (L * W / d**2) / a.dz  # centres per d^3
@@ -117,7 +113,7 @@ def main():
         z0, z1 = bounds[k], bounds[k + 1]
         if z1 - z0 < 0.2:
             continue
-        loc, glob, npd, uu, cnt = [], [], [], [], 0
+        loc, glob, npd, uu = [], [], [], []
         for x, y, z, u in kept:
             sel = (z >= z0) & (z < z1)
             p = psi6(x[sel], y[sel], L, W, 1.35 * d)

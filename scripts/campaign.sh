@@ -31,7 +31,7 @@ if [ ! -x "$bin" ] || [ "${BASALT_CAMPAIGN_REFRESH:-0}" = 1 ]; then
   cp "${BASALT_BUILD_DIR:-$root/build}/basalt" "$bin.tmp" && mv "$bin.tmp" "$bin"
   # REVISION keeps one line per binary: which code ran which stretch of a resumed case
   # (the binary's own version, stamped at build time; the checkout may have moved on since)
-  rev=$("$bin" --version 2>/dev/null | sed 's/^basalt //') || rev=unknown
+  rev=$("$bin" --version 2>/dev/null) && rev=${rev#basalt } || rev=unknown
   echo "from $(date -u +%FT%TZ): $rev" >>"$work/bin/REVISION"
 fi
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}

@@ -24,9 +24,8 @@ spec.loader.exec_module(bo)
 D = 0.005
 
 
-def triangular(nx, ny, a, angle=0.0):
-    """A periodic triangular layer of spacing a in a box nx a x ny a sqrt(3)/2, rotated by angle
-    about the box centre (the rotation is not periodic, so only the interior is a crystal)."""
+def triangular(nx, ny, a):
+    """A periodic triangular layer of spacing a in a box nx a x ny a sqrt(3)/2 (ny even)."""
     x, y = [], []
     for j in range(ny):
         for i in range(nx):
