@@ -1,6 +1,7 @@
 add_library(basalt_continuum
   src/closures.cpp
   src/local_model.cpp
+  src/nonlocal_model.cpp
   src/profile.cpp
 )
 target_include_directories(basalt_continuum PUBLIC include)

@@ -11,4 +11,4 @@ bash "$root/scripts/build.sh" --target basalt
 # down many times (docs/performance.md).
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 "${BASALT_BUILD_DIR:-$root/build}/basalt" compare "$root/cases/default.toml" --out "$out"
-echo "main job written to $out (errors.md, compare.png, dem/, local/, local_basal/, column/)"
+echo "main job written to $out (errors.md, compare.png, dem/, local/, local_basal/, column/, nonlocal/)"

@@ -64,25 +64,10 @@ BasalLayer split_slip(const BagnoldCore& core, double u_b1, double s, double alp
   return layer;
 }
 
+// The paper's slip law (eqs. 3.4-3.5) adds its own limit to the onset rules of every model.
 void require_steady_flow(const ContinuumScene& scene, const LocalModelParameters& p, double mu,
                          double h) {
-  if (mu <= p.mu_I.mu_s)
-    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " at theta = " +
-                       fmt(scene.theta_deg) + " deg is at or below mu_s = " + fmt(p.mu_I.mu_s) +
-                       ": the layer does not flow (mu(I) has no solution)");
-  if (mu >= p.mu_I.mu_inf)
-    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " >= mu_inf = " +
-                       fmt(p.mu_I.mu_inf) + ": the flow accelerates");
-  const double hstop = hstop_over_d(scene.theta_deg, p.hstop);
-  if (h <= hstop)
-    throw NoSteadyFlow("no steady flow: h = " + fmt(h) + " d is below h_stop(" +
-                       fmt(scene.theta_deg) + " deg) = " + fmt(hstop) +
-                       " d (paper eq. 2.2); onset of flow for this thickness at theta_stop = " +
-                       fmt(theta_stop_deg(h, p.hstop)) + " deg");
-  if (scene.R_a == 0.0 && mu >= scene.mu_pw)
-    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " >= mu_pw = " +
-                       fmt(scene.mu_pw) +
-                       ": Coulomb friction of the flat base cannot hold the layer back");
+  require_onset(scene, p.mu_I, p.hstop, h);
   if (scene.R_a < p.slip.R_a_cr && mu / scene.mu_pw >= p.slip.c)
     throw NoSteadyFlow("no steady flow: tan(theta)/mu_pw = " + fmt(mu / scene.mu_pw) +
                        " >= c = " + fmt(p.slip.c) +
@@ -90,6 +75,28 @@ void require_steady_flow(const ContinuumScene& scene, const LocalModelParameters
 }
 
 }  // namespace
+
+void require_onset(const ContinuumScene& scene, const MuIParameters& mu_I,
+                   const HstopParameters& hstop, double h) {
+  const double mu = std::tan(scene.theta_deg * deg);
+  if (mu <= mu_I.mu_s)
+    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " at theta = " +
+                       fmt(scene.theta_deg) + " deg is at or below mu_s = " + fmt(mu_I.mu_s) +
+                       ": the layer does not flow (mu(I) has no solution)");
+  if (mu >= mu_I.mu_inf)
+    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " >= mu_inf = " +
+                       fmt(mu_I.mu_inf) + ": the flow accelerates");
+  const double h_stop = hstop_over_d(scene.theta_deg, hstop);
+  if (h <= h_stop)
+    throw NoSteadyFlow("no steady flow: h = " + fmt(h) + " d is below h_stop(" +
+                       fmt(scene.theta_deg) + " deg) = " + fmt(h_stop) +
+                       " d (paper eq. 2.2); onset of flow for this thickness at theta_stop = " +
+                       fmt(theta_stop_deg(h, hstop)) + " deg");
+  if (scene.R_a == 0.0 && mu >= scene.mu_pw)
+    throw NoSteadyFlow("no steady flow: tan(theta) = " + fmt(mu) + " >= mu_pw = " +
+                       fmt(scene.mu_pw) +
+                       ": Coulomb friction of the flat base cannot hold the layer back");
+}
 
 ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters& p,
                         LocalVariant variant) {

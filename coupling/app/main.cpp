@@ -16,6 +16,7 @@
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
+#include "basalt/coupling/calibrate_command.hpp"
 #include "basalt/coupling/compare_command.hpp"
 #include "basalt/coupling/export_deck.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"
@@ -118,7 +119,7 @@ int main(int argc, char** argv) {
   bool no_plot = false;
   auto* solve = app.add_subcommand("solve", "solve continuum models on a case");
   solve->add_option("case", case_path, "case file (TOML)")->required();
-  solve->add_option("--model", models, "local, local_basal, column (repeatable; default: the case's models)");
+  solve->add_option("--model", models, "local, local_basal, column, nonlocal (repeatable; default: the case's models)");
   solve->add_option("--out", out, "output directory")->required();
   solve->add_flag("--no-plot", no_plot, "do not write the PNG plot");
 
@@ -180,6 +181,15 @@ int main(int argc, char** argv) {
   fit->add_option("--out", out, "output directory")->required();
   fit->add_flag("--no-plot", no_plot, "do not write the PNG figures");
 
+  std::vector<std::string> calibrate_runs;
+  bool leave_one_out = false;
+  auto* calibrate = app.add_subcommand(
+      "calibrate", "fit the nonlocal model's closure to stored DEM runs (docs/nonlocal_model.md)");
+  calibrate->add_option("runs", calibrate_runs, "run directories (case.toml, dem/profile.csv, dem/summary.json)")
+      ->required()->check(CLI::ExistingDirectory);
+  calibrate->add_option("--out", out, "the parameter file to write (TOML)")->required();
+  calibrate->add_flag("--leave-one-out", leave_one_out, "also predict each run from a fit to the others");
+
   std::string reuse;
   auto* compare = app.add_subcommand("compare", "DEM and every continuum model side by side");
   compare->add_option("case", case_path, "case file (TOML)")->required();
@@ -225,6 +235,16 @@ int main(int argc, char** argv) {
     if (*exp)
       return coupling::export_command(coupling::load_case(case_path),
                                       coupling::parse_peer_engine(export_engine), out);
+    if (*calibrate) {
+      coupling::CalibrateRequest req;
+      req.runs.assign(calibrate_runs.begin(), calibrate_runs.end());
+      req.out = out;
+      req.leave_one_out = leave_one_out;
+      req.command = "basalt calibrate";
+      for (const auto& r : calibrate_runs) req.command += " " + r;
+      req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
+      return coupling::calibrate_command(req);
+    }
     if (*sweep) return coupling::sweep_command(coupling::load_sweep(sweep_path), out, !no_plot);
     if (*compare) {
       coupling::CompareRequest req;

@@ -78,6 +78,7 @@ std::string_view to_string(ContinuumModel m) {
     case ContinuumModel::local: return "local";
     case ContinuumModel::local_basal: return "local_basal";
     case ContinuumModel::column: return "column";
+    case ContinuumModel::nonlocal: return "nonlocal";
   }
   return "?";
 }
@@ -638,33 +639,50 @@ Case::ColumnNumerics read_column(const Section& s, double hold_up) {
   return c;
 }
 
+// [continuum.nonlocal]: the closure constants of the nonlocal model (nonlocal_model.hpp).
+continuum::NonlocalClosure read_nonlocal(const Section& s) {
+  s.only({"A", "wall_slip_length", "critical_roughness", "wall_fluidity_rough", "wall_fluidity_slip"});
+  continuum::NonlocalClosure c;
+  if (auto x = s.number("A")) c.A = positive(s, "A", *x, "nonlocal amplitude: xi = A d / sqrt(mu - mu_s)");
+  if (auto x = s.number("wall_slip_length"))
+    c.wall_slip_length = non_negative(s, "wall_slip_length", *x, " (Navier slip length of the flat base, in d)");
+  if (auto x = s.number("critical_roughness"))
+    c.critical_roughness = positive(s, "critical_roughness", *x, "R_a from which the base does not slip");
+  if (auto x = s.number("wall_fluidity_rough"))
+    c.wall_fluidity_rough = positive(s, "wall_fluidity_rough", *x, "g(0)/g_loc(0) of a base that does not slip");
+  if (auto x = s.number("wall_fluidity_slip")) c.wall_fluidity_slip = *x;
+  if (!(c.wall_fluidity_rough + c.wall_fluidity_slip > 0))
+    s.fail(s.has("wall_fluidity_slip") ? "wall_fluidity_slip" : "wall_fluidity_rough",
+           fmt::format("wall_fluidity_rough + wall_fluidity_slip must be > 0 (the flat base's wall "
+                       "fluidity ratio), got {} + {}", c.wall_fluidity_rough, c.wall_fluidity_slip));
+  return c;
+}
+
 Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
-  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "column"});
+  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "column", "nonlocal"});
   Case::Continuum c;
+  const std::initializer_list<std::string_view> names = {"local", "local_basal", "column", "nonlocal"};
+  std::string allowed;  // "local", "local_basal", ... as to_string() spells them
+  for (auto n : names) allowed += fmt::format("{}\"{}\"", allowed.empty() ? "" : ", ", n);
   if (const toml::array* a = s.array("models", "model names")) {
-    if (a->empty()) s.fail("models", "must name at least one of \"local\", \"local_basal\", \"column\"");
+    if (a->empty()) s.fail("models", "must name at least one of " + allowed);
     c.models.clear();
     for (const auto& e : *a) {
       const auto* str = e.as_string();
       if (!str) s.fail("models", fmt::format("must be an array of strings, found {}", type_name(e)));
       const std::string& m = str->get();
-      ContinuumModel model;
-      if (m == "local") {
-        model = ContinuumModel::local;
-      } else if (m == "local_basal") {
-        model = ContinuumModel::local_basal;
-      } else if (m == "column") {
-        model = ContinuumModel::column;
-      } else {
-        std::string problem = fmt::format("unknown model \"{}\": allowed \"local\", \"local_basal\", "
-                                          "\"column\"", m);
-        if (auto g = closest(m, {"local", "local_basal", "column"}))
-          problem += fmt::format("; did you mean \"{}\"?", *g);
+      std::optional<ContinuumModel> model;
+      for (auto k : {ContinuumModel::local, ContinuumModel::local_basal, ContinuumModel::column,
+                     ContinuumModel::nonlocal})
+        if (to_string(k) == m) model = k;
+      if (!model) {
+        std::string problem = fmt::format("unknown model \"{}\": allowed {}", m, allowed);
+        if (auto g = closest(m, names)) problem += fmt::format("; did you mean \"{}\"?", *g);
         s.fail("models", problem);
       }
-      if (std::find(c.models.begin(), c.models.end(), model) != c.models.end())
+      if (std::find(c.models.begin(), c.models.end(), *model) != c.models.end())
         s.fail("models", fmt::format("lists \"{}\" twice", m));
-      c.models.push_back(model);
+      c.models.push_back(*model);
     }
   }
   if (auto x = s.number("hold_up_over_d")) {
@@ -677,6 +695,7 @@ Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
   if (auto x = s.number("beta")) c.beta = positive(s, "beta", *x, "");
   if (auto b = s.boolean("berzi_lambda")) c.berzi_lambda = *b;
   c.column = read_column(s.table("column", false, ""), c.hold_up_over_d);
+  c.nonlocal = read_nonlocal(s.table("nonlocal", false, ""));
   return c;
 }
 
@@ -1029,6 +1048,11 @@ std::string describe_case(const Case& c) {
        cc.column.base_energy == continuum::BaseEnergyModel::maxwellian_bumpy ? "maxwellian_bumpy" : "reconstructed_richman",
        "bumpy base (R_a > 0)");
   line(out, "column.frictional_base_restitution", cc.column.frictional_base_restitution ? "true" : "false");
+  line(out, "nonlocal.A", g(cc.nonlocal.A), "xi = A d / sqrt(mu - mu_s)");
+  line(out, "nonlocal.wall_slip_length", g(cc.nonlocal.wall_slip_length), "l_0, in d");
+  line(out, "nonlocal.critical_roughness", g(cc.nonlocal.critical_roughness), "R_c");
+  line(out, "nonlocal.wall_fluidity_rough", g(cc.nonlocal.wall_fluidity_rough), "G_0");
+  line(out, "nonlocal.wall_fluidity_slip", g(cc.nonlocal.wall_fluidity_slip), "G_1");
 
   const auto& o = c.output;
   out += "[output]\n";

@@ -28,6 +28,13 @@ continuum::LocalModelParameters local_parameters(const Case& c) {
   return p;
 }
 
+continuum::NonlocalModelParameters nonlocal_parameters(const Case& c) {
+  continuum::NonlocalModelParameters p;
+  p.closure = c.continuum.nonlocal;
+  p.alpha = c.continuum.alpha;
+  return p;
+}
+
 dem::Material dem_material(const Case& c) {
   dem::Material m;
   m.d = c.particles.d;

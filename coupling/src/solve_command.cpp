@@ -5,13 +5,14 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/local_model.hpp"
+#include "basalt/continuum/nonlocal_model.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 
 namespace basalt::coupling {
 
 const std::vector<std::string>& continuum_model_names() {
-  static const std::vector<std::string> names = {"local", "local_basal", "column"};
+  static const std::vector<std::string> names = {"local", "local_basal", "column", "nonlocal"};
   return names;
 }
 
@@ -46,6 +47,8 @@ SolvedModel solve_model(const Case& c, const std::string& model) {
         continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold_basal);
   } else if (model == "column") {
     m.result = continuum::solve_column(scene, column_options(c));
+  } else if (model == "nonlocal") {
+    m.result = continuum::solve_nonlocal(scene, nonlocal_parameters(c));
   } else {
     throw std::invalid_argument("unknown model '" + model + "' (allowed: " + continuum_model_list() + ")");
   }

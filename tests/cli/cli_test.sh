@@ -110,7 +110,7 @@ compare_reuse_against_itself)
 import csv, sys
 rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
 models = {r["model"]: r for r in rows}
-assert set(models) == {"local", "local_basal", "column"}, models.keys()
+assert set(models) == {"local", "local_basal", "column", "nonlocal"}, models.keys()
 loc = models["local"]
 assert loc["status"] == "ok", loc
 for k in ("u_bulk_L2", "phi_bulk_L2", "T_bulk_L2", "u_basal_L2", "u_b_rel", "u_s_rel", "u_mean_rel"):
@@ -281,6 +281,32 @@ run_continuum_start_checks_impact_speed)
   grep -q "continuum start: model column predicts neighbour impacts of about .* m/s .* beyond the 3 m/s the time step was checked for; starting from rest" "$work/err" ||
     fail "message: $(cat "$work/err")"
   grep -q '"start": "rest"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
+  ;;
+calibrate_reproduces_the_shipped_closure)
+  # The shipped closure (cases/calibration/nonlocal.toml) is what `basalt calibrate` makes of its
+  # training runs, and the model's compiled defaults (as `basalt check` resolves them) are its values.
+  file=$src/cases/calibration/nonlocal.toml
+  runs=$(sed -n 's/^training = \[\(.*\)\]$/\1/p' "$file" | tr -d '",')
+  [[ -n $runs ]] || fail "no training list in $file"
+  args=(); for r in $runs; do args+=("$src/cases/reference/validation/$r"); done
+  "$basalt" calibrate "${args[@]}" --out "$work/cal.toml" >"$work/out" 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  "$basalt" check "$src/cases/default.toml" >"$work/check" || fail "check exit $?"
+  for k in A wall_slip_length critical_roughness wall_fluidity_rough wall_fluidity_slip; do
+    want=$(sed -n "/^\[nonlocal\]/,/^\[/s/^$k = //p" "$file")
+    got=$(sed -n "/^\[nonlocal\]/,/^\[/s/^$k = //p" "$work/cal.toml")
+    default=$(sed -n "s/^ *nonlocal\.$k  *\([^ ]*\).*/\1/p" "$work/check")
+    [[ -n $want && -n $got && -n $default ]] || fail "$k: file '$want', refit '$got', default '$default'"
+    awk -v a="$want" -v b="$got" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-4 * (a < 0 ? -a : a)) }' ||
+      fail "$k: refit $got, shipped $want"
+    awk -v a="$want" -v b="$default" 'BEGIN { exit !(a == b) }' || fail "$k: compiled default $default, shipped $want"
+  done
+  ;;
+calibrate_refuses_incomplete_run)
+  mkdir -p "$work/run/dem"; cp "$src/cases/default.toml" "$work/run/case.toml"
+  "$basalt" calibrate "$work/run" --out "$work/cal.toml" 2>"$work/err"; rc=$?
+  [[ $rc != 0 ]] || fail "exit 0 on a run without DEM profile"
+  grep -q "training run .*run: .*dem/profile.csv is missing" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e $work/cal.toml ]] || fail "a parameter file was written"
   ;;
 *) fail "unknown test" ;;
 esac

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <fstream>
+#include <map>
 #include <numbers>
 #include <regex>
 #include <set>
@@ -73,13 +74,17 @@ int line_containing(const std::string& text, const std::string& marker) {
 // ---- every shipped case loads ---------------------------------------------------------------
 
 TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
-  std::size_t n = 0;
+  std::size_t n = 0, n_calibrations = 0;
   std::set<std::string> names;
   for (const auto& e : fs::recursive_directory_iterator(kSource / "cases")) {
     if (!e.is_regular_file() || e.path().extension() != ".toml") continue;
     SCOPED_TRACE(e.path().string());
     if (e.path().parent_path().filename() == "sweeps") {  // sweep files name a case: see below
       ASSERT_NO_THROW(load_sweep(e.path().string())) << e.path();
+      continue;
+    }
+    if (e.path().parent_path().filename() == "calibration") {  // a calibrated closure: below
+      ++n_calibrations;
       continue;
     }
     Case c;
@@ -94,6 +99,32 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
+  EXPECT_EQ(n_calibrations, 1u);
+}
+
+TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
+  // cases/calibration/nonlocal.toml: its [nonlocal] table, pasted as [continuum.nonlocal], is
+  // read by the case parser with the values the file gives.
+  std::ifstream in(kSource / "cases/calibration/nonlocal.toml");
+  ASSERT_TRUE(in);
+  std::string line, table;
+  bool inside = false;
+  std::map<std::string, double> values;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == '[') inside = line == "[nonlocal]";
+    else if (inside && !line.empty() && line[0] != '#' && line.find(" = ") != std::string::npos) {
+      table += line + "\n";
+      values[line.substr(0, line.find(" = "))] = std::stod(line.substr(line.find(" = ") + 3));
+    }
+  }
+  ASSERT_EQ(values.size(), 5u);
+  const Case c = parse_case(kValid + "\n[continuum.nonlocal]\n" + table, "probe.toml");
+  const auto& nl = c.continuum.nonlocal;
+  EXPECT_EQ(nl.A, values.at("A"));
+  EXPECT_EQ(nl.wall_slip_length, values.at("wall_slip_length"));
+  EXPECT_EQ(nl.critical_roughness, values.at("critical_roughness"));
+  EXPECT_EQ(nl.wall_fluidity_rough, values.at("wall_fluidity_rough"));
+  EXPECT_EQ(nl.wall_fluidity_slip, values.at("wall_fluidity_slip"));
 }
 
 TEST(CaseFiles, DefaultIsThePaperSceneAtHOverD10) {
@@ -136,7 +167,8 @@ TEST(CaseFiles, DefaultsOfOptionalKeys) {
   EXPECT_DOUBLE_EQ(c.dem.dt, 1e-5);
   EXPECT_EQ(c.dem.seed, 1u);
   EXPECT_EQ(c.dem.threads, 0);
-  ASSERT_EQ(c.continuum.models.size(), 3u);
+  ASSERT_EQ(c.continuum.models.size(), 4u);
+  EXPECT_EQ(c.continuum.models.back(), ContinuumModel::nonlocal);
   EXPECT_FALSE(c.continuum.hold_up_given);
   EXPECT_DOUBLE_EQ(c.continuum.hold_up_over_d, 0.6 * 10);
   EXPECT_DOUBLE_EQ(c.continuum.alpha, 0.72);
@@ -385,6 +417,15 @@ std::vector<Malformed> malformed_cases() {
       {"NegativeSeed", append("[dem]\nseed = -3\n"), "seed", "dem.seed", "-3", ">= 0"},
       {"NegativeHoldUp", append("[continuum]\nhold_up_over_d = -1.0\n"), "hold_up_over_d",
        "continuum.hold_up_over_d", "-1.0", "must be > 0"},
+      {"UnknownNonlocalKey", append("[continuum.nonlocal]\nxi = 2.0\n"), "xi", "continuum.nonlocal.xi",
+       "2.0", "unknown key in [continuum.nonlocal]"},
+      {"ZeroNonlocalAmplitude", append("[continuum.nonlocal]\nA = 0\n"), "A", "continuum.nonlocal.A", "0",
+       "must be > 0 (nonlocal amplitude"},
+      {"NegativeWallFluidity", append("[continuum.nonlocal]\nwall_fluidity_slip = -20.0\n"),
+       "wall_fluidity_slip", "continuum.nonlocal.wall_fluidity_slip", "-20.0",
+       "wall_fluidity_rough + wall_fluidity_slip must be > 0"},
+      {"MisspeltNonlocalModel", append("[continuum]\nmodels = [\"nonlocl\"]\n"), "models", "continuum.models",
+       "[\"nonlocl\"]", "did you mean \"nonlocal\"?"},
       {"UnknownBaseEnergy", append("[continuum.column]\nbase_energy = \"richman\"\n"), "base_energy",
        "continuum.column.base_energy", "\"richman\"", "\"maxwellian_bumpy\""},
       {"MEpsTooLarge", append("[continuum.column]\nm_eps = 1.0\n"), "m_eps",

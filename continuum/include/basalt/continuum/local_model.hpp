@@ -29,6 +29,12 @@ class NoSteadyFlow : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// The onset rules every bulk-mu(I) model shares; throws NoSteadyFlow with the reason: tan(theta)
+// at or below mu_s or at or above mu_inf, h at or below the paper's h_stop(theta) (eq. 2.2, a
+// necessary condition), a flat base whose Coulomb friction mu_pw cannot hold the layer.
+void require_onset(const ContinuumScene& scene, const MuIParameters& mu_I,
+                   const HstopParameters& hstop, double h);
+
 enum class LocalVariant { bagnold, bagnold_basal };
 
 ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters& p,

@@ -24,6 +24,7 @@
 #include <vector>
 
 #include "basalt/continuum/column.hpp"
+#include "basalt/continuum/nonlocal_model.hpp"
 
 namespace basalt::coupling {
 
@@ -54,7 +55,7 @@ class CaseError : public std::runtime_error {
 enum class BaseKind { flat, lattice, random };
 // Which base key the file gave; the other base geometry fields are derived from it.
 enum class RoughnessInput { none, spacing, roughness, areal_density };
-enum class ContinuumModel { local, local_basal, column };
+enum class ContinuumModel { local, local_basal, column, nonlocal };
 
 std::string_view to_string(BaseKind);
 std::string_view to_string(RoughnessInput);
@@ -127,13 +128,16 @@ struct Case {
 
   struct Continuum {  // [continuum], all optional
     std::vector<ContinuumModel> models{ContinuumModel::local, ContinuumModel::local_basal,
-                                       ContinuumModel::column};
+                                       ContinuumModel::column, ContinuumModel::nonlocal};
     bool hold_up_given = false;
     double hold_up_over_d = 0;  // particle volume per base area / d; default 0.60 H/d
     double alpha = 0.72;        // sqrt(T) = alpha gammadot d
     double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n)
     bool berzi_lambda = true;   // the paper's extra factor on J
     ColumnNumerics column;
+    // [continuum.nonlocal]: the nonlocal model's closure; the defaults are the calibrated values
+    // (cases/calibration/nonlocal.toml, docs/nonlocal_model.md)
+    continuum::NonlocalClosure nonlocal;
   };
 
   struct Output {  // [output], all optional

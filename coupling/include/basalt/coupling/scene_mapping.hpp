@@ -3,6 +3,7 @@
 #pragma once
 
 #include "basalt/continuum/local_model.hpp"
+#include "basalt/continuum/nonlocal_model.hpp"
 #include "basalt/continuum/scene.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/dem/output.hpp"
@@ -15,6 +16,7 @@ namespace basalt::coupling {
 
 continuum::ContinuumScene continuum_scene(const Case& c);
 continuum::LocalModelParameters local_parameters(const Case& c);
+continuum::NonlocalModelParameters nonlocal_parameters(const Case& c);
 
 // The DEM's parameter types. dem_run puts checkpoints into out/checkpoint.bin and applies the
 // case check's time-step rule (kMinStepsPerContact at kMaxImpactSpeed), so one rule holds.

@@ -19,7 +19,7 @@ struct SolvedModel {
 
 // Names accepted by --model (and continuum.models in a case).
 const std::vector<std::string>& continuum_model_names();
-std::string continuum_model_list();  // "local, local_basal, column"
+std::string continuum_model_list();  // "local, local_basal, column, nonlocal"
 
 continuum::ColumnOptions column_options(const Case& c);
 

@@ -1,0 +1,125 @@
+// The nonlocal granular fluidity model of a steady inclined layer (nonlocal_model.hpp; the
+// theory and the calibration are in docs/nonlocal_model.md). Everything is dimensionless:
+// lengths in d, velocities in sqrt(g d), stresses in rho_p g d, the fluidity in sqrt(g/d).
+#include "basalt/continuum/nonlocal_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+#include <vector>
+
+namespace basalt::continuum {
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+const double nan = std::numeric_limits<double>::quiet_NaN();
+
+// Solves xi^2 g'' - g = -g_loc on a uniform mesh with g(0) = g_wall and g'(h) = 0 (mirror node
+// at the surface), by the three-point second difference and the Thomas algorithm. The matrix
+// is diagonally dominant (|diagonal| = 2k + 1 > 2k), so elimination without pivoting is stable.
+std::vector<double> solve_fluidity(const std::vector<double>& g_loc, double dz, double xi,
+                                   double g_wall) {
+  const std::size_t n = g_loc.size();
+  const double k = xi * xi / (dz * dz);
+  std::vector<double> c_prime(n, 0.0), d_prime(n, 0.0), g(n, 0.0);
+  c_prime[0] = 0.0;
+  d_prime[0] = g_wall;  // row 0: g_0 = g_wall
+  for (std::size_t i = 1; i < n; ++i) {
+    const double lower = i + 1 == n ? 2.0 * k : k;  // the mirror node g_n = g_{n-2}
+    const double upper = i + 1 == n ? 0.0 : k;
+    const double diag = -2.0 * k - 1.0;
+    const double den = diag - lower * c_prime[i - 1];
+    c_prime[i] = upper / den;
+    d_prime[i] = (-g_loc[i] - lower * d_prime[i - 1]) / den;
+  }
+  g[n - 1] = d_prime[n - 1];
+  for (std::size_t i = n - 1; i-- > 0;) g[i] = d_prime[i] - c_prime[i] * g[i + 1];
+  return g;
+}
+
+}  // namespace
+
+NonlocalWall nonlocal_wall(double R_a, const NonlocalClosure& c) {
+  // The slip indicator (1 - R_a/R_c)_+ is 1 on the flat base and 0 from R_c on: a base whose
+  // bumps trap the lowest layer neither slips nor agitates the flow beyond its roughness part.
+  const double slip = std::max(0.0, 1.0 - R_a / c.critical_roughness);
+  return {c.wall_slip_length * slip, c.wall_fluidity_rough + c.wall_fluidity_slip * slip};
+}
+
+ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParameters& p) {
+  if (!(scene.hold_up > 0.0)) throw std::invalid_argument("nonlocal model: hold_up must be > 0");
+  if (!(scene.R_a >= 0.0 && scene.R_a <= 1.0))
+    throw std::invalid_argument("nonlocal model: R_a must lie in [0, 1]");
+  if (p.nodes < 3) throw std::invalid_argument("nonlocal model: at least 3 nodes");
+  const NonlocalClosure& c = p.closure;
+  if (!(c.A > 0.0 && c.wall_slip_length >= 0.0 && c.critical_roughness > 0.0 &&
+        c.wall_fluidity_rough > 0.0 && c.wall_fluidity_rough + c.wall_fluidity_slip > 0.0))
+    throw std::invalid_argument(
+        "nonlocal model: need A > 0, wall_slip_length >= 0, critical_roughness > 0, "
+        "wall_fluidity_rough > 0 and wall_fluidity_rough + wall_fluidity_slip > 0");
+
+  const double theta = scene.theta_deg * deg;
+  const double mu = std::tan(theta);
+  // mu(I) must have a solution before I(mu) is taken; the thickness is checked once it is known.
+  require_onset(scene, p.mu_I, p.hstop, std::numeric_limits<double>::infinity());
+  const double I_bulk = I_of_mu(mu, p.mu_I);
+  const double phi = phi_of_I_linear(I_bulk, p.phi_I);
+  if (!(phi > 0.0)) throw NoSteadyFlow("no steady flow: phi(I) <= 0 at I = " + std::to_string(I_bulk));
+  const double h = scene.hold_up / phi;
+  require_onset(scene, p.mu_I, p.hstop, h);
+
+  // Cooperativity length (Henann & Kamrin 2013): xi = A d / sqrt(|mu - mu_s|), finite here
+  // because the onset rules keep mu above mu_s.
+  const double xi = c.A / std::sqrt(mu - p.mu_I.mu_s);
+  const NonlocalWall wall = nonlocal_wall(scene.R_a, c);
+
+  const std::size_t n = static_cast<std::size_t>(p.nodes);
+  const double dz = h / static_cast<double>(n - 1);
+  std::vector<double> z(n), P(n), g_loc(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    z[i] = dz * static_cast<double>(i);
+    P[i] = std::cos(theta) * phi * std::max(h - z[i], 0.0);  // hydrostatic, constant phi
+    g_loc[i] = I_bulk * std::sqrt(P[i]) / mu;                // gammadot_loc / mu
+  }
+  z[n - 1] = h;
+  const double g_wall = wall.fluidity_ratio * g_loc[0];
+  const std::vector<double> g = solve_fluidity(g_loc, dz, xi, g_wall);
+
+  ModelResult r;
+  r.model = "nonlocal";
+  Profile& prof = r.profile;
+  prof.resize(n);
+  const double u_wall = wall.slip_length * mu * g[0];  // Navier slip on the wall's shear rate
+  double u = u_wall;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0) u += 0.5 * dz * mu * (g[i] + g[i - 1]);
+    prof.z[i] = z[i];
+    prof.phi[i] = phi;
+    prof.u[i] = u;
+    prof.gammadot[i] = mu * g[i];
+    prof.T[i] = std::pow(p.alpha * prof.gammadot[i], 2);  // eq. 3.2, as the local models
+    prof.P[i] = P[i];
+    prof.tau[i] = mu * P[i];
+    prof.mu[i] = P[i] > 0.0 ? mu : nan;
+    prof.I[i] = P[i] > 0.0 ? prof.gammadot[i] / std::sqrt(P[i]) : nan;
+  }
+  r.summary = summarize(prof, h);
+  r.h_b = 3.0 * xi;  // the excess fluidity decays as exp(-z/xi): the paper's h_b = 3 z_c
+  r.extras = {{"I_bulk", I_bulk},
+              {"phi_bulk", phi},
+              {"xi", xi},
+              {"A", c.A},
+              {"u_wall", u_wall},
+              {"wall_slip_length", wall.slip_length},
+              {"wall_fluidity_ratio", wall.fluidity_ratio},
+              {"g_wall", g[0]},
+              {"g_loc_base", g_loc[0]},
+              {"alpha", p.alpha},
+              {"h_stop", hstop_over_d(scene.theta_deg, p.hstop)},
+              {"hold_up", scene.hold_up}};
+  return r;
+}
+
+}  // namespace basalt::continuum

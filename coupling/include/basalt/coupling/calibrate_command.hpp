@@ -1,0 +1,50 @@
+// `basalt calibrate`: fits the nonlocal model's closure constants (continuum::NonlocalClosure)
+// to stored DEM runs, once, and writes them with their errors, the training set and the command
+// into a TOML file (cases/calibration/nonlocal.toml is the shipped one; docs/nonlocal_model.md).
+//
+// A training run is a directory with case.toml and dem/profile.csv + dem/summary.json (the
+// layout of cases/reference/validation/<case>/). The objective is the velocity profile: for every
+// DEM bin below the top one (which the free surface cuts), the model's velocity averaged over the
+// bin minus the DEM's, divided by the run's u_s, so that every run weighs the same whatever its
+// speed. The model is solved on the DEM's own hold-up, as `basalt compare` does.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "basalt/continuum/nonlocal_model.hpp"
+#include "basalt/coupling/case.hpp"
+#include "basalt/coupling/fits.hpp"
+
+namespace basalt::coupling {
+
+struct TrainingRun {
+  std::string name;              // the directory's name
+  Case scene;                    // its case.toml, with the DEM's hold-up
+  std::vector<double> z_lo, z_hi, u;  // the DEM bins used (edges, in d) and their velocities
+  double u_s = 0, u_mean = 0, u_b = 0;
+};
+TrainingRun load_training_run(const std::filesystem::path& dir);
+
+// The model's velocity averaged over [z_lo, z_hi] (trapezoid on the model's own mesh).
+double bin_average(const continuum::Profile& p, double z_lo, double z_hi);
+
+struct NonlocalCalibration {
+  FitResult fit;                       // names A, wall_slip_length, critical_roughness, ...
+  continuum::NonlocalClosure closure;  // the fitted values
+  std::vector<double> case_rms;        // rms of each run's residuals (fraction of its u_s)
+};
+// Throws FitError when the fit does not converge.
+NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
+                                       const continuum::NonlocalClosure& start = {});
+
+struct CalibrateRequest {
+  std::vector<std::filesystem::path> runs;
+  std::filesystem::path out;   // the TOML file to write
+  bool leave_one_out = false;  // also refit without each run and predict it
+  std::string command;         // the command line, recorded in the file
+};
+int calibrate_command(const CalibrateRequest& r);
+
+}  // namespace basalt::coupling

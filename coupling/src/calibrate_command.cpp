@@ -1,0 +1,201 @@
+#include "basalt/coupling/calibrate_command.hpp"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <iostream>
+#include <span>
+#include <stdexcept>
+
+#include "basalt/coupling/output.hpp"
+#include "basalt/coupling/profile_reader.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
+
+namespace basalt::coupling {
+namespace {
+
+const std::vector<std::string> kNames = {"A", "wall_slip_length", "critical_roughness",
+                                         "wall_fluidity_rough", "wall_fluidity_slip"};
+
+std::vector<double> to_vector(const continuum::NonlocalClosure& c) {
+  return {c.A, c.wall_slip_length, c.critical_roughness, c.wall_fluidity_rough, c.wall_fluidity_slip};
+}
+continuum::NonlocalClosure to_closure(std::span<const double> p) {
+  return {p[0], p[1], p[2], p[3], p[4]};
+}
+
+continuum::ModelResult solve(const TrainingRun& run, const continuum::NonlocalClosure& c) {
+  auto params = nonlocal_parameters(run.scene);
+  params.closure = c;
+  return continuum::solve_nonlocal(continuum_scene(run.scene), params);
+}
+
+double rel(double model, double dem) { return (model - dem) / dem; }
+
+// One run's errors as the validation tables give them.
+std::string error_line(const TrainingRun& run, const continuum::ModelResult& m) {
+  return fmt::format("{{ u_s = {:+.4f}, u_mean = {:+.4f}, u_b = {:+.4f}, u_b_over_u_s = {:+.4f} }}",
+                     rel(m.summary.u_s, run.u_s), rel(m.summary.u_mean, run.u_mean),
+                     rel(m.summary.u_b, run.u_b), (m.summary.u_b - run.u_b) / run.u_s);
+}
+
+}  // namespace
+
+TrainingRun load_training_run(const std::filesystem::path& dir) {
+  TrainingRun r;
+  r.name = dir.filename().string();
+  if (r.name.empty()) r.name = dir.parent_path().filename().string();
+  const auto case_file = dir / "case.toml";
+  const auto dem = dir / "dem";
+  for (const auto& f : {case_file, dem / "profile.csv", dem / "summary.json"})
+    if (!std::filesystem::is_regular_file(f))
+      throw std::runtime_error(fmt::format("training run {}: {} is missing (a run directory holds "
+                                           "case.toml and dem/profile.csv, dem/summary.json)",
+                                           dir.string(), f.string()));
+  r.scene = load_case(case_file.string());
+  const auto numbers = read_summary_numbers(dem / "summary.json");
+  const double hold_up = get_or_nan(numbers, "hold_up");
+  r.u_s = get_or_nan(numbers, "u_s");
+  r.u_mean = get_or_nan(numbers, "u_mean");
+  r.u_b = get_or_nan(numbers, "u_b");
+  for (auto [key, v] : {std::pair{"hold_up", hold_up}, {"u_s", r.u_s}, {"u_mean", r.u_mean}, {"u_b", r.u_b}})
+    if (!(std::isfinite(v) && v > 0))
+      throw std::runtime_error(fmt::format("training run {}: {} needs a positive '{}', found {}",
+                                           dir.string(), (dem / "summary.json").string(), key, v));
+  r.scene.continuum.hold_up_given = true;
+  r.scene.continuum.hold_up_over_d = hold_up;
+  const auto table = read_profile_csv(dem / "profile.csv");
+  const double w = r.scene.output.bin_over_d;
+  const auto& p = table.profile;
+  // Every bin but the top one, which the free surface cuts (its mean velocity is not that of a
+  // full bin of the continuum's profile).
+  for (std::size_t i = 0; i + 1 < p.size(); ++i) {
+    if (!std::isfinite(p.u[i])) continue;
+    r.z_lo.push_back(std::max(0.0, p.z[i] - 0.5 * w));
+    r.z_hi.push_back(p.z[i] + 0.5 * w);
+    r.u.push_back(p.u[i]);
+  }
+  if (r.u.size() < 3)
+    throw std::runtime_error(fmt::format("training run {}: fewer than 3 velocity bins below the top one",
+                                         dir.string()));
+  return r;
+}
+
+double bin_average(const continuum::Profile& p, double z_lo, double z_hi) {
+  const double top = p.z.back();
+  const double b = std::min(z_hi, top), a = std::max(z_lo, p.z.front());
+  if (!(b > a)) return continuum::interpolate(p.z, p.u, top);
+  // Exact integral of the piecewise-linear profile: the end points plus the mesh nodes inside.
+  double sum = 0.0, z_prev = a, u_prev = continuum::interpolate(p.z, p.u, a);
+  auto it = std::upper_bound(p.z.begin(), p.z.end(), a);
+  for (; it != p.z.end() && *it < b; ++it) {
+    const double u = p.u[static_cast<std::size_t>(it - p.z.begin())];
+    sum += 0.5 * (*it - z_prev) * (u + u_prev);
+    z_prev = *it;
+    u_prev = u;
+  }
+  sum += 0.5 * (b - z_prev) * (continuum::interpolate(p.z, p.u, b) + u_prev);
+  return sum / (b - a);
+}
+
+NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
+                                       const continuum::NonlocalClosure& start) {
+  if (runs.empty()) throw std::invalid_argument("calibrate: no training runs");
+  std::vector<double> y;
+  std::vector<std::pair<std::size_t, std::size_t>> where;  // (run, bin) of each data point
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    for (std::size_t b = 0; b < runs[r].u.size(); ++b) {
+      y.push_back(runs[r].u[b] / runs[r].u_s);
+      where.emplace_back(r, b);
+    }
+  // The model of all runs is solved once per parameter vector and reused for its data points.
+  std::vector<double> cached_p;
+  std::vector<std::vector<double>> cached(runs.size());
+  auto model = [&](std::span<const double> p, std::size_t i) {
+    if (cached_p.size() != p.size() || !std::equal(p.begin(), p.end(), cached_p.begin())) {
+      cached_p.assign(p.begin(), p.end());
+      const auto closure = to_closure(p);
+      for (std::size_t r = 0; r < runs.size(); ++r) {
+        cached[r].clear();
+        const auto m = solve(runs[r], closure);  // may throw: least_squares rejects the step
+        for (std::size_t b = 0; b < runs[r].u.size(); ++b)
+          cached[r].push_back(bin_average(m.profile, runs[r].z_lo[b], runs[r].z_hi[b]) / runs[r].u_s);
+      }
+    }
+    const auto [r, b] = where[i];
+    if (cached[r].size() != runs[r].u.size()) throw std::domain_error("no model profile");
+    return cached[r][b];
+  };
+  using B = ParameterBound;
+  const std::vector<B> bounds = {{B::above, 0.0}, {B::above, 0.0}, {B::above, 0.0}, {B::above, 0.0}, {}};
+  NonlocalCalibration c;
+  c.fit = least_squares("nonlocal closure", kNames, to_vector(start), model, y, {}, bounds);
+  c.fit.require_converged();
+  c.closure = to_closure(c.fit.values);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const auto m = solve(runs[r], c.closure);
+    double s2 = 0.0;
+    for (std::size_t b = 0; b < runs[r].u.size(); ++b)
+      s2 += std::pow((bin_average(m.profile, runs[r].z_lo[b], runs[r].z_hi[b]) - runs[r].u[b]) / runs[r].u_s, 2);
+    c.case_rms.push_back(std::sqrt(s2 / static_cast<double>(runs[r].u.size())));
+  }
+  return c;
+}
+
+int calibrate_command(const CalibrateRequest& req) {
+  std::vector<TrainingRun> runs;
+  for (const auto& d : req.runs) runs.push_back(load_training_run(d));
+  const auto cal = calibrate_nonlocal(runs);
+  const auto& f = cal.fit;
+
+  std::string out;
+  out += "# The nonlocal model's closure, calibrated by `basalt calibrate` (docs/nonlocal_model.md).\n";
+  out += fmt::format("# command: {}\n", req.command);
+  out += "# The [nonlocal] table can be pasted into a case as [continuum.nonlocal]; its values are\n";
+  out += "# the model's defaults (continuum::NonlocalClosure).\n\n[nonlocal]\n";
+  for (std::size_t j = 0; j < kNames.size(); ++j) out += fmt::format("{} = {:.6g}\n", kNames[j], f.values[j]);
+  out += "\n# standard errors sqrt(diag C), C = (J^T J)^-1 chi^2/(n - p), residuals in units of each run's u_s\n";
+  out += "[errors]\n";
+  for (std::size_t j = 0; j < kNames.size(); ++j) out += fmt::format("{} = {:.3g}\n", kNames[j], f.errors[j]);
+  out += "\n[correlation]\n";
+  const std::size_t p = kNames.size();
+  for (std::size_t a = 0; a < p; ++a) {
+    std::string row;
+    for (std::size_t b = 0; b < p; ++b)
+      row += fmt::format("{}{:+.3f}", b ? ", " : "",
+                         f.covariance[a * p + b] / std::sqrt(f.covariance[a * p + a] * f.covariance[b * p + b]));
+    out += fmt::format("{} = [{}]\n", kNames[a], row);
+  }
+  out += fmt::format("\n[fit]\npoints = {}\nchi2 = {:.6g}\nrms = {:.4g}\niterations = {}\n", f.n_points,
+                     f.chi2, std::sqrt(f.chi2 / static_cast<double>(f.n_points)), f.iterations);
+  std::string names;
+  for (const auto& r : runs) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", r.name);
+  out += fmt::format("training = [{}]\n", names);
+  out += "\n# (model - DEM)/DEM of each training run with the fitted closure; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    out += fmt::format("\"{}\" = {}  # profile rms {:.4f} u_s\n", runs[r].name,
+                       error_line(runs[r], solve(runs[r], cal.closure)), cal.case_rms[r]);
+  if (req.leave_one_out) {
+    out += "\n# each run predicted by the closure fitted to the others\n[leave_one_out]\n";
+    for (std::size_t r = 0; r < runs.size(); ++r) {
+      std::vector<TrainingRun> others;
+      for (std::size_t k = 0; k < runs.size(); ++k)
+        if (k != r) others.push_back(runs[k]);
+      const auto loo = calibrate_nonlocal(others, cal.closure);
+      std::string vals;
+      for (std::size_t j = 0; j < p; ++j) vals += fmt::format("{}{} = {:.4g}", j ? ", " : "", kNames[j], loo.fit.values[j]);
+      out += fmt::format("\"{}\" = {}  # closure without it: {}\n", runs[r].name,
+                         error_line(runs[r], solve(runs[r], loo.closure)), vals);
+    }
+  }
+  if (!req.out.parent_path().empty()) std::filesystem::create_directories(req.out.parent_path());
+  write_file_atomically(req.out, out);
+  std::cout << fmt::format("calibrated on {} runs ({} points), rms {:.4f} u_s -> {}\n", runs.size(),
+                           f.n_points, std::sqrt(f.chi2 / static_cast<double>(f.n_points)), req.out.string());
+  for (std::size_t j = 0; j < p; ++j)
+    std::cout << fmt::format("  {:20s} {:.6g} +- {:.2g}\n", kNames[j], f.values[j], f.errors[j]);
+  return 0;
+}
+
+}  // namespace basalt::coupling

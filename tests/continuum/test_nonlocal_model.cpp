@@ -1,0 +1,157 @@
+// The nonlocal fluidity model: its limits (local mu(I) when the cooperativity length vanishes),
+// the boundary conditions it is built on, the decay of the wall's excess fluidity over xi, the
+// base closures' no-slip limit, the hold-up, second-order convergence, and its refusals.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <numbers>
+
+#include "basalt/continuum/nonlocal_model.hpp"
+
+using namespace basalt::continuum;
+namespace {
+const double deg = std::numbers::pi / 180.0;
+
+ContinuumScene scene(double theta, double R_a, double M = 12.0) {
+  ContinuumScene s;
+  s.theta_deg = theta;
+  s.R_a = R_a;
+  s.hold_up = M;
+  return s;
+}
+
+double mass(const Profile& p) {
+  double m = 0;
+  for (std::size_t i = 1; i < p.size(); ++i) m += 0.5 * (p.z[i] - p.z[i - 1]) * (p.phi[i] + p.phi[i - 1]);
+  return m;
+}
+}  // namespace
+
+TEST(Nonlocal, VanishingCooperativityLengthIsTheLocalBagnoldProfile) {
+  // xi -> 0 with a wall fluidity equal to the local one and no slip: g = g_loc everywhere, so
+  // gammadot = I sqrt(P) and u = (2/3) k h^1.5 (paper eq. 3.1 without slip).
+  NonlocalModelParameters p;
+  p.closure = {1e-4, 0.0, 0.5, 1.0, 0.0};
+  const auto r = solve_nonlocal(scene(25, 0.75), p);
+  const double mu = std::tan(25 * deg), I = I_of_mu(mu, p.mu_I), phi = phi_of_I_linear(I, p.phi_I);
+  const double h = 12.0 / phi, k = I * std::sqrt(phi * std::cos(25 * deg));
+  EXPECT_NEAR(r.summary.h, h, 1e-12 * h);
+  EXPECT_NEAR(r.summary.u_s, 2.0 / 3.0 * k * std::pow(h, 1.5), 2e-4 * r.summary.u_s);
+  // (the last nodes: the surface condition g' = 0 bends the sqrt(h - z) of the local profile)
+  for (std::size_t i = 0; i + 4 < r.profile.size(); ++i)
+    EXPECT_NEAR(r.profile.gammadot[i], k * std::sqrt(h - r.profile.z[i]), 1e-6) << r.profile.z[i];
+  EXPECT_EQ(r.profile.u.front(), 0.0);
+}
+
+TEST(Nonlocal, BoundaryConditionsAndStressesHold) {
+  const NonlocalModelParameters p;
+  for (double Ra : {0.0, 0.25, 0.6}) {
+    const auto r = solve_nonlocal(scene(25, Ra), p);
+    const auto& f = r.profile;
+    const double mu = std::tan(25 * deg);
+    const auto wall = nonlocal_wall(Ra, p.closure);
+    // g(0) = G g_loc(0); u(0) = l_w gammadot(0); g'(h) = 0 to the mesh's first order.
+    EXPECT_NEAR(f.gammadot.front() / mu, wall.fluidity_ratio * r.extras.at("g_loc_base"), 1e-12);
+    EXPECT_NEAR(f.u.front(), wall.slip_length * f.gammadot.front(), 1e-12);
+    const std::size_t n = f.size();
+    const double dz = f.z[n - 1] - f.z[n - 2];
+    EXPECT_LT(std::abs(f.gammadot[n - 1] - f.gammadot[n - 2]), 2.0 * dz * f.gammadot[n / 2]);
+    EXPECT_NEAR(mass(f), 12.0, 1e-9);
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT_NEAR(f.tau[i], mu * f.P[i], 1e-12);
+      EXPECT_NEAR(f.T[i], std::pow(0.72 * f.gammadot[i], 2), 1e-12);
+      if (i > 0) {
+        EXPECT_GE(f.u[i], f.u[i - 1]);  // the fluidity stays positive
+      }
+    }
+  }
+}
+
+TEST(Nonlocal, WallExcessFluidityDecaysOverTheCooperativityLength) {
+  // Deep layer, small xi against h: away from the surface g - g_loc ~ (g_w - g_loc(0)) e^{-z/xi}
+  // (the particular part xi^2 g_loc'' is of relative order (xi/h)^2).
+  NonlocalModelParameters p;
+  p.closure = {0.3, 0.0, 0.5, 5.0, 0.0};
+  const auto r = solve_nonlocal(scene(25, 0.75, 200.0), p);
+  const double mu = std::tan(25 * deg), xi = r.extras.at("xi");
+  const double I = r.extras.at("I_bulk"), phi = r.extras.at("phi_bulk"), h = r.summary.h;
+  auto excess = [&](double z) {
+    const double g = interpolate(r.profile.z, r.profile.gammadot, z) / mu;
+    return g - I * std::sqrt(std::cos(25 * deg) * phi * (h - z)) / mu;
+  };
+  const double e0 = excess(0.0);
+  for (double n : {1.0, 2.0, 3.0}) EXPECT_NEAR(excess(n * xi) / e0, std::exp(-n), 2e-3) << n;
+  EXPECT_NEAR(r.h_b, 3.0 * xi, 1e-12);
+}
+
+TEST(Nonlocal, CooperativityLengthGrowsTowardsTheYieldSlope) {
+  // xi = A/sqrt(mu - mu_s): the basal layer thickens as tan(theta) -> mu_s.
+  const NonlocalModelParameters p;
+  double last = 0;
+  for (double th : {27.0, 25.0, 23.0, 21.0}) {
+    const auto r = solve_nonlocal(scene(th, 0.75, 30.0), p);
+    const double xi = r.extras.at("xi");
+    EXPECT_NEAR(xi, p.closure.A / std::sqrt(std::tan(th * deg) - p.mu_I.mu_s), 1e-12);
+    EXPECT_GT(xi, last);
+    last = xi;
+  }
+}
+
+TEST(Nonlocal, NoSlipFromTheCriticalRoughnessAndSlipFallsWithRoughness) {
+  const NonlocalModelParameters p;
+  const double Rc = p.closure.critical_roughness;
+  for (double Ra : {Rc, 0.55, 0.75, 1.0}) {
+    EXPECT_EQ(nonlocal_wall(Ra, p.closure).slip_length, 0.0);
+    EXPECT_EQ(nonlocal_wall(Ra, p.closure).fluidity_ratio, p.closure.wall_fluidity_rough);
+    EXPECT_EQ(solve_nonlocal(scene(25, Ra), p).profile.u.front(), 0.0);
+  }
+  EXPECT_EQ(nonlocal_wall(0.0, p.closure).slip_length, p.closure.wall_slip_length);
+  double last_ub = 1e300, last_us = 1e300;
+  for (double Ra : {0.0, 0.1, 0.2, 0.3, 0.4}) {
+    const auto r = solve_nonlocal(scene(25, Ra), p);
+    EXPECT_LT(r.summary.u_b, last_ub) << Ra;
+    EXPECT_LT(r.summary.u_s, last_us) << Ra;
+    last_ub = r.summary.u_b;
+    last_us = r.summary.u_s;
+  }
+}
+
+TEST(Nonlocal, SecondOrderConvergence) {
+  // u_mean (an integral of the profile) on 201 ... 1601 nodes: the differences shrink by 4 per
+  // halving of dz. u_s converges faster than that at first (the sqrt(h - z) of P at the surface
+  // mixes in higher-order terms) and u_b is interpolated at z = 0.5 d, so for those the test is
+  // the default mesh against a 12801-node reference: within 2e-5.
+  NonlocalModelParameters p;
+  auto solve_with = [&](int n) {
+    p.nodes = n;
+    return solve_nonlocal(scene(25, 0.25), p).summary;
+  };
+  std::vector<double> um;
+  for (int n : {201, 401, 801, 1601}) um.push_back(solve_with(n).u_mean);
+  for (std::size_t k = 0; k + 2 < um.size(); ++k)
+    EXPECT_NEAR(std::log2((um[k + 1] - um[k]) / (um[k + 2] - um[k + 1])), 2.0, 0.1) << k;
+  const auto fine = solve_with(12801);
+  const auto def = solve_with(NonlocalModelParameters{}.nodes);
+  EXPECT_LT(std::abs(def.u_s / fine.u_s - 1), 2e-5);
+  EXPECT_LT(std::abs(def.u_mean / fine.u_mean - 1), 2e-5);
+  EXPECT_LT(std::abs(def.u_b / fine.u_b - 1), 2e-5);
+}
+
+TEST(Nonlocal, RefusesScenesWithoutSteadyFlowAndBadInput) {
+  const NonlocalModelParameters p;
+  EXPECT_THROW(solve_nonlocal(scene(19.0, 0.5), p), NoSteadyFlow);  // tan < mu_s
+  EXPECT_THROW(solve_nonlocal(scene(45.0, 0.5), p), NoSteadyFlow);  // tan >= mu_inf
+  EXPECT_THROW(solve_nonlocal(scene(21.0, 0.5, 1.0), p), NoSteadyFlow);  // h below h_stop
+  ContinuumScene flat = scene(27.0, 0.0);
+  flat.mu_pw = 0.4;  // tan(27 deg) = 0.51 > mu_pw: the flat base cannot hold the layer
+  EXPECT_THROW(solve_nonlocal(flat, p), NoSteadyFlow);
+  EXPECT_THROW(solve_nonlocal(scene(25, 0.5, 0.0), p), std::invalid_argument);
+  EXPECT_THROW(solve_nonlocal(scene(25, 1.5), p), std::invalid_argument);
+  for (NonlocalClosure bad : {NonlocalClosure{0.0, 4, 0.4, 4, 8}, NonlocalClosure{0.6, -1, 0.4, 4, 8},
+                              NonlocalClosure{0.6, 4, 0.0, 4, 8}, NonlocalClosure{0.6, 4, 0.4, 0, 8},
+                              NonlocalClosure{0.6, 4, 0.4, 4, -5}}) {
+    NonlocalModelParameters q;
+    q.closure = bad;
+    EXPECT_THROW(solve_nonlocal(scene(25, 0.25), q), std::invalid_argument);
+  }
+}
