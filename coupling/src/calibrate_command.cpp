@@ -79,6 +79,15 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
   if (r.u.size() < 3)
     throw std::runtime_error(fmt::format("training run {}: fewer than 3 velocity bins below the top one",
                                          dir.string()));
+  const double h = get_or_nan(numbers, "h_over_d");
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (!(p.z[i] >= 4.0 && p.z[i] <= h - 4.0)) continue;  // false for a NaN h: no bulk rows
+    const double phi = p.phi[i], P = p.P[i], T = p.T[i], tau = p.tau[i], g = p.gammadot[i];
+    if (!(phi > 0 && P > 0 && T > 0 && tau > 0 && g > 0)) continue;
+    r.bulk_phi.push_back(phi);
+    r.bulk_P_over_T.push_back(P / T);
+    r.bulk_viscosity.push_back(tau / (std::sqrt(T) * g));
+  }
   return r;
 }
 
@@ -143,9 +152,82 @@ NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
   return c;
 }
 
+KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs) {
+  std::vector<double> y;
+  struct Row { std::size_t run; double phi; bool viscosity; };
+  std::vector<Row> rows;
+  double phi_max = 0.0;
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    for (std::size_t i = 0; i < runs[r].bulk_phi.size(); ++i) {
+      const double phi = runs[r].bulk_phi[i];
+      phi_max = std::max(phi_max, phi);
+      y.push_back(std::log(runs[r].bulk_P_over_T[i]));
+      rows.push_back({r, phi, false});
+      y.push_back(std::log(runs[r].bulk_viscosity[i]));
+      rows.push_back({r, phi, true});
+    }
+  if (rows.size() < 4) throw FitError("calibrate --model kinetic: fewer than 2 bulk rows in the training runs");
+  auto model = [&](std::span<const double> p, std::size_t i) {
+    auto k = continuum_scene(runs[rows[i].run].scene).kinetic;
+    k.phi_c = p[0];
+    const auto tc = continuum::transport_coefficients(rows[i].phi, continuum::KineticConstants::from(k));
+    return std::log(rows[i].viscosity ? tc.f2 : tc.f1);
+  };
+  KineticCalibration c;
+  // phi_c above every bulk row's phi (f1 diverges at phi_c); start 0.01 above the densest.
+  c.fit = least_squares("kinetic phi_c", {"phi_c"}, {phi_max + 0.01}, model, y, {},
+                        {{ParameterBound::above, phi_max}});
+  c.fit.require_converged();
+  c.case_f1_bias.assign(runs.size(), 0.0);
+  c.case_f2_bias.assign(runs.size(), 0.0);
+  std::vector<double> n(runs.size(), 0.0);
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    auto& bias = rows[i].viscosity ? c.case_f2_bias : c.case_f1_bias;
+    bias[rows[i].run] += y[i] - model(c.fit.values, i);
+    if (!rows[i].viscosity) n[rows[i].run] += 1.0;
+  }
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    c.case_f1_bias[r] /= std::max(n[r], 1.0);
+    c.case_f2_bias[r] /= std::max(n[r], 1.0);
+  }
+  return c;
+}
+
+namespace {
+int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
+  const auto cal = calibrate_kinetic(runs);
+  const auto& f = cal.fit;
+  std::string out;
+  out += "# phi_c of the kinetic-theory closures, calibrated by `basalt calibrate --model kinetic`\n";
+  out += "# (docs/continuum.md, \"Calibrated bulk\").\n";
+  out += fmt::format("# command: {}\n", req.command);
+  out += "# Fitted: ln(P/T) = ln f1(phi) and ln(tau/(sqrt(T) gammadot)) = ln f2(phi) on the bulk rows\n";
+  out += "# (4 d above the base to 4 d below h) of the training runs. Its value is the default of\n";
+  out += "# continuum.kinetic_phi_c (continuum::kCalibratedKineticPhiC).\n\n[kinetic]\n";
+  out += fmt::format("phi_c = {:.6g}\n\n", f.values[0]);
+  out += "# standard error sqrt(C), C = (J^T J)^-1 chi^2/(n - p): the scatter of the rows, not their bias\n";
+  out += fmt::format("[errors]\nphi_c = {:.2g}\n\n", f.errors[0]);
+  std::string names;
+  for (const auto& r : runs) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", r.name);
+  out += fmt::format("[fit]\npoints = {}\nrms_log = {:.4g}\niterations = {}\ntraining = [{}]\n\n", f.n_points,
+                     std::sqrt(f.chi2 / static_cast<double>(f.n_points)), f.iterations, names);
+  out += "# each run's mean log residual, ln(DEM) - ln(closure), of P/T (f1) and of the viscosity (f2)\n[training]\n";
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    out += fmt::format("\"{}\" = {{ rows = {}, f1 = {:+.4f}, f2 = {:+.4f} }}\n", runs[r].name,
+                       runs[r].bulk_phi.size(), cal.case_f1_bias[r], cal.case_f2_bias[r]);
+  if (!req.out.parent_path().empty()) std::filesystem::create_directories(req.out.parent_path());
+  write_file_atomically(req.out, out);
+  std::cout << fmt::format("calibrated on {} runs ({} points), rms {:.4f} in ln -> {}\n  phi_c {:.6g} +- {:.2g}\n",
+                           runs.size(), f.n_points, std::sqrt(f.chi2 / static_cast<double>(f.n_points)),
+                           req.out.string(), f.values[0], f.errors[0]);
+  return 0;
+}
+}  // namespace
+
 int calibrate_command(const CalibrateRequest& req) {
   std::vector<TrainingRun> runs;
   for (const auto& d : req.runs) runs.push_back(load_training_run(d));
+  if (req.model == CalibratedModel::kinetic) return write_kinetic(req, runs);
   const auto cal = calibrate_nonlocal(runs);
   const auto& f = cal.fit;
 

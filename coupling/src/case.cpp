@@ -659,7 +659,7 @@ continuum::NonlocalClosure read_nonlocal(const Section& s) {
 }
 
 Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
-  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "column", "nonlocal"});
+  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "column", "nonlocal"});
   Case::Continuum c;
   const std::initializer_list<std::string_view> names = {"local", "local_basal", "column", "nonlocal"};
   std::string allowed;  // "local", "local_basal", ... as to_string() spells them
@@ -694,6 +694,12 @@ Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
   if (auto x = s.number("alpha")) c.alpha = positive(s, "alpha", *x, "");
   if (auto x = s.number("beta")) c.beta = positive(s, "beta", *x, "");
   if (auto b = s.boolean("berzi_lambda")) c.berzi_lambda = *b;
+  if (auto x = s.number("kinetic_phi_c")) {
+    if (!(*x > 0.5 && *x < 0.64))
+      s.fail("kinetic_phi_c", "must be in (0.5, 0.64): the jamming volume fraction of the kinetic-theory "
+                              "closures lies between the dense flows' phi and random close packing (0.64)");
+    c.kinetic_phi_c = *x;
+  }
   c.column = read_column(s.table("column", false, ""), c.hold_up_over_d);
   c.nonlocal = read_nonlocal(s.table("nonlocal", false, ""));
   return c;
@@ -1040,6 +1046,7 @@ std::string describe_case(const Case& c) {
   line(out, "alpha", g(cc.alpha));
   line(out, "beta", g(cc.beta));
   line(out, "berzi_lambda", cc.berzi_lambda ? "true" : "false");
+  line(out, "kinetic_phi_c", g(cc.kinetic_phi_c), "pole of g0 (calibrated: cases/calibration/kinetic.toml)");
   line(out, "column.mesh_density", g(cc.column.mesh_density));
   line(out, "column.max_nodes", fmt::format("{}", cc.column.max_nodes));
   line(out, "column.tolerance", g(cc.column.tolerance));

@@ -17,6 +17,7 @@ continuum::ContinuumScene continuum_scene(const Case& c) {
   s.kinetic.e_n = c.particles.restitution;
   s.kinetic.mu_p = c.particles.friction;
   s.kinetic.berzi_lambda = c.continuum.berzi_lambda;
+  s.kinetic.phi_c = c.continuum.kinetic_phi_c;
   return s;
 }
 

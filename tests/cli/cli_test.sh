@@ -308,6 +308,21 @@ calibrate_refuses_incomplete_run)
   grep -q "training run .*run: .*dem/profile.csv is missing" "$work/err" || fail "message: $(cat "$work/err")"
   [[ ! -e $work/cal.toml ]] || fail "a parameter file was written"
   ;;
+calibrate_kinetic_reproduces_the_shipped_phi_c)
+  # cases/calibration/kinetic.toml is what `basalt calibrate --model kinetic` makes of its
+  # training runs, and the case default continuum.kinetic_phi_c is its value.
+  file=$src/cases/calibration/kinetic.toml
+  runs=$(sed -n 's/^training = \[\(.*\)\]$/\1/p' "$file" | tr -d '",')
+  [[ -n $runs ]] || fail "no training list in $file"
+  args=(); for r in $runs; do args+=("$src/cases/reference/validation/$r"); done
+  "$basalt" calibrate --model kinetic "${args[@]}" --out "$work/k.toml" >"$work/out" 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  want=$(sed -n '/^\[kinetic\]/,/^\[/s/^phi_c = //p' "$file")
+  got=$(sed -n '/^\[kinetic\]/,/^\[/s/^phi_c = //p' "$work/k.toml")
+  default=$("$basalt" check "$src/cases/default.toml" | sed -n 's/^ *kinetic_phi_c  *\([^ ]*\).*/\1/p')
+  [[ -n $want && -n $got && -n $default ]] || fail "file '$want', refit '$got', default '$default'"
+  awk -v a="$want" -v b="$got" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-6) }' || fail "refit $got, shipped $want"
+  awk -v a="$want" -v b="$default" 'BEGIN { exit !(a == b) }' || fail "case default $default, shipped $want"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

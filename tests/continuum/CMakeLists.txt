@@ -5,3 +5,14 @@ basalt_add_test(test_continuum
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/column_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/column_tests.cmake)
 endif()
+# The nonlocal model against its independent scipy implementation (bench/nonlocal_scipy.py):
+# a slip base, the flat base and a no-slip base must agree to 1e-4.
+execute_process(COMMAND /usr/bin/python3 -c "import scipy, numpy, tomllib"
+  RESULT_VARIABLE BASALT_HAVE_SCIPY_NL OUTPUT_QUIET ERROR_QUIET)
+if(BASALT_HAVE_SCIPY_NL EQUAL 0)
+  foreach(ra 0 0.25 0.6)
+    add_test(NAME NonlocalScipyAgreement.Ra${ra}
+      COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/bench/nonlocal_scipy.py --basalt $<TARGET_FILE:basalt> --Ra ${ra})
+    set_tests_properties(NonlocalScipyAgreement.Ra${ra} PROPERTIES TIMEOUT 120)
+  endforeach()
+endif()

@@ -99,7 +99,7 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
-  EXPECT_EQ(n_calibrations, 1u);
+  EXPECT_EQ(n_calibrations, 2u);  // nonlocal.toml, kinetic.toml
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
@@ -169,6 +169,7 @@ TEST(CaseFiles, DefaultsOfOptionalKeys) {
   EXPECT_EQ(c.dem.threads, 0);
   ASSERT_EQ(c.continuum.models.size(), 4u);
   EXPECT_EQ(c.continuum.models.back(), ContinuumModel::nonlocal);
+  EXPECT_DOUBLE_EQ(c.continuum.kinetic_phi_c, basalt::continuum::kCalibratedKineticPhiC);
   EXPECT_FALSE(c.continuum.hold_up_given);
   EXPECT_DOUBLE_EQ(c.continuum.hold_up_over_d, 0.6 * 10);
   EXPECT_DOUBLE_EQ(c.continuum.alpha, 0.72);
@@ -417,6 +418,8 @@ std::vector<Malformed> malformed_cases() {
       {"NegativeSeed", append("[dem]\nseed = -3\n"), "seed", "dem.seed", "-3", ">= 0"},
       {"NegativeHoldUp", append("[continuum]\nhold_up_over_d = -1.0\n"), "hold_up_over_d",
        "continuum.hold_up_over_d", "-1.0", "must be > 0"},
+      {"KineticPhiCAtRandomClosePacking", append("[continuum]\nkinetic_phi_c = 0.64\n"), "kinetic_phi_c",
+       "continuum.kinetic_phi_c", "0.64", "must be in (0.5, 0.64)"},
       {"UnknownNonlocalKey", append("[continuum.nonlocal]\nxi = 2.0\n"), "xi", "continuum.nonlocal.xi",
        "2.0", "unknown key in [continuum.nonlocal]"},
       {"ZeroNonlocalAmplitude", append("[continuum.nonlocal]\nA = 0\n"), "A", "continuum.nonlocal.A", "0",

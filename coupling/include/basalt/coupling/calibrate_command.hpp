@@ -24,6 +24,8 @@ struct TrainingRun {
   Case scene;                    // its case.toml, with the DEM's hold-up
   std::vector<double> z_lo, z_hi, u;  // the DEM bins used (edges, in d) and their velocities
   double u_s = 0, u_mean = 0, u_b = 0;
+  // The bulk rows (4 d above the base to 4 d below h): phi, P/T and tau/(sqrt(T) gammadot).
+  std::vector<double> bulk_phi, bulk_P_over_T, bulk_viscosity;
 };
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
@@ -39,7 +41,19 @@ struct NonlocalCalibration {
 NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
                                        const continuum::NonlocalClosure& start = {});
 
+// `--model kinetic`: phi_c of the kinetic-theory closures (the pole of g0) fitted to the bulk
+// rows' equation of state P/T = f1(phi) and viscosity tau/(sqrt(T) gammadot) = f2(phi), both in
+// logarithms (each row weighs the same at any depth). Throws FitError when the fit fails.
+struct KineticCalibration {
+  FitResult fit;  // one parameter, phi_c
+  std::vector<double> case_f1_bias, case_f2_bias;  // each run's mean log residual
+};
+KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
+
+enum class CalibratedModel { nonlocal, kinetic };
+
 struct CalibrateRequest {
+  CalibratedModel model = CalibratedModel::nonlocal;
   std::vector<std::filesystem::path> runs;
   std::filesystem::path out;   // the TOML file to write
   bool leave_one_out = false;  // also refit without each run and predict it

@@ -134,6 +134,8 @@ struct Case {
     double alpha = 0.72;        // sqrt(T) = alpha gammadot d
     double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n)
     bool berzi_lambda = true;   // the paper's extra factor on J
+    // phi_c of the kinetic-theory closures (the pole of g0), for every model that uses them
+    double kinetic_phi_c = continuum::kCalibratedKineticPhiC;
     ColumnNumerics column;
     // [continuum.nonlocal]: the nonlocal model's closure; the defaults are the calibrated values
     // (cases/calibration/nonlocal.toml, docs/nonlocal_model.md)
