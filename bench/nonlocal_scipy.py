@@ -37,7 +37,9 @@ def solve(theta, Ra, M, c):
     h = M / phi
     xi = c["A"] / math.sqrt(mu - MU_S)
     slip = max(0.0, 1.0 - Ra / c["critical_roughness"])
-    l_w = c["wall_slip_length"] * slip
+    x = mu / 0.5  # tan(theta)/mu_pw, the case's wall friction 0.5
+    l_s0 = 2.09 * (x / (1.05 - x)) ** 0.42 if slip > 0 else 0.0  # paper eq. 3.5
+    l_w = c["wall_slip_factor"] * l_s0 * slip
     G = c["wall_fluidity_rough"] + c["wall_fluidity_slip"] * slip
     k = I * math.sqrt(math.cos(math.radians(theta)) * phi) / mu  # g_loc = k sqrt(h - z)
     g_w = G * k * math.sqrt(h)

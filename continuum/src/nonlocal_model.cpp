@@ -41,11 +41,20 @@ std::vector<double> solve_fluidity(const std::vector<double>& g_loc, double dz, 
 
 }  // namespace
 
-NonlocalWall nonlocal_wall(double R_a, const NonlocalClosure& c) {
+NonlocalWall nonlocal_wall(const ContinuumScene& scene, const NonlocalClosure& c,
+                           const SlipLawParameters& slip_law) {
   // The slip indicator (1 - R_a/R_c)_+ is 1 on the flat base and 0 from R_c on: a base whose
   // bumps trap the lowest layer neither slips nor agitates the flow beyond its roughness part.
-  const double slip = std::max(0.0, 1.0 - R_a / c.critical_roughness);
-  return {c.wall_slip_length * slip, c.wall_fluidity_rough + c.wall_fluidity_slip * slip};
+  const double slip = std::max(0.0, 1.0 - scene.R_a / c.critical_roughness);
+  const NonlocalWall no_slip{0.0, c.wall_fluidity_rough};
+  if (slip == 0.0) return no_slip;
+  double l_s0;
+  try {  // the paper's eq. 3.5: the slope and wall-friction dependence of the slip
+    l_s0 = flat_base_slip_length(std::tan(scene.theta_deg * deg), scene.mu_pw, slip_law);
+  } catch (const std::domain_error& e) {
+    throw NoSteadyFlow(std::string("no steady flow: the base slips (R_a < R_c) and ") + e.what());
+  }
+  return {c.wall_slip_factor * l_s0 * slip, c.wall_fluidity_rough + c.wall_fluidity_slip * slip};
 }
 
 ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParameters& p) {
@@ -54,10 +63,10 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
     throw std::invalid_argument("nonlocal model: R_a must lie in [0, 1]");
   if (p.nodes < 3) throw std::invalid_argument("nonlocal model: at least 3 nodes");
   const NonlocalClosure& c = p.closure;
-  if (!(c.A > 0.0 && c.wall_slip_length >= 0.0 && c.critical_roughness > 0.0 &&
+  if (!(c.A > 0.0 && c.wall_slip_factor >= 0.0 && c.critical_roughness > 0.0 &&
         c.wall_fluidity_rough > 0.0 && c.wall_fluidity_rough + c.wall_fluidity_slip > 0.0))
     throw std::invalid_argument(
-        "nonlocal model: need A > 0, wall_slip_length >= 0, critical_roughness > 0, "
+        "nonlocal model: need A > 0, wall_slip_factor >= 0, critical_roughness > 0, "
         "wall_fluidity_rough > 0 and wall_fluidity_rough + wall_fluidity_slip > 0");
 
   const double theta = scene.theta_deg * deg;
@@ -73,7 +82,7 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
   // Cooperativity length (Henann & Kamrin 2013): xi = A d / sqrt(|mu - mu_s|), finite here
   // because the onset rules keep mu above mu_s.
   const double xi = c.A / std::sqrt(mu - p.mu_I.mu_s);
-  const NonlocalWall wall = nonlocal_wall(scene.R_a, c);
+  const NonlocalWall wall = nonlocal_wall(scene, c, p.slip);
 
   const std::size_t n = static_cast<std::size_t>(p.nodes);
   const double dz = h / static_cast<double>(n - 1);

@@ -15,11 +15,11 @@
 namespace basalt::coupling {
 namespace {
 
-const std::vector<std::string> kNames = {"A", "wall_slip_length", "critical_roughness",
+const std::vector<std::string> kNames = {"A", "wall_slip_factor", "critical_roughness",
                                          "wall_fluidity_rough", "wall_fluidity_slip"};
 
 std::vector<double> to_vector(const continuum::NonlocalClosure& c) {
-  return {c.A, c.wall_slip_length, c.critical_roughness, c.wall_fluidity_rough, c.wall_fluidity_slip};
+  return {c.A, c.wall_slip_factor, c.critical_roughness, c.wall_fluidity_rough, c.wall_fluidity_slip};
 }
 continuum::NonlocalClosure to_closure(std::span<const double> p) {
   return {p[0], p[1], p[2], p[3], p[4]};

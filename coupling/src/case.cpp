@@ -641,11 +641,12 @@ Case::ColumnNumerics read_column(const Section& s, double hold_up) {
 
 // [continuum.nonlocal]: the closure constants of the nonlocal model (nonlocal_model.hpp).
 continuum::NonlocalClosure read_nonlocal(const Section& s) {
-  s.only({"A", "wall_slip_length", "critical_roughness", "wall_fluidity_rough", "wall_fluidity_slip"});
+  s.only({"A", "wall_slip_factor", "critical_roughness", "wall_fluidity_rough", "wall_fluidity_slip"});
   continuum::NonlocalClosure c;
   if (auto x = s.number("A")) c.A = positive(s, "A", *x, "nonlocal amplitude: xi = A d / sqrt(mu - mu_s)");
-  if (auto x = s.number("wall_slip_length"))
-    c.wall_slip_length = non_negative(s, "wall_slip_length", *x, " (Navier slip length of the flat base, in d)");
+  if (auto x = s.number("wall_slip_factor"))
+    c.wall_slip_factor = non_negative(s, "wall_slip_factor", *x,
+                                      " (wall slip length over the paper's flat-base slip length l_s0)");
   if (auto x = s.number("critical_roughness"))
     c.critical_roughness = positive(s, "critical_roughness", *x, "R_a from which the base does not slip");
   if (auto x = s.number("wall_fluidity_rough"))
@@ -1056,7 +1057,7 @@ std::string describe_case(const Case& c) {
        "bumpy base (R_a > 0)");
   line(out, "column.frictional_base_restitution", cc.column.frictional_base_restitution ? "true" : "false");
   line(out, "nonlocal.A", g(cc.nonlocal.A), "xi = A d / sqrt(mu - mu_s)");
-  line(out, "nonlocal.wall_slip_length", g(cc.nonlocal.wall_slip_length), "l_0, in d");
+  line(out, "nonlocal.wall_slip_factor", g(cc.nonlocal.wall_slip_factor), "lambda: l_w = lambda l_s0 (1 - R_a/R_c)");
   line(out, "nonlocal.critical_roughness", g(cc.nonlocal.critical_roughness), "R_c");
   line(out, "nonlocal.wall_fluidity_rough", g(cc.nonlocal.wall_fluidity_rough), "G_0");
   line(out, "nonlocal.wall_fluidity_slip", g(cc.nonlocal.wall_fluidity_slip), "G_1");

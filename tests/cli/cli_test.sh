@@ -291,7 +291,7 @@ calibrate_reproduces_the_shipped_closure)
   args=(); for r in $runs; do args+=("$src/cases/reference/validation/$r"); done
   "$basalt" calibrate "${args[@]}" --out "$work/cal.toml" >"$work/out" 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   "$basalt" check "$src/cases/default.toml" >"$work/check" || fail "check exit $?"
-  for k in A wall_slip_length critical_roughness wall_fluidity_rough wall_fluidity_slip; do
+  for k in A wall_slip_factor critical_roughness wall_fluidity_rough wall_fluidity_slip; do
     want=$(sed -n "/^\[nonlocal\]/,/^\[/s/^$k = //p" "$file")
     got=$(sed -n "/^\[nonlocal\]/,/^\[/s/^$k = //p" "$work/cal.toml")
     default=$(sed -n "s/^ *nonlocal\.$k  *\([^ ]*\).*/\1/p" "$work/check")

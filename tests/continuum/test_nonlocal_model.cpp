@@ -49,7 +49,7 @@ TEST(Nonlocal, BoundaryConditionsAndStressesHold) {
     const auto r = solve_nonlocal(scene(25, Ra), p);
     const auto& f = r.profile;
     const double mu = std::tan(25 * deg);
-    const auto wall = nonlocal_wall(Ra, p.closure);
+    const auto wall = nonlocal_wall(scene(25, Ra), p.closure);
     // g(0) = G g_loc(0); u(0) = l_w gammadot(0); g'(h) = 0 to the mesh's first order.
     EXPECT_NEAR(f.gammadot.front() / mu, wall.fluidity_ratio * r.extras.at("g_loc_base"), 1e-12);
     EXPECT_NEAR(f.u.front(), wall.slip_length * f.gammadot.front(), 1e-12);
@@ -101,11 +101,19 @@ TEST(Nonlocal, NoSlipFromTheCriticalRoughnessAndSlipFallsWithRoughness) {
   const NonlocalModelParameters p;
   const double Rc = p.closure.critical_roughness;
   for (double Ra : {Rc, 0.55, 0.75, 1.0}) {
-    EXPECT_EQ(nonlocal_wall(Ra, p.closure).slip_length, 0.0);
-    EXPECT_EQ(nonlocal_wall(Ra, p.closure).fluidity_ratio, p.closure.wall_fluidity_rough);
+    EXPECT_EQ(nonlocal_wall(scene(25, Ra), p.closure).slip_length, 0.0);
+    EXPECT_EQ(nonlocal_wall(scene(25, Ra), p.closure).fluidity_ratio, p.closure.wall_fluidity_rough);
     EXPECT_EQ(solve_nonlocal(scene(25, Ra), p).profile.u.front(), 0.0);
   }
-  EXPECT_EQ(nonlocal_wall(0.0, p.closure).slip_length, p.closure.wall_slip_length);
+  // The flat base slips with the paper's slip length times lambda, at any slope and wall friction.
+  for (double th : {23.0, 25.0, 26.5}) {
+    for (double mu_pw : {0.5, 0.6}) {
+      ContinuumScene flat = scene(th, 0.0);
+      flat.mu_pw = mu_pw;
+      EXPECT_DOUBLE_EQ(nonlocal_wall(flat, p.closure).slip_length,
+                       p.closure.wall_slip_factor * flat_base_slip_length(std::tan(th * deg), mu_pw, p.slip));
+    }
+  }
   double last_ub = 1e300, last_us = 1e300;
   for (double Ra : {0.0, 0.1, 0.2, 0.3, 0.4}) {
     const auto r = solve_nonlocal(scene(25, Ra), p);
@@ -145,6 +153,12 @@ TEST(Nonlocal, RefusesScenesWithoutSteadyFlowAndBadInput) {
   ContinuumScene flat = scene(27.0, 0.0);
   flat.mu_pw = 0.4;  // tan(27 deg) = 0.51 > mu_pw: the flat base cannot hold the layer
   EXPECT_THROW(solve_nonlocal(flat, p), NoSteadyFlow);
+  // A slipping rough base at tan(theta)/mu_pw >= c = 1.05: l_s0 diverges (no steady flow); the
+  // same slope on a base that does not slip flows.
+  ContinuumScene steep = scene(28.0, 0.25);
+  EXPECT_THROW(solve_nonlocal(steep, p), NoSteadyFlow);
+  steep.R_a = 0.6;
+  EXPECT_NO_THROW(solve_nonlocal(steep, p));
   EXPECT_THROW(solve_nonlocal(scene(25, 0.5, 0.0), p), std::invalid_argument);
   EXPECT_THROW(solve_nonlocal(scene(25, 1.5), p), std::invalid_argument);
   for (NonlocalClosure bad : {NonlocalClosure{0.0, 4, 0.4, 4, 8}, NonlocalClosure{0.6, -1, 0.4, 4, 8},

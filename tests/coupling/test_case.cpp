@@ -121,7 +121,7 @@ TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
   const Case c = parse_case(kValid + "\n[continuum.nonlocal]\n" + table, "probe.toml");
   const auto& nl = c.continuum.nonlocal;
   EXPECT_EQ(nl.A, values.at("A"));
-  EXPECT_EQ(nl.wall_slip_length, values.at("wall_slip_length"));
+  EXPECT_EQ(nl.wall_slip_factor, values.at("wall_slip_factor"));
   EXPECT_EQ(nl.critical_roughness, values.at("critical_roughness"));
   EXPECT_EQ(nl.wall_fluidity_rough, values.at("wall_fluidity_rough"));
   EXPECT_EQ(nl.wall_fluidity_slip, values.at("wall_fluidity_slip"));

@@ -9,9 +9,11 @@
 // with P = cos(theta) phi (h - z) and phi = phi(I(mu)) (linear law, as the local model), so
 // h = M/phi. Boundary conditions: no fluidity flux through the free surface, g'(h) = 0; at the
 // base the wall fluidity g(0) = G g_loc(0) and the slip u(0) = l_w gammadot(0), with
-//     l_w = l_0 (1 - R_a/R_c)_+,   G = G_0 + G_1 (1 - R_a/R_c)_+
-// (the slip length and the excess fluidity it brings vanish together at R_c; G_0 is the
-// fluidity of a base that does not slip). u = u(0) + int_0^z mu g dz'.
+//     l_w = lambda l_s0(tan(theta)/mu_pw) (1 - R_a/R_c)_+,   G = G_0 + G_1 (1 - R_a/R_c)_+
+// (l_s0 the paper's flat-base slip length, eq. 3.5, so the wall slip has the slope and wall
+// friction dependence of the paper's slip law; the slip length and the excess fluidity it brings
+// vanish together at R_c; G_0 is the fluidity of a base that does not slip).
+// u = u(0) + int_0^z mu g dz'.
 #pragma once
 
 #include "basalt/continuum/closures.hpp"
@@ -25,30 +27,34 @@ namespace basalt::continuum {
 // cases/reference/validation/ (cases/calibration/nonlocal.toml records the fit, its errors and
 // the command; a test checks that these defaults are that file's values).
 struct NonlocalClosure {
-  double A = 0.631442;                  // nonlocal amplitude: xi = A d / sqrt(mu - mu_s)
-  double wall_slip_length = 4.92385;    // l_0: Navier slip length of the flat base, in d
+  double A = 0.631451;                  // nonlocal amplitude: xi = A d / sqrt(mu - mu_s)
+  double wall_slip_factor = 0.986597;   // lambda: wall slip length over the paper's l_s0
   double critical_roughness = 0.421325; // R_c: no wall slip from here on
-  double wall_fluidity_rough = 4.48342; // G_0: g(0)/g_loc(0) on a base that does not slip
-  double wall_fluidity_slip = 7.81918;  // G_1: the excess that comes with the slip
+  double wall_fluidity_rough = 4.48338; // G_0: g(0)/g_loc(0) on a base that does not slip
+  double wall_fluidity_slip = 7.81878;  // G_1: the excess that comes with the slip
 };
 
 struct NonlocalModelParameters {
   MuIParameters mu_I{};
   PhiIParameters phi_I{};
   HstopParameters hstop{};
+  SlipLawParameters slip{};  // the paper's flat-base law l_s0 (eq. 3.5): a, b, c
   NonlocalClosure closure{};
   double alpha = 0.72;     // sqrt(T) = alpha gammadot d (paper eq. 3.2), for the T column only
   int nodes = 1601;        // uniform mesh from z = 0 to h (second-order finite differences)
 };
 
-// The base closures at roughness R_a: the wall slip length l_w/d and the wall fluidity ratio G.
+// The base closures of a scene: the wall slip length l_w/d and the wall fluidity ratio G.
+// Throws NoSteadyFlow where the base slips (R_a < R_c) and l_s0 diverges (tan(theta)/mu_pw >= c).
 struct NonlocalWall {
   double slip_length, fluidity_ratio;
 };
-NonlocalWall nonlocal_wall(double R_a, const NonlocalClosure& c);
+NonlocalWall nonlocal_wall(const ContinuumScene& scene, const NonlocalClosure& c,
+                           const SlipLawParameters& slip = {});
 
 // Throws NoSteadyFlow where the model has no steady flow (mu <= mu_s, mu >= mu_inf, h below the
-// paper's h_stop, a flat base that cannot hold the layer), std::invalid_argument on bad input.
+// paper's h_stop, a flat base that cannot hold the layer, a slipping base whose l_s0 diverges),
+// std::invalid_argument on bad input.
 ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParameters& p);
 
 }  // namespace basalt::continuum

@@ -33,7 +33,7 @@ TrainingRun load_training_run(const std::filesystem::path& dir);
 double bin_average(const continuum::Profile& p, double z_lo, double z_hi);
 
 struct NonlocalCalibration {
-  FitResult fit;                       // names A, wall_slip_length, critical_roughness, ...
+  FitResult fit;                       // names A, wall_slip_factor, critical_roughness, ...
   continuum::NonlocalClosure closure;  // the fitted values
   std::vector<double> case_rms;        // rms of each run's residuals (fraction of its u_s)
 };
