@@ -17,8 +17,9 @@ worst = 0.0
 for z in common:
     cells = []
     for q in ("u", "phi", "T"):
-        va, vb = float(a[z][q]), float(b[z][q])
-        ea, eb = float(a[z][q + "_err"]), float(b[z][q + "_err"])
+        num = lambda v: float(v) if v not in ("", "nan") else float("nan")  # "" = undefined
+        va, vb = num(a[z][q]), num(b[z][q])
+        ea, eb = num(a[z][q + "_err"]), num(b[z][q + "_err"])
         s = math.hypot(ea, eb)
         zs = (va - vb) / s if s > 0 else float("nan")
         if z <= max(common) - 1.0:

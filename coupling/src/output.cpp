@@ -45,8 +45,10 @@ void write_file_atomically(const fs::path& path, const std::string& text) {
 }
 
 namespace {
+// An undefined value (mu and I where P = 0, an error that could not be estimated) is an empty
+// field: profile.csv never holds NaN or infinity (docs/user-guide.md, "Outputs").
 std::string number(double x) {
-  if (!std::isfinite(x)) return "nan";
+  if (!std::isfinite(x)) return "";
   return fmt::format("{:.10g}", x);
 }
 }  // namespace

@@ -78,7 +78,8 @@ ProfileTable read_profile_csv(const std::filesystem::path& file) {
     }
     if (f.size() != ncols) fail(line, fmt::format("{} values, the header has {} columns", f.size(), ncols));
     auto number = [&](const std::string& v) {
-      if (v == "nan" || v == "NaN" || v == "null") return std::numeric_limits<double>::quiet_NaN();
+      // an empty field is an undefined value (profile_csv); "nan"/"null" as older files wrote it
+      if (v.empty() || v == "nan" || v == "NaN" || v == "null") return std::numeric_limits<double>::quiet_NaN();
       double x = 0;
       const auto [ptr, ec] = std::from_chars(v.data(), v.data() + v.size(), x);
       if (ec != std::errc() || ptr != v.data() + v.size()) fail(line, fmt::format("'{}' is not a number", v));

@@ -4,9 +4,11 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include "basalt/coupling/output.hpp"
+#include "basalt/coupling/profile_reader.hpp"
 
 using namespace basalt;
 namespace fs = std::filesystem;
@@ -47,7 +49,37 @@ TEST(ProfileCsv, HeaderCommentsThenColumnsInSchemaOrder) {
   EXPECT_NE(text.find("# case: default"), std::string::npos);
   EXPECT_NE(text.find("# code: basalt " + coupling::code_version()), std::string::npos);
   std::getline(in, line);
-  EXPECT_EQ(line, "0.5,0.5,1,1,0.3,2,0.9,0.45,nan");
+  // an undefined value is an empty field, never "nan"
+  EXPECT_EQ(line, "0.5,0.5,1,1,0.3,2,0.9,0.45,");
+}
+
+TEST(ProfileCsv, UndefinedValuesAreEmptyFieldsAndReadBackAsUndefined) {
+  // mu and I where P = 0, or an infinite value: written as empty fields, read back as NaN, and
+  // no "nan"/"inf" token anywhere in the file.
+  continuum::Profile p;
+  p.resize(2);
+  p.z = {0.5, 1.5};
+  p.phi = {0.5, 0.5};
+  p.u = {1.0, 2.0};
+  p.gammadot = {1.0, 1.0};
+  p.T = {0.3, 0.3};
+  p.P = {2.0, 0.0};  // the free surface
+  p.tau = {0.9, 0.0};
+  p.mu = {0.45, std::numeric_limits<double>::quiet_NaN()};
+  p.I = {0.7, std::numeric_limits<double>::infinity()};
+  const auto text = coupling::profile_csv({"c", "local", "src"}, p);
+  EXPECT_EQ(text.find("nan"), std::string::npos);
+  EXPECT_EQ(text.find("inf"), std::string::npos);
+  const auto dir = fs::temp_directory_path() / "basalt_undefined_fields";
+  fs::create_directories(dir);
+  coupling::write_file_atomically(dir / "profile.csv", text);
+  const auto back = coupling::read_profile_csv(dir / "profile.csv").profile;
+  fs::remove_all(dir);
+  ASSERT_EQ(back.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.mu[0], 0.45);
+  EXPECT_TRUE(std::isnan(back.mu[1]));
+  EXPECT_TRUE(std::isnan(back.I[1]));
+  EXPECT_DOUBLE_EQ(back.u[1], 2.0);
 }
 
 TEST(ProfileCsv, ErrorColumnsFollowEachQuantity) {
