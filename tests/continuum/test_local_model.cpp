@@ -5,25 +5,15 @@
 #include <cmath>
 #include <numbers>
 
+#include "scene_helpers.hpp"
 #include "basalt/continuum/local_model.hpp"
 
 using namespace basalt::continuum;
+using basalt::continuum::test_support::mass;
+using basalt::continuum::test_support::scene;
 namespace {
 const double deg = std::numbers::pi / 180.0;
 
-ContinuumScene scene(double theta, double R_a, double M = 24.0) {
-  ContinuumScene s;
-  s.theta_deg = theta;
-  s.R_a = R_a;
-  s.hold_up = M;
-  return s;
-}
-
-double mass(const Profile& p) {
-  double m = 0;
-  for (std::size_t i = 1; i < p.size(); ++i) m += 0.5 * (p.z[i] - p.z[i - 1]) * (p.phi[i] + p.phi[i - 1]);
-  return m;
-}
 }  // namespace
 
 TEST(LocalBagnold, RoughBaseIsBagnoldThroughRestAtTheLowestLayer) {

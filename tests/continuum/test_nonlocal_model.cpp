@@ -6,25 +6,15 @@
 #include <cmath>
 #include <numbers>
 
+#include "scene_helpers.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
 
 using namespace basalt::continuum;
+using basalt::continuum::test_support::mass;
+using basalt::continuum::test_support::scene;
 namespace {
 const double deg = std::numbers::pi / 180.0;
 
-ContinuumScene scene(double theta, double R_a, double M = 12.0) {
-  ContinuumScene s;
-  s.theta_deg = theta;
-  s.R_a = R_a;
-  s.hold_up = M;
-  return s;
-}
-
-double mass(const Profile& p) {
-  double m = 0;
-  for (std::size_t i = 1; i < p.size(); ++i) m += 0.5 * (p.z[i] - p.z[i - 1]) * (p.phi[i] + p.phi[i - 1]);
-  return m;
-}
 }  // namespace
 
 TEST(Nonlocal, VanishingCooperativityLengthIsTheLocalBagnoldProfile) {
@@ -32,7 +22,7 @@ TEST(Nonlocal, VanishingCooperativityLengthIsTheLocalBagnoldProfile) {
   // gammadot = I sqrt(P) and u = (2/3) k h^1.5 (paper eq. 3.1 without slip).
   NonlocalModelParameters p;
   p.closure = {1e-4, 0.0, 0.5, 1.0, 0.0};
-  const auto r = solve_nonlocal(scene(25, 0.75), p);
+  const auto r = solve_nonlocal(scene(25, 0.75, 12.0), p);
   const double mu = std::tan(25 * deg), I = I_of_mu(mu, p.mu_I), phi = phi_of_I_linear(I, p.phi_I);
   const double h = 12.0 / phi, k = I * std::sqrt(phi * std::cos(25 * deg));
   EXPECT_NEAR(r.summary.h, h, 1e-12 * h);
@@ -46,10 +36,10 @@ TEST(Nonlocal, VanishingCooperativityLengthIsTheLocalBagnoldProfile) {
 TEST(Nonlocal, BoundaryConditionsAndStressesHold) {
   const NonlocalModelParameters p;
   for (double Ra : {0.0, 0.25, 0.6}) {
-    const auto r = solve_nonlocal(scene(25, Ra), p);
+    const auto r = solve_nonlocal(scene(25, Ra, 12.0), p);
     const auto& f = r.profile;
     const double mu = std::tan(25 * deg);
-    const auto wall = nonlocal_wall(scene(25, Ra), p.closure);
+    const auto wall = nonlocal_wall(scene(25, Ra, 12.0), p.closure);
     // g(0) = G g_loc(0); u(0) = l_w gammadot(0); g'(h) = 0 to the mesh's first order.
     EXPECT_NEAR(f.gammadot.front() / mu, wall.fluidity_ratio * r.extras.at("g_loc_base"), 1e-12);
     EXPECT_NEAR(f.u.front(), wall.slip_length * f.gammadot.front(), 1e-12);
@@ -101,14 +91,14 @@ TEST(Nonlocal, NoSlipFromTheCriticalRoughnessAndSlipFallsWithRoughness) {
   const NonlocalModelParameters p;
   const double Rc = p.closure.critical_roughness;
   for (double Ra : {Rc, 0.55, 0.75, 1.0}) {
-    EXPECT_EQ(nonlocal_wall(scene(25, Ra), p.closure).slip_length, 0.0);
-    EXPECT_EQ(nonlocal_wall(scene(25, Ra), p.closure).fluidity_ratio, p.closure.wall_fluidity_rough);
-    EXPECT_EQ(solve_nonlocal(scene(25, Ra), p).profile.u.front(), 0.0);
+    EXPECT_EQ(nonlocal_wall(scene(25, Ra, 12.0), p.closure).slip_length, 0.0);
+    EXPECT_EQ(nonlocal_wall(scene(25, Ra, 12.0), p.closure).fluidity_ratio, p.closure.wall_fluidity_rough);
+    EXPECT_EQ(solve_nonlocal(scene(25, Ra, 12.0), p).profile.u.front(), 0.0);
   }
   // The flat base slips with the paper's slip length times lambda, at any slope and wall friction.
   for (double th : {23.0, 25.0, 26.5}) {
     for (double mu_pw : {0.5, 0.6}) {
-      ContinuumScene flat = scene(th, 0.0);
+      ContinuumScene flat = scene(th, 0.0, 12.0);
       flat.mu_pw = mu_pw;
       EXPECT_DOUBLE_EQ(nonlocal_wall(flat, p.closure).slip_length,
                        p.closure.wall_slip_factor * flat_base_slip_length(std::tan(th * deg), mu_pw, p.slip));
@@ -116,7 +106,7 @@ TEST(Nonlocal, NoSlipFromTheCriticalRoughnessAndSlipFallsWithRoughness) {
   }
   double last_ub = 1e300, last_us = 1e300;
   for (double Ra : {0.0, 0.1, 0.2, 0.3, 0.4}) {
-    const auto r = solve_nonlocal(scene(25, Ra), p);
+    const auto r = solve_nonlocal(scene(25, Ra, 12.0), p);
     EXPECT_LT(r.summary.u_b, last_ub) << Ra;
     EXPECT_LT(r.summary.u_s, last_us) << Ra;
     last_ub = r.summary.u_b;
@@ -132,7 +122,7 @@ TEST(Nonlocal, SecondOrderConvergence) {
   NonlocalModelParameters p;
   auto solve_with = [&](int n) {
     p.nodes = n;
-    return solve_nonlocal(scene(25, 0.25), p).summary;
+    return solve_nonlocal(scene(25, 0.25, 12.0), p).summary;
   };
   std::vector<double> um;
   for (int n : {201, 401, 801, 1601}) um.push_back(solve_with(n).u_mean);
@@ -147,25 +137,25 @@ TEST(Nonlocal, SecondOrderConvergence) {
 
 TEST(Nonlocal, RefusesScenesWithoutSteadyFlowAndBadInput) {
   const NonlocalModelParameters p;
-  EXPECT_THROW(solve_nonlocal(scene(19.0, 0.5), p), NoSteadyFlow);  // tan < mu_s
-  EXPECT_THROW(solve_nonlocal(scene(45.0, 0.5), p), NoSteadyFlow);  // tan >= mu_inf
+  EXPECT_THROW(solve_nonlocal(scene(19.0, 0.5, 12.0), p), NoSteadyFlow);  // tan < mu_s
+  EXPECT_THROW(solve_nonlocal(scene(45.0, 0.5, 12.0), p), NoSteadyFlow);  // tan >= mu_inf
   EXPECT_THROW(solve_nonlocal(scene(21.0, 0.5, 1.0), p), NoSteadyFlow);  // h below h_stop
-  ContinuumScene flat = scene(27.0, 0.0);
+  ContinuumScene flat = scene(27.0, 0.0, 12.0);
   flat.mu_pw = 0.4;  // tan(27 deg) = 0.51 > mu_pw: the flat base cannot hold the layer
   EXPECT_THROW(solve_nonlocal(flat, p), NoSteadyFlow);
   // A slipping rough base at tan(theta)/mu_pw >= c = 1.05: l_s0 diverges (no steady flow); the
   // same slope on a base that does not slip flows.
-  ContinuumScene steep = scene(28.0, 0.25);
+  ContinuumScene steep = scene(28.0, 0.25, 12.0);
   EXPECT_THROW(solve_nonlocal(steep, p), NoSteadyFlow);
   steep.R_a = 0.6;
   EXPECT_NO_THROW(solve_nonlocal(steep, p));
   EXPECT_THROW(solve_nonlocal(scene(25, 0.5, 0.0), p), std::invalid_argument);
-  EXPECT_THROW(solve_nonlocal(scene(25, 1.5), p), std::invalid_argument);
+  EXPECT_THROW(solve_nonlocal(scene(25, 1.5, 12.0), p), std::invalid_argument);
   for (NonlocalClosure bad : {NonlocalClosure{0.0, 4, 0.4, 4, 8}, NonlocalClosure{0.6, -1, 0.4, 4, 8},
                               NonlocalClosure{0.6, 4, 0.0, 4, 8}, NonlocalClosure{0.6, 4, 0.4, 0, 8},
                               NonlocalClosure{0.6, 4, 0.4, 4, -5}}) {
     NonlocalModelParameters q;
     q.closure = bad;
-    EXPECT_THROW(solve_nonlocal(scene(25, 0.25), q), std::invalid_argument);
+    EXPECT_THROW(solve_nonlocal(scene(25, 0.25, 12.0), q), std::invalid_argument);
   }
 }
