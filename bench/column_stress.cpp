@@ -1,4 +1,4 @@
-// Stability stress test of the column solver (issue 5): random and grid points over
+// Stability stress test of the column solver: random and grid points over
 // R_a in [0, 0.85], theta from 20 to 35 deg, H/d in [5, 200] (hold-up M = 0.55 H), e_n in
 // [0.1, 0.97], mu_p in [0, 1]. Each point is solved cold (no continuation: the hardest case).
 // Prints the fraction converged, the no-steady-flow diagnoses by kind, every failure, NaN

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Generates the LIGGGHTS cross-validation fixture of tests/data/crossval/ (issue 4):
+# Generates the LIGGGHTS cross-validation fixture of tests/data/crossval/:
 #   bench/crossval_fixture.sh BUILD_DIR WORK_DIR [LIGGGHTS_SECONDS] [BASALT_SECONDS] [INSTALL]
 # 1. basalt: fill and 20 s of flow of tests/data/crossval/scene.toml (basalt_dem_steps prepare):
 #    state.bin (basalt checkpoint) and the same particles as a LIGGGHTS data file + deck;

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Cross-validation of basalt's DEM against LIGGGHTS on the same scene (issue 4):
+# Cross-validation of basalt's DEM against LIGGGHTS on the same scene:
 #   bench/crossval_liggghts.sh BUILD_DIR CASE.toml BASALT_RUN_DIR OUT_DIR [NP]
 # exports the case as a LIGGGHTS deck, runs it for the same simulated time as the basalt run
 # (t_steady + average_time after the tilt), imports the frames of basalt's averaging window and

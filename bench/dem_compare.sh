@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# basalt vs LIGGGHTS 3.8 and LAMMPS on the paper's scene (issue 3, "Speed"): the same developed
+# basalt vs LIGGGHTS 3.8 and LAMMPS on the paper's scene: the same developed
 # state (written by basalt as a LAMMPS data file), the same number of steps, one thread, runs
 # alternated. Reports CPU seconds of the stepping loop (robust on a shared machine): basalt's own
 # timer; for the peers, user time of a STEPS run minus that of a 0-step run of the same deck.

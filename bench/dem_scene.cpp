@@ -1,4 +1,4 @@
-// Whole-scene timing of the DEM engine on the paper's main scene (issue 3, "Speed"):
+// Whole-scene timing of the DEM engine on the paper's main scene:
 // H = 20d (or --H), theta = 25 deg, lattice base r = 2, eps = 0.299 (R_a = 0.25), L = 20d,
 // W = 10d, dt = 1e-5 s. Fills once (or loads --state), lets the flow develop for --develop
 // seconds, then times --steps steps for each thread count from the same saved state.

@@ -1,5 +1,5 @@
 // Timing driver for bench/peer_compare.py: basalt's DEM against LIGGGHTS and LAMMPS on the same
-// flowing state (issue 3, "Speed").
+// flowing state.
 //
 //   basalt_dem_steps prepare CASE.toml --out DIR [--develop SECONDS]
 //       Fill as `basalt run` does (insert, settle, cut at H, tilt), let the flow develop for

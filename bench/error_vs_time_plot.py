@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The DEM's standard error against averaging time (issue 6, docs/performance.md).
+"""The DEM's standard error against averaging time (docs/performance.md).
 
     /usr/bin/python3 bench/error_vs_time_plot.py [RUN_DIR] [--out PNG]
 

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""basalt's DEM against LIGGGHTS 3.8 and LAMMPS on the paper's main scene (issue 3, "Speed").
+"""basalt's DEM against LIGGGHTS 3.8 and LAMMPS on the paper's main scene.
 
 For each H/d (default 20 and 40; theta = 25 deg, lattice base r = 2, eps = 0.299 so R_a = 0.25,
 L = 20 d, W = 10 d, dt = 1e-5 s, the paper's materials) the script

@@ -1,5 +1,5 @@
 // The whole chain DEM -> sampling hook -> coarse-graining checked against the momentum balance
-// of a steady chute flow (issue 4): tau/P = tan(theta) in the bulk, and P(z) = the weight of
+// of a steady chute flow: tau/P = tan(theta) in the bulk, and P(z) = the weight of
 // the material above, cos(theta) int_z^h phi dz'. A small rough-base scene that reaches steady
 // state in about a second of simulated time.
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
-// Cross-validation of basalt's DEM against LIGGGHTS 3.8 without the peer (issue 4,
-// verification): a LIGGGHTS run of the same scene from the same flowing state, imported by
+// Cross-validation of basalt's DEM against LIGGGHTS 3.8 without the peer:
+// a LIGGGHTS run of the same scene from the same flowing state, imported by
 // `basalt import`, is stored as a small fixture (tests/data/crossval/: profile.csv and
 // summary.json of the import, the window statistics of both codes' long runs, and basalt's
 // starting state). This test continues the same state in basalt for a short window,

@@ -147,7 +147,7 @@ static ErrorCheck check_ar1(double r, std::size_t n, int realisations, std::size
   return c;
 }
 
-// The block length rule against the exact error of the mean (issue 4: "standard errors from
+// The block length rule against the exact error of the mean ("standard errors from
 // block averaging"): AR(1) series with tau_int = (1/2)(1+r)/(1-r) = 49.5 and 199.5 samples,
 // 2^15 and 2^16 samples (660 and 330 tau_int), 200 realisations each; the first with every
 // sample stored (max_blocks = N), the second with stored blocks of 64 samples (max_blocks =

@@ -32,7 +32,7 @@ TEST(Protocols, SteadyRuleMustHoldForAFurtherWindow) {
   const double dt = 0.01, W = 1.0, tol = 0.02;
   const std::size_t window = 101;
   // (1) A flow that keeps accelerating at 4 %/s but pauses for 0.5 s at t = 3 s: the pause
-  // lets single windows pass (the trap of session 1's rule), the rule must not be fooled.
+  // lets single windows pass (the trap of a single-window rule), the rule must not be fooled.
   const auto ramp_with_pause = [](double t) {
     const double run = t < 3.0 ? t : (t < 3.5 ? 3.0 : t - 0.5);
     return 1.0 + 0.04 * run;

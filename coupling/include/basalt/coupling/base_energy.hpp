@@ -1,4 +1,4 @@
-// Energy balance at the base (issue 4, item 4): time averages, per unit base area, of the work
+// Energy balance at the base: time averages, per unit base area, of the work
 // done by base contact forces on the flow and of the energy dissipated in base contacts, from
 // numbers the DEM provides per sample interval, with block-averaging standard errors.
 //

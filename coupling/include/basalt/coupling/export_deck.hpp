@@ -1,6 +1,6 @@
 // `basalt export`: an input deck for LIGGGHTS 3.8 or LAMMPS (GRANULAR package) that builds the
 // same chute scene as a case file, so that a scene too large for one machine can be run with an
-// MPI engine and its dumps read back with `basalt import` (issue 6, item 5).
+// MPI engine and its dumps read back with `basalt import`.
 //
 // API
 // ---
