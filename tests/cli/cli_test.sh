@@ -323,6 +323,28 @@ calibrate_kinetic_reproduces_the_shipped_phi_c)
   awk -v a="$want" -v b="$got" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-6) }' || fail "refit $got, shipped $want"
   awk -v a="$want" -v b="$default" 'BEGIN { exit !(a == b) }' || fail "case default $default, shipped $want"
   ;;
+sweep_nonlocal_matches_solve)
+  # A roughness sweep of the algebraic models: every row is the model it names, the same numbers
+  # `basalt solve` gives for that scene (local and nonlocal differ; nonlocal is not local_basal).
+  abs=$(cd "$src" && pwd)/cases/default.toml
+  printf 'case = "%s"\nmodels = ["nonlocal", "local", "local_basal"]\n[[axis]]\nparameter = "R_a"\nvalues = [0.15, 0.6]\n' "$abs" >"$work/s.toml"
+  "$basalt" sweep "$work/s.toml" --out "$work/o" --no-plot >/dev/null 2>"$work/err" || fail "sweep exit $?: $(cat "$work/err")"
+  sed -e 's/^spacing = .*/roughness = 0.6/' "$src/cases/default.toml" >"$work/c.toml"
+  "$basalt" solve "$work/c.toml" --model nonlocal --out "$work/n" --no-plot >/dev/null || fail "solve exit $?"
+  /usr/bin/python3 - "$work/o/table.csv" "$work/n/summary.json" <<'PY' || fail "table: $(cat "$work/o/table.csv")"
+import csv, json, sys
+rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
+by = {(r["model"], round(float(r["R_a"]), 6)): r for r in rows}
+assert set(m for m, _ in by) == {"nonlocal", "local", "local_basal"}, by.keys()
+assert all(r["status"] == "converged" for r in rows), [r["status"] for r in rows]
+solved = json.load(open(sys.argv[2]))
+for k in ("u_s", "u_mean", "u_b"):
+    a, b = float(by[("nonlocal", 0.6)][k]), solved[k]
+    assert abs(a - b) <= 1e-7 * abs(b), (k, a, b)  # the table prints 8 digits
+for ra in (0.15, 0.6):
+    assert abs(float(by[("nonlocal", ra)]["u_s"]) / float(by[("local_basal", ra)]["u_s"]) - 1) > 0.05, ra
+PY
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

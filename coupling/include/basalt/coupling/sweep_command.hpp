@@ -3,7 +3,7 @@
 // from its neighbour's solution), the others span independent paths solved in parallel.
 //
 //   case = "../cases/default.toml"   # required; relative to the sweep file
-//   models = ["column"]              # optional: column (default), local, local_basal
+//   models = ["column"]              # optional: column (default), local, local_basal, nonlocal
 //   threads = 0                      # optional: paths solved concurrently (0: all cores)
 //   [[axis]]
 //   parameter = "R_a"                # R_a | theta_deg | hold_up_over_d | H_over_d | e_n | mu_p | e_n_base
