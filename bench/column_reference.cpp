@@ -1,6 +1,7 @@
 // Prints basalt's column solution summary as JSON, for the independent scipy implementation
 // (bench/column_scipy.py) and the work-precision script (bench/column_work_precision.py).
-//   column_reference THETA R_A M [mesh_density refine_tolerance max_refinements repeats]
+//   column_reference [--phi-c X] THETA R_A M [mesh_density refine_tolerance max_refinements repeats]
+// (--phi-c: the kinetic closures' jamming fraction; default the library's, the paper's 0.58)
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -11,12 +12,17 @@
 using namespace basalt::continuum;
 
 int main(int argc, char** argv) {
+  ContinuumScene s;
+  if (argc > 2 && std::string(argv[1]) == "--phi-c") {
+    s.kinetic.phi_c = std::atof(argv[2]);
+    argv += 2;
+    argc -= 2;
+  }
   if (argc < 4) {
     std::fprintf(stderr, "usage: %s THETA R_A M [density refine_tol max_refinements repeats]\n",
                  argv[0]);
     return 2;
   }
-  ContinuumScene s;
   s.theta_deg = std::atof(argv[1]);
   s.R_a = std::atof(argv[2]);
   s.hold_up = std::atof(argv[3]);

@@ -210,8 +210,9 @@ class Column:
                 "nodes": int(xi.size)}
 
 
-def run_basalt(binary, theta, Ra, M, extra=()):
-    out = subprocess.run([binary, str(theta), str(Ra), str(M), *map(str, extra)],
+def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None):
+    head = [binary] + (["--phi-c", repr(phi_c)] if phi_c is not None else [])
+    out = subprocess.run([*head, str(theta), str(Ra), str(M), *map(str, extra)],
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out)
 
@@ -223,8 +224,10 @@ def main():
     ap.add_argument("--M", type=float, default=22.0)
     ap.add_argument("--tol", type=float, default=1e-8)
     ap.add_argument("--basalt", default=None, help="path of bench's column_reference binary")
+    ap.add_argument("--phi-c", type=float, default=0.58,
+                    help="jamming fraction of the closures (0.58: the paper; the case files' default is calibrated)")
     args = ap.parse_args()
-    col = Column(args.theta, args.Ra, args.M)
+    col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c))
     t0 = time.perf_counter()
     sol = col.solve(tol=args.tol)
     wall = time.perf_counter() - t0
@@ -232,7 +235,7 @@ def main():
     s["wall_time_s"] = wall
     print(json.dumps({"scipy": s}, indent=1))
     if args.basalt:
-        b = run_basalt(args.basalt, args.theta, args.Ra, args.M)
+        b = run_basalt(args.basalt, args.theta, args.Ra, args.M, phi_c=args.phi_c)
         worst = 0.0
         for key in ("u_wall", "T_wall", "phi_wall", "u_s", "u_b", "h", "h_b", "Q_base"):
             d = abs(s[key] - b[key]) / abs(b[key])
