@@ -87,6 +87,7 @@ std::string_view to_string(DemStart s) {
     case DemStart::rest: return "rest";
     case DemStart::column: return "column";
     case DemStart::local: return "local";
+    case DemStart::nonlocal: return "nonlocal";
   }
   return "?";
 }
@@ -566,7 +567,8 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
     if (*f == "rest") m.start = DemStart::rest;
     else if (*f == "column") m.start = DemStart::column;
     else if (*f == "local") m.start = DemStart::local;
-    else s.fail("start", "must be \"rest\", \"column\" or \"local\" (the flow the DEM starts from)");
+    else if (*f == "nonlocal") m.start = DemStart::nonlocal;
+    else s.fail("start", "must be \"rest\", \"column\", \"local\" or \"nonlocal\" (the flow the DEM starts from)");
   }
   if (auto x = s.number("target_error"))
     m.target_error = non_negative(s, "target_error", *x, " (standard error of u in sqrt(g d); 0 = average for average_time)");

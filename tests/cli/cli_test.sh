@@ -345,6 +345,15 @@ for ra in (0.15, 0.6):
     assert abs(float(by[("nonlocal", ra)]["u_s"]) / float(by[("local_basal", ra)]["u_s"]) - 1) > 0.05, ra
 PY
   ;;
+run_starts_from_the_nonlocal_model)
+  # dem.start = "nonlocal" on the tiny scene: the run starts from the nonlocal model's profile
+  # (its impacts are within the checked speed), says so in run.json, and reaches its end.
+  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
+  "$basalt" run "$work/n.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  ! grep -q "starting from rest" "$work/err" || fail "fell back to rest: $(cat "$work/err")"
+  grep -q '"start": "nonlocal"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
+  [[ -f $work/o/profile.csv ]] || fail "no profile"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

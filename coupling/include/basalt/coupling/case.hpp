@@ -64,7 +64,7 @@ std::string_view to_string(ContinuumModel);
 enum class SnapshotFormat { vtu, lammps };
 // What the DEM flow starts from after the fill: rest, or a continuum model's velocity profile
 // with its granular temperature as random fluctuations (docs/dem.md, "Continuum start").
-enum class DemStart { rest, column, local };
+enum class DemStart { rest, column, local, nonlocal };
 std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
 
