@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The validation campaign (issue #6, docs/validation.md): `basalt compare` on every case in
+# The validation campaign (docs/validation.md): `basalt compare` on every case in 
 # cases/validation/, run by WORKERS processes at once (one DEM thread each, as the cases ask).
 # Each DEM run works in WORK/<case>/dem and checkpoints there every simulated second, so a
 # campaign that is stopped (end of a working stretch, SIGTERM) is started again with the same
@@ -52,7 +52,7 @@ run_one() {
   if [ $rc -ne 0 ]; then echo "[$name] basalt compare exited $rc (see $dir/log.txt)"; return 0; fi
   mkdir -p "$dest.tmp"
   cp "$dir"/errors.csv "$dir"/errors.md "$dir"/compare.png "$dest.tmp"/ 2>/dev/null || true
-  for m in dem local local_basal column; do
+  for m in dem local local_basal column nonlocal; do
     [ -d "$dir/$m" ] || continue
     mkdir -p "$dest.tmp/$m"
     for f in profile.csv summary.json series.csv run.json profile.png; do
