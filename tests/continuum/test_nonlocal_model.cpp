@@ -5,6 +5,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "scene_helpers.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
@@ -158,4 +159,46 @@ TEST(Nonlocal, RefusesScenesWithoutSteadyFlowAndBadInput) {
     q.closure = bad;
     EXPECT_THROW(solve_nonlocal(scene(25, 0.25, 12.0), q), std::invalid_argument);
   }
+}
+
+TEST(Nonlocal, EveryRandomSceneSolvesOrIsRefused) {
+  // 3000 random scenes over wide ranges (slopes 10-45 deg, R_a 0-1, hold-ups 0.3-1000 d, wall
+  // friction 0.05-1.5, closure constants around and far from the calibrated ones): each either
+  // gives a finite, monotone profile that holds the hold-up, or is refused with NoSteadyFlow or
+  // std::invalid_argument. Nothing else is thrown, nothing non-finite is returned.
+  std::mt19937_64 rng(7);
+  auto uni = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
+  int solved = 0, no_flow = 0, invalid = 0;
+  for (int k = 0; k < 3000; ++k) {
+    ContinuumScene sc = scene(uni(10, 45), k % 10 == 0 ? 0.0 : uni(0, 1), std::exp(uni(std::log(0.3), std::log(1000.0))));
+    sc.mu_pw = uni(0.05, 1.5);
+    NonlocalModelParameters p;
+    if (k % 3 == 0) p.closure = {uni(0.01, 3), uni(0, 3), uni(0.05, 1.2), uni(0.1, 20), uni(-5, 30)};
+    try {
+      const auto r = solve_nonlocal(sc, p);
+      ++solved;
+      const auto& f = r.profile;
+      ASSERT_GT(f.size(), 2u);
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        ASSERT_TRUE(std::isfinite(f.u[i]) && std::isfinite(f.gammadot[i]) && std::isfinite(f.T[i])) << k;
+        ASSERT_GE(f.gammadot[i], 0.0) << k;
+        if (i > 0) {
+          ASSERT_GE(f.u[i], f.u[i - 1]) << k;
+        }
+      }
+      ASSERT_NEAR(mass(f), sc.hold_up, 1e-9 * sc.hold_up) << k;
+      ASSERT_TRUE(std::isfinite(r.summary.u_mean) && std::isfinite(r.summary.u_s)) << k;
+    } catch (const NoSteadyFlow&) {
+      ++no_flow;
+    } catch (const std::invalid_argument&) {
+      ++invalid;
+    }
+  }
+  // the ranges reach every outcome
+  RecordProperty("solved", solved);
+  RecordProperty("no_steady_flow", no_flow);
+  RecordProperty("invalid", invalid);
+  EXPECT_GT(solved, 500);
+  EXPECT_GT(no_flow, 100);
+  EXPECT_GT(invalid, 10);
 }
