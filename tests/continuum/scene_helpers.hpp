@@ -2,11 +2,14 @@
 #pragma once
 
 #include <cstddef>
+#include <numbers>
 
 #include "basalt/continuum/profile.hpp"
 #include "basalt/continuum/scene.hpp"
 
 namespace basalt::continuum::test_support {
+
+inline constexpr double deg = std::numbers::pi / 180.0;
 
 inline ContinuumScene scene(double theta, double R_a, double M = 24.0) {
   ContinuumScene s;

@@ -9,12 +9,7 @@
 #include "basalt/continuum/local_model.hpp"
 
 using namespace basalt::continuum;
-using basalt::continuum::test_support::mass;
-using basalt::continuum::test_support::scene;
-namespace {
-const double deg = std::numbers::pi / 180.0;
-
-}  // namespace
+using namespace basalt::continuum::test_support;
 
 TEST(LocalBagnold, RoughBaseIsBagnoldThroughRestAtTheLowestLayer) {
   const LocalModelParameters p;

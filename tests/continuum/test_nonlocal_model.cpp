@@ -11,12 +11,7 @@
 #include "basalt/continuum/nonlocal_model.hpp"
 
 using namespace basalt::continuum;
-using basalt::continuum::test_support::mass;
-using basalt::continuum::test_support::scene;
-namespace {
-const double deg = std::numbers::pi / 180.0;
-
-}  // namespace
+using namespace basalt::continuum::test_support;
 
 TEST(Nonlocal, VanishingCooperativityLengthIsTheLocalBagnoldProfile) {
   // xi -> 0 with a wall fluidity equal to the local one and no slip: g = g_loc everywhere, so

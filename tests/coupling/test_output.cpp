@@ -56,17 +56,11 @@ TEST(ProfileCsv, HeaderCommentsThenColumnsInSchemaOrder) {
 TEST(ProfileCsv, UndefinedValuesAreEmptyFieldsAndReadBackAsUndefined) {
   // mu and I where P = 0, or an infinite value: written as empty fields, read back as NaN, and
   // no "nan"/"inf" token anywhere in the file.
-  continuum::Profile p;
-  p.resize(2);
-  p.z = {0.5, 1.5};
-  p.phi = {0.5, 0.5};
-  p.u = {1.0, 2.0};
-  p.gammadot = {1.0, 1.0};
-  p.T = {0.3, 0.3};
-  p.P = {2.0, 0.0};  // the free surface
-  p.tau = {0.9, 0.0};
-  p.mu = {0.45, std::numeric_limits<double>::quiet_NaN()};
-  p.I = {0.7, std::numeric_limits<double>::infinity()};
+  continuum::Profile p = two_points();  // its I[0] is NaN
+  p.P[1] = 0.0;  // the free surface
+  p.tau[1] = 0.0;
+  p.mu[1] = std::numeric_limits<double>::quiet_NaN();
+  p.I[1] = std::numeric_limits<double>::infinity();
   const auto text = coupling::profile_csv({"c", "local", "src"}, p);
   EXPECT_EQ(text.find("nan"), std::string::npos);
   EXPECT_EQ(text.find("inf"), std::string::npos);
@@ -78,6 +72,7 @@ TEST(ProfileCsv, UndefinedValuesAreEmptyFieldsAndReadBackAsUndefined) {
   ASSERT_EQ(back.size(), 2u);
   EXPECT_DOUBLE_EQ(back.mu[0], 0.45);
   EXPECT_TRUE(std::isnan(back.mu[1]));
+  EXPECT_TRUE(std::isnan(back.I[0]));
   EXPECT_TRUE(std::isnan(back.I[1]));
   EXPECT_DOUBLE_EQ(back.u[1], 2.0);
 }
