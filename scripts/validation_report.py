@@ -178,12 +178,44 @@ def fmt(x, n=3):
     return f"{x:.{n}g}"
 
 
+def training_cases(path):
+    """The training list of a calibration file ([fit] training = [...]); empty if there is none."""
+    import tomllib
+    p = Path(path)
+    if not p.is_file():
+        return set()
+    return set(tomllib.loads(p.read_text()).get("fit", {}).get("training", []))
+
+
+def within_ten_percent(cases, training):
+    """Per model: how many training and prediction cases are within 10 % in both u_s and u_mean."""
+    counts = {}
+    for c in cases:
+        group = "training" if c["name"] in training else "prediction"
+        for e in c["errors"]:
+            k = counts.setdefault(e["model"], {"training": [0, 0], "prediction": [0, 0]})[group]
+            k[1] += 1
+            try:
+                ok = e["status"] == "ok" and abs(float(e["u_s_rel"])) <= 0.10 and abs(float(e["u_mean_rel"])) <= 0.10
+            except (KeyError, ValueError):
+                ok = False
+            k[0] += ok
+    rows = ["Within 10 % in both u_s and u_mean (training: the calibration's own runs; prediction: every other case):", "",
+            "| model | training | prediction |", "|---|---|---|"]
+    for m, g in counts.items():
+        rows.append(f"| {m} | {g['training'][0]}/{g['training'][1]} | {g['prediction'][0]}/{g['prediction'][1]} |")
+    return "\n".join(rows)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", default="cases/reference/validation")
     ap.add_argument("--figures", default="docs/figures")
     ap.add_argument("--out")
+    ap.add_argument("--training", default=str(Path(__file__).resolve().parent.parent / "cases/calibration/nonlocal.toml"),
+                    help="calibration file whose [fit] training list marks the training cases")
     a = ap.parse_args()
+    training = training_cases(a.training)
     cases = load(a.data)
     if not cases:
         sys.exit(f"validation_report: no finished case under {a.data}")
@@ -242,8 +274,10 @@ def main():
     w("")
     w("Continuum models against the DEM (relative L2 errors over the bulk and the basal layer; (model − DEM)/DEM for u_b, u_s, u_mean, h_b):")
     w("")
-    w("| case | model | status | u bulk | φ bulk | T bulk | u basal | φ basal | T basal | u_b | u_s | u_mean | h_b |")
-    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    w(within_ten_percent(cases, training))
+    w("")
+    w("| case | set | model | status | u bulk | φ bulk | T bulk | u basal | φ basal | T basal | u_b | u_s | u_mean | h_b |")
+    w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for c in cases:
         for e in c["errors"]:
             def g(k):
@@ -255,7 +289,7 @@ def main():
                 except ValueError:
                     return "–"
             status = e["status"] if e["status"] == "ok" else e["status"].split(":")[0] + " (see errors.md)"
-            w(f"| {c['name']} | {e['model']} | {status} | {g('u_bulk_L2')} | {g('phi_bulk_L2')} | {g('T_bulk_L2')} "
+            w(f"| {c['name']} | {'training' if c['name'] in training else 'prediction'} | {e['model']} | {status} | {g('u_bulk_L2')} | {g('phi_bulk_L2')} | {g('T_bulk_L2')} "
               f"| {g('u_basal_L2')} | {g('phi_basal_L2')} | {g('T_basal_L2')} | {g('u_b_rel')} | {g('u_s_rel')} "
               f"| {g('u_mean_rel')} | {g('h_b_rel')} |")
     text = "\n".join(out) + "\n"

@@ -108,8 +108,13 @@ class StoredCampaign(unittest.TestCase):
                             "--figures", tmp, "--out", str(out)], check=True)
             table = out.read_text()
             self.assertTrue((Path(tmp) / "validation_slip.png").stat().st_size > 0)
+        training = vr.training_cases(SRC / "cases" / "calibration" / "nonlocal.toml")
+        self.assertEqual(len(training), 8)
         for d in cases:
             s = json.loads((d / "dem" / "summary.json").read_text())
+            model_rows = [l for l in table.splitlines() if l.startswith(f"| {d.name} | ") and "| ok |" in l]
+            want = "training" if d.name in training else "prediction"
+            self.assertTrue(model_rows and all(l.startswith(f"| {d.name} | {want} | ") for l in model_rows), d.name)
             row = next(l for l in table.splitlines() if l.startswith(f"| {d.name} |"))
             self.assertIn(f"| {s['u_b_over_u_s']:.3f} ± ", row)
             self.assertIn(f"| {s['l_s']:.2f} ± ", row)
