@@ -3,6 +3,8 @@
 // lengths in d, velocities in sqrt(g d), stresses in rho_p g d, the fluidity in sqrt(g/d).
 #include "basalt/continuum/nonlocal_model.hpp"
 
+#include "basalt/continuum/column.hpp"  // column::dense_core_phi
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -94,6 +96,21 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
   }
   z[n - 1] = h;
   const double g_wall = wall.fluidity_ratio * g_loc[0];
+  // T is not part of the fluidity mechanics: it is read off the shear rate with the kinetic
+  // theory's homogeneous-shear ratio at the slope (or a given alpha), so that its bulk follows
+  // the slope as the DEM's does (sqrt(T)/(gammadot d) = 0.76, 0.65, 0.57 at 23, 25, 27 deg).
+  double alpha = p.alpha;
+  bool alpha_kinetic = false;
+  if (std::isnan(alpha)) {
+    const KineticConstants kin = KineticConstants::from(scene.kinetic);
+    try {
+      alpha = std::sqrt(kt_temperature_ratio(column::dense_core_phi(scene.theta_deg, kin), kin));
+      alpha_kinetic = true;
+    } catch (const NoSteadyFlow&) {  // slope outside the kinetic theory's dense branch
+      alpha = 0.72;                  // the paper's eq. 3.2
+    }
+  }
+  if (!(alpha > 0.0)) throw std::invalid_argument("nonlocal model: alpha must be > 0");
   const std::vector<double> g = solve_fluidity(g_loc, dz, xi, g_wall);
 
   ModelResult r;
@@ -108,7 +125,7 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
     prof.phi[i] = phi;
     prof.u[i] = u;
     prof.gammadot[i] = mu * g[i];
-    prof.T[i] = std::pow(p.alpha * prof.gammadot[i], 2);  // eq. 3.2, as the local models
+    prof.T[i] = std::pow(alpha * prof.gammadot[i], 2);
     prof.P[i] = P[i];
     prof.tau[i] = mu * P[i];
     prof.mu[i] = P[i] > 0.0 ? mu : nan;
@@ -125,7 +142,8 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
               {"wall_fluidity_ratio", wall.fluidity_ratio},
               {"g_wall", g[0]},
               {"g_loc_base", g_loc[0]},
-              {"alpha", p.alpha},
+              {"alpha", alpha},
+              {"alpha_from_kinetic_theory", alpha_kinetic ? 1.0 : 0.0},
               {"h_stop", hstop_over_d(scene.theta_deg, p.hstop)},
               {"hold_up", scene.hold_up}};
   return r;

@@ -8,6 +8,7 @@
 #include <random>
 
 #include "scene_helpers.hpp"
+#include "basalt/continuum/column.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
 
 using namespace basalt::continuum;
@@ -45,7 +46,7 @@ TEST(Nonlocal, BoundaryConditionsAndStressesHold) {
     EXPECT_NEAR(mass(f), 12.0, 1e-9);
     for (std::size_t i = 0; i < n; ++i) {
       EXPECT_NEAR(f.tau[i], mu * f.P[i], 1e-12);
-      EXPECT_NEAR(f.T[i], std::pow(0.72 * f.gammadot[i], 2), 1e-12);
+      EXPECT_NEAR(f.T[i], std::pow(r.extras.at("alpha") * f.gammadot[i], 2), 1e-12);
       if (i > 0) {
         EXPECT_GE(f.u[i], f.u[i - 1]);  // the fluidity stays positive
       }
@@ -68,6 +69,32 @@ TEST(Nonlocal, WallExcessFluidityDecaysOverTheCooperativityLength) {
   const double e0 = excess(0.0);
   for (double n : {1.0, 2.0, 3.0}) EXPECT_NEAR(excess(n * xi) / e0, std::exp(-n), 2e-3) << n;
   EXPECT_NEAR(r.h_b, 3.0 * xi, 1e-12);
+}
+
+TEST(Nonlocal, TemperatureUsesTheKineticTheoryAlphaAtTheSlope) {
+  // sqrt(T)/(gammadot d) is the kinetic theory's homogeneous-shear value at phi*(theta): it falls
+  // with the slope as the DEM's bulk alpha does; outside the dense branch (21 deg with the
+  // paper's phi_c), or when given, the number used is the one reported.
+  NonlocalModelParameters p;
+  double last = 1e300;
+  for (double th : {23.0, 25.0, 27.0}) {
+    ContinuumScene s = scene(th, 0.75, 12.0);
+    s.kinetic.phi_c = kCalibratedKineticPhiC;
+    const auto r = solve_nonlocal(s, p);
+    const auto k = KineticConstants::from(s.kinetic);
+    const double want = std::sqrt(kt_temperature_ratio(column::dense_core_phi(th, k), k));
+    EXPECT_NEAR(r.extras.at("alpha"), want, 1e-12);
+    EXPECT_EQ(r.extras.at("alpha_from_kinetic_theory"), 1.0);
+    EXPECT_LT(want, last);
+    last = want;
+  }
+  const auto low = solve_nonlocal(scene(21.0, 0.75, 30.0), p);  // below the kinetic onset at 0.58
+  EXPECT_EQ(low.extras.at("alpha_from_kinetic_theory"), 0.0);
+  EXPECT_EQ(low.extras.at("alpha"), 0.72);
+  p.alpha = 0.5;
+  const auto given = solve_nonlocal(scene(25, 0.75, 12.0), p);
+  EXPECT_EQ(given.extras.at("alpha"), 0.5);
+  EXPECT_NEAR(given.profile.T[3], std::pow(0.5 * given.profile.gammadot[3], 2), 1e-14);
 }
 
 TEST(Nonlocal, CooperativityLengthGrowsTowardsTheYieldSlope) {

@@ -16,6 +16,8 @@
 // u = u(0) + int_0^z mu g dz'.
 #pragma once
 
+#include <limits>
+
 #include "basalt/continuum/closures.hpp"
 #include "basalt/continuum/local_model.hpp"  // NoSteadyFlow
 #include "basalt/continuum/profile.hpp"
@@ -40,7 +42,10 @@ struct NonlocalModelParameters {
   HstopParameters hstop{};
   SlipLawParameters slip{};  // the paper's flat-base law l_s0 (eq. 3.5): a, b, c
   NonlocalClosure closure{};
-  double alpha = 0.72;     // sqrt(T) = alpha gammadot d (paper eq. 3.2), for the T column only
+  // The T column only: sqrt(T) = alpha gammadot d. NaN (default): alpha of homogeneous shear in
+  // the kinetic theory at the slope, sqrt((f2/f3) X) at phi*(theta) of the scene's kinetic
+  // closures (0.73, 0.67, 0.61 at 23, 25, 27 deg with the calibrated phi_c); a number: that alpha.
+  double alpha = std::numeric_limits<double>::quiet_NaN();
   int nodes = 1601;        // uniform mesh from z = 0 to h (second-order finite differences)
 };
 
