@@ -36,22 +36,20 @@ continuum::ColumnOptions column_options(const Case& c) {
   return o;
 }
 
+continuum::ModelResult solve_scene(const Case& c, const continuum::ContinuumScene& scene,
+                                   const std::string& model) {
+  if (model == "local") return continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold);
+  if (model == "local_basal")
+    return continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold_basal);
+  if (model == "column") return continuum::solve_column(scene, column_options(c));
+  if (model == "nonlocal") return continuum::solve_nonlocal(scene, nonlocal_parameters(c));
+  throw std::invalid_argument("unknown model '" + model + "' (allowed: " + continuum_model_list() + ")");
+}
+
 SolvedModel solve_model(const Case& c, const std::string& model) {
-  const auto scene = continuum_scene(c);
   const auto t0 = std::chrono::steady_clock::now();
   SolvedModel m;
-  if (model == "local") {
-    m.result = continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold);
-  } else if (model == "local_basal") {
-    m.result =
-        continuum::solve_local(scene, local_parameters(c), continuum::LocalVariant::bagnold_basal);
-  } else if (model == "column") {
-    m.result = continuum::solve_column(scene, column_options(c));
-  } else if (model == "nonlocal") {
-    m.result = continuum::solve_nonlocal(scene, nonlocal_parameters(c));
-  } else {
-    throw std::invalid_argument("unknown model '" + model + "' (allowed: " + continuum_model_list() + ")");
-  }
+  m.result = solve_scene(c, continuum_scene(c), model);
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return m;
 }

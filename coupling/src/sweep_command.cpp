@@ -13,7 +13,6 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/local_model.hpp"
-#include "basalt/continuum/nonlocal_model.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
@@ -260,21 +259,13 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
       results = continuum::sweep_parallel(paths, column_options(s.base), s.threads);
     } else {
       // The algebraic models have no state to continue from: each point is solved on its own.
-      const auto lp = local_parameters(s.base);
-      const auto np = nonlocal_parameters(s.base);
-      auto solve_point = [&](const continuum::ContinuumScene& scene) {
-        if (model == "local") return continuum::solve_local(scene, lp, continuum::LocalVariant::bagnold);
-        if (model == "local_basal") return continuum::solve_local(scene, lp, continuum::LocalVariant::bagnold_basal);
-        if (model == "nonlocal") return continuum::solve_nonlocal(scene, np);
-        throw std::invalid_argument("sweep: no solver for model '" + model + "'");
-      };
       for (const auto& path : paths) {
         std::vector<continuum::SweepPoint> r;
         for (const auto& scene : path) {
           continuum::SweepPoint pt;
           pt.scene = scene;
           try {
-            pt.result = solve_point(scene);
+            pt.result = solve_scene(s.base, scene, model);
             pt.status = continuum::SweepPoint::Status::converged;
           } catch (const continuum::NoSteadyFlow& e) {
             pt.status = continuum::SweepPoint::Status::no_steady_flow;

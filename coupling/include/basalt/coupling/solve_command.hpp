@@ -23,6 +23,11 @@ std::string continuum_model_list();  // "local, local_basal, column, nonlocal"
 
 continuum::ColumnOptions column_options(const Case& c);
 
+// Solves one model on a scene, with the case's parameters for that model (the scene may differ
+// from the case's own, as on a sweep path). Same errors as solve_model.
+continuum::ModelResult solve_scene(const Case& c, const continuum::ContinuumScene& scene,
+                                   const std::string& model);
+
 // Solves one model; throws continuum::NoSteadyFlow when the scene has no steady flow in it,
 // continuum::ColumnSolveError when the column solver fails (with its residual and history),
 // std::invalid_argument for an unknown model name.
