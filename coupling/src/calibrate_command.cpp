@@ -33,6 +33,29 @@ continuum::ModelResult solve(const TrainingRun& run, const continuum::NonlocalCl
 
 double rel(double model, double dem) { return (model - dem) / dem; }
 
+// The model's velocity averaged over each of the run's DEM bins, over the run's u_s: what the
+// fit compares with u/u_s of the DEM.
+std::vector<double> scaled_bin_velocities(const TrainingRun& run, const continuum::NonlocalClosure& c) {
+  const auto m = solve(run, c);
+  std::vector<double> v;
+  for (std::size_t b = 0; b < run.u.size(); ++b)
+    v.push_back(bin_average(m.profile, run.z_lo[b], run.z_hi[b]) / run.u_s);
+  return v;
+}
+
+std::string training_list(const std::vector<TrainingRun>& runs) {
+  std::string names;
+  for (const auto& r : runs) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", r.name);
+  return names;
+}
+
+void write_parameter_file(const std::filesystem::path& path, const std::string& text) {
+  if (!path.parent_path().empty()) std::filesystem::create_directories(path.parent_path());
+  write_file_atomically(path, text);
+}
+
+double rms(const FitResult& f) { return std::sqrt(f.chi2 / static_cast<double>(f.n_points)); }
+
 // One run's errors as the validation tables give them.
 std::string error_line(const TrainingRun& run, const continuum::ModelResult& m) {
   return fmt::format("{{ u_s = {:+.4f}, u_mean = {:+.4f}, u_b = {:+.4f}, u_b_over_u_s = {:+.4f} }}",
@@ -125,12 +148,9 @@ NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
     if (cached_p.size() != p.size() || !std::equal(p.begin(), p.end(), cached_p.begin())) {
       cached_p.assign(p.begin(), p.end());
       const auto closure = to_closure(p);
-      for (std::size_t r = 0; r < runs.size(); ++r) {
-        cached[r].clear();
-        const auto m = solve(runs[r], closure);  // may throw: least_squares rejects the step
-        for (std::size_t b = 0; b < runs[r].u.size(); ++b)
-          cached[r].push_back(bin_average(m.profile, runs[r].z_lo[b], runs[r].z_hi[b]) / runs[r].u_s);
-      }
+      for (auto& v : cached) v.clear();
+      for (std::size_t r = 0; r < runs.size(); ++r)
+        cached[r] = scaled_bin_velocities(runs[r], closure);  // may throw: least_squares rejects the step
     }
     const auto [r, b] = where[i];
     if (cached[r].size() != runs[r].u.size()) throw std::domain_error("no model profile");
@@ -142,12 +162,11 @@ NonlocalCalibration calibrate_nonlocal(const std::vector<TrainingRun>& runs,
   c.fit = least_squares("nonlocal closure", kNames, to_vector(start), model, y, {}, bounds);
   c.fit.require_converged();
   c.closure = to_closure(c.fit.values);
-  for (std::size_t r = 0; r < runs.size(); ++r) {
-    const auto m = solve(runs[r], c.closure);
+  for (const auto& run : runs) {
+    const auto v = scaled_bin_velocities(run, c.closure);
     double s2 = 0.0;
-    for (std::size_t b = 0; b < runs[r].u.size(); ++b)
-      s2 += std::pow((bin_average(m.profile, runs[r].z_lo[b], runs[r].z_hi[b]) - runs[r].u[b]) / runs[r].u_s, 2);
-    c.case_rms.push_back(std::sqrt(s2 / static_cast<double>(runs[r].u.size())));
+    for (std::size_t b = 0; b < run.u.size(); ++b) s2 += std::pow(v[b] - run.u[b] / run.u_s, 2);
+    c.case_rms.push_back(std::sqrt(s2 / static_cast<double>(run.u.size())));
   }
   return c;
 }
@@ -167,8 +186,10 @@ KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs) {
       rows.push_back({r, phi, true});
     }
   if (rows.size() < 4) throw FitError("calibrate --model kinetic: fewer than 2 bulk rows in the training runs");
+  std::vector<continuum::KineticParameters> kinetic;
+  for (const auto& run : runs) kinetic.push_back(continuum_scene(run.scene).kinetic);
   auto model = [&](std::span<const double> p, std::size_t i) {
-    auto k = continuum_scene(runs[rows[i].run].scene).kinetic;
+    auto k = kinetic[rows[i].run];
     k.phi_c = p[0];
     const auto tc = continuum::transport_coefficients(rows[i].phi, continuum::KineticConstants::from(k));
     return std::log(rows[i].viscosity ? tc.f2 : tc.f1);
@@ -207,19 +228,15 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   out += fmt::format("phi_c = {:.6g}\n\n", f.values[0]);
   out += "# standard error sqrt(C), C = (J^T J)^-1 chi^2/(n - p): the scatter of the rows, not their bias\n";
   out += fmt::format("[errors]\nphi_c = {:.2g}\n\n", f.errors[0]);
-  std::string names;
-  for (const auto& r : runs) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", r.name);
   out += fmt::format("[fit]\npoints = {}\nrms_log = {:.4g}\niterations = {}\ntraining = [{}]\n\n", f.n_points,
-                     std::sqrt(f.chi2 / static_cast<double>(f.n_points)), f.iterations, names);
+                     rms(f), f.iterations, training_list(runs));
   out += "# each run's mean log residual, ln(DEM) - ln(closure), of P/T (f1) and of the viscosity (f2)\n[training]\n";
   for (std::size_t r = 0; r < runs.size(); ++r)
     out += fmt::format("\"{}\" = {{ rows = {}, f1 = {:+.4f}, f2 = {:+.4f} }}\n", runs[r].name,
                        runs[r].bulk_phi.size(), cal.case_f1_bias[r], cal.case_f2_bias[r]);
-  if (!req.out.parent_path().empty()) std::filesystem::create_directories(req.out.parent_path());
-  write_file_atomically(req.out, out);
+  write_parameter_file(req.out, out);
   std::cout << fmt::format("calibrated on {} runs ({} points), rms {:.4f} in ln -> {}\n  phi_c {:.6g} +- {:.2g}\n",
-                           runs.size(), f.n_points, std::sqrt(f.chi2 / static_cast<double>(f.n_points)),
-                           req.out.string(), f.values[0], f.errors[0]);
+                           runs.size(), f.n_points, rms(f), req.out.string(), f.values[0], f.errors[0]);
   return 0;
 }
 }  // namespace
@@ -249,11 +266,8 @@ int calibrate_command(const CalibrateRequest& req) {
                          f.covariance[a * p + b] / std::sqrt(f.covariance[a * p + a] * f.covariance[b * p + b]));
     out += fmt::format("{} = [{}]\n", kNames[a], row);
   }
-  out += fmt::format("\n[fit]\npoints = {}\nchi2 = {:.6g}\nrms = {:.4g}\niterations = {}\n", f.n_points,
-                     f.chi2, std::sqrt(f.chi2 / static_cast<double>(f.n_points)), f.iterations);
-  std::string names;
-  for (const auto& r : runs) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", r.name);
-  out += fmt::format("training = [{}]\n", names);
+  out += fmt::format("\n[fit]\npoints = {}\nchi2 = {:.6g}\nrms = {:.4g}\niterations = {}\ntraining = [{}]\n",
+                     f.n_points, f.chi2, rms(f), f.iterations, training_list(runs));
   out += "\n# (model - DEM)/DEM of each training run with the fitted closure; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
   for (std::size_t r = 0; r < runs.size(); ++r)
     out += fmt::format("\"{}\" = {}  # profile rms {:.4f} u_s\n", runs[r].name,
@@ -271,10 +285,9 @@ int calibrate_command(const CalibrateRequest& req) {
                          error_line(runs[r], solve(runs[r], loo.closure)), vals);
     }
   }
-  if (!req.out.parent_path().empty()) std::filesystem::create_directories(req.out.parent_path());
-  write_file_atomically(req.out, out);
+  write_parameter_file(req.out, out);
   std::cout << fmt::format("calibrated on {} runs ({} points), rms {:.4f} u_s -> {}\n", runs.size(),
-                           f.n_points, std::sqrt(f.chi2 / static_cast<double>(f.n_points)), req.out.string());
+                           f.n_points, rms(f), req.out.string());
   for (std::size_t j = 0; j < p; ++j)
     std::cout << fmt::format("  {:20s} {:.6g} +- {:.2g}\n", kNames[j], f.values[j], f.errors[j]);
   return 0;
