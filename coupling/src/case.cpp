@@ -466,14 +466,17 @@ Case::Base read_base(const Section& s) {
   // Random base: mean R_a = 1 / (2 n A_m) over the periodic Delaunay triangulation.
   if (s.has("spacing"))
     s.fail("spacing", "only for a lattice base; a random base is set by areal_density or roughness");
-  const double n_max = lattice_areal_density(0.0);  // hexagonal close packing, 2/sqrt3 per d_b^2
+  // The densest random base the generator makes (dem/src/base.cpp): coverage 0.7.
+  const double n_max = dem::kRandomBaseMaxCoverage / (kPi / 4.0);
+  const double ra_min_random = random_roughness(n_max, r);
   const double n_min = random_areal_density(1.0, r);
   if (exactly_one("areal_density", "roughness") == "areal_density") {
     const double n = *s.number("areal_density");
     if (!(n > 0 && n <= n_max * (1 + 1e-12)))
-      s.fail("areal_density", fmt::format("must be in (0, {:.6g}] base particles per d_b^2 (2/sqrt3 "
-                                          "is hexagonal close packing; denser would overlap)",
-                                          n_max));
+      s.fail("areal_density", fmt::format("must be in (0, {:.6g}] base particles per d_b^2 (coverage "
+                                          "{}: the densest random base basalt generates; denser "
+                                          "bases are lattices)",
+                                          n_max, dem::kRandomBaseMaxCoverage));
     if (n < n_min * (1 - 1e-12))
       s.fail("areal_density",
              fmt::format("must be >= {:.6g} per d_b^2 for size_ratio r = {} (sparser bases have "
@@ -487,10 +490,11 @@ Case::Base read_base(const Section& s) {
     if (!(ra > 0 && ra <= 1))
       s.fail("roughness", "must be in (0, 1] (R_a > 1 means flowing particles fill the base "
                           "voids; R_a = 0 is kind = \"flat\")");
-    if (ra < ra_min * (1 - 1e-12))
-      s.fail("roughness", fmt::format("must be in [{:.6g}, 1] for size_ratio r = {} (a lower mean "
-                                      "R_a needs more base particles than close packing holds)",
-                                      ra_min, r));
+    if (ra < ra_min_random * (1 - 1e-12))
+      s.fail("roughness", fmt::format("must be in [{:.6g}, 1] for a random base with size_ratio r = "
+                                      "{} (a lower mean R_a needs a coverage above {}, the densest "
+                                      "random base basalt generates; use a lattice)",
+                                      ra_min_random, r, dem::kRandomBaseMaxCoverage));
     b.given = RoughnessInput::roughness;
     b.roughness = ra;
     b.areal_density = random_areal_density(ra, r);
@@ -1011,10 +1015,10 @@ std::string describe_case(const Case& c) {
            from(RoughnessInput::roughness) + " target mean R_a = 1/(2 n A_m), "
                                              "A_m = (3 sqrt3/16)(1+r)^2 d_b^2");
       line(out, "equivalent spacing", g(b.spacing), "epsilon of the lattice with the same mean R_a");
-      if (dv.base_coverage > kRsaJammingCoverage)
-        line(out, "note", "", fmt::format("coverage {} exceeds the random-sequential-addition "
-                                          "jamming limit {}: the generator must pack otherwise",
-                                          g(dv.base_coverage), kRsaJammingCoverage));
+      line(out, "generator",
+           dv.base_coverage <= dem::kRandomSequentialMaxCoverage ? "random sequential addition"
+                                                                 : "overlap relaxation",
+           "the spheres stand on a floor at z = -d_b that holds what falls into a gap");
     }
     line(out, "psi", g(dv.psi_deg) + " deg", "roughness angle, sin psi = sqrt(3 R_a/4)");
     line(out, "coverage", g(dv.base_coverage), "base area covered by base particle sections");

@@ -140,7 +140,9 @@ DeckParameters deck_parameters(const Case& c) {
   p.base_z = base.z;
   p.base_radius = base.radius;
   p.base_density = m.density * 1e9;
-  p.flat_wall = e.has_flat_wall();
+  p.flat_wall = e.has_flat_wall() && base.x.empty();
+  p.floor = e.has_flat_wall() && !base.x.empty();
+  p.floor_z = e.wall_z();
   p.R_a = p.flat_wall ? 0.0 : sim.roughness().mean;
   p.base_report = sim.base_report();
 
@@ -340,6 +342,9 @@ std::string liggghts_script(const DeckParameters& p, const DeckVariant& v) {
     // "primitive" is refused: "Unknown argument or wrong keyword order").
     o << "fix wall flow wall/gran model hertz tangential history primitive type 2 zplane 0.0 "
          "limitForce on\n";
+  if (p.floor)  // the plate under a random base: the base spheres' material (type 2)
+    o << "fix floor flow wall/gran model hertz tangential history primitive type 2 zplane "
+      << g17(p.floor_z) << " limitForce on\n";
   if (!v.state_data.empty()) {
     o << "\n";
     state_run_block(o, p, v);
@@ -416,6 +421,9 @@ std::string lammps_script(const DeckParameters& p, const DeckVariant& v) {
   if (p.flat_wall)
     o << "fix wall flow wall/gran granular " << lammps_pair_coeff(p, p.flow_base)
       << " zplane 0.0 NULL\n";
+  if (p.floor)
+    o << "fix floor flow wall/gran granular " << lammps_pair_coeff(p, p.flow_base) << " zplane "
+      << g17(p.floor_z) << " NULL\n";
   if (!v.state_data.empty()) {
     o << "\n";
     state_run_block(o, p, v);
@@ -523,6 +531,9 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
     o << "| " << p.base_x.size() << " fixed base spheres, d_b = " << g(2 * p.base_radius)
       << " m, centres at z = " << g(-p.base_radius) << " m (exact coordinates) | `base.data`, "
       << "type 2, not integrated, 2-2 pairs excluded |\n";
+  if (p.floor)
+    o << "| floor under the base spheres, z = " << g(p.floor_z)
+      << " m, of the base material | `fix floor ... zplane`, wall material type 2 |\n";
   o << "| base particles are infinite masses (m* = m_flow) | base density x 1e9 ("
     << g(p.base_density) << " kg/m^3) |\n";
   o << "| E = " << g(p.youngs_modulus) << " Pa, nu = " << g(p.poisson_ratio)

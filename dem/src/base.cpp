@@ -1,5 +1,6 @@
 #include "basalt/dem/base.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <sstream>
@@ -49,19 +50,39 @@ LatticeFit make_lattice_base(double d_b, double epsilon, double L, double W) {
   return fit;
 }
 
-BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W,
-                           std::uint64_t seed) {
-  if (!(areal_fraction > 0.0) || areal_fraction > 0.5)
-    throw std::invalid_argument("random base areal fraction must lie in (0, 0.5], got " +
-                                std::to_string(areal_fraction));
-  const auto n = static_cast<std::size_t>(
-      std::lround(areal_fraction * L * W / (M_PI * d_b * d_b / 4.0)));
-  BaseLayer layer;
-  layer.radius = 0.5 * d_b;
-  // A cell grid of side >= d_b: an overlap can only be with the 3x3 neighbouring cells.
-  const int nx = std::max(1, static_cast<int>(L / d_b)), ny = std::max(1, static_cast<int>(W / d_b));
-  std::vector<std::vector<std::size_t>> cells(static_cast<std::size_t>(nx * ny));
-  std::mt19937_64 rng(seed);
+namespace {
+
+// Cell grid of side >= d_b over the periodic box: an overlap can only be with the 3x3
+// neighbouring cells.
+struct DiskGrid {
+  double L, W;
+  int nx, ny;
+  std::vector<std::vector<std::size_t>> cells;
+  DiskGrid(double L_, double W_, double d_b)
+      : L(L_), W(W_), nx(std::max(1, static_cast<int>(L_ / d_b))),
+        ny(std::max(1, static_cast<int>(W_ / d_b))),
+        cells(static_cast<std::size_t>(nx * ny)) {}
+  std::size_t cell_of(double x, double y) const {
+    const int cx = std::clamp(static_cast<int>(x / L * nx), 0, nx - 1);
+    const int cy = std::clamp(static_cast<int>(y / W * ny), 0, ny - 1);
+    return static_cast<std::size_t>(cy * nx + cx);
+  }
+  template <class F>
+  void for_neighbour_cells(double x, double y, F&& f) const {
+    const int cx = std::clamp(static_cast<int>(x / L * nx), 0, nx - 1);
+    const int cy = std::clamp(static_cast<int>(y / W * ny), 0, ny - 1);
+    for (int dy = -1; dy <= 1; ++dy)
+      for (int dx = -1; dx <= 1; ++dx) {
+        const int qx = (cx + dx + nx) % nx, qy = (cy + dy + ny) % ny;
+        if (!f(cells[static_cast<std::size_t>(qy * nx + qx)])) return;
+      }
+  }
+};
+
+// Random sequential addition: each sphere at a uniform position, kept if it overlaps none.
+void random_sequential_addition(BaseLayer& layer, std::size_t n, double d_b, double L, double W,
+                                std::mt19937_64& rng) {
+  DiskGrid grid(L, W, d_b);
   std::uniform_real_distribution<double> ux(0.0, L), uy(0.0, W);
   const std::size_t max_tries = 1000 * n + 100000;
   std::size_t tries = 0;
@@ -70,25 +91,104 @@ BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W
       throw std::runtime_error("random base: could not place " + std::to_string(n) +
                                " spheres without overlap");
     const double px = ux(rng), py = uy(rng);
-    const int cx = std::min(nx - 1, static_cast<int>(px / L * nx));
-    const int cy = std::min(ny - 1, static_cast<int>(py / W * ny));
     bool free = true;
-    for (int dy = -1; dy <= 1 && free; ++dy)
-      for (int dx = -1; dx <= 1 && free; ++dx) {
-        const int qx = (cx + dx + nx) % nx, qy = (cy + dy + ny) % ny;
-        for (std::size_t k : cells[static_cast<std::size_t>(qy * nx + qx)]) {
-          double ex = px - layer.x[k], ey = py - layer.y[k];
-          ex -= L * std::round(ex / L);
-          ey -= W * std::round(ey / W);
-          if (ex * ex + ey * ey < d_b * d_b) { free = false; break; }
-        }
+    grid.for_neighbour_cells(px, py, [&](const std::vector<std::size_t>& cell) {
+      for (std::size_t k : cell) {
+        double ex = px - layer.x[k], ey = py - layer.y[k];
+        ex -= L * std::round(ex / L);
+        ey -= W * std::round(ey / W);
+        if (ex * ex + ey * ey < d_b * d_b) { free = false; return false; }
       }
+      return true;
+    });
     if (!free) continue;
-    cells[static_cast<std::size_t>(cy * nx + cx)].push_back(layer.size());
+    grid.cells[grid.cell_of(px, py)].push_back(layer.size());
     layer.x.push_back(px);
     layer.y.push_back(py);
     layer.z.push_back(-0.5 * d_b);
   }
+}
+
+// The coverage of the inflated spheres the relaxation packs (see relaxed_random_packing).
+constexpr double kRelaxationCoverage = 0.75;
+
+// Denser than random sequential addition can go: n uniform positions, then overlap relaxation
+// (each overlapping pair pushed apart along its centre line by its overlap, shared equally, a
+// sweep at a time, until no pair overlaps). The result is an amorphous packing whose voids are
+// bounded by the relaxation, the kind of base a layer of beads shaken onto a plate makes.
+void relaxed_random_packing(BaseLayer& layer, std::size_t n, double d_b, double L, double W,
+                            std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> ux(0.0, L), uy(0.0, W);
+  std::vector<double> x(n), y(n);
+  for (std::size_t i = 0; i < n; ++i) { x[i] = ux(rng); y[i] = uy(rng); }
+  // The relaxation works with spheres inflated to the maximum coverage: the result has every
+  // pair at least d_relax apart, so its voids are bounded and nearly uniform (a relaxation to
+  // contact alone leaves clusters of touching spheres next to large holes); the margin keeps
+  // round-off from leaving an overlap behind.
+  const double coverage = static_cast<double>(n) * M_PI * d_b * d_b / (4.0 * L * W);
+  const double d_relax = d_b * std::max(1.0, std::sqrt(kRelaxationCoverage / coverage));
+  const double target = d_relax * (1.0 + 1e-9);
+  constexpr int kMaxSweeps = 20000;
+  std::vector<double> px(n), py(n);
+  for (int sweep = 0; sweep < kMaxSweeps; ++sweep) {
+    DiskGrid grid(L, W, d_relax);
+    for (std::size_t i = 0; i < n; ++i) grid.cells[grid.cell_of(x[i], y[i])].push_back(i);
+    std::fill(px.begin(), px.end(), 0.0);
+    std::fill(py.begin(), py.end(), 0.0);
+    double worst = 0.0;
+    for (std::size_t i = 0; i < n; ++i) {
+      grid.for_neighbour_cells(x[i], y[i], [&](const std::vector<std::size_t>& cell) {
+        for (std::size_t j : cell) {
+          if (j <= i) continue;
+          double ex = x[i] - x[j], ey = y[i] - y[j];
+          ex -= L * std::round(ex / L);
+          ey -= W * std::round(ey / W);
+          const double r2 = ex * ex + ey * ey;
+          if (r2 >= d_relax * d_relax) continue;
+          double r = std::sqrt(r2);
+          if (r < 1e-12 * d_b) { ex = d_b; ey = 0.0; r = d_b; }  // coincident: any direction
+          const double push = 0.5 * (target - r) / r;
+          worst = std::max(worst, d_relax - r);
+          px[i] += push * ex; py[i] += push * ey;
+          px[j] -= push * ex; py[j] -= push * ey;
+        }
+        return true;
+      });
+    }
+    if (worst == 0.0) {
+      for (std::size_t i = 0; i < n; ++i) {
+        layer.x.push_back(x[i]);
+        layer.y.push_back(y[i]);
+        layer.z.push_back(-0.5 * d_b);
+      }
+      return;
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      x[i] -= L * std::floor((x[i] + px[i]) / L) - px[i];
+      y[i] -= W * std::floor((y[i] + py[i]) / W) - py[i];
+    }
+  }
+  throw std::runtime_error("random base: the overlap relaxation of " + std::to_string(n) +
+                           " spheres did not converge");
+}
+
+}  // namespace
+
+BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W,
+                           std::uint64_t seed) {
+  if (!(areal_fraction > 0.0) || areal_fraction > kRandomBaseMaxCoverage)
+    throw std::invalid_argument("random base areal fraction must lie in (0, " +
+                                std::to_string(kRandomBaseMaxCoverage) + "], got " +
+                                std::to_string(areal_fraction));
+  const auto n = static_cast<std::size_t>(
+      std::lround(areal_fraction * L * W / (M_PI * d_b * d_b / 4.0)));
+  BaseLayer layer;
+  layer.radius = 0.5 * d_b;
+  std::mt19937_64 rng(seed);
+  if (areal_fraction <= kRandomSequentialMaxCoverage)
+    random_sequential_addition(layer, n, d_b, L, W, rng);
+  else
+    relaxed_random_packing(layer, n, d_b, L, W, rng);
   return layer;
 }
 

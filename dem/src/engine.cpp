@@ -75,9 +75,9 @@ void clear_stop_request() { g_stop_flag = 0; }
 
 // ------------------------------------------------------------------------------------------
 Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& run, double L,
-               double W, BaseLayer base_layer, bool flat_wall)
+               double W, BaseLayer base_layer, bool flat_wall, double wall_z)
     : material_(material), base_spec_(base), run_(run), L_(L), W_(W),
-      base_(std::move(base_layer)), flat_wall_(flat_wall) {
+      base_(std::move(base_layer)), flat_wall_(flat_wall), wall_z_(flat_wall ? wall_z : 0.0) {
   std::ostringstream why;
   if (!(material.d > 0) || !(material.density > 0) || !(material.youngs_modulus > 0))
     throw std::invalid_argument("particle d, density and youngs_modulus must be > 0");
@@ -140,7 +140,11 @@ void Engine::setup_pair_types() {
                                                            : material_.friction;
   pair_[0] = mix_pair(material_, material_.restitution, material_.friction, run_.damping);
   pair_[1] = mix_pair(material_, base_spec_.restitution, mu_base, run_.damping);
-  pair_[2] = mix_pair(material_, base_spec_.restitution, base_spec_.wall_friction, run_.damping);
+  // A plane under base spheres is the plate they stand on, of their material; alone it is the
+  // flat base, whose friction is its own (mu_pw).
+  pair_[2] = !(flat_wall_ && !base_.x.empty())
+                 ? mix_pair(material_, base_spec_.restitution, base_spec_.wall_friction, run_.damping)
+                 : pair_[1];
   any_friction_ = pair_[0].frictional() || (!base_.x.empty() && pair_[1].frictional()) ||
                   (flat_wall_ && pair_[2].frictional());
 }
@@ -717,6 +721,7 @@ void Engine::force_loop(bool kick) {
     std::uint8_t* const TFB = fb_touch_.data();
     std::uint8_t* const TW = wall_touch_.data();
     const bool wall = flat_wall_;
+    const double wall_z = wall_z_;
     using B = ContactBatch;
     // ---- passes 3-5, shared by the three contact kinds. two_sided: flow-flow (reaction on j).
     auto laws = [&](ContactBatch& cb, std::uint32_t nc, const PairParams& p, TangentialHistory* H,
@@ -876,7 +881,7 @@ void Engine::force_loop(bool kick) {
             }
           }
           if (wall) {
-            const bool touch = Ri - zi > 0.0;
+            const bool touch = Ri - (zi - wall_z) > 0.0;
             WI[nwl] = i;
             nwl += touch ? 1u : 0u;
             if constexpr (Friction) {
@@ -1003,14 +1008,14 @@ void Engine::force_loop(bool kick) {
         a.max_approach = max_app;
         a.max_overlap[1] = max_ov;
       }
-      if (nwl > 0) {  // flat wall z = 0 (one analytic contact per particle)
+      if (nwl > 0) {  // the plane z = wall_z (one analytic contact per particle)
         double* const c = bwl.col.data();
         const std::size_t cap = bwl.cap;
         const std::uint32_t* __restrict const CI = bwl.i.data();
         std::uint32_t* __restrict const CK = bwl.k.data();
         for (std::uint32_t q = 0; q < nwl; ++q) {
           const JData& pi = P[CI[q]];
-          const double Ri = pi.r, zi = pi.z;
+          const double Ri = pi.r, zi = pi.z - wall_z;  // height above the plane
           const double delta = Ri - zi;
           const double ai = zi;  // lever from the centre to the contact point on the plane
           c[B::nx * cap + q] = 0.0; c[B::ny * cap + q] = 0.0; c[B::nz * cap + q] = 1.0;
@@ -1251,7 +1256,7 @@ void Engine::run_steps(std::uint64_t n) {
 
 void Engine::check_health() {
   const std::size_t N = size();
-  const double z_floor = flat_wall_ ? 0.0
+  const double z_floor = flat_wall_ ? wall_z_
                          : base_.x.empty() ? -std::numeric_limits<double>::max()
                                            : base_.z[0] - base_.radius - 2.0 * r_max_;
   std::size_t lost = 0, bad = 0, first = N;
@@ -1338,7 +1343,7 @@ std::size_t Engine::contact_count() const {
       const double rs = radius_[i] + base_.radius;
       if (dx * dx + dy * dy + dz * dz < rs * rs) ++n;
     }
-    if (flat_wall_ && z_[i] < radius_[i]) ++n;
+    if (flat_wall_ && z_[i] - wall_z_ < radius_[i]) ++n;
   }
   return n;
 }
@@ -1373,8 +1378,8 @@ ElasticEnergy Engine::elastic_energy() const {
       e.normal += hertz_elastic_energy(pair_[1], delta, Rs);
       if (any_friction_) e.tangential += tangential_elastic_energy(pair_[1], std::sqrt(Rs * delta), fb_hist_[k]);
     }
-    if (flat_wall_ && z_[i] < Ri) {
-      const double delta = Ri - z_[i];
+    if (flat_wall_ && z_[i] - wall_z_ < Ri) {
+      const double delta = Ri - (z_[i] - wall_z_);
       e.normal += hertz_elastic_energy(pair_[2], delta, Ri);
       if (any_friction_) e.tangential += tangential_elastic_energy(pair_[2], std::sqrt(Ri * delta), wall_hist_[i]);
     }

@@ -178,6 +178,7 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
   double L = flow.L_over_d * d, W = flow.W_over_d * d;
   BaseLayer layer;
   bool flat = false;
+  double wall_z = 0.0;
   std::ostringstream rep;
   if (base.kind == BaseKind::flat) {
     flat = true;
@@ -225,15 +226,20 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
         fraction = M_PI * d_b * d_b / (8.0 * A_m * base.roughness);
       }
       layer = make_random_base(d_b, fraction, L, W, run.seed ^ 0x9e3779b97f4a7c15ULL);
+      // Random insertion leaves gaps a flow sphere can pass: the spheres stand on a floor (the
+      // plate of a glued-bead chute), which holds what falls into a gap.
+      flat = true;
+      wall_z = -d_b;
       rep << "random base r = " << base.size_ratio << ", areal fraction " << fraction
-          << ", " << layer.size() << " spheres; box " << L << " x " << W << " m";
+          << ", " << layer.size() << " spheres on a floor at z = -d_b; box " << L << " x " << W
+          << " m";
     }
     roughness_ = measure_roughness(layer, L, W, d);
     rep << "; measured R_a = " << roughness_.mean << " +- " << roughness_.stddev << " ("
         << roughness_.triangles << " triangles, " << roughness_.method << ")";
   }
   base_report_ = rep.str();
-  engine_ = std::make_unique<Engine>(material, base, run, L, W, std::move(layer), flat);
+  engine_ = std::make_unique<Engine>(material, base, run, L, W, std::move(layer), flat, wall_z);
   engine_->set_theta_deg(theta_deg_);
   engine_->set_checkpoint_extension([this] { return encode_protocol(proto_); });
 }

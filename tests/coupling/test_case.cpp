@@ -398,7 +398,7 @@ std::vector<Malformed> malformed_cases() {
       {"RandomDenserThanClosePacking",
        edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
             "kind = \"random\"\nsize_ratio = 2.0\nareal_density = 2.0"),
-       "areal_density", "base.areal_density", "2.0", "hexagonal close packing"},
+       "areal_density", "base.areal_density", "2.0", "densest random base"},
       {"RandomSparserThanVoidFilling",
        edit("kind = \"lattice\"\nsize_ratio = 2.0\nspacing = 0.299",
             "kind = \"random\"\nsize_ratio = 2.0\nareal_density = 0.1"),

@@ -77,36 +77,67 @@ TEST(LatticeBase, HolePassageDiameterFromTheBuiltLattice) {
 }
 
 TEST(RandomBase, NoOverlapAndStableRoughnessAcrossSeeds) {
+  // 0.40: random sequential addition; 0.56: the overlap relaxation (the paper's R_a = 0.24 row
+  // at r = 2). Each: no overlap, the target count, the mean R_a = 1/(2 n A_m) exactly (Euler),
+  // and a width of the R_a distribution that is a property of the generator, not of the seed
+  // (seed-to-seed relative scatter below 15 %; measured over 20 seeds: 4 % and 9 %).
   const double d_b = kD / 2, L = 20 * kD, W = 10 * kD;
-  double means[3], stds[3];
-  for (int s = 0; s < 3; ++s) {
-    const BaseLayer b = make_random_base(d_b, 0.40, L, W, 1000 + static_cast<std::uint64_t>(s));
-    for (std::size_t i = 0; i < b.size(); ++i)
-      for (std::size_t j = i + 1; j < b.size(); ++j) {
-        double dx = b.x[i] - b.x[j], dy = b.y[i] - b.y[j];
-        dx -= L * std::round(dx / L);
-        dy -= W * std::round(dy / W);
-        ASSERT_GE(dx * dx + dy * dy, d_b * d_b * (1 - 1e-12));
-      }
-    const RoughnessStats st = measure_roughness(b, L, W, kD);
-    // same points through the other CGAL path: identical triangulation
-    const RoughnessStats st2 = measure_roughness(b, L, W, kD, RoughnessMethod::images_3x3);
-    EXPECT_EQ(st.method, "periodic_delaunay");
-    EXPECT_NEAR(st.mean, st2.mean, 1e-12);
-    EXPECT_NEAR(st.stddev, st2.stddev, 1e-12);
-    EXPECT_EQ(st.triangles, st2.triangles);
-    EXPECT_EQ(st.triangles, 2 * b.size());  // Euler: a periodic triangulation has 2N triangles
-    means[s] = st.mean;
-    stds[s] = st.stddev;
-    std::printf("seed %d: %zu spheres, R_a = %.4f +- %.4f (%zu triangles)\n", s, b.size(), st.mean,
-                st.stddev, st.triangles);
-  }
-  for (int s = 1; s < 3; ++s) {
-    EXPECT_NEAR(means[s], means[0], 0.05 * means[0]);
-    EXPECT_NEAR(stds[s], stds[0], 0.2 * stds[0]);
+  constexpr int kSeeds = 6;
+  for (double coverage : {0.40, 0.56}) {
+    double sum = 0, sum2 = 0;
+    for (int s = 0; s < kSeeds; ++s) {
+      const BaseLayer b = make_random_base(d_b, coverage, L, W, 1000 + static_cast<std::uint64_t>(s));
+      EXPECT_EQ(b.size(), static_cast<std::size_t>(std::lround(coverage * L * W / (M_PI * d_b * d_b / 4))));
+      for (std::size_t i = 0; i < b.size(); ++i)
+        for (std::size_t j = i + 1; j < b.size(); ++j) {
+          double dx = b.x[i] - b.x[j], dy = b.y[i] - b.y[j];
+          dx -= L * std::round(dx / L);
+          dy -= W * std::round(dy / W);
+          ASSERT_GE(dx * dx + dy * dy, d_b * d_b * (1 - 1e-12));
+        }
+      const RoughnessStats st = measure_roughness(b, L, W, kD);
+      // same points through the other CGAL path: identical triangulation
+      const RoughnessStats st2 = measure_roughness(b, L, W, kD, RoughnessMethod::images_3x3);
+      EXPECT_EQ(st.method, "periodic_delaunay");
+      EXPECT_NEAR(st.mean, st2.mean, 1e-12);
+      EXPECT_NEAR(st.stddev, st2.stddev, 1e-12);
+      EXPECT_EQ(st.triangles, st2.triangles);
+      EXPECT_EQ(st.triangles, 2 * b.size());  // Euler: a periodic triangulation has 2N triangles
+      const double A_m = 3 * std::sqrt(3.0) / 16 * 9 * d_b * d_b;  // r = 2
+      EXPECT_NEAR(st.mean, L * W / (2.0 * static_cast<double>(b.size()) * A_m), 1e-9);
+      sum += st.stddev;
+      sum2 += st.stddev * st.stddev;
+      std::printf("coverage %.2f seed %d: %zu spheres, R_a = %.4f +- %.4f (%zu triangles)\n",
+                  coverage, s, b.size(), st.mean, st.stddev, st.triangles);
+    }
+    const double mean = sum / kSeeds, sd = std::sqrt(std::max(0.0, sum2 / kSeeds - mean * mean));
+    EXPECT_LT(sd, 0.15 * mean) << "coverage " << coverage;
+    // The relaxed base's width is the paper's (Table 1, note b: R_a = 0.24 +- 0.06 at r = 2); the
+    // relaxation's inflated coverage (0.75, dem/src/base.cpp) was chosen for it.
+    if (coverage > kRandomSequentialMaxCoverage) {
+      EXPECT_NEAR(mean, 0.06, 0.012);
+    }
   }
 }
 
-TEST(RandomBase, RefusesJammingFraction) {
-  EXPECT_THROW(make_random_base(0.0025, 0.6, 0.1, 0.05, 1), std::invalid_argument);
+TEST(RandomBase, RelaxedPackingBoundsTheVoids) {
+  // Above random sequential addition the spheres are relaxed at the inflated diameter of
+  // coverage 0.7: no two centres closer than d_b sqrt(0.7/coverage), so no void is large
+  // enough to swallow the holes RSA leaves. Checked on the smallest pair distance.
+  const double d_b = kD / 2, L = 20 * kD, W = 10 * kD, coverage = 0.56;
+  const BaseLayer b = make_random_base(d_b, coverage, L, W, 7);
+  double dmin = 1e300;
+  for (std::size_t i = 0; i < b.size(); ++i)
+    for (std::size_t j = i + 1; j < b.size(); ++j) {
+      double dx = b.x[i] - b.x[j], dy = b.y[i] - b.y[j];
+      dx -= L * std::round(dx / L);
+      dy -= W * std::round(dy / W);
+      dmin = std::min(dmin, std::sqrt(dx * dx + dy * dy));
+    }
+  EXPECT_GE(dmin, d_b * std::sqrt(kRandomBaseMaxCoverage / coverage) * (1 - 1e-6));
+}
+
+TEST(RandomBase, RefusesCoverageAboveTheDensestGenerated) {
+  EXPECT_THROW(make_random_base(0.0025, 0.71, 0.1, 0.05, 1), std::invalid_argument);
+  EXPECT_NO_THROW(make_random_base(0.0025, 0.7, 0.1, 0.05, 1));
 }

@@ -121,3 +121,55 @@ TEST(BinaryCollision, BaseContactsUseTheirOwnRestitution) {
     EXPECT_NEAR(e, 0.5, 0.0025);
   }
 }
+
+TEST(BinaryCollision, FloorUnderBaseSpheresHoldsWhatPassesAGap) {
+  // A random base stands on a floor at z = -d_b. A flow sphere released over a gap (no base
+  // sphere within reach) must land on the floor, rebound with the base restitution and come to
+  // rest on it with its centre at -d_b + R; the floor is of the base spheres' material, so its
+  // friction is theirs (0.5), not the flat base's wall_friction (0.1). Without the floor the same
+  // sphere falls through.
+  const double d_b = 0.0025, R = 0.0025, floor_z = -d_b;
+  for (bool floor : {true, false}) {
+    Material m = test_material(0.9, 0.5);
+    BaseSpec b;
+    b.kind = BaseKind::random;
+    b.restitution = 0.5;
+    b.wall_friction = 0.1;
+    RunSpec r = test_run(dt_100_steps());
+    r.min_steps_per_contact = 1;
+    BaseLayer layer;
+    layer.radius = 0.5 * d_b;
+    layer.x = {0.005};
+    layer.y = {0.005};
+    layer.z = {-0.5 * d_b};
+    Engine eng(m, b, r, 0.05, 0.05, layer, floor, floor_z);
+    if (floor) {
+      EXPECT_EQ(eng.wall_z(), floor_z);
+      EXPECT_EQ(eng.pair_params(ContactKind::flow_wall).mu, eng.pair_params(ContactKind::flow_base).mu);
+      EXPECT_EQ(eng.pair_params(ContactKind::flow_wall).c_n, eng.pair_params(ContactKind::flow_base).c_n);
+    }
+    eng.set_gravity_vector(0, 0, 0);
+    const double v = 0.5;
+    eng.add_particle(0.03, 0.03, floor_z + R + 1e-6, R, 0, 0, -v);
+    bool through = false;
+    try {
+      for (int s = 0; s < 200000 && !(eng.vz()[0] > 0 && eng.z()[0] > floor_z + R + 2e-6); ++s) {
+        eng.step();
+        if (eng.z()[0] < floor_z) { through = true; break; }
+      }
+    } catch (const std::runtime_error&) {
+      through = true;  // the engine's health check: lost below the base
+    }
+    if (!floor) {
+      EXPECT_TRUE(through) << "without a floor the sphere must fall through the gap";
+      continue;
+    }
+    ASSERT_FALSE(through);
+    EXPECT_NEAR(eng.vz()[0] / v, 0.5, 0.0025);  // the base restitution
+    // under gravity it settles on the floor
+    eng.set_gravity_vector(0, 0, -9.81);
+    for (int s = 0; s < 400000; ++s) eng.step();
+    EXPECT_NEAR(eng.z()[0], floor_z + R, 1e-3 * R);
+    EXPECT_LT(std::abs(eng.vz()[0]), 1e-3);
+  }
+}

@@ -190,7 +190,6 @@ inline constexpr double kMaxImpactSpeed = 3.0;      // m/s, largest expected imp
 // Refuse dt when t_c/dt is below this: 10 steps keep a Verlet-integrated collision's e_n within
 // about 1 %; 20 would refuse the paper's own dt = 1e-5 s (19.2 steps). docs/case-format.md.
 inline constexpr double kMinStepsPerContact = 10.0;
-inline constexpr double kRsaJammingCoverage = 0.547;  // random sequential addition of disks
 
 // Lattice: R_a = (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1) and its inverse.
 double lattice_roughness(double spacing, double size_ratio);

@@ -66,6 +66,8 @@ struct DeckParameters {
   double base_radius = 0;
   double base_density = 0;      // huge: base particles act as infinite masses (as in basalt)
   bool flat_wall = false;
+  bool floor = false;           // a plane under the base spheres (random bases), at floor_z
+  double floor_z = 0;
   double R_a = 0;               // measured (Delaunay) for particle bases, 0 for flat
   std::string base_report;
   // contacts

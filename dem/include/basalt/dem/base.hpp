@@ -25,8 +25,16 @@ struct LatticeFit {
 };
 LatticeFit make_lattice_base(double d_b, double epsilon, double L, double W);
 
-/// Random sequential insertion of non-overlapping spheres of diameter d_b covering the areal
-/// fraction N pi d_b^2 / (4 L W) (refused above 0.5: random insertion jams near 0.547).
+/// Random sequential addition stays practical up to this coverage (it jams at 0.547).
+inline constexpr double kRandomSequentialMaxCoverage = 0.5;
+/// The densest random base made: the overlap relaxation converges quickly well below random
+/// jamming of disks (about 0.84).
+inline constexpr double kRandomBaseMaxCoverage = 0.7;
+
+/// Non-overlapping spheres of diameter d_b at random positions covering the areal fraction
+/// N pi d_b^2 / (4 L W): random sequential addition up to kRandomSequentialMaxCoverage, an
+/// overlap relaxation of uniformly placed spheres above it (up to kRandomBaseMaxCoverage;
+/// refused beyond).
 BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W,
                            std::uint64_t seed);
 

@@ -80,10 +80,14 @@ struct PerformanceCounters {
 class Engine {
  public:
   /// L, W: periodic box [m]. base: fixed base spheres (may be empty). flat_wall: a frictional
-  /// plane z = 0 (mu = base.wall_friction). Throws std::invalid_argument for bad parameters,
-  /// including a time step that cannot resolve a collision (docs/dem.md, "Time-step check").
+  /// plane z = wall_z. Alone (no base spheres) it is the flat base, z = 0, with mu =
+  /// base.wall_friction; under base spheres it is the floor they stand on (z = wall_z, the
+  /// spheres' bottom), of the base spheres' material (their restitution and friction), which
+  /// holds the flow particles that pass the gaps of a random base. Throws std::invalid_argument
+  /// for bad parameters, including a time step that cannot resolve a collision (docs/dem.md,
+  /// "Time-step check").
   Engine(const Material& material, const BaseSpec& base, const RunSpec& run, double L, double W,
-         BaseLayer base_layer, bool flat_wall);
+         BaseLayer base_layer, bool flat_wall, double wall_z = 0.0);
 
   // ---- scene editing (invalidates neighbour lists; history is kept by particle id)
   std::size_t add_particle(double x, double y, double z, double radius, double vx = 0,
@@ -122,6 +126,7 @@ class Engine {
   std::span<const std::uint32_t> id() const { return id_; }
   const BaseLayer& base_layer() const { return base_; }
   bool has_flat_wall() const { return flat_wall_; }
+  double wall_z() const { return wall_z_; }  ///< height of the plane [m] (when has_flat_wall)
 
   double time() const { return time_; }
   std::uint64_t step_count() const { return step_; }
@@ -218,6 +223,7 @@ class Engine {
   double L_, W_;
   BaseLayer base_;
   bool flat_wall_;
+  double wall_z_;
   PairParams pair_[3];
   double overlap_bound_[3] = {0, 0, 0};  // see overlap_bound()
   void setup_overlap_bounds();
