@@ -40,9 +40,33 @@ add_custom_target(basalt_version
   BYPRODUCTS ${BASALT_VERSION_HEADER}
   COMMENT "basalt version from git describe")
 
+# The Python module (python/, docs/python.md) is built when pybind11 and Python's headers are
+# present (Debian: pybind11-dev, python3-dev; scripts/setup.sh installs them). It links the
+# static libraries into a shared object, so they are compiled position-independent (Debian's
+# compiler makes position-independent executables anyway).
+option(BASALT_BUILD_PYTHON "Build the Python module (needs pybind11)" ON)
+if(BASALT_BUILD_PYTHON)
+  if(NOT DEFINED Python_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python_EXECUTABLE /usr/bin/python3)  # Debian's, whose numpy the module uses
+  endif()
+  set(PYBIND11_FINDPYTHON ON)
+  find_package(Python 3.9 COMPONENTS Interpreter Development.Module)
+  find_package(pybind11 CONFIG QUIET)
+  if(Python_FOUND AND pybind11_FOUND)
+    set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+    set(BASALT_PYTHON_INSTALL_DIR lib/python3/dist-packages CACHE STRING "where `make install` puts the module")
+  else()
+    message(WARNING "basalt: pybind11 or Python headers not found; the Python module is not built")
+    set(BASALT_BUILD_PYTHON OFF)
+  endif()
+endif()
+
 add_subdirectory(dem)
 add_subdirectory(continuum)
 add_subdirectory(coupling)
+if(BASALT_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 if(BASALT_BUILD_TESTS)
   enable_testing()

@@ -15,6 +15,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-dev libgmp-dev libmpfr-dev   # periodic Delaunay triangulation of base particles
   python3 python3-matplotlib python3-numpy python3-scipy   # plots, independent BVP check
+  python3-dev pybind11-dev python3-pytest   # the Python module and its tests
 )
 
 # --peers: also the peer DEM engines of the benchmarks and cross-validation tests.

@@ -15,3 +15,11 @@ foreach(sub continuum coupling dem cli scripts)
     add_subdirectory(${sub})
   endif()
 endforeach()
+
+# The Python module's pytest suite (tests/python), against the CLI built beside it.
+if(BASALT_BUILD_PYTHON)
+  add_test(NAME python.pytest
+    COMMAND ${Python_EXECUTABLE} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(python.pytest PROPERTIES TIMEOUT 900
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;BASALT_EXE=$<TARGET_FILE:basalt>;PYTHONDONTWRITEBYTECODE=1")
+endif()

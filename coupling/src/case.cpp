@@ -819,16 +819,36 @@ std::vector<std::string> split_lines(std::string_view text) {
 
 }  // namespace
 
-Case parse_case(std::string_view toml_text, const std::string& source_name) {
-  Doc doc{source_name, split_lines(toml_text)};
-  toml::table root;
+namespace {
+
+// Puts an override (dotted key, TOML value text) into the parsed file, creating its tables.
+void apply_override(toml::table& root, const std::string& source, const CaseOverride& o) {
+  auto refuse = [&](const std::string& why) {
+    throw CaseError(source + " (override)", 0, 0, o.key, o.value, why);
+  };
+  if (o.key.empty() || o.key.front() == '.' || o.key.back() == '.' ||
+      o.key.find("..") != std::string::npos)
+    refuse("an override key is a dotted path such as flow.theta_deg");
+  toml::table parsed;
   try {
-    root = toml::parse(toml_text, std::string_view(source_name));
+    parsed = toml::parse("v = " + o.value);
   } catch (const toml::parse_error& e) {
-    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
-                    static_cast<int>(e.source().begin.column), "", "",
-                    fmt::format("TOML syntax error: {}", e.description()));
+    refuse(fmt::format("not a TOML value ({})", e.description()));
   }
+  toml::table* t = &root;
+  std::size_t start = 0;
+  for (std::size_t dot = o.key.find('.'); dot != std::string::npos; dot = o.key.find('.', start)) {
+    const std::string part = o.key.substr(start, dot - start);
+    toml::node* n = t->get(part);
+    if (!n) n = &t->insert_or_assign(part, toml::table{}).first->second;
+    if (!n->is_table()) refuse(fmt::format("'{}' is a value in the file, not a table", part));
+    t = n->as_table();
+    start = dot + 1;
+  }
+  t->insert_or_assign(o.key.substr(start), std::move(*parsed.get("v")));
+}
+
+Case read_case(const toml::table& root, const Doc& doc, const std::string& source_name) {
   const Section top(doc, &root, "", 1);
   if (root.empty())
     throw CaseError(source_name, 1, 0, "name", "(missing)",
@@ -857,13 +877,38 @@ Case parse_case(std::string_view toml_text, const std::string& source_name) {
   return c;
 }
 
-Case load_case(const std::string& path) {
+}  // namespace
+
+Case parse_case(std::string_view toml_text, const std::string& source_name,
+                const std::vector<CaseOverride>& overrides) {
+  Doc doc{source_name, split_lines(toml_text)};
+  toml::table root;
+  try {
+    root = toml::parse(toml_text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    static_cast<int>(e.source().begin.column), "", "",
+                    fmt::format("TOML syntax error: {}", e.description()));
+  }
+  for (const auto& o : overrides) apply_override(root, source_name, o);
+  try {
+    return read_case(root, doc, source_name);
+  } catch (const CaseError& e) {
+    // A refused override is named as such: its value is not on any line of the file.
+    for (const auto& o : overrides)
+      if (e.key() == o.key)
+        throw CaseError(source_name + " (override)", 0, 0, e.key(), o.value, e.problem());
+    throw;
+  }
+}
+
+Case load_case(const std::string& path, const std::vector<CaseOverride>& overrides) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
   std::ostringstream text;
   text << in.rdbuf();
   if (in.bad()) throw CaseError(path, 0, 0, "", "", "cannot read the case file");
-  return parse_case(text.str(), path);
+  return parse_case(text.str(), path, overrides);
 }
 
 

@@ -77,11 +77,6 @@ continuum::ContinuumScene apply(continuum::ContinuumScene s, const SweepAxis& a,
   return s;
 }
 
-struct Row {
-  std::vector<double> params;
-  std::string model;
-  continuum::SweepPoint point;
-};
 
 std::string csv_escape(std::string s) {
   for (auto& ch : s)
@@ -95,13 +90,13 @@ bool is_thickness(SweepAxisParameter p) {
 
 // The h_stop curve a model implies: along the thickness axis, with every other parameter
 // fixed, the thinnest steady layer whose next thinner neighbour has no steady flow.
-void write_hstop_tables(const SweepSpec& s, const std::vector<Row>& rows, const fs::path& out) {
+void write_hstop_tables(const SweepSpec& s, const SweepRows& rows, const fs::path& out) {
   std::size_t t = s.axes.size();
   for (std::size_t k = 0; k < s.axes.size(); ++k)
     if (is_thickness(s.axes[k].parameter)) t = k;
   if (t == s.axes.size()) return;
   for (const auto& model : s.models) {
-    std::map<std::vector<double>, std::vector<const Row*>> groups;
+    std::map<std::vector<double>, std::vector<const SweepRow*>> groups;
     for (const auto& r : rows) {
       if (r.model != model) continue;
       std::vector<double> key = r.params;
@@ -115,7 +110,7 @@ void write_hstop_tables(const SweepSpec& s, const std::vector<Row>& rows, const 
       if (k != t) csv += s.axes[k].name + ",";
     csv += fmt::format("{}_lower,{}_upper,h_stop_upper\n", s.axes[t].name, s.axes[t].name);
     for (auto& [key, g] : groups) {
-      std::sort(g.begin(), g.end(), [&](const Row* a, const Row* b) { return a->params[t] < b->params[t]; });
+      std::sort(g.begin(), g.end(), [&](const SweepRow* a, const SweepRow* b) { return a->params[t] < b->params[t]; });
       for (std::size_t i = 0; i + 1 < g.size(); ++i) {
         const auto& lo = g[i]->point;
         const auto& hi = g[i + 1]->point;
@@ -229,8 +224,7 @@ SweepSpec load_sweep(const std::string& path) {
   return s;
 }
 
-int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
-  const auto t0 = std::chrono::steady_clock::now();
+SweepRows run_sweep(const SweepSpec& s) {
   const continuum::ContinuumScene base = continuum_scene(s.base);
   // Paths: the first axis varies along a path; the outer axes enumerate the paths.
   std::vector<std::vector<double>> outer{{}};
@@ -252,7 +246,7 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
     for (double v : s.axes[0].values) path.push_back(apply(scene, s.axes[0], v));
     paths.push_back(path);
   }
-  std::vector<Row> rows;
+  SweepRows rows;
   for (const auto& model : s.models) {
     std::vector<std::vector<continuum::SweepPoint>> results;
     if (model == "column") {
@@ -278,7 +272,7 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
     }
     for (std::size_t ip = 0; ip < results.size(); ++ip)
       for (std::size_t k = 0; k < results[ip].size(); ++k) {
-        Row row;
+        SweepRow row;
         row.params.push_back(s.axes[0].values[k]);
         for (double v : outer[ip]) row.params.push_back(v);
         row.model = model;
@@ -286,30 +280,33 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
         rows.push_back(std::move(row));
       }
   }
+  return rows;
+}
+
+std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTally* tally) {
   // table.csv
   std::string csv = fmt::format("# sweep: {}\n# case: {}\n# code: basalt {}\n# units: velocities in sqrt(g d), lengths in d\n",
                                 s.source, s.base.name, code_version());
   for (const auto& a : s.axes) csv += a.name + ",";
   csv += "model,status,h_over_d,u_b,u_s,u_b_over_u_s,l_s,u_b_over_sqrt_T_b,h_b_over_d,u_mean,"
          "hold_up_over_d,regime,newton_iterations,wall_time_s,message\n";
-  std::size_t converged = 0, no_flow = 0, failed = 0;
-  double worst = 0;
+  SweepTally t;
   for (const auto& r : rows) {
     for (double v : r.params) csv += fmt::format("{:.10g},", v);
     const auto& p = r.point;
     const char* status = p.status == continuum::SweepPoint::Status::converged ? "converged"
                          : p.status == continuum::SweepPoint::Status::no_steady_flow ? "no_steady_flow"
                                                                                      : "failed";
-    converged += p.status == continuum::SweepPoint::Status::converged;
-    no_flow += p.status == continuum::SweepPoint::Status::no_steady_flow;
-    failed += p.status == continuum::SweepPoint::Status::failed;
+    t.converged += p.status == continuum::SweepPoint::Status::converged;
+    t.no_steady_flow += p.status == continuum::SweepPoint::Status::no_steady_flow;
+    t.failed += p.status == continuum::SweepPoint::Status::failed;
     if (p.status == continuum::SweepPoint::Status::converged) {
       const auto& sm = p.result.summary;
       const auto get = [&](const char* k) {
         const auto it = p.result.extras.find(k);
         return it == p.result.extras.end() ? std::nan("") : it->second;
       };
-      worst = std::max(worst, get("wall_time_s"));
+      t.slowest_s = std::max(t.slowest_s, get("wall_time_s"));
       auto f = [](double x) { return std::isfinite(x) ? fmt::format("{:.8g}", x) : std::string(); };
       csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n", r.model, status, f(sm.h),
                          f(sm.u_b), f(sm.u_s), f(sm.u_b_over_u_s), f(sm.l_s), f(sm.u_b_over_sqrt_T_b),
@@ -319,18 +316,28 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
       csv += fmt::format("{},{},,,,,,,,,{:.8g},,,,{}\n", r.model, status, p.scene.hold_up, csv_escape(p.message));
     }
   }
+  if (tally) *tally = t;
+  return csv;
+}
+
+int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const SweepRows rows = run_sweep(s);
+  SweepTally t;
+  const std::string csv = sweep_table_csv(s, rows, &t);
   write_file_atomically(out / "table.csv", csv);
   write_hstop_tables(s, rows, out);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << fmt::format("sweep  {} points: {} converged, {} without steady flow, {} failed; "
                            "{:.3f} s wall, slowest column solve {:.3g} s -> {}\n",
-                           rows.size(), converged, no_flow, failed, wall, worst, (out / "table.csv").string());
+                           rows.size(), t.converged, t.no_steady_flow, t.failed, wall, t.slowest_s,
+                           (out / "table.csv").string());
   if (plot) {
     std::string why;
     if (!run_plot_script("plot_sweep.py", {"--out", out.string(), (out / "table.csv").string()}, &why))
       std::cerr << "basalt sweep: plots not written: " << why << "\n";
   }
-  return failed > 0 ? 1 : 0;
+  return t.failed > 0 ? 1 : 0;
 }
 
 }  // namespace basalt::coupling

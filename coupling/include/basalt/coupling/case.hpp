@@ -180,8 +180,15 @@ struct Case {
   Series series;
 };
 
-Case parse_case(std::string_view toml_text, const std::string& source_name);
-Case load_case(const std::string& path);
+// A key of the file replaced (or added) before validation: key is the dotted path
+// (flow.theta_deg), value the TOML text of the new value ("26.0", "\"random\"", "[\"column\"]").
+// A refused override is reported with file "SOURCE (override)", line 0, its key and value.
+struct CaseOverride {
+  std::string key, value;
+};
+Case parse_case(std::string_view toml_text, const std::string& source_name,
+                const std::vector<CaseOverride>& overrides = {});
+Case load_case(const std::string& path, const std::vector<CaseOverride>& overrides = {});
 
 // ---- derived quantities (docs/case-format.md, "Derived quantities") -------------------------
 

@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "basalt/continuum/column.hpp"
 #include "basalt/coupling/case.hpp"
 
 namespace basalt::coupling {
@@ -45,6 +46,24 @@ SweepSpec load_sweep(const std::string& path);
 // 0.15 and above (the paper's u_b/u_s at R_a = 0.45, the end of its slip regime), transition
 // between.
 std::string slip_regime(double u_b_over_u_s);
+
+// One solved point: the axis values (first axis first), the model and its result.
+struct SweepRow {
+  std::vector<double> params;
+  std::string model;
+  continuum::SweepPoint point;
+};
+using SweepRows = std::vector<SweepRow>;
+// Solves every point of the sweep (the column by continuation along the first axis, paths in
+// parallel; the algebraic models point by point), models in the order given.
+SweepRows run_sweep(const SweepSpec& s);
+
+struct SweepTally {
+  std::size_t converged = 0, no_steady_flow = 0, failed = 0;
+  double slowest_s = 0;  // slowest single solve
+};
+// table.csv's text for the rows (what `basalt sweep` writes), and the tally of their statuses.
+std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTally* tally = nullptr);
 
 int sweep_command(const SweepSpec& s, const std::filesystem::path& out, bool plot);
 
