@@ -68,12 +68,22 @@ def test_case_errors_name_file_line_key_and_value(tmp_path):
 
 
 # ---- solve ---------------------------------------------------------------------------------
+SHIPPED = sorted([DEFAULT, *(ROOT / "cases" / "validation").glob("*.toml")])
+
+
+@pytest.mark.parametrize("path", SHIPPED, ids=lambda p: p.stem)
 @pytest.mark.parametrize("model", basalt.MODELS)
-def test_solve_writes_the_cli_files(model, tmp_path):
-    case = basalt.load_case(DEFAULT)
+def test_solve_writes_the_cli_files(model, path, tmp_path):
+    case = basalt.load_case(path)
+    ran = subprocess.run([EXE, "solve", path, "--model", model, "--out", tmp_path / "cli",
+                          "--no-plot"], capture_output=True, text=True)
+    if ran.returncode != 0:  # no steady flow in this model: Python must say so too
+        assert "no steady" in (ran.stdout + ran.stderr).lower(), ran.stderr
+        with pytest.raises(basalt.NoSteadyFlow):
+            basalt.solve(case, model)
+        return
     res = basalt.solve(case, model)
     res.write(tmp_path / "py")
-    cli("solve", DEFAULT, "--model", model, "--out", tmp_path / "cli", "--no-plot")
     py_csv = (tmp_path / "py" / "profile.csv").read_bytes()
     assert py_csv == (tmp_path / "cli" / "profile.csv").read_bytes()
     py_sum = json.loads((tmp_path / "py" / "summary.json").read_text())
