@@ -30,6 +30,13 @@ using namespace basalt;
 
 namespace {
 
+coupling::RunOptions run_options(bool resume, bool quiet) {
+  coupling::RunOptions o;
+  o.resume = resume;
+  o.progress = !quiet;
+  return o;
+}
+
 constexpr int kFailed = 1, kBadInput = 2, kNoSteadyFlow = 3;
 
 int cmd_check(const std::string& path) {
@@ -220,7 +227,7 @@ int main(int argc, char** argv) {
     if (*check) return cmd_check(case_path);
     if (*closures) return cmd_closures(q);
     if (*solve) return cmd_solve(case_path, models, out, no_plot);
-    if (*run) return coupling::run_dem_case(coupling::load_case(case_path), out, {resume, !quiet});
+    if (*run) return coupling::run_dem_case(coupling::load_case(case_path), out, run_options(resume, quiet));
     if (*import) {
       if (*zb) imp.settings.z_base = z_base_in;
       if (!contact_columns.empty())
@@ -257,10 +264,10 @@ int main(int argc, char** argv) {
     if (*compare) {
       coupling::CompareRequest req;
       if (!reuse.empty()) req.reuse = reuse;
-      req.run = {resume, !quiet};
+      req.run = run_options(resume, quiet);
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
-    if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, {resume, !quiet});
+    if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, run_options(resume, quiet));
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";
     return kBadInput;

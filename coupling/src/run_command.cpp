@@ -174,7 +174,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
-  if (o.progress) sim.set_progress(print_progress, 2.0);
+  if (o.progress)
+    sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
+                     o.progress_every_s);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();
   const fs::path checkpoint = out / "checkpoint.bin";
@@ -206,7 +208,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const dem::SteadyReport steady = sim.run_to_steady();
   sim.engine().set_energy_tracking(true);
   const double t_flow_start = sim.protocol().t_flow_start;
-  if (o.progress) std::cerr << "\n";
+  if (o.progress && !o.on_progress) std::cerr << "\n";
   // The profile accumulators are not checkpointed: after steady state, a resumed run averages
   // for the full average_time from the resume time (docs/dem.md, "Checkpoints").
   const bool averaging_restarted = resumed && resume_info.phase == dem::ProtocolPhase::steady;
@@ -369,7 +371,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
 int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   fs::create_directories(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
-  if (o.progress) sim.set_progress(print_progress, 2.0);
+  if (o.progress)
+    sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
+                     o.progress_every_s);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();
   // A checkpoint of the fill or of h_stop itself resumes; one of `basalt run` (flowing or
@@ -397,7 +401,7 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   if (!resumed || sim.protocol().phase == dem::ProtocolPhase::settling) sim.fill();
   const auto h = sim.run_hstop(dem::HstopSpec{c.hstop.hold_time, c.hstop.step_deg,
                                                c.hstop.ke_negligible, c.hstop.trend_tolerance});
-  if (o.progress) std::cerr << "\n";
+  if (o.progress && !o.on_progress) std::cerr << "\n";
   std::string stages = "theta_deg,state,ke_start,ke_end,relative_change\n";
   for (const auto& s : h.stages)
     stages += fmt::format("{},{},{:.8g},{:.8g},{:.6g}\n", s.theta_deg, dem::to_string(s.state),

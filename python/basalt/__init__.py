@@ -170,19 +170,44 @@ def read_summary(path: str | os.PathLike) -> dict:
         return json.load(f)
 
 
-def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: bool = True) -> int:
+def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any = True,
+        every_s: float = 2.0) -> int:
     """Runs the DEM protocol of the case (fill, steady state, averaging) into out, as `basalt run`.
+
+    progress: True for the CLI's progress line on stderr, False for none, "tqdm" for a tqdm bar
+    (when tqdm is installed), or a callable that receives a dict (phase, t, t_end, steps_per_s,
+    eta_s, steady, steady_measure) at most every every_s seconds of wall time; if it raises, the
+    run stops with a checkpoint and the exception propagates.
 
     Releases the GIL. Ctrl-C (SIGINT) or SIGTERM stops the run with a checkpoint, as in the CLI,
     and then raises KeyboardInterrupt; run(..., resume=True) continues it. Returns 0, or 1 when
     steady state was not reached within dem.t_max (series and checkpoint written, no profile).
     """
+    callback, bar = None, None
+    if progress == "tqdm":
+        try:
+            from tqdm import tqdm
+        except ImportError:
+            progress = True
+        else:
+            bar = tqdm(unit="s sim", bar_format="{desc} {n:.2f}/{total:.2f} s sim [{elapsed}<{remaining}]")
+
+            def callback(p):
+                bar.set_description(p["phase"])
+                bar.total = p["t_end"]
+                bar.n = p["t"]
+                bar.refresh()
+    elif callable(progress):
+        callback = progress
     saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        rc, stopped, message = _basalt.run_dem(case, os.fspath(out), bool(resume), bool(progress))
+        rc, stopped, message = _basalt.run_dem(case, os.fspath(out), bool(resume),
+                                               progress is True, callback, float(every_s))
     finally:
         for s, h in saved.items():
             signal.signal(s, h)
+        if bar is not None:
+            bar.close()
     if stopped:
         raise KeyboardInterrupt(f"basalt run {message}; resume with run(case, out, resume=True)")
     return rc

@@ -6,6 +6,7 @@
 #include <pybind11/stl.h>
 
 #include <filesystem>
+#include <memory>
 #include <map>
 #include <string>
 #include <vector>
@@ -240,10 +241,34 @@ PYBIND11_MODULE(_basalt, m) {
   });
 
   m.def("run_dem",
-        [](const coupling::Case& c, const std::string& out, bool resume, bool progress) {
+        [](const coupling::Case& c, const std::string& out, bool resume, bool progress,
+           py::object callback, double every_s) {
           coupling::RunOptions o;
           o.resume = resume;
-          o.progress = progress;
+          o.progress = progress || !callback.is_none();
+          o.progress_every_s = every_s;
+          // The callback runs on the DEM's thread with the GIL taken back; if it raises, the run
+          // stops with a checkpoint (as on Ctrl-C) and the exception is raised after it.
+          std::shared_ptr<py::error_already_set> raised;
+          if (!callback.is_none())
+            o.on_progress = [callback, &raised](const dem::Progress& p) {
+              py::gil_scoped_acquire gil;
+              if (raised) return;
+              try {
+                py::dict d;
+                d["phase"] = p.phase;
+                d["t"] = p.t;
+                d["t_end"] = p.t_end;
+                d["steps_per_s"] = p.steps_per_s;
+                d["eta_s"] = p.eta_s;
+                d["steady"] = p.steady;
+                d["steady_measure"] = p.steady_measure;
+                callback(d);
+              } catch (py::error_already_set& e) {
+                raised = std::make_shared<py::error_already_set>(std::move(e));
+                dem::request_stop();
+              }
+            };
           dem::clear_stop_request();
           int rc = 0;
           std::string stop_message;
@@ -260,7 +285,9 @@ PYBIND11_MODULE(_basalt, m) {
           }
           const bool stopped = dem::stop_requested();
           dem::clear_stop_request();
+          if (raised) throw *raised;
           return py::make_tuple(rc, stopped, stop_message);
         },
-        py::arg("case"), py::arg("out"), py::arg("resume"), py::arg("progress"));
+        py::arg("case"), py::arg("out"), py::arg("resume"), py::arg("progress"),
+        py::arg("callback"), py::arg("every_s"));
 }

@@ -233,3 +233,24 @@ def test_flow_rule_example_runs(tmp_path):
     for key, pts in by.items():
         pts.sort()
         assert pts[-1][1] > pts[0][1], key
+
+
+def test_dem_progress_callback_reports_and_can_stop_the_run(tmp_path):
+    case = basalt.load_case(DEFAULT, **TINY)
+    seen = []
+
+    class Enough(Exception):
+        pass
+
+    def on_progress(p):
+        seen.append(p)
+        if p["t"] > 0.3:
+            raise Enough()
+
+    with pytest.raises(Enough):
+        basalt.run(case, tmp_path / "run", progress=on_progress, every_s=0.0)
+    assert seen and {"phase", "t", "t_end", "eta_s", "steady"} <= set(seen[0])
+    assert all(b["t"] >= a["t"] for a, b in zip(seen, seen[1:]))
+    assert (tmp_path / "run" / "checkpoint.bin").exists()  # stopped as on Ctrl-C
+    # the callback's stop leaves no stop request behind: the resumed run completes
+    assert basalt.run(case, tmp_path / "run", resume=True, progress=False) == 0

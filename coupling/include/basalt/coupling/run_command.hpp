@@ -6,12 +6,15 @@
 #include <filesystem>
 
 #include "basalt/coupling/case.hpp"
+#include "basalt/dem/simulation.hpp"
 
 namespace basalt::coupling {
 
 struct RunOptions {
   bool resume = false;        // continue from DIR/checkpoint.bin when it exists
-  bool progress = true;       // progress line on stderr
+  bool progress = true;       // progress line on stderr (or on_progress)
+  dem::ProgressCallback on_progress;  // when set, replaces the progress line
+  double progress_every_s = 2.0;      // wall seconds between progress reports
 };
 
 // Returns the process exit status (0, or 1 when steady state was not reached within t_max:
