@@ -349,7 +349,20 @@ Case::Particles read_particles(const Section& s) {
   s.only({"d", "size_spread", "density", "youngs_modulus", "poisson_ratio", "restitution",
           "friction"});
   Case::Particles p;
+  using Limits = dem::MaterialLimits;
+  // A value outside the physical range of a dry granular material (dem::MaterialLimits, shared
+  // with the engine) is refused with the range and its reason.
+  auto in_range = [&](std::string_view key, double x, double lo, double hi, std::string_view unit,
+                      std::string_view reason) {
+    if (!(x >= lo && x <= hi))
+      s.fail(key, fmt::format("must be in [{:g}, {:g}]{} ({})", lo, hi,
+                              unit.empty() ? "" : fmt::format(" {}", unit), reason));
+    return x;
+  };
   p.d = positive(s, "d", s.required_number("d", "mean particle diameter d in m, > 0"), "m");
+  in_range("d", p.d, Limits::d_min, Limits::d_max, "m",
+           "below a micron cohesion dominates, which basalt does not model; above 1 m a grain is "
+           "a boulder");
   if (auto x = s.number("size_spread")) {
     if (!(*x >= 0 && *x < 0.5))
       s.fail("size_spread", "must be in [0, 0.5) (diameters are uniform in [(1-s)d, (1+s)d])");
@@ -357,8 +370,12 @@ Case::Particles read_particles(const Section& s) {
   }
   p.density = positive(s, "density", s.required_number("density", "particle density in kg/m^3"),
                        "kg/m^3");
+  in_range("density", p.density, Limits::density_min, Limits::density_max, "kg/m^3",
+           "from porous grains to the densest metals");
   p.youngs_modulus = positive(
       s, "youngs_modulus", s.required_number("youngs_modulus", "Young's modulus E in Pa"), "Pa");
+  in_range("youngs_modulus", p.youngs_modulus, Limits::E_min, Limits::E_max, "Pa",
+           "from soft gels to diamond");
   p.poisson_ratio = s.required_number("poisson_ratio", "Poisson's ratio nu in (-1, 0.5)");
   if (!(p.poisson_ratio > -1 && p.poisson_ratio < 0.5))
     s.fail("poisson_ratio", "must be in (-1, 0.5) (the range of a stable isotropic solid)");
@@ -367,6 +384,8 @@ Case::Particles read_particles(const Section& s) {
   p.friction = non_negative(s, "friction",
                             s.required_number("friction", "interparticle friction mu_p >= 0"),
                             " (a Coulomb friction coefficient)");
+  in_range("friction", p.friction, 0.0, Limits::friction_max, "",
+           "dry Coulomb coefficients lie below about 1.5; 10 never slides");
   return p;
 }
 
@@ -389,8 +408,13 @@ Case::Base read_base(const Section& s) {
       problem += fmt::format("; did you mean \"{}\"?", *c);
     s.fail("kind", problem);
   }
-  if (auto x = s.number("wall_friction"))
+  if (auto x = s.number("wall_friction")) {
     b.wall_friction = non_negative(s, "wall_friction", *x, " (a Coulomb friction coefficient)");
+    if (!(b.wall_friction <= dem::MaterialLimits::friction_max))
+      s.fail("wall_friction", fmt::format("must be in [0, {:g}] (dry Coulomb coefficients lie below "
+                                          "about 1.5; 10 never slides)",
+                                          dem::MaterialLimits::friction_max));
+  }
   if (auto x = s.number("restitution")) b.restitution = restitution(s, "restitution", *x);
 
   if (b.kind == BaseKind::flat) {
@@ -545,8 +569,9 @@ void check_lattice_holds_smallest_sphere(const Section& particles_section, const
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
   s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_tolerance", "average_time",
-          "sample_interval", "checkpoint_interval", "start", "target_error"});
+          "sample_interval", "checkpoint_interval", "start", "target_error", "allow_long_run"});
   Case::Dem m;
+  if (auto b = s.boolean("allow_long_run")) m.allow_long_run = *b;
   if (auto x = s.number("dt")) m.dt = positive(s, "dt", *x, "s");
   if (auto x = s.number("t_max")) m.t_max = positive(s, "t_max", *x, "s");
   if (auto i = s.integer("seed")) {
@@ -597,6 +622,16 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   const double d_min = (1.0 - p.size_spread) * p.d;
   const double t_c = hertz_contact_time(d_min, p.density, p.youngs_modulus, p.poisson_ratio,
                                         kMaxImpactSpeed);
+  if (t_c / m.dt > kMaxStepsPerContact && !m.allow_long_run) {
+    const std::string problem = fmt::format(
+        "resolves the shortest Hertz contact (t_c = {:.4g} s) with {:.3g} steps; more than {:g} "
+        "only multiplies the cost (10-50 suffice), so dt should be >= {:.4g} s (or set "
+        "dem.allow_long_run = true)",
+        t_c, t_c / m.dt, kMaxStepsPerContact, t_c / kMaxStepsPerContact);
+    if (s.has("dt")) s.fail("dt", problem);
+    s.fail_default("dt", fmt::format("{}", m.dt), particles_section.line_of_key("youngs_modulus"),
+                   problem + " (set dem.dt)");
+  }
   if (t_c / m.dt < kMinStepsPerContact) {
     const std::string problem = fmt::format(
         "too large to resolve a Hertz contact: two spheres of the smallest diameter (1 - "
@@ -821,6 +856,40 @@ std::vector<std::string> split_lines(std::string_view text) {
 
 namespace {
 
+// A run the machine cannot hold or finish is refused before it starts: the particle count
+// against memory, and the step count times the particles against a month of one core (unless
+// dem.allow_long_run). The DEM's rate is about 1e7 particle-steps per second and core
+// (docs/performance.md), 2 kB a particle with its neighbour lists.
+void check_run_cost(const Section& dem, const Section& flow, const Case& c) {
+  const CaseDerived dv = derive(c);
+  const double particles = dv.n_flow_estimate + dv.n_base_estimate;
+  if (!(particles <= kMaxParticles)) {
+    const std::string problem = fmt::format(
+        "the box L x W x H = {:g} x {:g} x {:g} d holds about {:.3g} particles, more than the {:g} "
+        "basalt runs (memory: about 2 kB each)",
+        c.flow.L_over_d, c.flow.W_over_d, c.flow.H_over_d, particles, kMaxParticles);
+    // name the dimension that makes the box so large (the largest in d)
+    const Case::Flow& f = c.flow;
+    const char* key = f.L_over_d >= f.W_over_d && f.L_over_d >= f.H_over_d ? "L_over_d"
+                      : f.W_over_d >= f.H_over_d                            ? "W_over_d"
+                                                                            : "H_over_d";
+    if (flow.has(key)) flow.fail(key, problem);
+    flow.fail("H_over_d", problem);
+  }
+  const double steps = c.dem.t_max / c.dem.dt;
+  const double core_seconds = steps * particles / kParticleStepsPerCoreSecond;
+  if (!(core_seconds <= kMaxRunCoreSeconds) && !c.dem.allow_long_run) {
+    const std::string problem = fmt::format(
+        "{:.3g} steps of dt = {:g} s for about {:.3g} particles would take about {:.3g} core-days "
+        "at {:g} particle-steps per second; more than {:g} days is refused (set "
+        "dem.allow_long_run = true to run it anyway)",
+        steps, c.dem.dt, particles, core_seconds / 86400.0, kParticleStepsPerCoreSecond,
+        kMaxRunCoreSeconds / 86400.0);
+    if (dem.has("t_max")) dem.fail("t_max", problem);
+    dem.fail_default("t_max", fmt::format("{}", c.dem.t_max), dem.line(), problem);
+  }
+}
+
 // Puts an override (dotted key, TOML value text) into the parsed file, creating its tables.
 void apply_override(toml::table& root, const std::string& source, const CaseOverride& o) {
   auto refuse = [&](const std::string& why) {
@@ -874,6 +943,7 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
   c.output = read_output(top.table("output", false, ""), c.flow, c.dem);
   c.hstop = read_hstop(top.table("hstop", false, ""), c.flow, c.dem);
   c.series = read_series(top.table("series", false, ""));
+  check_run_cost(top.table("dem", false, ""), top.table("flow", true, ""), c);
   return c;
 }
 

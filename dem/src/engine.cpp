@@ -65,6 +65,29 @@ inline std::size_t chunk(std::size_t n, int t, int T) {
 
 }  // namespace
 
+std::string material_problem(const Material& m, const std::string& where) {
+  using L = MaterialLimits;
+  std::ostringstream why;
+  auto outside = [&](const char* name, double v, double lo, double hi, const char* unit,
+                     const char* reason) {
+    if (v >= lo && v <= hi) return false;
+    why << where << name << " = " << v << " " << unit << " is outside [" << lo << ", " << hi
+        << "] " << unit << " (" << reason << ")";
+    return true;
+  };
+  if (outside("d", m.d, L::d_min, L::d_max, "m",
+              "below a micron cohesion dominates, which basalt does not model; above 1 m a grain "
+              "is a boulder") ||
+      outside("density", m.density, L::density_min, L::density_max, "kg/m^3",
+              "from porous grains to the densest metals") ||
+      outside("youngs_modulus", m.youngs_modulus, L::E_min, L::E_max, "Pa",
+              "from soft gels to diamond") ||
+      outside("friction", m.friction, 0.0, L::friction_max, "",
+              "dry Coulomb coefficients lie below about 1.5; 10 never slides"))
+    return why.str();
+  return {};
+}
+
 void install_signal_handlers() {
   std::signal(SIGINT, basalt_dem_on_signal);
   std::signal(SIGTERM, basalt_dem_on_signal);
@@ -79,13 +102,15 @@ Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& ru
     : material_(material), base_spec_(base), run_(run), L_(L), W_(W),
       base_(std::move(base_layer)), flat_wall_(flat_wall), wall_z_(flat_wall ? wall_z : 0.0) {
   std::ostringstream why;
-  if (!(material.d > 0) || !(material.density > 0) || !(material.youngs_modulus > 0))
-    throw std::invalid_argument("particle d, density and youngs_modulus must be > 0");
+  if (const std::string bad = material_problem(material); !bad.empty())
+    throw std::invalid_argument(bad);
   if (!(material.poisson_ratio > -1.0 && material.poisson_ratio < 0.5))
     throw std::invalid_argument("poisson_ratio must lie in (-1, 0.5)");
   if (!(material.size_spread >= 0 && material.size_spread < 1))
     throw std::invalid_argument("size_spread must lie in [0, 1)");
-  if (!(run.dt > 0)) throw std::invalid_argument("dt must be > 0");
+  if (!(run.dt > 0) || !std::isfinite(run.dt)) throw std::invalid_argument("dt must be finite and > 0");
+  if (!(std::isfinite(L) && std::isfinite(W) && L > 0 && W > 0))
+    throw std::invalid_argument("box L and W must be finite and > 0");
   if (run.threads < 1 || run.threads > 64) throw std::invalid_argument("threads must lie in [1, 64]");
   if (run.sample_every < 1 || run.check_every < 1)
     throw std::invalid_argument("sample_every and check_every must be >= 1");

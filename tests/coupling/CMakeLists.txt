@@ -12,3 +12,8 @@ endif()
 basalt_add_test(test_crossval_liggghts
   SOURCES test_crossval_liggghts.cpp
   LIBS basalt_coupling basalt_dem)
+# Hostile case files and what runs on the accepted ones (issue: hardening); time-boxed for CI,
+# BASALT_FUZZ_SCALE=N for more.
+basalt_add_test(test_case_fuzz
+  SOURCES test_case_fuzz.cpp
+  LIBS basalt_coupling basalt_dem)

@@ -381,6 +381,21 @@ std::vector<Malformed> malformed_cases() {
        "particles.size_spread", "0.1", "size_spread must be < 0.04219"},
       {"ZeroThickness", edit("H_over_d = 10.0", "H_over_d = 0"), "H_over_d", "flow.H_over_d", "0",
        "must be > 0"},
+      // values no granular material has (dem::MaterialLimits) and runs no machine finishes
+      {"DiameterOfAPlanet", edit("d = 0.005", "d = 1e308"), "d", "particles.d", "1e308",
+       "must be in [1e-06, 1] m"},
+      {"DensityBeyondMetals", edit("density = 2650.0", "density = 1e308"), "density",
+       "particles.density", "1e308", "must be in [100, 30000] kg/m^3"},
+      {"ModulusOfNothing", edit("youngs_modulus = 5.0e7", "youngs_modulus = 1e-30"),
+       "youngs_modulus", "particles.youngs_modulus", "1e-30", "from soft gels to diamond"},
+      {"FrictionThatNeverSlides", edit("friction = 0.5", "friction = 1e308"), "friction",
+       "particles.friction", "1e308", "must be in [0, 10]"},
+      {"TimeStepOfNothing", edit("H_over_d = 10.0", "H_over_d = 10.0\n[dem]\ndt = 1e-30"), "dt",
+       "dem.dt", "1e-30", "more than 10000 only multiplies the cost"},
+      {"RunOfAges", edit("H_over_d = 10.0", "H_over_d = 10.0\n[dem]\nt_max = 1e308"), "t_max",
+       "dem.t_max", "1e308", "set dem.allow_long_run = true"},
+      {"BoxOfAContinent", edit("H_over_d = 10.0", "H_over_d = 10.0\nL_over_d = 1e30"), "L_over_d",
+       "flow.L_over_d", "1e30", "more than the 2e+07 basalt runs"},
       {"BoxTooShort", edit("H_over_d = 10.0", "H_over_d = 10.0\nL_over_d = 2"), "L_over_d",
        "flow.L_over_d", "2", "must be >= 3"},
       {"BothSpacingAndRoughness", edit("spacing = 0.299", "spacing = 0.299\nroughness = 0.25"),
@@ -807,4 +822,13 @@ TEST(CaseDerived, ParticleCountEstimates) {
   // Lattice r = 2, eps = 0.299: n d_b^2 = 2/(sqrt3 1.299^2); box area 20 x 10 d^2 = 800 d_b^2.
   EXPECT_NEAR(dv.n_base_estimate, 800 * 2 / (std::numbers::sqrt3 * 1.299 * 1.299), 1e-9);
   EXPECT_DOUBLE_EQ(dv.d_b, 0.0025);
+}
+
+TEST(CaseFile, LongRunNeedsTheExplicitOverride) {
+  // a run of ages is refused, and accepted once dem.allow_long_run says it is meant
+  const std::string ages = edit("H_over_d = 10.0", "H_over_d = 10.0\n[dem]\nt_max = 1e9");
+  EXPECT_THROW(parse_case(ages, "probe.toml"), CaseError);
+  const Case c = parse_case(edit("t_max = 1e9", "t_max = 1e9\nallow_long_run = true", ages), "probe.toml");
+  EXPECT_TRUE(c.dem.allow_long_run);
+  EXPECT_EQ(c.dem.t_max, 1e9);
 }

@@ -173,3 +173,19 @@ TEST(BinaryCollision, FloorUnderBaseSpheresHoldsWhatPassesAGap) {
     EXPECT_LT(std::abs(eng.vz()[0]), 1e-3);
   }
 }
+
+TEST(EngineGuards, RefusesMaterialsNoGrainHas) {
+  // The library entry point refuses what the case check refuses: a caller who builds the Engine
+  // directly cannot crash it with a planet-sized grain or a modulus of nothing.
+  RunSpec r = test_run(dt_100_steps());
+  BaseSpec b;
+  for (auto bad : {+[](Material& m) { m.d = 1e308; }, +[](Material& m) { m.density = 1e308; },
+                   +[](Material& m) { m.youngs_modulus = 1e-30; },
+                   +[](Material& m) { m.friction = 1e308; },
+                   +[](Material& m) { m.d = std::nan(""); }}) {
+    Material m = test_material();
+    bad(m);
+    EXPECT_THROW(Engine(m, b, r, 0.05, 0.05, BaseLayer{}, true), std::invalid_argument);
+  }
+  EXPECT_NO_THROW(Engine(test_material(), b, r, 0.05, 0.05, BaseLayer{}, true));
+}

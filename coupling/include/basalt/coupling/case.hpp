@@ -114,6 +114,7 @@ struct Case {
     // > 0: stop averaging once the standard error of u and of T/(u-scale) in every bin is below
     // it (units of sqrt(g d)); average_time is then the upper bound. 0: average average_time.
     double target_error = 0.0;
+    bool allow_long_run = false;  // accept a run beyond kMaxRunCoreSeconds or kMaxStepsPerContact
   };
 
   struct ColumnNumerics {  // [continuum.column], all optional (names follow ColumnOptions)
@@ -197,6 +198,13 @@ inline constexpr double kMaxImpactSpeed = 3.0;      // m/s, largest expected imp
 // Refuse dt when t_c/dt is below this: 10 steps keep a Verlet-integrated collision's e_n within
 // about 1 %; 20 would refuse the paper's own dt = 1e-5 s (19.2 steps). docs/case-format.md.
 inline constexpr double kMinStepsPerContact = 10.0;
+// More steps per contact than this only multiply the cost (refused unless dem.allow_long_run).
+inline constexpr double kMaxStepsPerContact = 1.0e4;
+// The run's cost: refused beyond a month of one core at the DEM's rate, or beyond the particles
+// a machine holds.
+inline constexpr double kParticleStepsPerCoreSecond = 1.0e7;
+inline constexpr double kMaxRunCoreSeconds = 30.0 * 86400.0;
+inline constexpr double kMaxParticles = 2.0e7;
 
 // Lattice: R_a = (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1) and its inverse.
 double lattice_roughness(double spacing, double size_ratio);

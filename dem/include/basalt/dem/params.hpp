@@ -17,6 +17,21 @@ struct Material {
   double friction = 0.5;         ///< mu_p (flow-flow and flow-base-particle contacts)
 };
 
+/// The materials basalt accepts: what a dry granular material can be. The case check and the
+/// engine's constructor both refuse values outside, with these reasons.
+struct MaterialLimits {
+  static constexpr double d_min = 1e-6, d_max = 1.0;  ///< [m]: below a micron cohesion, which
+                                                      ///< is not modelled, dominates; 1 m boulders
+  static constexpr double density_min = 100.0, density_max = 3.0e4;  ///< [kg/m^3]: porous
+                                                      ///< grains to the densest metals (22.6e3)
+  static constexpr double E_min = 1.0e3, E_max = 1.2e12;  ///< [Pa]: soft gels to diamond
+  static constexpr double friction_max = 10.0;  ///< Coulomb coefficients of dry contacts are
+                                                ///< below about 1.5; 10 already never slides
+};
+/// Why a Material's d, density, youngs_modulus or friction is outside MaterialLimits (empty
+/// when inside; NaN is outside). `where` prefixes the field names (e.g. "particles.").
+std::string material_problem(const Material& m, const std::string& where = "");
+
 enum class BaseKind : std::uint8_t { flat, lattice, random };
 
 /// The bottom boundary (paper section 2.2). Base particles are made of the flow material (E, nu,
