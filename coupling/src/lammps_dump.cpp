@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <string_view>
 #include <unordered_map>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
@@ -403,7 +405,25 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
           for (auto i : base) zs += f.z[i], rs += f.radius[i];
           z0 = (zs + rs) / static_cast<double>(base.size());
         } else {
+          // No base particles: a flat wall at the bottom of the box, as basalt's and the
+          // exported decks' flat bases are. That holds only if the flow rests on zlo; a dump
+          // that left its base particles out would be measured from the wrong origin.
           z0 = f.box.lo[2];
+          double lowest = std::numeric_limits<double>::infinity(), d_mean = 0;
+          for (auto i : flow) {
+            lowest = std::min(lowest, f.z[i] - f.radius[i]);
+            d_mean += 2 * f.radius[i];
+          }
+          d_mean /= static_cast<double>(flow.size());
+          if (std::abs(lowest - z0) > 0.05 * d_mean)
+            throw std::runtime_error(fmt::format(
+                "import: {} timestep {} has no base particles (base types: {}) and its lowest flow "
+                "particle's bottom is {:.3g} d above the box's zlo = {:g}, so the base surface "
+                "cannot be taken from the box: give --z-base Z, the dump z of the apparent base "
+                "surface (the top of the base particles, or the flat wall's height), or "
+                "--base-types for base particles that are in the dump",
+                file.string(), f.timestep, s.base_types.empty() ? std::string("none") : fmt::format("{}", fmt::join(s.base_types, " ")),
+                (lowest - z0) / d_mean, z0));
         }
         double dsum = 0, rho_sum = 0;
         for (auto i : flow) {

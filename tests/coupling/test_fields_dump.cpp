@@ -186,6 +186,7 @@ TEST(FieldsDump, MalformedContactDumpsAndImportErrors) {
   const fs::path a = write_temp("atoms.dump", atoms);
   const std::string cbox = "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ENTRIES\n1\nITEM: BOX BOUNDS pp pp ff\n0 1\n0 1\n0 2\n";
   ImportSettings s;
+  s.z_base = 0.0;  // the particles float above zlo: the origin must be given
   // Unknown column name.
   const fs::path c1 = write_temp("c1.dump", cbox + "ITEM: ENTRIES c_a[1] c_a[2] c_b[1] c_b[2] c_b[3]\n1 2 0 0 1\n");
   try {
@@ -241,10 +242,31 @@ TEST(FieldsDump, ScaledCoordinatesDiameterDensityAndUnitsItems) {
   EXPECT_DOUBLE_EQ(fr.z[0], -0.01 + 0.25 * 0.06);
   EXPECT_DOUBLE_EQ(fr.radius[0], 0.0025);
   ImportSettings s;
+  // No base particles and a flow that does not rest on zlo: the origin cannot be known.
+  try {
+    import_dumps({g}, {}, s);
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("give --z-base Z"), std::string::npos) << e.what();
+  }
+  s.z_base = -0.01;
   const ImportResult res = import_dumps({g}, {}, s);
   EXPECT_DOUBLE_EQ(res.scales.rho_p, 2500);
-  EXPECT_DOUBLE_EQ(res.z_base, -0.01);  // no base particles: the box's zlo
+  EXPECT_DOUBLE_EQ(res.z_base, -0.01);
   EXPECT_NEAR(res.scales.d, 0.005, 1e-15);
+}
+
+TEST(FieldsDump, FlatWallDumpTakesTheBoxBottomAsTheBase) {
+  // A flat-base dump without base particles whose lowest particle rests on zlo (overlap 1e-5 d):
+  // the box's zlo is the base surface.
+  const fs::path f = write_temp("flatwall.dump",
+                                "ITEM: TIMESTEP\n5\nITEM: NUMBER OF ATOMS\n2\n"
+                                "ITEM: BOX BOUNDS pp pp fm\n0 0.02\n0 0.01\n0 0.05\n"
+                                "ITEM: ATOMS id type x y z vx vy vz radius density\n"
+                                "1 1 0.01 0.005 0.00249995 1 0 0 0.0025 2500\n"
+                                "2 1 0.01 0.005 0.0075 2 0 0 0.0025 2500\n");
+  const ImportResult res = import_dumps({f}, {}, ImportSettings{});
+  EXPECT_DOUBLE_EQ(res.z_base, 0.0);
 }
 
 TEST(FieldsDump, ContactColumnsFromTheCommandLine) {
