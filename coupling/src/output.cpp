@@ -1,6 +1,7 @@
 #include "basalt/coupling/output.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -18,6 +19,34 @@ namespace basalt::coupling {
 namespace fs = std::filesystem;
 
 std::string code_version() { return BASALT_VERSION_STRING; }
+
+OutputDirLock::OutputDirLock(const std::filesystem::path& dir) {
+  const std::filesystem::path file = dir / ".basalt.lock";
+  fd_ = ::open(file.c_str(), O_RDWR | O_CREAT | O_CLOEXEC, 0644);
+  if (fd_ < 0)
+    throw std::runtime_error(fmt::format("{}: cannot create the lock file of the output directory",
+                                         file.string()));
+  if (::flock(fd_, LOCK_EX | LOCK_NB) != 0) {
+    char buf[32] = {};
+    const ssize_t n = ::pread(fd_, buf, sizeof buf - 1, 0);
+    const std::string holder = n > 0 ? std::string(buf, static_cast<std::size_t>(n)) : "unknown";
+    ::close(fd_);
+    fd_ = -1;
+    throw std::runtime_error(fmt::format(
+        "{} is being written by another basalt process (pid {}): two runs into one output "
+        "directory would overwrite each other's checkpoint and profiles; wait for it, stop it "
+        "(it checkpoints on SIGTERM), or use another --out",
+        dir.string(), holder.substr(0, holder.find('\n'))));
+  }
+  const std::string pid = std::to_string(::getpid()) + "\n";
+  if (::ftruncate(fd_, 0) == 0) {
+    [[maybe_unused]] const ssize_t w = ::pwrite(fd_, pid.data(), pid.size(), 0);
+  }
+}
+
+OutputDirLock::~OutputDirLock() {
+  if (fd_ >= 0) ::close(fd_);  // closing releases the lock
+}
 
 void write_file_atomically(const fs::path& path, const std::string& text) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());

@@ -173,6 +173,7 @@ double largest_error(const std::vector<double>& err, const std::vector<double>& 
 int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const auto t0 = std::chrono::steady_clock::now();
   fs::create_directories(out);
+  const OutputDirLock lock(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
   if (o.progress)
     sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
@@ -370,6 +371,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
 
 int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   fs::create_directories(out);
+  const OutputDirLock lock(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
   if (o.progress)
     sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),

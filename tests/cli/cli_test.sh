@@ -187,6 +187,20 @@ for k, f in enumerate(want):
     assert all(float(r) > 0 for r in arrays["radius"].text.split())
 PY
   ;;
+run_refuses_a_second_run_into_its_directory)
+  # Two runs into one output directory would overwrite each other's checkpoint: the second is
+  # refused, naming the first's pid, and the first completes untouched.
+  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err1" &
+  first=$!
+  for _ in $(seq 100); do [[ -s "$work/o/.basalt.lock" ]] && break; sleep 0.05; done
+  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err2"; rc=$?
+  wait $first || fail "first run exit $?: $(cat "$work/err1")"
+  [[ $rc == 1 ]] || fail "second run exit $rc, want 1"
+  grep -q "is being written by another basalt process (pid $first)" "$work/err2" || fail "message: $(cat "$work/err2")"
+  [[ -f "$work/o/profile.csv" ]] || fail "the first run's profile is missing"
+  # once the first has ended, the directory is free again (the lock dies with its process)
+  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err3" || fail "resume exit $?: $(cat "$work/err3")"
+  ;;
 run_resume_keeps_steady_state)
   # Resuming a finished run: the checkpoint holds the protocol, so steady state is kept (not
   # detected again) and the averaging restarts at the resume time for the full average_time.

@@ -13,6 +13,20 @@
 
 namespace basalt::coupling {
 
+// Exclusive use of an output directory by one process (an advisory lock on DIR/.basalt.lock,
+// which the system releases when the process ends, however it ends). A second run into the
+// same directory throws std::runtime_error naming the holder's pid.
+class OutputDirLock {
+ public:
+  explicit OutputDirLock(const std::filesystem::path& dir);
+  ~OutputDirLock();
+  OutputDirLock(const OutputDirLock&) = delete;
+  OutputDirLock& operator=(const OutputDirLock&) = delete;
+
+ private:
+  int fd_ = -1;
+};
+
 std::string code_version();
 
 // Write `text` to `path` atomically; throws std::runtime_error naming the path on failure.
