@@ -38,17 +38,21 @@ py::array_t<double> array_of(const std::vector<double>& v) {
   return a;
 }
 
+// The columns a profile and its standard errors share (profile.csv's names; errors get _err).
+template <class Columns>
+void put_columns(py::dict& d, const Columns& c, const std::string& suffix) {
+  using V = std::vector<double> Columns::*;
+  const std::pair<const char*, V> cols[] = {{"phi", &Columns::phi}, {"u", &Columns::u},
+                                            {"gammadot", &Columns::gammadot}, {"T", &Columns::T},
+                                            {"P", &Columns::P}, {"tau", &Columns::tau},
+                                            {"mu", &Columns::mu}, {"I", &Columns::I}};
+  for (const auto& [name, member] : cols) d[(name + suffix).c_str()] = array_of(c.*member);
+}
+
 py::dict profile_dict(const continuum::Profile& p) {
   py::dict d;
   d["z_over_d"] = array_of(p.z);
-  d["phi"] = array_of(p.phi);
-  d["u"] = array_of(p.u);
-  d["gammadot"] = array_of(p.gammadot);
-  d["T"] = array_of(p.T);
-  d["P"] = array_of(p.P);
-  d["tau"] = array_of(p.tau);
-  d["mu"] = array_of(p.mu);
-  d["I"] = array_of(p.I);
+  put_columns(d, p, "");
   return d;
 }
 
@@ -226,17 +230,7 @@ PYBIND11_MODULE(_basalt, m) {
   m.def("read_profile", [](const std::string& path) {
     const coupling::ProfileTable t = coupling::read_profile_csv(path);
     py::dict d = profile_dict(t.profile);
-    if (t.has_errors) {
-      const auto& e = t.errors;
-      d["phi_err"] = array_of(e.phi);
-      d["u_err"] = array_of(e.u);
-      d["gammadot_err"] = array_of(e.gammadot);
-      d["T_err"] = array_of(e.T);
-      d["P_err"] = array_of(e.P);
-      d["tau_err"] = array_of(e.tau);
-      d["mu_err"] = array_of(e.mu);
-      d["I_err"] = array_of(e.I);
-    }
+    if (t.has_errors) put_columns(d, t.errors, "_err");
     return py::make_tuple(d, t.header);
   });
 
