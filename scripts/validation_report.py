@@ -108,7 +108,14 @@ def load(data):
         ls_z0_err = math.hypot(u0_err / s["gammadot_b"], ls_z0 * p["gammadot_err"][i0] / s["gammadot_b"])
         a, a_err = alpha_fit(p)
         regime, phi_bulk = classify(s, p)
-        cases.append(dict(name=d.name, s=s, p=p, run=run, errors=err, ls_err=ls_err,
+        import tomllib
+        case = tomllib.loads((d / "case.toml").read_text()) if (d / "case.toml").exists() else {}
+        # the lattice (and flat) series at H = 20 d is what the slip-law fit and the roughness
+        # figures describe; random bases and other depths are tabulated beside it
+        kind = case.get("base", {}).get("kind", "lattice")
+        series = kind != "random" and abs(case.get("flow", {}).get("H_over_d", 20.0) - 20.0) < 1e-9
+        cases.append(dict(name=d.name, s=s, p=p, run=run, errors=err, ls_err=ls_err, kind=kind,
+                          series=series,
                           ratio_err=ratio_err, alpha=a, alpha_err=a_err, regime=regime,
                           phi_bulk=phi_bulk, z1=z1, u0=u0, u0_err=u0_err, ls_z0=ls_z0,
                           ls_z0_err=ls_z0_err))
@@ -167,7 +174,8 @@ def slope_series(cases):
     """The cases grouped by roughness, for each R_a run at two or more slopes, sorted by slope."""
     by = {}
     for c in cases:
-        by.setdefault(round(c["s"]["R_a"], 3), []).append(c)
+        if c["series"]:
+            by.setdefault(round(c["s"]["R_a"], 3), []).append(c)
     return {R: sorted(cs, key=lambda c: c["s"]["theta_deg"])
             for R, cs in sorted(by.items()) if len({c["s"]["theta_deg"] for c in cs}) >= 2}
 
@@ -234,7 +242,7 @@ def main():
           f"| {fmt(s['h_b_over_d'])} ± {fmt(s.get('h_b_err'), 2)} | {s['phi_b']:.3f} | {c['phi_bulk']:.3f} "
           f"| {c['alpha']:.3f} ± {c['alpha_err']:.3f} | {fmt(s.get('Q_base'))} ± {fmt(s.get('Q_base_err'), 2)} "
           f"| {fmt(s.get('D_base'))} | {c['regime']} |")
-    at25 = [c for c in cases if abs(c["s"]["theta_deg"] - 25) < 1e-9]
+    at25 = [c for c in cases if abs(c["s"]["theta_deg"] - 25) < 1e-9 and c["series"]]
     # the law holds below R_a^cr only (u_b = 0 beyond): the no-slip runs are not on its line
     rough = [c for c in at25 if c["s"]["R_a"] > 0 and c["regime"] != "no-slip"]
     flat = [c for c in at25 if c["s"]["R_a"] == 0]
