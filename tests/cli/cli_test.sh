@@ -16,7 +16,7 @@ check_accepts_default)
 version_names_the_built_tree)
   # The version is taken at build time: it must name the tree the tests run against, not the
   # commit the build directory was first configured at.
-  git -C "$src" rev-parse --git-dir >/dev/null 2>&1 || { echo "skipped: $src is not a git checkout"; exit 0; }
+  git -C "$src" rev-parse --git-dir >/dev/null 2>&1 || { echo "skipped: $src is not a git checkout"; exit 77; }
   want="0.1.0+$(git -C "$src" describe --always --dirty --tags)"
   got=$("$basalt" --version) || fail "exit $?"
   [[ $got == "basalt $want" ]] || fail "--version says '$got', the tree is $want"
@@ -45,7 +45,7 @@ solve_local_writes_schema)
   grep -q '"model": "local"' "$work/o/summary.json" || fail "model"
   ;;
 solve_all_models_with_plot)
-  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   "$basalt" solve "$src/cases/default.toml" --model local --model local_basal --out "$work/o" >/dev/null || fail "exit $?"
   for m in local local_basal; do [[ -s $work/o/$m/profile.png ]] || fail "no $m plot"; done
   [[ -s $work/o/profiles.png ]] || fail "no combined plot"
@@ -149,7 +149,7 @@ sweep_refuses_bad_axis)
 run_writes_snapshots)
   # A tiny DEM run with output.snapshot_interval = 0.05 s (5000 steps): one VTU per 5000 steps
   # from t = 0, each a ParaView-readable unstructured grid, all listed in snapshots.pvd.
-  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   [[ -z $(find "$work/o/snapshots" -name '*.tmp*') ]] || fail "temporary files left"
   /usr/bin/python3 - "$work/o" <<'PY' || fail "snapshots"
@@ -204,7 +204,7 @@ run_refuses_a_second_run_into_its_directory)
 run_resume_keeps_steady_state)
   # Resuming a finished run: the checkpoint holds the protocol, so steady state is kept (not
   # detected again) and the averaging restarts at the resume time for the full average_time.
-  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   cp "$work/o/run.json" "$work/first.json"
   cp "$work/o/series.csv" "$work/first_series.csv"
@@ -237,7 +237,7 @@ run_stops_at_target_error)
   # below it. A first run with an unreachable target averages the whole average_time and logs
   # the errors after each chunk; the same run (bitwise: one thread, same seed) with the target
   # just above the first chunk's errors must stop after that chunk.
-  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 0; }
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   sed -e 's/^average_time = .*/average_time = 1.0/' -e 's/^t_max = .*/t_max = 2.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
       -e 's/^threads = 1/threads = 1\ntarget_error = 1.0e-9/' "$src/tests/cli/data/tiny_run.toml" >"$work/a.toml"
   "$basalt" run "$work/a.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"

@@ -71,14 +71,20 @@ run_and_import() {  # ENGINE BINARY
   echo "$engine: ran ${short[*]}, $frames frames imported"
 }
 
+ran=0
 if command -v liggghts >/dev/null 2>&1; then
   run_and_import liggghts liggghts
+  ran=$((ran + 1))
 else
   echo "skipped: liggghts not installed"
 fi
 if command -v lmp >/dev/null 2>&1; then
   run_and_import lammps lmp
+  ran=$((ran + 1))
 else
   echo "skipped: lammps (lmp) not installed"
 fi
+# The decks were written and checked above; without a peer to run them the test's point is not
+# reached, which ctest reports as skipped (SKIP_RETURN_CODE 77), not as passed.
+[[ $ran -gt 0 ]] || exit 77
 exit 0
