@@ -88,6 +88,31 @@ def classify(s, p):
     return "transition", phi_bulk
 
 
+def kinematic_regime(u_b_over_u_s, u0_over_u_s):
+    """classify()'s thresholds on the velocities alone (slip: u_b/u_s >= 0.15; no-slip: u(0)/u_s
+    < 0.02; else transition), for the continuum models, whose lowest bin does not dilate (the
+    DEM's regimes are the same with or without classify()'s dilation test)."""
+    if u_b_over_u_s >= 0.15:
+        return "slip"
+    if u0_over_u_s < 0.02:
+        return "no-slip"
+    return "transition"
+
+
+def model_regimes(d):
+    """Each stored continuum model's regime from its own profile: u(0) at z = 0, u_b, u_s."""
+    out = {}
+    for m in ("local", "local_basal", "column", "nonlocal"):
+        if not (d / m / "summary.json").exists():
+            continue
+        ms = json.loads((d / m / "summary.json").read_text())
+        mp = read_profile(d / m / "profile.csv")
+        if not ms.get("u_s") or not len(mp.get("u", [])):
+            continue
+        out[m] = kinematic_regime(ms["u_b_over_u_s"], mp["u"][0] / ms["u_s"])
+    return out
+
+
 def load(data):
     cases = []
     for d in sorted(Path(data).iterdir()):
@@ -115,6 +140,7 @@ def load(data):
         kind = case.get("base", {}).get("kind", "lattice")
         series = kind != "random" and abs(case.get("flow", {}).get("H_over_d", 20.0) - 20.0) < 1e-9
         cases.append(dict(name=d.name, s=s, p=p, run=run, errors=err, ls_err=ls_err, kind=kind,
+                          model_regimes=model_regimes(d),
                           series=series,
                           ratio_err=ratio_err, alpha=a, alpha_err=a_err, regime=regime,
                           phi_bulk=phi_bulk, z1=z1, u0=u0, u0_err=u0_err, ls_z0=ls_z0,
@@ -215,6 +241,31 @@ def within_ten_percent(cases, training):
     return "\n".join(rows)
 
 
+def regime_table(cases, training):
+    """The regime map: the DEM's regime and each model's, per case, and the agreement count."""
+    models = [m for m in ("local", "local_basal", "column", "nonlocal")
+              if any(m in c["model_regimes"] for c in cases)]
+    rows = ["Regime map (slip / transition / no-slip; the DEM by classify(), the models by the same "
+            "velocity thresholds on their own profiles):", "",
+            "| case | set | DEM | " + " | ".join(models) + " |", "|---|---|---|" + "---|" * len(models)]
+    agree = {m: [0, 0] for m in models}
+    for c in cases:
+        cells = []
+        for m in models:
+            r = c["model_regimes"].get(m)
+            if r is None:
+                cells.append("–")
+                continue
+            ok = r == c["regime"]
+            agree[m][0] += ok
+            agree[m][1] += 1
+            cells.append(r if ok else f"**{r}**")
+        group = "training" if c["name"] in training else "prediction"
+        rows.append(f"| {c['name']} | {group} | {c['regime']} | " + " | ".join(cells) + " |")
+    rows.append("| agreement | | | " + " | ".join(f"{a}/{n}" for a, n in agree.values()) + " |")
+    return "\n".join(rows)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--data", default="cases/reference/validation")
@@ -283,6 +334,8 @@ def main():
     w("Continuum models against the DEM (relative L2 errors over the bulk and the basal layer; (model − DEM)/DEM for u_b, u_s, u_mean, h_b):")
     w("")
     w(within_ten_percent(cases, training))
+    w("")
+    w(regime_table(cases, training))
     w("")
     w("| case | set | model | status | u bulk | φ bulk | T bulk | u basal | φ basal | T basal | u_b | u_s | u_mean | h_b |")
     w("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
