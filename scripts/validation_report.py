@@ -379,6 +379,10 @@ def figures(cases, at25, fits, fig_dir):
         col = cmap(s["R_a"] / 0.8) if at else ("tab:red" if s["theta_deg"] > 25 else "tab:blue")
         ls = "-" if at else "--"
         lab = f"R_a {s['R_a']:.2f}" + ("" if at else f", θ {s['theta_deg']:g}°")
+        if c["kind"] == "random":
+            col, ls, lab = "black", ":", lab + " (random base)"
+        if not c["series"] and c["kind"] != "random":
+            ls, lab = "-.", lab + f", H {c['s'].get('H_over_d', 0):g}d"
         for i, (q, e) in enumerate((("u", "u_err"), ("phi", "phi_err"), ("T", "T_err"))):
             ax[i].errorbar(p[q][sel], p["z_over_d"][sel], xerr=p[e][sel], color=col, ls=ls, lw=1.2,
                            marker=".", ms=3, label=lab if i == 0 else None)
@@ -388,7 +392,7 @@ def figures(cases, at25, fits, fig_dir):
     ax[2].set_xscale("log")
     ax[0].set_ylabel("z/d")
     ax[0].legend(fontsize=7)
-    fig.suptitle("DEM profiles of the validation campaign (H = 20d, L = 20d, W = 10d)")
+    fig.suptitle("DEM profiles of the validation campaign (H = 20d unless labelled, L = 20d, W = 10d)")
     fig.tight_layout()
     fig.savefig(fig_dir / "validation_profiles.png", dpi=130)
     plt.close(fig)
