@@ -17,6 +17,7 @@ import json
 import math
 import os
 import signal
+from pathlib import Path
 from typing import Any, Iterable, Mapping, Sequence
 
 import numpy as np
@@ -25,7 +26,7 @@ from . import _basalt
 
 __all__ = [
     "Case", "CaseError", "NoSteadyFlow", "Result", "load_case", "solve", "sweep", "closures",
-    "read_profile", "read_summary", "run", "version", "MODELS",
+    "read_profile", "read_summary", "run", "import_dumps", "fit", "version", "MODELS",
 ]
 
 CaseError = _basalt.CaseError
@@ -168,6 +169,38 @@ def read_summary(path: str | os.PathLike) -> dict:
     """Reads a summary.json into a dict."""
     with open(path, encoding="utf-8") as f:
         return json.load(f)
+
+
+def import_dumps(dumps: Sequence[str | os.PathLike], out: str | os.PathLike, *,
+                 contacts: Sequence[str | os.PathLike] = (), name: str = "imported",
+                 flow_types: Sequence[int] = (), base_types: Sequence[int] = (),
+                 rho_p: float = 0.0, z_base: float | None = None,
+                 first_step: int | None = None, last_step: int | None = None, stride: int = 1,
+                 bin: float = 1.0, theta_deg: float | None = None, R_a: float | None = None,
+                 contact_columns: str = "", force_on_second: bool = False, plot: bool = False):
+    """LAMMPS/LIGGGHTS dumps -> a DEM profile, as `basalt import` (same options, SI units in the
+    dumps). Writes profile.csv and summary.json (and profile.png with plot) into out and returns
+    read_profile(out/profile.csv). Raises RuntimeError with the reason on a malformed dump or an
+    origin it cannot determine (give z_base)."""
+    first = -(2 ** 63) if first_step is None else int(first_step)
+    last = 2 ** 63 - 1 if last_step is None else int(last_step)
+    rc = _basalt.import_dumps([os.fspath(d) for d in dumps], os.fspath(out),
+                              [os.fspath(c) for c in contacts], name, list(flow_types),
+                              list(base_types), float(rho_p), z_base, first, last, int(stride),
+                              float(bin), theta_deg, R_a, contact_columns, bool(force_on_second),
+                              bool(plot))
+    if rc != 0:
+        raise RuntimeError(f"basalt import exited {rc}")
+    return read_profile(Path(out) / "profile.csv")
+
+
+def fit(profiles: Sequence[str | os.PathLike], out: str | os.PathLike, plot: bool = False) -> dict:
+    """The paper's laws fitted to profile.csv files (each with its summary.json beside it), as
+    `basalt fit`; writes fits.json and one CSV per law into out and returns fits.json as a dict."""
+    rc = _basalt.fit_profiles([os.fspath(p) for p in profiles], os.fspath(out), bool(plot))
+    if rc != 0:
+        raise RuntimeError(f"basalt fit exited {rc}")
+    return read_summary(Path(out) / "fits.json")
 
 
 def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any = True,

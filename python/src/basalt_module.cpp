@@ -7,12 +7,14 @@
 
 #include <filesystem>
 #include <memory>
+#include <optional>
 #include <map>
 #include <string>
 #include <vector>
 
 #include "basalt/continuum/closures.hpp"
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/profile_reader.hpp"
 #include "basalt/coupling/run_command.hpp"
@@ -232,6 +234,41 @@ PYBIND11_MODULE(_basalt, m) {
     py::dict d = profile_dict(t.profile);
     if (t.has_errors) put_columns(d, t.errors, "_err");
     return py::make_tuple(d, t.header);
+  });
+
+  m.def("import_dumps",
+        [](const std::vector<std::string>& dumps, const std::string& out,
+           const std::vector<std::string>& contacts, const std::string& name,
+           const std::vector<int>& flow_types, const std::vector<int>& base_types, double rho_p,
+           std::optional<double> z_base, long long first_step, long long last_step,
+           std::size_t stride, double bin, std::optional<double> theta_deg,
+           std::optional<double> R_a, const std::string& contact_columns, bool force_on_second,
+           bool plot) {
+          coupling::ImportRequest r;
+          for (const auto& d : dumps) r.atom_dumps.emplace_back(d);
+          for (const auto& d : contacts) r.contact_dumps.emplace_back(d);
+          r.name = name;
+          r.settings.flow_types = flow_types;
+          r.settings.base_types = base_types;
+          r.settings.rho_p = rho_p;
+          r.settings.z_base = z_base;
+          r.settings.first_timestep = first_step;
+          r.settings.last_timestep = last_step;
+          r.settings.stride = stride;
+          r.settings.coarse_graining.bin_width = bin;
+          if (!contact_columns.empty())
+            r.settings.contact_columns = coupling::parse_contact_columns(contact_columns);
+          r.settings.contact_columns.force_on_first = !force_on_second;
+          r.theta_deg = theta_deg;
+          r.R_a = R_a;
+          r.plot = plot;
+          py::gil_scoped_release release;
+          return coupling::import_command(r, out);
+        });
+  m.def("fit_profiles", [](const std::vector<std::string>& profiles, const std::string& out, bool plot) {
+    std::vector<std::filesystem::path> files(profiles.begin(), profiles.end());
+    py::gil_scoped_release release;
+    return coupling::fit_command(files, out, plot);
   });
 
   m.def("run_dem",

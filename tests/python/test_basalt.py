@@ -254,3 +254,44 @@ def test_dem_progress_callback_reports_and_can_stop_the_run(tmp_path):
     assert (tmp_path / "run" / "checkpoint.bin").exists()  # stopped as on Ctrl-C
     # the callback's stop leaves no stop request behind: the resumed run completes
     assert basalt.run(case, tmp_path / "run", resume=True, progress=False) == 0
+
+
+# ---- import and fit ------------------------------------------------------------------------
+FLAT_DUMP = """ITEM: TIMESTEP
+{step}
+ITEM: NUMBER OF ATOMS
+3
+ITEM: BOX BOUNDS pp pp fm
+0 0.0125
+0 0.0125
+0 0.05
+ITEM: ATOMS id type x y z vx vy vz radius density
+1 1 0.003 0.003 0.00249995 0.10 0 0 0.0025 2500
+2 1 0.009 0.006 0.0075 0.20 0 0.01 0.0025 2500
+3 1 0.006 0.010 0.0125 0.30 0 0 0.0025 2500
+"""
+
+
+def test_import_is_basalt_import(tmp_path):
+    dump = tmp_path / "flat.dump"
+    dump.write_text(FLAT_DUMP.format(step=100) + FLAT_DUMP.format(step=200))
+    cols, header = basalt.import_dumps([dump], tmp_path / "py", theta_deg=25.0)
+    cli("import", dump, "--out", tmp_path / "cli", "--theta", 25, "--no-plot")
+    assert (tmp_path / "py" / "profile.csv").read_bytes() == (tmp_path / "cli" / "profile.csv").read_bytes()
+    assert header["model"] == "dem" and np.all(np.isfinite(columns(cols)["u"]))
+    # a dump whose flow floats above zlo and has no base particles: the origin is refused
+    floating = tmp_path / "floating.dump"
+    floating.write_text(FLAT_DUMP.format(step=100).replace("0.00249995", "0.0040"))
+    with pytest.raises(RuntimeError, match="give --z-base"):
+        basalt.import_dumps([floating], tmp_path / "f")
+    basalt.import_dumps([floating], tmp_path / "f", z_base=0.0)
+
+
+def test_fit_is_basalt_fit(tmp_path):
+    runs = [ROOT / "cases" / "reference" / "validation" / c / "dem" / "profile.csv"
+            for c in ("Ra0.00_th25", "Ra0.25_th25", "Ra0.45_th25", "Ra0.75_th25")]
+    fits = basalt.fit(runs, tmp_path / "py")
+    cli("fit", *runs, "--out", tmp_path / "cli", "--no-plot")
+    ref = json.loads((tmp_path / "cli" / "fits.json").read_text())
+    drop = lambda d: {k: v for k, v in d.items() if k not in ("code_version", "wall_time_s")}
+    assert drop(fits) == drop(ref)
