@@ -175,6 +175,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   fs::create_directories(out);
   const OutputDirLock lock(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+  sim.set_scene_tag(dem_scene_tag(c));
   if (o.progress)
     sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
                      o.progress_every_s);
@@ -373,6 +374,7 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   fs::create_directories(out);
   const OutputDirLock lock(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+  sim.set_scene_tag(dem_scene_tag(c));
   if (o.progress)
     sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
                      o.progress_every_s);

@@ -1,5 +1,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 
+#include <fmt/format.h>
+
 #include <omp.h>
 
 #include <cmath>
@@ -97,6 +99,24 @@ dem::SnapshotSpec dem_snapshots(const Case& c, const std::filesystem::path& out)
                                                                  : dem::SnapshotFormat::vtu;
   s.include_base = c.output.snapshot_base;
   return s;
+}
+
+std::string dem_scene_tag(const Case& c) {
+  const auto& p = c.particles;
+  const auto& b = c.base;
+  const auto& f = c.flow;
+  std::string base = fmt::format("base={}", to_string(b.kind));
+  if (b.kind != BaseKind::flat)
+    base += fmt::format(" r={:.12g} {}", b.size_ratio,
+                        b.kind == BaseKind::lattice ? fmt::format("eps={:.12g}", b.spacing)
+                                                    : fmt::format("n={:.12g}", b.areal_density));
+  return fmt::format(
+      "d={:.12g}; size_spread={:.12g}; density={:.12g}; E={:.12g}; nu={:.12g}; e_n={:.12g}; "
+      "mu_p={:.12g}; {}; mu_pw={:.12g}; e_n_base={:.12g}; theta_deg={:.12g}; H/d={:.12g}; "
+      "L/d={:.12g}; W/d={:.12g}; dt={:.12g}; seed={}",
+      p.d, p.size_spread, p.density, p.youngs_modulus, p.poisson_ratio, p.restitution, p.friction,
+      base, b.wall_friction, b.restitution, f.theta_deg, f.H_over_d, f.L_over_d, f.W_over_d,
+      c.dem.dt, c.dem.seed);
 }
 
 }  // namespace basalt::coupling

@@ -47,7 +47,7 @@ namespace {
 // own so that it can change without touching the engine's format.
 constexpr char kProtocolTag[4] = {'P', 'R', 'O', 'T'};
 // Version 2 added the h_stop state; version 1 (no h_stop) is still read.
-constexpr std::uint32_t kProtocolVersion = 2;
+constexpr std::uint32_t kProtocolVersion = 3;
 
 std::string encode_protocol(const ProtocolState& p) {
   detail::Writer w;
@@ -74,6 +74,7 @@ std::string encode_protocol(const ProtocolState& p) {
   w.pod(p.hstop_ke_start);
   w.pod(p.hstop_theta_deg);
   w.pod(p.hstop_done);
+  w.str(p.scene_tag);
   return std::move(w.buf);
 }
 
@@ -86,7 +87,7 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     throw std::runtime_error("checkpoint " + path + ": the protocol state is not basalt's");
   r.pos = sizeof(kProtocolTag);
   const auto version = r.pod<std::uint32_t>();
-  if (version != kProtocolVersion && version != 1)
+  if (version < 1 || version > kProtocolVersion)
     throw std::runtime_error("checkpoint " + path + " has protocol state version " +
                              std::to_string(version) + "; this basalt reads versions 1 to " +
                              std::to_string(kProtocolVersion));
@@ -126,6 +127,7 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     p.hstop_theta_deg = r.pod<double>();
     p.hstop_done = r.pod<bool>();
   }
+  if (version >= 3) p.scene_tag = r.str();
   if (!r.at_end() || p.sample_t.size() != p.sample_ke.size())
     throw std::runtime_error("checkpoint " + path + ": the protocol state is malformed");
   return p;
@@ -305,7 +307,30 @@ ResumeInfo Simulation::resume(const std::string& path) {
   theta_deg_ = std::atan2(g[0], -g[2]) * 180.0 / M_PI;
   const std::string& ext = engine_->loaded_checkpoint_extension();
   // version 2 had no protocol state: the protocol starts over from this state (phase none)
+  const std::string tag = proto_.scene_tag;
   proto_ = ext.empty() ? ProtocolState{} : decode_protocol(ext, path);
+  if (!proto_.scene_tag.empty() && !tag.empty() && proto_.scene_tag != tag) {
+    // name the entries ("key=value", separated by "; ") that differ
+    auto split = [](const std::string& t) {
+      std::vector<std::string> v;
+      for (std::size_t a = 0, b; a <= t.size(); a = b + 2) {
+        b = t.find("; ", a);
+        if (b == std::string::npos) b = t.size();
+        v.push_back(t.substr(a, b - a));
+      }
+      return v;
+    };
+    const auto was = split(proto_.scene_tag), now = split(tag);
+    std::string diff;
+    for (std::size_t i = 0; i < std::max(was.size(), now.size()); ++i) {
+      const std::string a = i < was.size() ? was[i] : "", b = i < now.size() ? now[i] : "";
+      if (a != b) diff += (diff.empty() ? "" : ", ") + ("checkpoint " + a + " against " + b);
+    }
+    throw std::runtime_error("checkpoint " + path + " belongs to another scene (" + diff +
+                             "): a checkpoint resumes only its own case; use another output "
+                             "directory, or remove the checkpoint to start afresh");
+  }
+  if (proto_.scene_tag.empty()) proto_.scene_tag = tag;  // older checkpoints carry none
   // while settling, gravity is normal to the base: the slope is the one to tilt to afterwards
   if (proto_.phase == ProtocolPhase::settling) theta_deg_ = proto_.settle_theta_deg;
   if (proto_.phase == ProtocolPhase::hstop) theta_deg_ = proto_.hstop_theta_deg;

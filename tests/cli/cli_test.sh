@@ -201,6 +201,18 @@ run_refuses_a_second_run_into_its_directory)
   # once the first has ended, the directory is free again (the lock dies with its process)
   "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err3" || fail "resume exit $?: $(cat "$work/err3")"
   ;;
+run_refuses_a_checkpoint_of_another_case)
+  # A checkpoint carries its scene: resuming it under another slope (or material, base, box, dt,
+  # seed) is refused naming what differs; t_max may change on a resume.
+  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  sed 's/^theta_deg = .*/theta_deg = 23.0/' "$src/tests/cli/data/tiny_run.toml" >"$work/other.toml"
+  "$basalt" run "$work/other.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc == 1 ]] || fail "exit $rc, want 1"
+  grep -q "belongs to another scene (checkpoint theta_deg=24 against theta_deg=23)" "$work/err" || fail "message: $(cat "$work/err")"
+  sed 's/^t_max = .*/t_max = 3.0/' "$src/tests/cli/data/tiny_run.toml" >"$work/longer.toml"
+  grep -q "^t_max = 3.0" "$work/longer.toml" || fail "the test case has no t_max line to change"
+  "$basalt" run "$work/longer.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "a longer t_max was refused: $(cat "$work/err")"
+  ;;
 run_resume_keeps_steady_state)
   # Resuming a finished run: the checkpoint holds the protocol, so steady state is kept (not
   # detected again) and the averaging restarts at the resume time for the full average_time.

@@ -11,6 +11,7 @@
 #include "basalt/dem/simulation.hpp"
 
 #include <filesystem>
+#include <string>
 
 namespace basalt::coupling {
 
@@ -24,6 +25,10 @@ dem::Material dem_material(const Case& c);
 dem::BaseSpec dem_base(const Case& c);
 dem::FlowSpec dem_flow(const Case& c);
 dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out);
+// What makes one DEM run a different run from another (particles, base, slope, box, dt, seed;
+// not t_max, the steady-state rule, averaging or outputs, which a resumed run may change), as
+// "key=value; ..." text: the scene tag of its checkpoints (dem::Simulation::set_scene_tag).
+std::string dem_scene_tag(const Case& c);
 // Snapshots of [output] into out/snapshots/ (interval 0: none).
 dem::SnapshotSpec dem_snapshots(const Case& c, const std::filesystem::path& out);
 

@@ -110,6 +110,9 @@ struct ProtocolState {
   /// the gravity vector may differ in the last bit, which would change the next gravity).
   double hstop_theta_deg = 0;
   bool hstop_done = false;    ///< the last stage found the flow stopped
+  /// The caller's description of the scene the run belongs to (protocol state version 3; empty
+  /// in older checkpoints): resume() refuses a checkpoint whose tag differs from the current one.
+  std::string scene_tag;
 };
 
 /// What resume() found.
@@ -207,6 +210,9 @@ class Simulation {
   void write_snapshot(const std::string& path, bool include_base = true) const;
   /// Take snapshots during the protocols from now on (interval 0: none); creates spec.dir.
   void set_snapshots(const SnapshotSpec& spec);
+  /// Names the scene (particles, base, slope, box, dt, seed: whatever makes two runs different);
+  /// it is stored in every checkpoint, and resume() refuses one written under another tag.
+  void set_scene_tag(std::string tag) { proto_.scene_tag = std::move(tag); }
   const std::vector<SnapshotEntry>& snapshots() const { return proto_.snapshots; }
   SampleView view() const;
   /// Engine state and protocol state (format version 3).
