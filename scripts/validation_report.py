@@ -200,7 +200,7 @@ def slope_series(cases):
     """The cases grouped by roughness, for each R_a run at two or more slopes, sorted by slope."""
     by = {}
     for c in cases:
-        if c["series"]:
+        if c.get("series", True):
             by.setdefault(round(c["s"]["R_a"], 3), []).append(c)
     return {R: sorted(cs, key=lambda c: c["s"]["theta_deg"])
             for R, cs in sorted(by.items()) if len({c["s"]["theta_deg"] for c in cs}) >= 2}
@@ -244,7 +244,7 @@ def within_ten_percent(cases, training):
 def regime_table(cases, training):
     """The regime map: the DEM's regime and each model's, per case, and the agreement count."""
     models = [m for m in ("local", "local_basal", "column", "nonlocal")
-              if any(m in c["model_regimes"] for c in cases)]
+              if any(m in c.get("model_regimes", {}) for c in cases)]
     rows = ["Regime map (slip / transition / no-slip; the DEM by classify(), the models by the same "
             "velocity thresholds on their own profiles):", "",
             "| case | set | DEM | " + " | ".join(models) + " |", "|---|---|---|" + "---|" * len(models)]
@@ -252,7 +252,7 @@ def regime_table(cases, training):
     for c in cases:
         cells = []
         for m in models:
-            r = c["model_regimes"].get(m)
+            r = c.get("model_regimes", {}).get(m)
             if r is None:
                 cells.append("–")
                 continue
@@ -293,7 +293,7 @@ def main():
           f"| {fmt(s['h_b_over_d'])} ± {fmt(s.get('h_b_err'), 2)} | {s['phi_b']:.3f} | {c['phi_bulk']:.3f} "
           f"| {c['alpha']:.3f} ± {c['alpha_err']:.3f} | {fmt(s.get('Q_base'))} ± {fmt(s.get('Q_base_err'), 2)} "
           f"| {fmt(s.get('D_base'))} | {c['regime']} |")
-    at25 = [c for c in cases if abs(c["s"]["theta_deg"] - 25) < 1e-9 and c["series"]]
+    at25 = [c for c in cases if abs(c["s"]["theta_deg"] - 25) < 1e-9 and c.get("series", True)]
     # the law holds below R_a^cr only (u_b = 0 beyond): the no-slip runs are not on its line
     rough = [c for c in at25 if c["s"]["R_a"] > 0 and c["regime"] != "no-slip"]
     flat = [c for c in at25 if c["s"]["R_a"] == 0]
@@ -379,9 +379,9 @@ def figures(cases, at25, fits, fig_dir):
         col = cmap(s["R_a"] / 0.8) if at else ("tab:red" if s["theta_deg"] > 25 else "tab:blue")
         ls = "-" if at else "--"
         lab = f"R_a {s['R_a']:.2f}" + ("" if at else f", θ {s['theta_deg']:g}°")
-        if c["kind"] == "random":
+        if c.get("kind") == "random":
             col, ls, lab = "black", ":", lab + " (random base)"
-        if not c["series"] and c["kind"] != "random":
+        if not c.get("series", True) and c.get("kind") != "random":
             ls, lab = "-.", lab + f", H {c['s'].get('H_over_d', 0):g}d"
         for i, (q, e) in enumerate((("u", "u_err"), ("phi", "phi_err"), ("T", "T_err"))):
             ax[i].errorbar(p[q][sel], p["z_over_d"][sel], xerr=p[e][sel], color=col, ls=ls, lw=1.2,
