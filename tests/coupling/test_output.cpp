@@ -1,4 +1,5 @@
 // Output files: the schema of DESIGN.md section 7 and atomic writes.
+#include <unistd.h>  // getpid: temporary names unique to this process
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -64,7 +65,7 @@ TEST(ProfileCsv, UndefinedValuesAreEmptyFieldsAndReadBackAsUndefined) {
   const auto text = coupling::profile_csv({"c", "local", "src"}, p);
   EXPECT_EQ(text.find("nan"), std::string::npos);
   EXPECT_EQ(text.find("inf"), std::string::npos);
-  const auto dir = fs::temp_directory_path() / "basalt_undefined_fields";
+  const auto dir = fs::temp_directory_path() / ("basalt_undefined_fields_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   coupling::write_file_atomically(dir / "profile.csv", text);
   const auto back = coupling::read_profile_csv(dir / "profile.csv").profile;
@@ -94,7 +95,7 @@ TEST(JsonObject, WritesNullForNonFiniteAndEscapesStrings) {
 }
 
 TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
-  const fs::path dir = fs::temp_directory_path() / "basalt_atomic_test";
+  const fs::path dir = fs::temp_directory_path() / ("basalt_atomic_test_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   const fs::path f = dir / "sub" / "out.txt";
   coupling::write_file_atomically(f, "first\n");

@@ -1,5 +1,6 @@
 // Checkpoints: resume reproduces the uninterrupted trajectory bitwise (one thread); a stop
 // request writes a checkpoint and stops; a failing run stops with a diagnosis.
+#include <unistd.h>  // getpid: temporary names unique to this process
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -13,7 +14,7 @@ using namespace basalt::dem::test;
 
 namespace {
 std::string tmp_path(const std::string& name) {
-  return (std::filesystem::temp_directory_path() / ("basalt_dem_" + name)).string();
+  return (std::filesystem::temp_directory_path() / ("basalt_dem_" + std::to_string(::getpid()) + "_" + name)).string();
 }
 void expect_bitwise_equal(const Engine& a, const Engine& b) {
   ASSERT_EQ(a.size(), b.size());

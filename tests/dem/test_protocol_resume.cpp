@@ -2,6 +2,7 @@
 // while the steady-state detector was collecting, or after steady state was reached, reaches
 // the same steady state at the same time and continues the same trajectory, bitwise with one
 // thread; its snapshot collection continues the same list. Old and unknown format versions.
+#include <unistd.h>  // getpid: temporary names unique to this process
 #include <gtest/gtest.h>
 
 #include <cstdio>
@@ -37,7 +38,7 @@ Scene flowing_scene() {
 }
 
 std::string tmp(const std::string& n) {
-  return (fs::temp_directory_path() / ("basalt_dem_resume_" + n)).string();
+  return (fs::temp_directory_path() / ("basalt_dem_resume_" + std::to_string(::getpid()) + "_" + n)).string();
 }
 
 std::string read_bytes(const std::string& path) {

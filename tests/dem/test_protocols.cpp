@@ -1,5 +1,6 @@
 // Protocols on a tiny scene: fill, steady-state criterion, h_stop, sampling hook, outputs,
 // refusal of bad input.
+#include <unistd.h>  // getpid: temporary names unique to this process
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -23,7 +24,7 @@ Scene tiny_scene() {
   return s;
 }
 std::string tmp(const std::string& n) {
-  return (std::filesystem::temp_directory_path() / ("basalt_dem_proto_" + n)).string();
+  return (std::filesystem::temp_directory_path() / ("basalt_dem_proto_" + std::to_string(::getpid()) + "_" + n)).string();
 }
 }  // namespace
 
