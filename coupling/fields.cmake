@@ -1,5 +1,5 @@
 # Coarse-graining, LAMMPS/LIGGGHTS dump readers, GSL fits and the base energy balance
-# (issue 4). Included by coupling/CMakeLists.txt.
+#. Included by coupling/CMakeLists.txt.
 target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/block_average.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/coarse_grain.cpp

@@ -8,11 +8,11 @@ basalt_add_test(test_chute_momentum
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
 endif()
-# basalt's DEM against a stored LIGGGHTS fixture of the same scene and state (issue 4).
+# basalt's DEM against a stored LIGGGHTS fixture of the same scene and state.
 basalt_add_test(test_crossval_liggghts
   SOURCES test_crossval_liggghts.cpp
   LIBS basalt_coupling basalt_dem)
-# Hostile case files and what runs on the accepted ones (issue: hardening); time-boxed for CI,
+# Hostile case files and what runs on the accepted ones; time-boxed for CI,
 # BASALT_FUZZ_SCALE=N for more.
 basalt_add_test(test_case_fuzz
   SOURCES test_case_fuzz.cpp

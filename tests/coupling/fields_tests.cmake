@@ -1,4 +1,4 @@
-# Tests of coarse-graining, dump reading, fits and the base energy balance (issue 4).
+# Tests of coarse-graining, dump reading, fits and the base energy balance.
 # Included by tests/coupling/CMakeLists.txt; one gtest executable, one ctest entry per test.
 basalt_add_test(test_fields
   SOURCES

@@ -1,4 +1,4 @@
-# DEM verification tests (issue 3). Each TEST is one ctest entry.
+# DEM verification tests. Each TEST is one ctest entry.
 basalt_add_test(test_dem_collision SOURCES test_collision.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_base SOURCES test_base.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_conservation SOURCES test_conservation.cpp LIBS basalt_dem)
