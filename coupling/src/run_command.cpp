@@ -26,11 +26,26 @@ namespace basalt::coupling {
 namespace fs = std::filesystem;
 namespace {
 
-void print_progress(const dem::Progress& p) {
+// The progress line. While the flow approaches steady state its end is not known: the line
+// gives the estimate of when the averaging will end (the detector's expected steady time plus
+// average_time, see dem::Progress::steady_expected_t) and the bound t_max separately.
+void print_progress(const dem::Progress& p, double average_time) {
   static const bool tty = ::isatty(STDERR_FILENO) != 0;
+  const double bound = std::max(0.0, p.eta_s);
+  std::string eta = fmt::format("ETA {:.0f} s", bound);
+  if (p.phase == "steady") {
+    if (std::isfinite(p.steady_expected_t) && p.steps_per_s > 0 && p.t_end > p.t) {
+      const double end = std::min(p.steady_expected_t + average_time, p.t_end);
+      const double wall_per_sim_s = p.eta_s / (p.t_end - p.t);
+      eta = fmt::format("ETA ~{:.0f} s (steady expected at t ~ {:.1f} s; at most {:.0f} s, to t_max)",
+                        std::max(0.0, end - p.t) * wall_per_sim_s, p.steady_expected_t, bound);
+    } else {
+      eta = fmt::format("ETA at most {:.0f} s (to t_max; steady time not yet estimable)", bound);
+    }
+  }
   const std::string line = fmt::format(
-      "[{}] t = {:.3f} / {:.3f} s  {:.0f} steps/s  ETA {:.0f} s  steady: {} ({:.3g})", p.phase,
-      p.t, p.t_end, p.steps_per_s, p.eta_s, p.steady ? "yes" : "no", p.steady_measure);
+      "[{}] t = {:.3f} / {:.3f} s  {:.0f} steps/s  {}  steady: {} ({:.3g})", p.phase,
+      p.t, p.t_end, p.steps_per_s, eta, p.steady ? "yes" : "no", p.steady_measure);
   if (tty)
     std::cerr << "\r" << line << "\x1b[K" << std::flush;
   else
@@ -177,7 +192,10 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
   sim.set_scene_tag(dem_scene_tag(c));
   if (o.progress)
-    sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
+    sim.set_progress(o.on_progress ? o.on_progress
+                                   : dem::ProgressCallback([avg = c.dem.average_time](const dem::Progress& p) {
+                                       print_progress(p, avg);
+                                     }),
                      o.progress_every_s);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();
@@ -376,7 +394,10 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
   sim.set_scene_tag(dem_scene_tag(c));
   if (o.progress)
-    sim.set_progress(o.on_progress ? o.on_progress : dem::ProgressCallback(print_progress),
+    sim.set_progress(o.on_progress ? o.on_progress
+                                   : dem::ProgressCallback([avg = c.dem.average_time](const dem::Progress& p) {
+                                       print_progress(p, avg);
+                                     }),
                      o.progress_every_s);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();

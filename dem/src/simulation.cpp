@@ -396,6 +396,7 @@ void Simulation::report_progress(const std::string& phase, double t_end, bool fo
   p.eta_s = p.steps_per_s > 0 ? (t_end - p.t) / engine_->dt() / p.steps_per_s : 0;
   p.steady = proto_.phase == ProtocolPhase::steady;
   p.steady_measure = proto_.steady_measure;
+  if (phase == "steady") p.steady_expected_t = expected_steady_time();
   progress_(p);
 }
 
@@ -555,8 +556,33 @@ bool steady_sample(ProtocolState& p, double t, double ke, std::size_t window, do
 bool Simulation::take_steady_sample(std::size_t window) {
   const Engine& e = *engine_;
   proto_.next_sample_step += static_cast<std::uint64_t>(run_.sample_every);
-  return steady_sample(proto_, e.time(), e.kinetic_energy(), window, run_.steady_window,
-                       run_.steady_tolerance, static_cast<double>(run_.sample_every) * e.dt());
+  const bool steady = steady_sample(proto_, e.time(), e.kinetic_energy(), window, run_.steady_window,
+                                    run_.steady_tolerance, static_cast<double>(run_.sample_every) * e.dt());
+  if (proto_.steady_measure > 0 && std::isfinite(proto_.steady_measure)) {
+    measure_history_.emplace_back(e.time(), std::log(proto_.steady_measure));
+    const double oldest = e.time() - run_.steady_window;
+    std::size_t drop = 0;
+    while (drop < measure_history_.size() && measure_history_[drop].first < oldest) ++drop;
+    measure_history_.erase(measure_history_.begin(), measure_history_.begin() + static_cast<std::ptrdiff_t>(drop));
+  }
+  return steady;
+}
+
+double Simulation::expected_steady_time() const {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double hold = run_.steady_window;
+  if (proto_.below_since >= 0) return proto_.below_since + hold;
+  if (measure_history_.size() < 8) return nan;
+  // least-squares slope of ln(measure) against t over the last window
+  double st = 0, sy = 0, stt = 0, sty = 0;
+  for (const auto& [t, y] : measure_history_) { st += t; sy += y; stt += t * t; sty += t * y; }
+  const double n = static_cast<double>(measure_history_.size());
+  const double den = n * stt - st * st;
+  if (!(den > 0)) return nan;
+  const double slope = (n * sty - st * sy) / den;
+  if (!(slope < 0)) return nan;  // not decaying: no estimate
+  const auto& [t_now, y_now] = measure_history_.back();
+  return t_now + (std::log(run_.steady_tolerance) - y_now) / slope + hold;
 }
 
 SteadyReport Simulation::run_to_steady() {

@@ -209,7 +209,8 @@ def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any 
 
     progress: True for the CLI's progress line on stderr, False for none, "tqdm" for a tqdm bar
     (when tqdm is installed), or a callable that receives a dict (phase, t, t_end, steps_per_s,
-    eta_s, steady, steady_measure) at most every every_s seconds of wall time; if it raises, the
+    eta_s, steady, steady_measure, steady_expected_t: the estimated time of steady state, NaN
+    while there is none) at most every every_s seconds of wall time; if it raises, the
     run stops with a checkpoint and the exception propagates.
 
     Releases the GIL. Ctrl-C (SIGINT) or SIGTERM stops the run with a checkpoint, as in the CLI,

@@ -294,6 +294,7 @@ PYBIND11_MODULE(_basalt, m) {
                 d["eta_s"] = p.eta_s;
                 d["steady"] = p.steady;
                 d["steady_measure"] = p.steady_measure;
+                d["steady_expected_t"] = p.steady_expected_t;
                 callback(d);
               } catch (py::error_already_set& e) {
                 raised = std::make_shared<py::error_already_set>(std::move(e));

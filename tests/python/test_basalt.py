@@ -249,7 +249,7 @@ def test_dem_progress_callback_reports_and_can_stop_the_run(tmp_path):
 
     with pytest.raises(Enough):
         basalt.run(case, tmp_path / "run", progress=on_progress, every_s=0.0)
-    assert seen and {"phase", "t", "t_end", "eta_s", "steady"} <= set(seen[0])
+    assert seen and {"phase", "t", "t_end", "eta_s", "steady", "steady_expected_t"} <= set(seen[0])
     assert all(b["t"] >= a["t"] for a, b in zip(seen, seen[1:]))
     assert (tmp_path / "run" / "checkpoint.bin").exists()  # stopped as on Ctrl-C
     # the callback's stop leaves no stop request behind: the resumed run completes

@@ -20,6 +20,7 @@
 // Errors: std::invalid_argument for impossible parameters (before any work), SimulationError
 // for a run that went wrong (with a checkpoint), Interrupted after a signal (with a checkpoint).
 #include <functional>
+#include <limits>
 #include <memory>
 #include <span>
 #include <string>
@@ -55,6 +56,12 @@ struct Progress {
   double eta_s = 0;           ///< wall seconds to t_end at that rate
   bool steady = false;
   double steady_measure = 0;  ///< current |relative KE change over the window|
+  /// Phase "steady": when the steady-state rule is expected to be met [s of simulated time],
+  /// NaN when there is no estimate yet. Once the measure is below the tolerance: the start of
+  /// that stretch plus the hold window; before: the time at which the measure's recent
+  /// exponential decay (least squares on ln measure over the last steady window) reaches the
+  /// tolerance, plus the hold window. An estimate, not a bound: t_end stays t_max.
+  double steady_expected_t = std::numeric_limits<double>::quiet_NaN();
 };
 using ProgressCallback = std::function<void(const Progress&)>;
 
@@ -245,6 +252,9 @@ class Simulation {
   double progress_every_ = 2.0;
   double last_progress_wall_ = -1e300;
   double phase_wall0_ = 0, phase_t0_ = 0;
+  // recent (t, ln measure) of the steady-state detector, for the progress line's estimate only
+  std::vector<std::pair<double, double>> measure_history_;
+  double expected_steady_time() const;
   std::string phase_;
   ProtocolState proto_;
   SnapshotSpec snapshot_spec_;
