@@ -11,8 +11,8 @@ foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_c
           run_refuses_a_checkpoint_of_another_case)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})
-  set_tests_properties(cli.${t} PROPERTIES SKIP_RETURN_CODE 77)
+  set_tests_properties(cli.${t} PROPERTIES SKIP_RETURN_CODE 77 LABELS cli)
 endforeach()
 add_test(NAME cli.export_runs_in_liggghts_and_imports
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export_test.sh $<TARGET_FILE:basalt> ${CMAKE_SOURCE_DIR})
-set_tests_properties(cli.export_runs_in_liggghts_and_imports PROPERTIES SKIP_RETURN_CODE 77)
+set_tests_properties(cli.export_runs_in_liggghts_and_imports PROPERTIES SKIP_RETURN_CODE 77 LABELS "cli;peers")

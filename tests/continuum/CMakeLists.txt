@@ -13,6 +13,6 @@ if(BASALT_HAVE_SCIPY_NL EQUAL 0)
   foreach(ra 0 0.25 0.6)
     add_test(NAME NonlocalScipyAgreement.Ra${ra}
       COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/bench/nonlocal_scipy.py --basalt $<TARGET_FILE:basalt> --Ra ${ra})
-    set_tests_properties(NonlocalScipyAgreement.Ra${ra} PROPERTIES TIMEOUT 120)
+    set_tests_properties(NonlocalScipyAgreement.Ra${ra} PROPERTIES TIMEOUT 120 LABELS verification)
   endforeach()
 endif()

@@ -18,10 +18,10 @@ if(BASALT_HAVE_SCIPY EQUAL 0)
   add_test(NAME ColumnScipyAgreement
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/../../bench/column_scipy.py
             --theta 25 --Ra 0.45 --M 22 --basalt $<TARGET_FILE:test_column_reference>)
-  set_tests_properties(ColumnScipyAgreement PROPERTIES TIMEOUT 120)
+  set_tests_properties(ColumnScipyAgreement PROPERTIES TIMEOUT 120 LABELS verification)
   # the same at the calibrated phi_c that the case files use (continuum.kinetic_phi_c)
   add_test(NAME ColumnScipyAgreement.CalibratedBulk
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/../../bench/column_scipy.py
             --theta 25 --Ra 0.45 --M 22 --phi-c 0.591649 --basalt $<TARGET_FILE:test_column_reference>)
-  set_tests_properties(ColumnScipyAgreement.CalibratedBulk PROPERTIES TIMEOUT 120)
+  set_tests_properties(ColumnScipyAgreement.CalibratedBulk PROPERTIES TIMEOUT 120 LABELS verification)
 endif()

@@ -4,16 +4,16 @@ basalt_add_test(test_coupling
 # DEM -> coarse-graining chain against the momentum balance of a steady chute.
 basalt_add_test(test_chute_momentum
   SOURCES test_chute_momentum.cpp
-  LIBS basalt_coupling basalt_dem)
+  LIBS basalt_coupling basalt_dem LABEL slow)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
 endif()
 # basalt's DEM against a stored LIGGGHTS fixture of the same scene and state.
 basalt_add_test(test_crossval_liggghts
   SOURCES test_crossval_liggghts.cpp
-  LIBS basalt_coupling basalt_dem)
+  LIBS basalt_coupling basalt_dem LABEL slow)
 # Hostile case files and what runs on the accepted ones; time-boxed for CI,
 # BASALT_FUZZ_SCALE=N for more.
 basalt_add_test(test_case_fuzz
   SOURCES test_case_fuzz.cpp
-  LIBS basalt_coupling basalt_dem)
+  LIBS basalt_coupling basalt_dem LABEL slow)

@@ -4,3 +4,4 @@ add_test(NAME scripts.validation_report
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_validation_report.py ${CMAKE_SOURCE_DIR})
 add_test(NAME scripts.basal_order
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_basal_order.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(scripts.validation_report scripts.basal_order PROPERTIES LABELS scripts)
