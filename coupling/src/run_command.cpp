@@ -183,13 +183,9 @@ double largest_error(const std::vector<double>& err, const std::vector<double>& 
   return e;
 }
 
-}  // namespace
-
-int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  fs::create_directories(out);
-  const OutputDirLock lock(out);
-  dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+// What `basalt run` and `basalt hstop` set on their Simulation before resuming or filling: the
+// scene tag of its checkpoints, the progress reports, the snapshots, the signal handlers.
+void prepare_simulation(dem::Simulation& sim, const Case& c, const fs::path& out, const RunOptions& o) {
   sim.set_scene_tag(dem_scene_tag(c));
   if (o.progress)
     sim.set_progress(o.on_progress ? o.on_progress
@@ -199,6 +195,16 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                      o.progress_every_s);
   sim.set_snapshots(dem_snapshots(c, out));
   dem::install_signal_handlers();
+}
+
+}  // namespace
+
+int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  fs::create_directories(out);
+  const OutputDirLock lock(out);
+  dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
+  prepare_simulation(sim, c, out, o);
   const fs::path checkpoint = out / "checkpoint.bin";
   const bool resumed = o.resume && fs::exists(checkpoint);
   dem::ResumeInfo resume_info;
@@ -392,15 +398,7 @@ int run_hstop_case(const Case& c, const fs::path& out, const RunOptions& o) {
   fs::create_directories(out);
   const OutputDirLock lock(out);
   dem::Simulation sim(dem_material(c), dem_base(c), dem_flow(c), dem_run(c, out));
-  sim.set_scene_tag(dem_scene_tag(c));
-  if (o.progress)
-    sim.set_progress(o.on_progress ? o.on_progress
-                                   : dem::ProgressCallback([avg = c.dem.average_time](const dem::Progress& p) {
-                                       print_progress(p, avg);
-                                     }),
-                     o.progress_every_s);
-  sim.set_snapshots(dem_snapshots(c, out));
-  dem::install_signal_handlers();
+  prepare_simulation(sim, c, out, o);
   // A checkpoint of the fill or of h_stop itself resumes; one of `basalt run` (flowing or
   // steady) or without protocol state is refused: h_stop must start from its own fill.
   const fs::path checkpoint = out / "checkpoint.bin";
