@@ -332,6 +332,15 @@ double non_negative(const Section& s, std::string_view key, double x, std::strin
   if (!(x >= 0)) s.fail(key, fmt::format("must be >= 0{}", why));
   return x;
 }
+// A value outside the physical range of a dry granular material (dem::MaterialLimits, shared
+// with the engine) is refused with the range and its reason.
+double in_range(const Section& s, std::string_view key, double x, double lo, double hi,
+                std::string_view unit, std::string_view reason) {
+  if (!(x >= lo && x <= hi))
+    s.fail(key, fmt::format("must be in [{:g}, {:g}]{} ({})", lo, hi,
+                            unit.empty() ? "" : fmt::format(" {}", unit), reason));
+  return x;
+}
 double restitution(const Section& s, std::string_view key, double x) {
   if (!(x > 0 && x <= 1))
     s.fail(key, "must be in (0, 1] (a normal coefficient of restitution; 0 would be perfectly "
@@ -350,19 +359,8 @@ Case::Particles read_particles(const Section& s) {
           "friction"});
   Case::Particles p;
   using Limits = dem::MaterialLimits;
-  // A value outside the physical range of a dry granular material (dem::MaterialLimits, shared
-  // with the engine) is refused with the range and its reason.
-  auto in_range = [&](std::string_view key, double x, double lo, double hi, std::string_view unit,
-                      std::string_view reason) {
-    if (!(x >= lo && x <= hi))
-      s.fail(key, fmt::format("must be in [{:g}, {:g}]{} ({})", lo, hi,
-                              unit.empty() ? "" : fmt::format(" {}", unit), reason));
-    return x;
-  };
   p.d = positive(s, "d", s.required_number("d", "mean particle diameter d in m, > 0"), "m");
-  in_range("d", p.d, Limits::d_min, Limits::d_max, "m",
-           "below a micron cohesion dominates, which basalt does not model; above 1 m a grain is "
-           "a boulder");
+  in_range(s, "d", p.d, Limits::d_min, Limits::d_max, "m", Limits::d_reason);
   if (auto x = s.number("size_spread")) {
     if (!(*x >= 0 && *x < 0.5))
       s.fail("size_spread", "must be in [0, 0.5) (diameters are uniform in [(1-s)d, (1+s)d])");
@@ -370,12 +368,12 @@ Case::Particles read_particles(const Section& s) {
   }
   p.density = positive(s, "density", s.required_number("density", "particle density in kg/m^3"),
                        "kg/m^3");
-  in_range("density", p.density, Limits::density_min, Limits::density_max, "kg/m^3",
-           "from porous grains to the densest metals");
+  in_range(s, "density", p.density, Limits::density_min, Limits::density_max, "kg/m^3",
+           Limits::density_reason);
   p.youngs_modulus = positive(
       s, "youngs_modulus", s.required_number("youngs_modulus", "Young's modulus E in Pa"), "Pa");
-  in_range("youngs_modulus", p.youngs_modulus, Limits::E_min, Limits::E_max, "Pa",
-           "from soft gels to diamond");
+  in_range(s, "youngs_modulus", p.youngs_modulus, Limits::E_min, Limits::E_max, "Pa",
+           Limits::E_reason);
   p.poisson_ratio = s.required_number("poisson_ratio", "Poisson's ratio nu in (-1, 0.5)");
   if (!(p.poisson_ratio > -1 && p.poisson_ratio < 0.5))
     s.fail("poisson_ratio", "must be in (-1, 0.5) (the range of a stable isotropic solid)");
@@ -384,8 +382,7 @@ Case::Particles read_particles(const Section& s) {
   p.friction = non_negative(s, "friction",
                             s.required_number("friction", "interparticle friction mu_p >= 0"),
                             " (a Coulomb friction coefficient)");
-  in_range("friction", p.friction, 0.0, Limits::friction_max, "",
-           "dry Coulomb coefficients lie below about 1.5; 10 never slides");
+  in_range(s, "friction", p.friction, 0.0, Limits::friction_max, "", Limits::friction_reason);
   return p;
 }
 
@@ -410,10 +407,8 @@ Case::Base read_base(const Section& s) {
   }
   if (auto x = s.number("wall_friction")) {
     b.wall_friction = non_negative(s, "wall_friction", *x, " (a Coulomb friction coefficient)");
-    if (!(b.wall_friction <= dem::MaterialLimits::friction_max))
-      s.fail("wall_friction", fmt::format("must be in [0, {:g}] (dry Coulomb coefficients lie below "
-                                          "about 1.5; 10 never slides)",
-                                          dem::MaterialLimits::friction_max));
+    in_range(s, "wall_friction", b.wall_friction, 0.0, dem::MaterialLimits::friction_max, "",
+             dem::MaterialLimits::friction_reason);
   }
   if (auto x = s.number("restitution")) b.restitution = restitution(s, "restitution", *x);
 

@@ -75,15 +75,10 @@ std::string material_problem(const Material& m, const std::string& where) {
         << "] " << unit << " (" << reason << ")";
     return true;
   };
-  if (outside("d", m.d, L::d_min, L::d_max, "m",
-              "below a micron cohesion dominates, which basalt does not model; above 1 m a grain "
-              "is a boulder") ||
-      outside("density", m.density, L::density_min, L::density_max, "kg/m^3",
-              "from porous grains to the densest metals") ||
-      outside("youngs_modulus", m.youngs_modulus, L::E_min, L::E_max, "Pa",
-              "from soft gels to diamond") ||
-      outside("friction", m.friction, 0.0, L::friction_max, "",
-              "dry Coulomb coefficients lie below about 1.5; 10 never slides"))
+  if (outside("d", m.d, L::d_min, L::d_max, "m", L::d_reason) ||
+      outside("density", m.density, L::density_min, L::density_max, "kg/m^3", L::density_reason) ||
+      outside("youngs_modulus", m.youngs_modulus, L::E_min, L::E_max, "Pa", L::E_reason) ||
+      outside("friction", m.friction, 0.0, L::friction_max, "", L::friction_reason))
     return why.str();
   return {};
 }

@@ -20,13 +20,18 @@ struct Material {
 /// The materials basalt accepts: what a dry granular material can be. The case check and the
 /// engine's constructor both refuse values outside, with these reasons.
 struct MaterialLimits {
-  static constexpr double d_min = 1e-6, d_max = 1.0;  ///< [m]: below a micron cohesion, which
-                                                      ///< is not modelled, dominates; 1 m boulders
-  static constexpr double density_min = 100.0, density_max = 3.0e4;  ///< [kg/m^3]: porous
-                                                      ///< grains to the densest metals (22.6e3)
-  static constexpr double E_min = 1.0e3, E_max = 1.2e12;  ///< [Pa]: soft gels to diamond
-  static constexpr double friction_max = 10.0;  ///< Coulomb coefficients of dry contacts are
-                                                ///< below about 1.5; 10 already never slides
+  static constexpr double d_min = 1e-6, d_max = 1.0;  ///< [m]
+  static constexpr double density_min = 100.0, density_max = 3.0e4;  ///< [kg/m^3]
+  static constexpr double E_min = 1.0e3, E_max = 1.2e12;  ///< [Pa]
+  static constexpr double friction_max = 10.0;  ///< particle and wall friction
+  // the reason of each range, as both refusals quote it
+  static constexpr const char* d_reason =
+      "below a micron cohesion dominates, which basalt does not model; above 1 m a grain is a "
+      "boulder";
+  static constexpr const char* density_reason = "from porous grains to the densest metals";
+  static constexpr const char* E_reason = "from soft gels to diamond";
+  static constexpr const char* friction_reason =
+      "dry Coulomb coefficients lie below about 1.5; 10 never slides";
 };
 /// Why a Material's d, density, youngs_modulus or friction is outside MaterialLimits (empty
 /// when inside; NaN is outside). `where` prefixes the field names (e.g. "particles.").
