@@ -406,33 +406,30 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
           z0 = (zs + rs) / static_cast<double>(base.size());
         } else {
           // No base particles: a flat wall at the bottom of the box, as basalt's and the
-          // exported decks' flat bases are. That holds only if the flow rests on zlo; a dump
-          // that left its base particles out would be measured from the wrong origin.
+          // exported decks' flat bases are (checked below, once d is known).
           z0 = f.box.lo[2];
-          double lowest = std::numeric_limits<double>::infinity(), d_mean = 0;
-          for (auto i : flow) {
-            lowest = std::min(lowest, f.z[i] - f.radius[i]);
-            d_mean += 2 * f.radius[i];
-          }
-          d_mean /= static_cast<double>(flow.size());
-          if (std::abs(lowest - z0) > 0.05 * d_mean)
-            throw std::runtime_error(fmt::format(
-                "import: {} timestep {} has no base particles (base types: {}) and its lowest flow "
-                "particle's bottom is {:.3g} d above the box's zlo = {:g}, so the base surface "
-                "cannot be taken from the box: give --z-base Z, the dump z of the apparent base "
-                "surface (the top of the base particles, or the flat wall's height), or "
-                "--base-types for base particles that are in the dump",
-                file.string(), f.timestep, s.base_types.empty() ? std::string("none") : fmt::format("{}", fmt::join(s.base_types, " ")),
-                (lowest - z0) / d_mean, z0));
         }
-        double dsum = 0, rho_sum = 0;
+        double dsum = 0, rho_sum = 0, lowest = std::numeric_limits<double>::infinity();
         for (auto i : flow) {
           dsum += 2 * f.radius[i];
+          lowest = std::min(lowest, f.z[i] - f.radius[i]);
           const double V = 4.0 / 3.0 * std::numbers::pi * std::pow(f.radius[i], 3);
           if (!f.density.empty()) rho_sum += f.density[i];
           else if (!f.mass.empty()) rho_sum += f.mass[i] / V;
         }
         res.scales.d = dsum / static_cast<double>(flow.size());
+        // The box's zlo is the base only if the flow rests on it; a dump that left its base
+        // particles out would be measured from the wrong origin.
+        if (!s.z_base && base.empty() && std::abs(lowest - z0) > 0.05 * res.scales.d)
+          throw std::runtime_error(fmt::format(
+              "import: {} timestep {} has no base particles (base types: {}) and its lowest flow "
+              "particle's bottom is {:.3g} d above the box's zlo = {:g}, so the base surface "
+              "cannot be taken from the box: give --z-base Z, the dump z of the apparent base "
+              "surface (the top of the base particles, or the flat wall's height), or "
+              "--base-types for base particles that are in the dump",
+              file.string(), f.timestep,
+              s.base_types.empty() ? std::string("none") : fmt::format("{}", fmt::join(s.base_types, " ")),
+              (lowest - z0) / res.scales.d, z0));
         res.scales.g = s.g;
         if (!f.density.empty() || !f.mass.empty()) res.scales.rho_p = rho_sum / static_cast<double>(flow.size());
         else if (s.rho_p > 0) res.scales.rho_p = s.rho_p;
