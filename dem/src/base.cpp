@@ -5,6 +5,7 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <utility>
 
 namespace basalt::dem {
 
@@ -62,15 +63,26 @@ struct DiskGrid {
       : L(L_), W(W_), nx(std::max(1, static_cast<int>(L_ / d_b))),
         ny(std::max(1, static_cast<int>(W_ / d_b))),
         cells(static_cast<std::size_t>(nx * ny)) {}
+  std::pair<int, int> cell_xy(double x, double y) const {
+    return {std::clamp(static_cast<int>(x / L * nx), 0, nx - 1),
+            std::clamp(static_cast<int>(y / W * ny), 0, ny - 1)};
+  }
   std::size_t cell_of(double x, double y) const {
-    const int cx = std::clamp(static_cast<int>(x / L * nx), 0, nx - 1);
-    const int cy = std::clamp(static_cast<int>(y / W * ny), 0, ny - 1);
+    const auto [cx, cy] = cell_xy(x, y);
     return static_cast<std::size_t>(cy * nx + cx);
+  }
+  // squared distance of two centres through the nearest periodic image; (ex, ey) is set to
+  // that image's separation
+  double distance2(double x1, double y1, double x2, double y2, double& ex, double& ey) const {
+    ex = x1 - x2;
+    ey = y1 - y2;
+    ex -= L * std::round(ex / L);
+    ey -= W * std::round(ey / W);
+    return ex * ex + ey * ey;
   }
   template <class F>
   void for_neighbour_cells(double x, double y, F&& f) const {
-    const int cx = std::clamp(static_cast<int>(x / L * nx), 0, nx - 1);
-    const int cy = std::clamp(static_cast<int>(y / W * ny), 0, ny - 1);
+    const auto [cx, cy] = cell_xy(x, y);
     for (int dy = -1; dy <= 1; ++dy)
       for (int dx = -1; dx <= 1; ++dx) {
         const int qx = (cx + dx + nx) % nx, qy = (cy + dy + ny) % ny;
@@ -93,12 +105,12 @@ void random_sequential_addition(BaseLayer& layer, std::size_t n, double d_b, dou
     const double px = ux(rng), py = uy(rng);
     bool free = true;
     grid.for_neighbour_cells(px, py, [&](const std::vector<std::size_t>& cell) {
-      for (std::size_t k : cell) {
-        double ex = px - layer.x[k], ey = py - layer.y[k];
-        ex -= L * std::round(ex / L);
-        ey -= W * std::round(ey / W);
-        if (ex * ex + ey * ey < d_b * d_b) { free = false; return false; }
-      }
+      double ex, ey;
+      for (std::size_t k : cell)
+        if (grid.distance2(px, py, layer.x[k], layer.y[k], ex, ey) < d_b * d_b) {
+          free = false;
+          return false;
+        }
       return true;
     });
     if (!free) continue;
@@ -140,10 +152,8 @@ void relaxed_random_packing(BaseLayer& layer, std::size_t n, double d_b, double 
       grid.for_neighbour_cells(x[i], y[i], [&](const std::vector<std::size_t>& cell) {
         for (std::size_t j : cell) {
           if (j <= i) continue;
-          double ex = x[i] - x[j], ey = y[i] - y[j];
-          ex -= L * std::round(ex / L);
-          ey -= W * std::round(ey / W);
-          const double r2 = ex * ex + ey * ey;
+          double ex, ey;
+          const double r2 = grid.distance2(x[i], y[i], x[j], y[j], ex, ey);
           if (r2 >= d_relax * d_relax) continue;
           double r = std::sqrt(r2);
           if (r < 1e-12 * d_b) { ex = d_b; ey = 0.0; r = d_b; }  // coincident: any direction
