@@ -3,6 +3,8 @@ add_library(basalt_continuum
   src/local_model.cpp
   src/nonlocal_model.cpp
   src/profile.cpp
+  src/shallow_friction.cpp
+  src/shallow_solver.cpp
 )
 target_include_directories(basalt_continuum PUBLIC include)
 target_link_libraries(basalt_continuum PRIVATE basalt_warnings)
