@@ -9,6 +9,8 @@ add_library(basalt_coupling
   src/compare_command.cpp
   src/sweep_command.cpp
   src/export_deck.cpp
+  src/shallow_case.cpp
+  src/shallow_command.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings

@@ -22,6 +22,7 @@
 #include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
+#include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
@@ -217,6 +218,11 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", out, "output directory")->required();
   sweep->add_flag("--no-plot", no_plot, "do not write the PNG figures");
 
+  auto* shallow = app.add_subcommand("shallow", "depth-averaged flow along the slope (docs/shallow.md)");
+  shallow->add_option("case", case_path, "depth-averaged case file (TOML)")->required();
+  shallow->add_option("--out", out, "output directory")->required();
+  shallow->add_flag("--no-plot", no_plot, "do not write spacetime.png");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -267,6 +273,7 @@ int main(int argc, char** argv) {
       req.run = run_options(resume, quiet);
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
+    if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, run_options(resume, quiet));
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";

@@ -1,0 +1,354 @@
+// Depth-averaged scene files (shallow_case.hpp; schema in docs/shallow.md, "Case file").
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <initializer_list>
+#include <sstream>
+#include <string>
+
+#include <fmt/format.h>
+#include <toml++/toml.h>
+
+#include "basalt/coupling/shallow_case.hpp"
+
+namespace basalt::coupling {
+
+namespace shallow = continuum::shallow;
+
+namespace {
+
+std::string render(const toml::node& n) {
+  if (auto s = n.as_string()) return fmt::format("\"{}\"", s->get());
+  if (auto i = n.as_integer()) return fmt::format("{}", i->get());
+  if (auto f = n.as_floating_point()) return fmt::format("{}", f->get());
+  if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
+  if (n.is_array()) return "(array)";
+  if (n.is_table()) return "(table)";
+  return "(date/time)";
+}
+
+// One table of the file and its dotted path; every read and every refusal goes through it.
+class Table {
+ public:
+  Table(const std::string& file, const toml::table* t, std::string path, int line)
+      : file_(&file), t_(t), path_(std::move(path)), line_(line) {}
+
+  bool present() const { return t_ != nullptr; }
+  std::string dotted(std::string_view key) const {
+    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
+  }
+  const toml::node* find(std::string_view key) const { return t_ ? t_->get(key) : nullptr; }
+
+  [[noreturn]] void fail(std::string_view key, const std::string& problem) const {
+    const toml::node* n = find(key);
+    const int l = n ? static_cast<int>(n->source().begin.line) : 0;
+    throw CaseError(*file_, l > 0 ? l : line_, 0, dotted(key), n ? render(*n) : "(missing)", problem);
+  }
+
+  void only(std::initializer_list<std::string_view> known) const {
+    if (!t_) return;
+    for (const auto& [k, v] : *t_) {
+      if (std::find(known.begin(), known.end(), k.str()) != known.end()) continue;
+      std::string allowed;
+      for (auto name : known) allowed += (allowed.empty() ? "" : ", ") + std::string(name);
+      const int l = static_cast<int>(k.source().begin.line);
+      throw CaseError(*file_, l > 0 ? l : line_, 0, dotted(k.str()), render(v),
+                      fmt::format("unknown key in [{}] (allowed: {})", path_.empty() ? "top level" : path_,
+                                  allowed));
+    }
+  }
+
+  std::optional<double> number(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    double x;
+    if (auto i = n->as_integer()) {
+      x = static_cast<double>(i->get());
+    } else if (auto f = n->as_floating_point()) {
+      x = f->get();
+    } else {
+      fail(key, "must be a number");
+    }
+    if (!std::isfinite(x)) fail(key, "must be a finite number");
+    return x;
+  }
+  double number_or(std::string_view key, double fallback) const { return number(key).value_or(fallback); }
+  double required_number(std::string_view key, const std::string& what) const {
+    if (auto x = number(key)) return *x;
+    fail(key, "required: " + what);
+  }
+  std::optional<std::string> string(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    if (auto s = n->as_string()) return s->get();
+    fail(key, "must be a string");
+  }
+  std::optional<bool> boolean(std::string_view key) const {
+    const toml::node* n = find(key);
+    if (!n) return std::nullopt;
+    if (auto b = n->as_boolean()) return b->get();
+    fail(key, "must be a boolean (true or false)");
+  }
+  Table table(std::string_view key, bool required, const std::string& what) const {
+    const toml::node* n = find(key);
+    if (!n) {
+      if (required) fail(key, "required: " + what);
+      return Table(*file_, nullptr, dotted(key), line_);
+    }
+    const toml::table* t = n->as_table();
+    if (!t) fail(key, fmt::format("must be a table [{}]", dotted(key)));
+    const int l = static_cast<int>(t->source().begin.line);
+    return Table(*file_, t, dotted(key), l > 0 ? l : line_);
+  }
+  // The tables of an array of tables ([[key]]).
+  std::vector<Table> tables(std::string_view key, const std::string& what) const {
+    std::vector<Table> out;
+    const toml::node* n = find(key);
+    if (!n) fail(key, "required: " + what);
+    const toml::array* a = n->as_array();
+    if (!a || a->empty()) fail(key, "must be a non-empty array of tables [[" + dotted(key) + "]]");
+    for (std::size_t i = 0; i < a->size(); ++i) {
+      const toml::table* t = a->get(i)->as_table();
+      if (!t) fail(key, "must be an array of tables [[" + dotted(key) + "]]");
+      const int l = static_cast<int>(t->source().begin.line);
+      out.emplace_back(*file_, t, fmt::format("{}[{}]", dotted(key), i), l > 0 ? l : line_);
+    }
+    return out;
+  }
+
+ private:
+  const std::string* file_;
+  const toml::table* t_;
+  std::string path_;
+  int line_;
+};
+
+double positive(const Table& t, std::string_view key, double x) {
+  if (!(x > 0)) t.fail(key, "must be > 0");
+  return x;
+}
+
+double non_negative(const Table& t, std::string_view key, double x) {
+  if (!(x >= 0)) t.fail(key, "must be >= 0");
+  return x;
+}
+
+// ---- sections ------------------------------------------------------------------------------
+
+shallow::Boundary read_end(const Table& domain, std::string_view key, const Table& inflow) {
+  const auto word = domain.string(key);
+  if (!word) domain.fail(key, "required: \"periodic\", \"wall\", \"outflow\" or \"inflow\"");
+  shallow::Boundary b;
+  if (*word == "periodic") {
+    b.kind = shallow::BoundaryKind::periodic;
+  } else if (*word == "wall") {
+    b.kind = shallow::BoundaryKind::wall;
+  } else if (*word == "outflow") {
+    b.kind = shallow::BoundaryKind::outflow;
+  } else if (*word == "inflow") {
+    b.kind = shallow::BoundaryKind::inflow;
+    if (!inflow.present())
+      domain.fail(key, "an inflow end needs [domain.inflow] with h_over_d and u");
+    b.h = positive(inflow, "h_over_d", inflow.required_number("h_over_d", "inflow depth h/d > 0"));
+    b.q = b.h * inflow.required_number("u", "inflow velocity u/sqrt(g d)");
+  } else {
+    domain.fail(key, "must be one of \"periodic\", \"wall\", \"outflow\", \"inflow\"");
+  }
+  return b;
+}
+
+// The friction parameters of [friction], overridden key by key by those of a base stretch.
+shallow::BasalFriction read_friction(const std::string& law, const Table& defaults, const Table& stretch) {
+  auto value = [&](std::string_view key, double fallback) {
+    if (auto x = stretch.number(key)) return *x;
+    return defaults.number_or(key, fallback);
+  };
+  auto table_of = [&](std::string_view key) -> const Table& {
+    return stretch.find(key) ? stretch : defaults;
+  };
+  if (law == "coulomb") {
+    shallow::CoulombFriction f;
+    f.mu = value("mu", -1);
+    if (f.mu < 0) defaults.fail("mu", "required for law = \"coulomb\": the friction coefficient, >= 0");
+    return f;
+  }
+  shallow::PouliquenForterreFriction f;
+  f.hstop.A = positive(table_of("A"), "A", value("A", f.hstop.A));
+  f.hstop.theta1_deg = value("theta1_deg", f.hstop.theta1_deg);
+  f.hstop.theta2_deg = value("theta2_deg", f.hstop.theta2_deg);
+  f.theta3_deg = value("theta3_deg", f.hstop.theta1_deg);
+  f.beta = positive(table_of("beta"), "beta", value("beta", f.beta));
+  f.gamma = positive(table_of("gamma"), "gamma", value("gamma", f.gamma));
+  if (!(f.hstop.theta1_deg > 0 && f.hstop.theta1_deg < f.hstop.theta2_deg && f.hstop.theta2_deg < 90))
+    table_of("theta2_deg").fail("theta2_deg", fmt::format("must satisfy 0 < theta1_deg ({:g}) < theta2_deg < 90",
+                                                          f.hstop.theta1_deg));
+  if (!(f.theta3_deg >= f.hstop.theta1_deg && f.theta3_deg < 90))
+    table_of("theta3_deg").fail("theta3_deg", fmt::format("must lie in [theta1_deg = {:g}, 90) (the start "
+                                                          "angle is not below the stop angle)",
+                                                          f.hstop.theta1_deg));
+  return f;
+}
+
+void read_base(ShallowCase& c, const Table& top, const Table& friction) {
+  const Table base = top.table("base", true, "[[base.stretches]] with from_x_over_d and R_a");
+  base.only({"stretches"});
+  for (const Table& s : base.tables("stretches", "[[base.stretches]]")) {
+    s.only({"from_x_over_d", "R_a", "mu_pw", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta",
+            "gamma"});
+    ShallowCase::Stretch st;
+    st.from_x_over_d = non_negative(s, "from_x_over_d",
+                                    s.required_number("from_x_over_d", "where the stretch starts, x/d >= 0"));
+    if (c.stretches.empty() && st.from_x_over_d != 0)
+      s.fail("from_x_over_d", "the first stretch must start at 0");
+    if (!c.stretches.empty() && !(st.from_x_over_d > c.stretches.back().from_x_over_d))
+      s.fail("from_x_over_d", "stretches must start in increasing order of x");
+    if (!(st.from_x_over_d < c.length_over_d))
+      s.fail("from_x_over_d", fmt::format("must lie inside the domain, below length_over_d = {:g}", c.length_over_d));
+    st.R_a = s.required_number("R_a", "the base roughness of the stretch, in [0, 1]");
+    if (!(st.R_a >= 0 && st.R_a <= 1)) s.fail("R_a", "must lie in [0, 1]");
+    if (auto m = s.number("mu_pw")) st.mu_pw = non_negative(s, "mu_pw", *m);
+    if (c.friction_law == "coulomb")
+      for (auto key : {"A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"})
+        if (s.find(key)) s.fail(key, "not a parameter of law = \"coulomb\" (allowed: mu)");
+    if (c.friction_law == "pouliquen" && s.find("mu"))
+      s.fail("mu", "not a parameter of law = \"pouliquen\" (allowed: A, theta1_deg, theta2_deg, theta3_deg, beta, gamma)");
+    if (auto m = s.number("mu")) non_negative(s, "mu", *m);
+    st.friction = read_friction(c.friction_law, friction, s);
+    c.stretches.push_back(st);
+  }
+}
+
+ShallowCase read(const toml::table& root, const std::string& file) {
+  const Table top(file, &root, "", 1);
+  top.only({"name", "scene", "domain", "friction", "base", "initial", "time", "output"});
+  ShallowCase c;
+  c.source = file;
+  c.name = top.string("name").value_or(std::filesystem::path(file).stem().string());
+
+  const Table scene = top.table("scene", true, "[scene] with theta_deg");
+  scene.only({"theta_deg", "alpha", "normal_stress_factor", "plug_depth_over_d"});
+  c.theta_deg = scene.required_number("theta_deg", "slope angle in degrees, in [0, 60]");
+  if (!(c.theta_deg >= 0 && c.theta_deg <= 60)) scene.fail("theta_deg", "must lie in [0, 60] degrees");
+  c.alpha = scene.number_or("alpha", c.alpha);
+  if (!(c.alpha >= 1 && c.alpha <= 2))
+    scene.fail("alpha", "must lie in [1, 2] (<u^2>/u^2: 1 for a plug, 1.25 for Bagnold's profile)");
+  c.normal_stress_factor = positive(scene, "normal_stress_factor", scene.number_or("normal_stress_factor", 1.0));
+  c.plug_depth_over_d = positive(scene, "plug_depth_over_d", scene.number_or("plug_depth_over_d", 1.0));
+
+  const Table domain = top.table("domain", true, "[domain] with length_over_d, cells, upstream, downstream");
+  domain.only({"length_over_d", "cells", "upstream", "downstream", "inflow"});
+  c.length_over_d = positive(domain, "length_over_d", domain.required_number("length_over_d", "domain length L/d"));
+  const double cells = domain.required_number("cells", "number of cells, an integer >= 4");
+  if (!(cells >= 4 && cells <= 1e6 && cells == std::floor(cells)))
+    domain.fail("cells", "must be an integer in [4, 1000000]");
+  c.cells = static_cast<int>(cells);
+  const Table inflow = domain.table("inflow", false, "");
+  inflow.only({"h_over_d", "u"});
+  c.upstream = read_end(domain, "upstream", inflow);
+  c.downstream = read_end(domain, "downstream", inflow);
+  if ((c.upstream.kind == shallow::BoundaryKind::periodic) != (c.downstream.kind == shallow::BoundaryKind::periodic))
+    domain.fail("downstream", "periodic must be given at both ends (upstream and downstream)");
+
+  const Table friction = top.table("friction", true, "[friction] with law = \"coulomb\" or \"pouliquen\"");
+  friction.only({"law", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"});
+  const auto law = friction.string("law");
+  if (!law || (*law != "coulomb" && *law != "pouliquen"))
+    friction.fail("law", "must be \"coulomb\" (constant mu) or \"pouliquen\" (Pouliquen & Forterre 2002)");
+  c.friction_law = *law;
+  if (c.friction_law == "coulomb" && friction.find("A")) friction.fail("A", "not a parameter of law = \"coulomb\"");
+  read_base(c, top, friction);
+
+  const Table initial = top.table("initial", false, "");
+  initial.only({"h_over_d", "u", "block"});
+  c.initial.h_over_d = non_negative(initial, "h_over_d", initial.number_or("h_over_d", 0.0));
+  c.initial.u = initial.number_or("u", 0.0);
+  const Table block = initial.table("block", false, "");
+  block.only({"from_x_over_d", "to_x_over_d", "h_over_d", "u"});
+  if (block.present()) {
+    c.initial.has_block = true;
+    c.initial.block_from = block.required_number("from_x_over_d", "start of the block, x/d");
+    c.initial.block_to = block.required_number("to_x_over_d", "end of the block, x/d");
+    if (!(c.initial.block_from >= 0 && c.initial.block_to > c.initial.block_from &&
+          c.initial.block_to <= c.length_over_d))
+      block.fail("to_x_over_d", fmt::format("the block must satisfy 0 <= from_x_over_d < to_x_over_d <= "
+                                            "length_over_d = {:g}", c.length_over_d));
+    if ((c.initial.block_to - c.initial.block_from) < c.length_over_d / c.cells)
+      block.fail("to_x_over_d", "the block is shorter than one cell");
+    c.initial.block_h = positive(block, "h_over_d", block.required_number("h_over_d", "block depth h/d > 0"));
+    c.initial.block_u = block.number_or("u", 0.0);
+  }
+  if (!c.initial.has_block && !(c.initial.h_over_d > 0))
+    initial.fail("h_over_d", "an empty domain: give a layer h_over_d > 0 or an [initial.block]");
+
+  const Table time = top.table("time", true, "[time] with t_end and output_every");
+  time.only({"t_end", "output_every", "cfl"});
+  c.t_end = positive(time, "t_end", time.required_number("t_end", "end time in sqrt(d/g)"));
+  c.output_every = positive(time, "output_every", time.required_number("output_every", "output interval in sqrt(d/g)"));
+  if (c.t_end / c.output_every > 10000) time.fail("output_every", "more than 10000 outputs: make it larger");
+  c.cfl = time.number_or("cfl", c.cfl);
+  if (!(c.cfl > 0 && c.cfl <= 0.5))
+    time.fail("cfl", "must lie in (0, 0.5] (the scheme keeps h >= 0 up to 0.5)");
+
+  const Table output = top.table("output", false, "");
+  output.only({"plot", "front_threshold_over_d"});
+  c.plot = output.boolean("plot").value_or(true);
+  c.front_threshold_over_d =
+      positive(output, "front_threshold_over_d", output.number_or("front_threshold_over_d", 0.1));
+  return c;
+}
+
+}  // namespace
+
+ShallowCase parse_shallow_case(std::string_view text, const std::string& source_name) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source_name);
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    static_cast<int>(e.source().begin.column), "", "", std::string(e.description()));
+  }
+  return read(root, source_name);
+}
+
+ShallowCase load_shallow_case(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw CaseError(path, 0, 0, "", "", "cannot read the file");
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return parse_shallow_case(ss.str(), path);
+}
+
+shallow::Scene shallow_scene(const ShallowCase& c) {
+  shallow::Scene s;
+  s.theta_deg = c.theta_deg;
+  s.length = c.length_over_d;
+  s.cells = c.cells;
+  s.upstream = c.upstream;
+  s.downstream = c.downstream;
+  s.alpha = c.alpha;
+  s.K = c.normal_stress_factor;
+  s.plug_depth = c.plug_depth_over_d;
+  const double dx = c.length_over_d / c.cells;
+  std::size_t k = 0;
+  for (int i = 0; i < c.cells; ++i) {
+    const double x = (i + 0.5) * dx;
+    while (k + 1 < c.stretches.size() && x >= c.stretches[k + 1].from_x_over_d) ++k;
+    s.friction.push_back(c.stretches[k].friction);
+  }
+  return s;
+}
+
+shallow::State shallow_initial_state(const ShallowCase& c) {
+  shallow::State st;
+  const double dx = c.length_over_d / c.cells;
+  for (int i = 0; i < c.cells; ++i) {
+    const double x = (i + 0.5) * dx;
+    const bool in_block = c.initial.has_block && x >= c.initial.block_from && x < c.initial.block_to;
+    const double h = in_block ? c.initial.block_h : c.initial.h_over_d;
+    st.h.push_back(h);
+    st.q.push_back(h * (in_block ? c.initial.block_u : c.initial.u));
+  }
+  return st;
+}
+
+}  // namespace basalt::coupling
