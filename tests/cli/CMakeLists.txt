@@ -16,3 +16,9 @@ endforeach()
 add_test(NAME cli.export_runs_in_liggghts_and_imports
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export_test.sh $<TARGET_FILE:basalt> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.export_runs_in_liggghts_and_imports PROPERTIES SKIP_RETURN_CODE 77 LABELS "cli;peers")
+# `basalt shallow` (docs/shallow.md).
+foreach(t shallow_writes_fields_front_and_summary shallow_spacetime_figure shallow_refuses_bad_case)
+  add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shallow_test.sh $<TARGET_FILE:basalt>
+           ${CMAKE_SOURCE_DIR} ${t})
+  set_tests_properties(cli.${t} PROPERTIES SKIP_RETURN_CODE 77 LABELS cli)
+endforeach()
