@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include "basalt/dem/binary_io.hpp"
+
 namespace basalt::coupling {
 
 BlockAverager::BlockAverager(std::size_t n_channels, std::size_t max_blocks)
@@ -34,6 +36,49 @@ void BlockAverager::add(std::span<const double> sample) {
   }
   partial_count_ = 0;
   if (++n_blocks_ == max_blocks_) merge_pairs();
+}
+
+std::string BlockAverager::state() const {
+  dem::detail::Writer w;
+  w.pod(static_cast<std::uint64_t>(n_channels_));
+  w.pod(static_cast<std::uint64_t>(max_blocks_));
+  w.pod(static_cast<std::uint64_t>(n_samples_));
+  w.pod(static_cast<std::uint64_t>(partial_count_));
+  w.pod(static_cast<std::uint64_t>(block_length_));
+  w.pod(static_cast<std::uint64_t>(n_blocks_));
+  w.vec(total_);
+  w.vec(partial_);
+  w.vec(blocks_);
+  return std::move(w.buf);
+}
+
+void BlockAverager::restore_state(const std::string& bytes, const std::string& what) {
+  dem::detail::Reader r;
+  r.buf = bytes;
+  r.path = what;
+  const auto channels = r.pod<std::uint64_t>(), max_blocks = r.pod<std::uint64_t>();
+  const auto samples = r.pod<std::uint64_t>(), partial_count = r.pod<std::uint64_t>();
+  const auto block_length = r.pod<std::uint64_t>(), n_blocks = r.pod<std::uint64_t>();
+  std::vector<double> total, partial, blocks;
+  r.vec(total);
+  r.vec(partial);
+  r.vec(blocks);
+  // The invariants add() keeps: every stored block holds block_length samples (a power of two),
+  // the partial block fewer.
+  const bool ok = r.at_end() && channels == n_channels_ && max_blocks == max_blocks_ &&
+                  total.size() == n_channels_ && partial.size() == n_channels_ &&
+                  n_blocks < max_blocks_ && blocks.size() == n_blocks * n_channels_ &&
+                  block_length > 0 && (block_length & (block_length - 1)) == 0 &&
+                  partial_count < block_length && samples == n_blocks * block_length + partial_count;
+  if (!ok) throw std::runtime_error(what + ": the stored averaging state does not fit this averager");
+  n_samples_ = samples;
+  partial_count_ = partial_count;
+  block_length_ = block_length;
+  n_blocks_ = n_blocks;
+  total_ = std::move(total);
+  partial_ = std::move(partial);
+  blocks_ = std::move(blocks);
+  blocks_.reserve(max_blocks_ * n_channels_);
 }
 
 // Neighbouring blocks are averaged pairwise; every later block is twice as long, so the stored

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "basalt/dem/binary_io.hpp"
+
 namespace basalt::coupling {
 
 namespace {
@@ -209,6 +211,35 @@ ProfileAccumulator::ProfileAccumulator(const Box& box, const Scales& scales,
 ProfileAccumulator::~ProfileAccumulator() = default;
 ProfileAccumulator::ProfileAccumulator(ProfileAccumulator&&) noexcept = default;
 ProfileAccumulator& ProfileAccumulator::operator=(ProfileAccumulator&&) noexcept = default;
+
+std::string ProfileAccumulator::state() const {
+  const Impl& m = *impl_;
+  dem::detail::Writer w;
+  w.pod(static_cast<std::uint64_t>(m.avg ? m.n : 0));  // 0: no sample yet (points not laid out)
+  w.pod(static_cast<std::uint64_t>(m.clipped));
+  w.vec(m.u_ref);
+  w.str(m.avg ? m.avg->state() : std::string());
+  return std::move(w.buf);
+}
+
+void ProfileAccumulator::restore_state(const std::string& bytes, const std::string& what) {
+  Impl& m = *impl_;
+  dem::detail::Reader r;
+  r.buf = bytes;
+  r.path = what;
+  const auto n = r.pod<std::uint64_t>(), clipped = r.pod<std::uint64_t>();
+  std::vector<double> u_ref;
+  r.vec(u_ref);
+  const std::string avg = r.str();
+  if (!r.at_end() || (n == 0) != avg.empty() || u_ref.size() != 3 * n ||
+      (m.set.n_points > 0 && n != 0 && n != m.set.n_points) || n > (std::uint64_t{1} << 24))
+    throw std::runtime_error(what + ": the stored profile accumulator does not fit these settings");
+  if (n == 0) return;  // nothing sampled yet
+  m.init(n);
+  m.avg->restore_state(avg, what);
+  m.u_ref = std::move(u_ref);
+  m.clipped = clipped;
+}
 
 std::size_t ProfileAccumulator::samples() const { return impl_->avg ? impl_->avg->samples() : 0; }
 std::size_t ProfileAccumulator::n_points() const { return impl_->n; }

@@ -20,6 +20,7 @@
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
+#include "basalt/dem/binary_io.hpp"
 #include "basalt/dem/simulation.hpp"
 
 namespace basalt::coupling {
@@ -161,8 +162,8 @@ std::string start_from_continuum(const Case& c, dem::Simulation& sim) {
   return model;
 }
 
-// One line on what a resume continues, so that a user knows which part of the protocol is
-// repeated (the averaging) and which is not (the steady-state detection).
+// One line on what a resume continues: the steady state, once reached, is not detected again,
+// and the averaging window goes on with what it had averaged.
 void report_resume(const fs::path& checkpoint, const dem::ResumeInfo& r, const Case& c) {
   if (!r.protocol_restored) {
     std::cerr << fmt::format("basalt run: {} (format version {}) holds no protocol state: the "
@@ -171,8 +172,9 @@ void report_resume(const fs::path& checkpoint, const dem::ResumeInfo& r, const C
     return;
   }
   std::string what = fmt::format("resumed at t = {:.6g} s in phase {}", r.t, dem::to_string(r.phase));
-  if (r.phase == dem::ProtocolPhase::steady)
-    what += fmt::format("; steady state is kept, averaging restarts for average_time = {} s", c.dem.average_time);
+  if (r.phase == dem::ProtocolPhase::averaging)
+    what += fmt::format("; steady state and the averaging window are kept ({:.6g} s of average_time = {} s "
+                        "averaged)", r.averaged_s, c.dem.average_time);
   std::cerr << "basalt run: " << what << "\n";
 }
 
@@ -182,6 +184,81 @@ double largest_error(const std::vector<double>& err, const std::vector<double>& 
     if (phi[i] >= 0.1 && std::isfinite(err[i])) e = std::max(e, err[i]);
   return e;
 }
+
+// The averaging window's accumulators, everything a resumed window needs to go on as an
+// uninterrupted one would: the profile (coarse-graining sums and block averages), the base
+// energy budget, the base force per slab (the slip work, docs/coarse-graining.md, "Base energy
+// balance": the power of the base forces against the mean flow, -sum F_x u(z_i); per sample
+// the base contacts' F_x is summed per slab of the flow particle, the time-averaged profile
+// supplies u(z) at the end), the ledger at the last sample, the hold-up, and the target-error
+// loop's log and progress. state()/restore_state() carry it through the checkpoints.
+struct AveragingWindow {
+  static constexpr std::size_t kBaseForceSlabs = 8;
+  AveragingWindow(const Case& the_case, const Box& box, const Scales& scales, const CoarseGrainSettings& cgs)
+      : c(the_case), area(box.area()), profiles(box, scales, cgs), base_energy(box.area(), scales),
+        base_force_slabs(kBaseForceSlabs), slab_fx(kBaseForceSlabs) {}
+
+  void add_sample(const dem::SampleView& v, const dem::EnergyLedger& e) {
+    if (hold_up == 0) hold_up = hold_up_of(v.radius, area, c.particles.d);
+    contacts.clear();
+    std::fill(slab_fx.begin(), slab_fx.end(), 0.0);
+    for (const auto& r : v.contacts) {
+      contacts.push_back(to_contact_sample(r));
+      if (r.kind == dem::ContactKind::flow_flow) continue;
+      const double zd = v.z[r.i] / (c.output.bin_over_d * c.particles.d);
+      const auto k = static_cast<std::size_t>(std::clamp(zd, 0.0, static_cast<double>(kBaseForceSlabs) - 0.5));
+      slab_fx[k] += r.f[0];
+    }
+    base_force_slabs.add(slab_fx);
+    profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
+    if (last_t >= 0 && v.t > last_t)
+      base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss, v.t - last_t);
+    last_t = v.t;
+    last_work = e.base_work_on_flow;
+    last_diss = e.dissipation_fb();
+  }
+
+  std::string state() const {
+    dem::detail::Writer w;
+    w.str(profiles.state());
+    w.str(base_energy.state());
+    w.str(base_force_slabs.state());
+    w.pod(last_t); w.pod(last_work); w.pod(last_diss); w.pod(hold_up);
+    w.pod(chunks_checked); w.pod(target_met);
+    w.str(error_log);
+    return std::move(w.buf);
+  }
+  void restore_state(const std::string& bytes, const std::string& checkpoint) {
+    const std::string what = "checkpoint " + checkpoint + " (averaging window)";
+    dem::detail::Reader r;
+    r.buf = bytes;
+    r.path = checkpoint;
+    profiles.restore_state(r.str(), what);
+    base_energy.restore_state(r.str(), what);
+    base_force_slabs.restore_state(r.str(), what);
+    last_t = r.pod<double>(); last_work = r.pod<double>(); last_diss = r.pod<double>();
+    hold_up = r.pod<double>();
+    chunks_checked = r.pod<std::uint64_t>(); target_met = r.pod<bool>();
+    error_log = r.str();
+    if (!r.at_end()) throw std::runtime_error(what + " is malformed");
+  }
+
+  const Case& c;
+  double area;
+  ProfileAccumulator profiles;
+  BaseEnergyAccumulator base_energy;
+  BlockAverager base_force_slabs;
+  std::vector<double> slab_fx;          // per-sample scratch
+  std::vector<ContactSample> contacts;  // per-sample scratch
+  double last_t = -1, last_work = 0, last_diss = 0;
+  double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
+  std::uint64_t chunks_checked = 0;
+  bool target_met = false;
+  std::string error_log =
+      "# t_average (s), wall (s), largest standard error of u (sqrt(g d)) and T (g d) over bins with phi >= 0.1,\n"
+      "# errors_converged: 1 once every column met the block length rule (before, the errors are lower bounds)\n"
+      "t_average,wall_s,u_err_max,T_err_max,errors_converged\n";
+};
 
 // What `basalt run` and `basalt hstop` set on their Simulation before resuming or filling: the
 // scene tag of its checkpoints, the progress reports, the snapshots, the signal handlers.
@@ -235,9 +312,6 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   sim.engine().set_energy_tracking(true);
   const double t_flow_start = sim.protocol().t_flow_start;
   if (o.progress && !o.on_progress) std::cerr << "\n";
-  // The profile accumulators are not checkpointed: after steady state, a resumed run averages
-  // for the full average_time from the resume time (docs/dem.md, "Checkpoints").
-  const bool averaging_restarted = resumed && resume_info.phase == dem::ProtocolPhase::steady;
 
   const Box box{sim.L(), sim.W()};
   const Scales scales{c.particles.d, c.particles.density, 9.81};
@@ -247,65 +321,47 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     cgs.method = Averaging::gaussian_kernel;
     cgs.kernel_width = c.output.kernel_width_over_d;
   }
-  ProfileAccumulator profiles(box, scales, cgs);
-  BaseEnergyAccumulator base_energy(box.area(), scales);
-  // Slip work (docs/coarse-graining.md, "Base energy balance"): the power of the base forces
-  // against the mean flow, -sum F_x u(z_i). Per sample the base contacts' F_x is summed per
-  // slab of the flow particle; the time-averaged profile u supplies u(z) at the end.
-  constexpr std::size_t kBaseForceSlabs = 8;
-  BlockAverager base_force_slabs(kBaseForceSlabs);
-  std::vector<double> slab_fx(kBaseForceSlabs);
-  std::vector<ContactSample> contacts;
-  double last_t = -1, last_work = 0, last_diss = 0;
-  double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
-  const auto observer = [&](const dem::SampleView& v) {
-    if (hold_up == 0) hold_up = hold_up_of(v.radius, box.area(), c.particles.d);
-    contacts.clear();
-    std::fill(slab_fx.begin(), slab_fx.end(), 0.0);
-    for (const auto& r : v.contacts) {
-      contacts.push_back(to_contact_sample(r));
-      if (r.kind == dem::ContactKind::flow_flow) continue;
-      const double zd = v.z[r.i] / (c.output.bin_over_d * c.particles.d);
-      const auto k = static_cast<std::size_t>(std::clamp(zd, 0.0, static_cast<double>(kBaseForceSlabs) - 0.5));
-      slab_fx[k] += r.f[0];
-    }
-    base_force_slabs.add(slab_fx);
-    profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
-    const auto& e = sim.engine().energy();
-    if (last_t >= 0 && v.t > last_t)
-      base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss,
-                             v.t - last_t);
-    last_t = v.t;
-    last_work = e.base_work_on_flow;
-    last_diss = e.dissipation_fb();
-  };
+  AveragingWindow win(c, box, scales, cgs);
+  const auto observer = [&](const dem::SampleView& v) { win.add_sample(v, sim.engine().energy()); };
   // Averaging: the whole average_time, or, with a target error, in chunks until every bin's
-  // standard errors of u and T are below it (average_time is then the bound).
-  std::string error_log =
-      "# t_average (s), wall (s), largest standard error of u (sqrt(g d)) and T (g d) over bins with phi >= 0.1,\n"
-      "# errors_converged: 1 once every column met the block length rule (before, the errors are lower bounds)\n"
-      "t_average,wall_s,u_err_max,T_err_max,errors_converged\n";
-  double averaged = 0;
-  bool target_met = false;
+  // standard errors of u and T are below it (average_time is then the bound). The window is
+  // part of the checkpointed protocol: a run resumed inside it restores the accumulators and
+  // goes on with the same samples and the same chunk checks as an uninterrupted run.
+  const double dt = sim.engine().dt();
+  const auto total_steps = static_cast<std::uint64_t>(std::llround(c.dem.average_time / dt));
+  const auto chunk_steps = static_cast<std::uint64_t>(std::llround(std::max(0.5, 20 * c.dem.sample_interval) / dt));
+  double averaged_before_resume = 0;
   if (steady.reached) {
-    const double chunk = c.dem.target_error > 0 ? std::max(0.5, 20 * c.dem.sample_interval) : c.dem.average_time;
-    while (averaged < c.dem.average_time - 1e-12) {
-      const double window = std::min(chunk, c.dem.average_time - averaged);
-      sim.average(window, observer, /*with_contacts=*/true);
-      averaged += window;
-      if (c.dem.target_error <= 0 || profiles.samples() < 16) continue;
-      const auto cg_now = profiles.result();
+    sim.begin_averaging();
+    sim.set_observer_state([&win] { return win.state(); });
+    if (resumed && resume_info.phase == dem::ProtocolPhase::averaging) {
+      win.restore_state(sim.resumed_observer_state(), checkpoint.string());
+      averaged_before_resume = static_cast<double>(sim.averaged_steps()) * dt;
+    }
+    // (without a target, one call: it also takes a sample owed by a checkpoint written inside
+    // the window's last step, and goes on when average_time was raised for the resume)
+    if (c.dem.target_error <= 0) sim.average_until(total_steps, observer, /*with_contacts=*/true);
+    while (c.dem.target_error > 0 && !win.target_met && win.chunks_checked * chunk_steps < total_steps) {
+      sim.average_until(std::min(total_steps, (win.chunks_checked + 1) * chunk_steps), observer,
+                        /*with_contacts=*/true);
+      ++win.chunks_checked;
+      if (win.profiles.samples() < 16) continue;
+      const auto cg_now = win.profiles.result();
       const double eu = largest_error(cg_now.errors.u, cg_now.profile.phi);
       const double eT = largest_error(cg_now.errors.T, cg_now.profile.phi);
-      error_log += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{}\n", averaged,
-                               std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), eu, eT,
-                               cg_now.errors_converged ? 1 : 0);
-      if (eu < c.dem.target_error && eT < c.dem.target_error) {
-        target_met = true;
-        break;
-      }
+      win.error_log += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g},{}\n",
+                                   static_cast<double>(sim.averaged_steps()) * dt,
+                                   std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(), eu,
+                                   eT, cg_now.errors_converged ? 1 : 0);
+      win.target_met = eu < c.dem.target_error && eT < c.dem.target_error;
     }
   }
+  const double averaged = static_cast<double>(sim.averaged_steps()) * dt;
+  const bool target_met = win.target_met;
+  auto& profiles = win.profiles;
+  auto& base_energy = win.base_energy;
+  auto& base_force_slabs = win.base_force_slabs;
+  const double hold_up = win.hold_up;
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const auto st = sim.stats();
   sim.save_checkpoint(checkpoint.string());
@@ -320,10 +376,10 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
       .set("resumed_at", resumed ? resume_info.t : std::nan(""))
       .set("resumed_phase", resumed ? std::string(dem::to_string(resume_info.phase)) : std::string())
       .set("protocol_restored", resumed && resume_info.protocol_restored)
-      .set("averaging_restarted", averaging_restarted)
+      .set("averaged_before_resume", averaged_before_resume)
       .set("snapshots", static_cast<long long>(sim.snapshots().size()));
   write_file_atomically(out / "run.json", rj.str());
-  if (c.dem.target_error > 0) write_file_atomically(out / "error_vs_time.csv", error_log);
+  if (c.dem.target_error > 0) write_file_atomically(out / "error_vs_time.csv", win.error_log);
   if (!steady.reached) {
     std::cerr << fmt::format(
         "basalt run: steady state not reached within t_max = {} s (last relative KE change "
@@ -351,6 +407,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   // propagated); Q_base = W_slip - D_base, the fluctuation-energy flux into the flow.
   const double u_unit = std::sqrt(scales.g * scales.d);
   const double power_unit = scales.rho_p * std::pow(scales.g * scales.d, 1.5);
+  constexpr std::size_t kBaseForceSlabs = AveragingWindow::kBaseForceSlabs;
   std::vector<double> u_slab(kBaseForceSlabs);
   for (std::size_t k = 0; k < kBaseForceSlabs; ++k)
     u_slab[k] = continuum::interpolate(cg.profile.z, cg.profile.u, (static_cast<double>(k) + 0.5) * c.output.bin_over_d) * u_unit;

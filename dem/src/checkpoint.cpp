@@ -12,7 +12,7 @@
 #include <array>
 
 #include "basalt/dem/engine.hpp"
-#include "binary_io.hpp"
+#include "basalt/dem/binary_io.hpp"
 
 namespace basalt::dem {
 
@@ -20,8 +20,10 @@ namespace {
 
 constexpr char kMagic[8] = {'B', 'S', 'L', 'T', 'D', 'E', 'M', '1'};
 // Version 3 appends the extension bytes of the layer above (Simulation's protocol state) to
-// version 2's engine state; version 2 files are still read (without an extension).
-constexpr std::uint32_t kVersion = 3;
+// version 2's engine state; version 4 adds the contact records of the last step when it
+// recorded them (a sample owed by a checkpoint written inside a sampling step needs them).
+// Versions 2 and 3 are still read (without an extension, without records).
+constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kOldestReadable = 2;
 
 using detail::Reader;
@@ -83,6 +85,7 @@ void Engine::save_checkpoint(const std::string& path) const {
   w.pod(threads_eff_);
   w.pod(ledger_);
   w.vec(base_.x); w.vec(base_.y); w.vec(base_.z); w.pod(base_.radius);
+  w.vec(contacts_);
   // The layer above stores its protocol state here, so that interval, signal and failure
   // checkpoints written from inside step() carry it too.
   w.str(checkpoint_extension_provider_ ? checkpoint_extension_provider_() : std::string());
@@ -135,8 +138,19 @@ void Engine::load_checkpoint(const std::string& path) {
   ledger_ = r.pod<EnergyLedger>();
   r.vec(base_.x); r.vec(base_.y); r.vec(base_.z);
   base_.radius = r.pod<double>();
+  if (version >= 4) r.vec(contacts_);
+  else contacts_.clear();
+  for (const auto& c : contacts_)
+    if (c.i >= size() || c.kind > ContactKind::flow_wall ||
+        (c.kind == ContactKind::flow_flow && c.j >= size()) ||
+        (c.kind == ContactKind::flow_base && c.j >= base_.size()))
+      throw std::runtime_error("checkpoint " + path + ": a contact record is malformed");
   // version 2 had no protocol state: the layer above sees an empty extension
   loaded_checkpoint_extension_ = version >= 3 ? r.str() : std::string();
+  if (!r.at_end())
+    throw std::runtime_error("checkpoint " + path + " has " + std::to_string(r.buf.size() - r.pos) +
+                             " trailing bytes after its end: it is not a basalt checkpoint of version " +
+                             std::to_string(version));
   checkpoint_version_ = version;
   refresh_jdata();  // predicted velocities are rebuilt from the state by the next step
   // the thread partition belongs to the thread count that wrote it

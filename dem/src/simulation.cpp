@@ -10,7 +10,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "binary_io.hpp"
+#include "basalt/dem/binary_io.hpp"
 
 namespace basalt::dem {
 
@@ -37,6 +37,7 @@ const char* to_string(ProtocolPhase p) {
     case ProtocolPhase::flowing: return "flowing";
     case ProtocolPhase::steady: return "steady";
     case ProtocolPhase::hstop: return "hstop";
+    case ProtocolPhase::averaging: return "averaging";
   }
   return "?";
 }
@@ -46,8 +47,9 @@ namespace {
 // The protocol state as stored in the checkpoint's extension, tagged and versioned on its
 // own so that it can change without touching the engine's format.
 constexpr char kProtocolTag[4] = {'P', 'R', 'O', 'T'};
-// Version 2 added the h_stop state; version 1 (no h_stop) is still read.
-constexpr std::uint32_t kProtocolVersion = 3;
+// Version 2 added the h_stop state, 3 the scene tag, 4 the averaging window and its
+// observer's state; versions 1 to 3 are still read.
+constexpr std::uint32_t kProtocolVersion = 4;
 
 std::string encode_protocol(const ProtocolState& p) {
   detail::Writer w;
@@ -75,6 +77,9 @@ std::string encode_protocol(const ProtocolState& p) {
   w.pod(p.hstop_theta_deg);
   w.pod(p.hstop_done);
   w.str(p.scene_tag);
+  w.pod(p.average_start_step);
+  w.pod(p.average_last_sample_step);
+  w.str(p.observer_state);
   return std::move(w.buf);
 }
 
@@ -93,7 +98,10 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
                              std::to_string(kProtocolVersion));
   ProtocolState p;
   p.phase = r.pod<ProtocolPhase>();
-  if (p.phase > (version >= 2 ? ProtocolPhase::hstop : ProtocolPhase::steady))
+  const ProtocolPhase last = version >= 4 ? ProtocolPhase::averaging
+                             : version >= 2 ? ProtocolPhase::hstop
+                                            : ProtocolPhase::steady;
+  if (p.phase > last)
     throw std::runtime_error("checkpoint " + path + ": unknown protocol phase");
   p.settle_t_end = r.pod<double>(); p.settle_t_min = r.pod<double>();
   p.settle_ke_stop = r.pod<double>(); p.settle_next_check = r.pod<std::uint64_t>();
@@ -128,6 +136,11 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     p.hstop_done = r.pod<bool>();
   }
   if (version >= 3) p.scene_tag = r.str();
+  if (version >= 4) {
+    p.average_start_step = r.pod<std::uint64_t>();
+    p.average_last_sample_step = r.pod<std::uint64_t>();
+    p.observer_state = r.str();
+  }
   if (!r.at_end() || p.sample_t.size() != p.sample_ke.size())
     throw std::runtime_error("checkpoint " + path + ": the protocol state is malformed");
   return p;
@@ -243,7 +256,13 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
   base_report_ = rep.str();
   engine_ = std::make_unique<Engine>(material, base, run, L, W, std::move(layer), flat, wall_z);
   engine_->set_theta_deg(theta_deg_);
-  engine_->set_checkpoint_extension([this] { return encode_protocol(proto_); });
+  engine_->set_checkpoint_extension([this] {
+    // The series rows up to this step must be on disk before the checkpoint that makes the
+    // resumed run skip them: a run killed now would lose rows still in the stream's buffer.
+    series_.flush();
+    if (proto_.phase == ProtocolPhase::averaging && observer_state_) proto_.observer_state = observer_state_();
+    return encode_protocol(proto_);
+  });
 }
 
 void Simulation::set_theta_deg(double theta) {
@@ -257,8 +276,14 @@ void Simulation::set_progress(ProgressCallback cb, double every_wall_s) {
 }
 
 void Simulation::open_series(const std::string& path, const std::string& comment, bool continue_existing) {
-  series_ = continue_existing ? SeriesWriter::continue_after(path, comment, engine_->time() + 0.5 * engine_->dt())
+  // A resumed series keeps the rows before the checkpoint's step and writes that step's row
+  // again when it is a sampling step: the interrupted run wrote it after the checkpoint, or
+  // never (a signal checkpoint); the numbers are the same, from the same state.
+  const std::uint64_t step = engine_->step_count();
+  series_ = continue_existing ? SeriesWriter::continue_after(path, comment, engine_->time() - 0.5 * engine_->dt())
                               : SeriesWriter(path, comment);
+  if (continue_existing && step > 0 && step % static_cast<std::uint64_t>(run_.sample_every) == 0)
+    series_.write(*engine_);
 }
 
 void Simulation::write_snapshot(const std::string& path, bool include_base) const {
@@ -339,6 +364,7 @@ ResumeInfo Simulation::resume(const std::string& path) {
   info.version = engine_->loaded_checkpoint_version();
   info.protocol_restored = !ext.empty();
   info.phase = proto_.phase;
+  info.averaged_s = static_cast<double>(averaged_steps()) * engine_->dt();
   return info;
 }
 
@@ -394,7 +420,7 @@ void Simulation::report_progress(const std::string& phase, double t_end, bool fo
   const double steps = (p.t - phase_t0_) / engine_->dt();
   p.steps_per_s = wall > 0 ? steps / wall : 0;
   p.eta_s = p.steps_per_s > 0 ? (t_end - p.t) / engine_->dt() / p.steps_per_s : 0;
-  p.steady = proto_.phase == ProtocolPhase::steady;
+  p.steady = proto_.phase == ProtocolPhase::steady || proto_.phase == ProtocolPhase::averaging;
   p.steady_measure = proto_.steady_measure;
   if (phase == "steady") p.steady_expected_t = expected_steady_time();
   progress_(p);
@@ -590,7 +616,8 @@ SteadyReport Simulation::run_to_steady() {
   ProtocolState& p = proto_;
   if (p.phase == ProtocolPhase::settling)
     throw std::logic_error("run_to_steady: the fill is still settling (call fill() to finish it)");
-  if (p.phase == ProtocolPhase::steady) return p.steady;  // e.g. resumed after steady state
+  // e.g. resumed after steady state
+  if (p.phase == ProtocolPhase::steady || p.phase == ProtocolPhase::averaging) return p.steady;
   if (p.phase == ProtocolPhase::none) begin_flowing();
   // Another protocol advanced the flow since the detector's last sample (say average() or
   // run_hstop() in between): its window would span a gap, so it starts afresh from here.
@@ -613,6 +640,39 @@ void Simulation::average(double window, const Observer& obs, bool with_contacts)
   const auto steps = static_cast<std::uint64_t>(std::llround(window / engine_->dt()));
   advance(steps, "average", engine_->time() + window, &obs, with_contacts);
   report_progress("average", engine_->time(), true);
+}
+
+void Simulation::begin_averaging() {
+  ProtocolState& p = proto_;
+  if (p.phase == ProtocolPhase::averaging) return;  // resumed inside the window: it goes on
+  if (p.phase != ProtocolPhase::steady)
+    throw std::logic_error(std::string("begin_averaging: the flow is not steady (protocol phase ") +
+                           to_string(p.phase) + ")");
+  p.phase = ProtocolPhase::averaging;
+  p.average_start_step = p.average_last_sample_step = engine_->step_count();
+  p.observer_state.clear();
+}
+
+std::uint64_t Simulation::averaged_steps() const {
+  return proto_.phase == ProtocolPhase::averaging ? engine_->step_count() - proto_.average_start_step : 0;
+}
+
+void Simulation::average_until(std::uint64_t steps, const Observer& obs, bool with_contacts) {
+  ProtocolState& p = proto_;
+  if (p.phase != ProtocolPhase::averaging) throw std::logic_error("average_until: call begin_averaging() first");
+  const Engine& e = *engine_;
+  const std::uint64_t end = p.average_start_step + steps;
+  const Observer sample = [&](const SampleView& v) {
+    obs(v);
+    p.average_last_sample_step = v.step;
+  };
+  // Owed by a checkpoint written inside a sampling step (before the protocol took the sample):
+  // the engine's checkpoint carries that step's contact records, so the sample is the same.
+  const auto every = static_cast<std::uint64_t>(run_.sample_every);
+  const std::uint64_t now = e.step_count();
+  if (now > p.average_last_sample_step && now % every == 0 && now <= end) sample(view());
+  if (end > now) advance(end - now, "average", e.time() + static_cast<double>(end - now) * e.dt(), &sample, with_contacts);
+  report_progress("average", e.time(), true);
 }
 
 HstopResult Simulation::run_hstop(const HstopSpec& spec) {

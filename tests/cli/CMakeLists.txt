@@ -16,6 +16,10 @@ endforeach()
 add_test(NAME cli.export_runs_in_liggghts_and_imports
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/export_test.sh $<TARGET_FILE:basalt> ${CMAKE_SOURCE_DIR})
 set_tests_properties(cli.export_runs_in_liggghts_and_imports PROPERTIES SKIP_RETURN_CODE 77 LABELS "cli;peers")
+# Resume under kill -9 at many random moments, bitwise against an uninterrupted run (~15 s).
+add_test(NAME cli.run_resumes_bitwise_after_kill9
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/kill_resume_test.sh $<TARGET_FILE:basalt> ${CMAKE_SOURCE_DIR})
+set_tests_properties(cli.run_resumes_bitwise_after_kill9 PROPERTIES LABELS "cli;slow")
 # `basalt shallow` (docs/shallow.md).
 foreach(t shallow_writes_fields_front_and_summary shallow_spacetime_figure shallow_refuses_bad_case)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/shallow_test.sh $<TARGET_FILE:basalt>

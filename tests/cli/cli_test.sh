@@ -214,35 +214,37 @@ run_refuses_a_checkpoint_of_another_case)
   "$basalt" run "$work/longer.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "a longer t_max was refused: $(cat "$work/err")"
   ;;
 run_resume_keeps_steady_state)
-  # Resuming a finished run: the checkpoint holds the protocol, so steady state is kept (not
-  # detected again) and the averaging restarts at the resume time for the full average_time.
+  # Resuming a finished run: the checkpoint holds the protocol and the averaging window, so
+  # steady state is kept (not detected again), nothing is stepped, and the outputs are those of
+  # the first run. Resumed with a longer average_time, the window goes on to the new length
+  # and gives bitwise the profile of an uninterrupted run with that average_time (one thread).
   [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   cp "$work/o/run.json" "$work/first.json"
   cp "$work/o/series.csv" "$work/first_series.csv"
+  cp "$work/o/profile.csv" "$work/first_profile.csv"
   "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "resume exit $?: $(cat "$work/err")"
-  grep -q "averaging restarts" "$work/err" || fail "message: $(cat "$work/err")"
-  # the series keeps every row of the first run and continues after it, time strictly rising
-  /usr/bin/python3 - "$work/first_series.csv" "$work/o/series.csv" <<'PY' || fail "series after resume"
-import sys
-rows = lambda f: [l for l in open(f) if l[:1].isdigit()]
-a, b = rows(sys.argv[1]), rows(sys.argv[2])
-assert b[:len(a)] == a, "rows of the first run changed or were lost"
-t = [float(l.split(",")[0]) for l in b]
-assert len(b) > len(a) and all(y > x for x, y in zip(t, t[1:])), (len(a), len(b))
-PY
+  grep -q "in phase averaging; steady state and the averaging window are kept (0.1 s of average_time = 0.1 s averaged)" "$work/err" || fail "message: $(cat "$work/err")"
+  cmp "$work/first_series.csv" "$work/o/series.csv" || fail "the series changed on resuming a finished run"
+  cmp "$work/first_profile.csv" "$work/o/profile.csv" || fail "the profile changed on resuming a finished run"
   /usr/bin/python3 - "$work/first.json" "$work/o/run.json" "$work/o/snapshots/snapshots.pvd" <<'PY' || fail "resume: $(cat "$work/o/run.json")"
 import json, sys, xml.etree.ElementTree as ET
 a, b = json.load(open(sys.argv[1])), json.load(open(sys.argv[2]))
-assert a["resumed"] is False and a["resumed_at"] is None and a["averaging_restarted"] is False, a
-assert b["resumed"] is True and b["resumed_phase"] == "steady" and b["protocol_restored"] is True, b
-assert b["averaging_restarted"] is True, b
+assert a["resumed"] is False and a["resumed_at"] is None and a["averaged_before_resume"] == 0, a
+assert b["resumed"] is True and b["resumed_phase"] == "averaging" and b["protocol_restored"] is True, b
 assert b["t_steady"] == a["t_steady"] and b["t_flow_start"] == a["t_flow_start"], (a, b)
 assert abs(b["resumed_at"] - a["steps"] * 1e-5) < 1e-9, (b["resumed_at"], a["steps"])
-assert b["steps"] == a["steps"] + 10000 and abs(b["t_average"] - 0.1) < 1e-12, b
+assert b["steps"] == a["steps"] and b["t_average"] == a["t_average"] == b["averaged_before_resume"], b
 files = [d.get("file") for d in ET.parse(sys.argv[3]).getroot().iter("DataSet")]
 assert files == ["snap_%09d.vtu" % (5000 * k) for k in range(b["steps"] // 5000 + 1)], files
 PY
+  sed 's/^average_time = .*/average_time = 0.25/' "$src/tests/cli/data/tiny_run.toml" >"$work/longer.toml"
+  grep -q "^average_time = 0.25" "$work/longer.toml" || fail "the test case has no average_time line to change"
+  "$basalt" run "$work/longer.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "longer resume exit $?: $(cat "$work/err")"
+  "$basalt" run "$work/longer.toml" --out "$work/l" --quiet >/dev/null 2>"$work/err" || fail "longer run exit $?: $(cat "$work/err")"
+  cmp "$work/l/profile.csv" "$work/o/profile.csv" || fail "a window extended on resume differs from an uninterrupted one"
+  cmp "$work/l/series.csv" "$work/o/series.csv" || fail "series of the extended window"
+  grep -q '"t_average": 0.25' "$work/o/run.json" || fail "run.json: $(grep t_average "$work/o/run.json")"
   ;;
 run_stops_at_target_error)
   # dem.target_error: averaging in 0.5 s chunks stops once every bin's errors of u and T are

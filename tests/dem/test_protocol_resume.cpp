@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -118,7 +119,7 @@ TEST(ProtocolResume, ResumedRunsKeepSteadyStateAndTrajectory) {
     Simulation b(s.m, s.b, s.f, rb);
     const ResumeInfo info = b.resume(settling);
     EXPECT_TRUE(info.protocol_restored);
-    EXPECT_EQ(info.version, 3u);
+    EXPECT_EQ(info.version, 4u);
     EXPECT_EQ(info.phase, ProtocolPhase::settling);
     b.fill();
     EXPECT_EQ(b.protocol().t_flow_start, t_flow_start);
@@ -160,6 +161,76 @@ TEST(ProtocolResume, ResumedRunsKeepSteadyStateAndTrajectory) {
   }
   for (const auto& p : {s.r.checkpoint_path, rb.checkpoint_path, settling, flowing, steady, snaps_a, snaps_b})
     fs::remove_all(p);
+}
+
+// The averaging window is part of the protocol: a checkpoint written inside a sampling step of
+// the window (before the protocol took that sample) resumes with the observer's stored state,
+// takes the owed sample first, with the contact records of that step, and sees exactly the
+// samples of the uninterrupted window.
+TEST(ProtocolResume, AveragingWindowResumesWithTheSameSamples) {
+  Scene s = flowing_scene();
+  s.r.checkpoint_path = tmp("avg_a.bin");
+  const std::string inside = tmp("avg_inside.bin");
+  for (const auto& p : {s.r.checkpoint_path, inside}) fs::remove_all(p);
+  // What an observer accumulates: samples, sum of t, of the velocities, of contacts and their
+  // forces; its state is those numbers.
+  struct Digest {
+    double n = 0, t = 0, vx = 0, contacts = 0, fx = 0;
+    void add(const SampleView& v) {
+      n += 1;
+      t += v.t;
+      for (double u : v.vx) vx += u;
+      contacts += static_cast<double>(v.contacts.size());
+      for (const auto& c : v.contacts) fx += c.f[0];
+    }
+    std::string bytes() const { return std::string(reinterpret_cast<const char*>(this), sizeof(Digest)); }
+  };
+  constexpr std::uint64_t kWindow = 6000;  // steps; checkpoints every 2000, on sampling steps
+
+  Simulation a(s.m, s.b, s.f, s.r);
+  a.fill();
+  ASSERT_TRUE(a.run_to_steady().reached);
+  EXPECT_THROW(a.average_until(kWindow, kNoObserver), std::logic_error);
+  a.begin_averaging();
+  const std::uint64_t start = a.engine().step_count();
+  Digest da;
+  a.set_observer_state([&da] { return da.bytes(); });
+  std::uint64_t copied_at = 0;
+  a.average_until(kWindow, [&](const SampleView& v) {
+    // this step's interval checkpoint was written inside it, before this sample
+    if (!copied_at && v.step > start + 2000 && v.step % 2000 == 0) {
+      fs::copy_file(s.r.checkpoint_path, inside);
+      copied_at = v.step;
+    }
+    da.add(v);
+  }, /*with_contacts=*/true);
+  ASSERT_NE(copied_at, 0u) << "no interval checkpoint inside the window";
+  EXPECT_EQ(a.averaged_steps(), kWindow);
+  EXPECT_GT(da.contacts, 0);
+  const State at_end = state_of(a.engine());
+
+  RunSpec rb = s.r;
+  rb.checkpoint_interval = 0;
+  rb.checkpoint_path = tmp("avg_b.bin");
+  Simulation b(s.m, s.b, s.f, rb);
+  const ResumeInfo info = b.resume(inside);
+  EXPECT_EQ(info.phase, ProtocolPhase::averaging);
+  EXPECT_EQ(b.engine().step_count(), copied_at);
+  EXPECT_DOUBLE_EQ(info.averaged_s, static_cast<double>(copied_at - start) * b.engine().dt());
+  Digest db;
+  ASSERT_EQ(b.resumed_observer_state().size(), sizeof(Digest));
+  std::memcpy(&db, b.resumed_observer_state().data(), sizeof(Digest));
+  EXPECT_LT(db.n, da.n);
+  b.begin_averaging();  // resumed inside the window: changes nothing
+  EXPECT_EQ(b.averaged_steps(), copied_at - start);
+  b.average_until(kWindow, [&](const SampleView& v) { db.add(v); }, /*with_contacts=*/true);
+  EXPECT_EQ(db.n, da.n);
+  EXPECT_EQ(db.t, da.t);
+  EXPECT_EQ(db.vx, da.vx);
+  EXPECT_EQ(db.contacts, da.contacts);
+  EXPECT_EQ(db.fx, da.fx);
+  expect_same_state(state_of(b.engine()), at_end);
+  for (const auto& p : {s.r.checkpoint_path, rb.checkpoint_path, inside}) fs::remove_all(p);
 }
 
 TEST(ProtocolResume, SnapshotsFollowTheInterval) {
@@ -220,26 +291,33 @@ TEST(ProtocolResume, SnapshotsFollowTheInterval) {
   fs::remove_all(ldir);
 }
 
-TEST(ProtocolResume, VersionTwoIsReadWithoutProtocolAndOthersAreRefused) {
+TEST(ProtocolResume, VersionsTwoAndThreeAreReadAndOthersAreRefused) {
   Scene s = flowing_scene();
   s.r.checkpoint_interval = 0;
-  const std::string v3 = tmp("v3.bin"), v2 = tmp("v2.bin"), v99 = tmp("v99.bin");
+  const std::string v4 = tmp("v4.bin"), v3 = tmp("v3.bin"), v2 = tmp("v2.bin"), v99 = tmp("v99.bin"),
+                    longer = tmp("longer.bin");
   Simulation a(s.m, s.b, s.f, s.r);
-  a.save_checkpoint(v3);
-  const std::string bytes = read_bytes(v3);
-  // Version 3 = version 2 + (length, protocol bytes) at the end; the version is after the magic.
+  a.save_checkpoint(v4);
+  const std::string bytes = read_bytes(v4);
+  // Version 4 = version 2 + (count, contact records: none here) + (length, protocol bytes);
+  // version 3 lacks the records. The version is after the magic.
   const auto prot = bytes.rfind("PROT");
   ASSERT_NE(prot, std::string::npos);
-  std::string old = bytes.substr(0, prot - 8);
-  const std::uint32_t two = 2, ninety_nine = 99;
-  old.replace(8, 4, reinterpret_cast<const char*>(&two), 4);
-  write_bytes(v2, old);
-  std::string future = bytes;
-  future.replace(8, 4, reinterpret_cast<const char*>(&ninety_nine), 4);
-  write_bytes(v99, future);
+  const auto set_version = [](std::string b, std::uint32_t v) {
+    b.replace(8, 4, reinterpret_cast<const char*>(&v), 4);
+    return b;
+  };
+  write_bytes(v3, set_version(bytes.substr(0, prot - 16) + bytes.substr(prot - 8), 3));
+  write_bytes(v2, set_version(bytes.substr(0, prot - 16), 2));
+  write_bytes(v99, set_version(bytes, 99));
+  write_bytes(longer, bytes + "x");
 
   Simulation b(s.m, s.b, s.f, s.r);
+  const ResumeInfo i4 = b.resume(v4);
+  EXPECT_EQ(i4.version, 4u);
+  EXPECT_TRUE(i4.protocol_restored);
   const ResumeInfo i3 = b.resume(v3);
+  EXPECT_EQ(i3.version, 3u);
   EXPECT_TRUE(i3.protocol_restored);
   const ResumeInfo i2 = b.resume(v2);
   EXPECT_EQ(i2.version, 2u);
@@ -253,7 +331,13 @@ TEST(ProtocolResume, VersionTwoIsReadWithoutProtocolAndOthersAreRefused) {
     EXPECT_NE(what.find(v99), std::string::npos) << what;
     EXPECT_NE(what.find("version 99"), std::string::npos) << what;
   }
-  for (const auto& p : {v3, v2, v99}) fs::remove(p);
+  try {
+    b.resume(longer);
+    FAIL() << "a checkpoint with a trailing byte accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("trailing"), std::string::npos) << e.what();
+  }
+  for (const auto& p : {v4, v3, v2, v99, longer}) fs::remove(p);
 }
 
 // h_stop resumes too: from a checkpoint written while a stage was being held, the same stages

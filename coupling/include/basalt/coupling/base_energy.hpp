@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstddef>
+#include <string>
 
 #include "basalt/coupling/block_average.hpp"
 #include "basalt/coupling/coarse_grain.hpp"
@@ -33,6 +34,9 @@ class BaseEnergyAccumulator {
   void add_sample(double work, double dissipated, double duration);
   std::size_t samples() const { return avg_.samples(); }
   BaseEnergyResult result() const;  // throws std::runtime_error without samples
+  // The samples' sums as bytes and back (checkpoints of an averaging window; BlockAverager).
+  std::string state() const { return avg_.state(); }
+  void restore_state(const std::string& bytes, const std::string& what) { avg_.restore_state(bytes, what); }
 
  private:
   double area_, unit_;

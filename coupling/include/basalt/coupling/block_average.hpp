@@ -26,6 +26,7 @@
 #include <cstddef>
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace basalt::coupling {
@@ -61,6 +62,12 @@ class BlockAverager {
   BlockedEstimate estimate(const Function& f) const;
   // The channel means themselves.
   BlockedEstimate estimate_channels() const;
+
+  /// Everything add() has accumulated, as bytes (for checkpoints of an averaging window);
+  /// restore_state() takes them back into an averager of the same channels and max_blocks and
+  /// throws std::runtime_error, naming `what`, on bytes that are not such a state.
+  std::string state() const;
+  void restore_state(const std::string& bytes, const std::string& what);
 
   static constexpr std::size_t min_jackknife_blocks = 8;
   static constexpr double block_factor = 10.0;  // c of the rule B >= c tau(B)

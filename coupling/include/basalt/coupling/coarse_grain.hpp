@@ -158,6 +158,13 @@ class ProfileAccumulator {
   // Time-averaged profile with standard errors; throws std::runtime_error without samples.
   CoarseGrainedProfile result() const;
 
+  // Everything the samples so far have accumulated, as bytes (checkpoints of an averaging
+  // window); restore_state() takes them back into an accumulator made with the same box,
+  // scales and settings, so that further samples give what an uninterrupted one would, and
+  // throws std::runtime_error, naming `what`, on bytes that are not such a state.
+  std::string state() const;
+  void restore_state(const std::string& bytes, const std::string& what);
+
  private:
   struct Impl;
   std::unique_ptr<Impl> impl_;

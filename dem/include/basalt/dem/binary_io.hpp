@@ -1,7 +1,8 @@
 #pragma once
-// Private to dem/: the byte-level helpers of the checkpoint format (engine state, and the
-// protocol state Simulation stores beside it) and the atomic file write that checkpoints and
-// snapshots share. Not installed; nothing outside dem/src includes it.
+// The byte-level helpers of the checkpoint format: the engine state, the protocol state
+// Simulation stores beside it, and the state an averaging observer stores inside that (the
+// coupling layer's accumulators); and the atomic file write that checkpoints and snapshots
+// share. Native byte order and layout: a checkpoint is read by the build that wrote it.
 #include <cstdint>
 #include <cstring>
 #include <stdexcept>

@@ -24,6 +24,10 @@ class SeriesWriter {
   bool is_open() const { return out_.is_open(); }
   void write(const Engine& e);
   void write_row(double t, double ke, double z_com, double flux);
+  /// Hands the buffered rows to the operating system (a process killed later keeps them).
+  void flush() {
+    if (out_.is_open()) out_.flush();
+  }
 
  private:
   std::ofstream out_;

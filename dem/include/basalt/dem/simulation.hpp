@@ -84,8 +84,9 @@ struct HstopStage {
 /// Where the protocol stands. none: no protocol has run (or the state came from a version-2
 /// checkpoint, which had none); settling: fill() is settling the pile; flowing: filled and
 /// tilted, the steady-state detector is collecting; steady: the criterion was met
-/// (SteadyReport known); hstop: run_hstop() is lowering the slope (stages so far known).
-enum class ProtocolPhase : std::uint8_t { none, settling, flowing, steady, hstop };
+/// (SteadyReport known); hstop: run_hstop() is lowering the slope (stages so far known);
+/// averaging: steady, and the averaging window of begin_averaging() is open (or complete).
+enum class ProtocolPhase : std::uint8_t { none, settling, flowing, steady, hstop, averaging };
 const char* to_string(ProtocolPhase p);
 
 /// The protocol's state, stored in every checkpoint (docs/dem.md, "Checkpoints") so that a
@@ -120,6 +121,13 @@ struct ProtocolState {
   /// The caller's description of the scene the run belongs to (protocol state version 3; empty
   /// in older checkpoints): resume() refuses a checkpoint whose tag differs from the current one.
   std::string scene_tag;
+  // averaging (phase averaging; protocol state version 4): the window began at step
+  // average_start_step (its first sample is the next sampling step); its last sample so far was
+  // taken at average_last_sample_step (= the start before the first); observer_state is what
+  // the observer's owner stored for its accumulators as of that sample.
+  std::uint64_t average_start_step = 0;
+  std::uint64_t average_last_sample_step = 0;
+  std::string observer_state;
 };
 
 /// What resume() found.
@@ -128,6 +136,7 @@ struct ResumeInfo {
   std::uint32_t version = 0;       ///< checkpoint format version
   bool protocol_restored = false;  ///< false for a version-2 checkpoint: the protocol restarts
   ProtocolPhase phase = ProtocolPhase::none;  ///< phase at the checkpoint
+  double averaged_s = 0;           ///< phase averaging: simulated time of the window so far [s]
 };
 
 /// Particle snapshots taken during every protocol (fill's settling included) at the steps
@@ -200,8 +209,25 @@ class Simulation {
   /// changing theta).
   void restart_steady_detection();
   const ProtocolState& protocol() const { return proto_; }
-  /// Run for `window` simulated seconds, calling obs once per sampling step.
+  /// Run for `window` simulated seconds, calling obs once per sampling step. Not part of the
+  /// checkpointed protocol (a resumed run does not know it was averaging): see begin_averaging.
   void average(double window, const Observer& obs, bool with_contacts = false);
+  /// The averaging window as a phase of the protocol, so that a run interrupted while averaging
+  /// resumes its window instead of starting a new one. begin_averaging() opens the window at the
+  /// current step (phase averaging; refused before steady state); after resuming a checkpoint
+  /// written while averaging it changes nothing. The observer's owner keeps its accumulators
+  /// resumable with set_observer_state: `save` is called whenever a checkpoint is written
+  /// while averaging, its bytes are stored in it, and resumed_observer_state() returns them
+  /// after resume(), to be restored before averaging on.
+  void begin_averaging();
+  void set_observer_state(std::function<std::string()> save) { observer_state_ = std::move(save); }
+  const std::string& resumed_observer_state() const { return proto_.observer_state; }
+  /// Steps of the window so far (0 outside phase averaging).
+  std::uint64_t averaged_steps() const;
+  /// Average until the window holds `steps` steps, calling obs once per sampling step; first the
+  /// sample that a checkpoint written inside a sampling step still owes (after a resume), so
+  /// that the resumed window sees exactly the samples of an uninterrupted one.
+  void average_until(std::uint64_t steps, const Observer& obs, bool with_contacts = false);
   /// h_stop protocol of paper section 2.3, starting at the current theta. After resuming a
   /// checkpoint written during h_stop, continues the stage it was holding (bitwise with one
   /// thread); once done, returns the stored result without stepping.
@@ -222,7 +248,7 @@ class Simulation {
   void set_scene_tag(std::string tag) { proto_.scene_tag = std::move(tag); }
   const std::vector<SnapshotEntry>& snapshots() const { return proto_.snapshots; }
   SampleView view() const;
-  /// Engine state and protocol state (format version 3).
+  /// Engine state and protocol state (format version 4).
   void save_checkpoint(const std::string& path) const;
   /// Restore engine and protocol state; a version-2 checkpoint restores the engine only.
   ResumeInfo resume(const std::string& path);
@@ -257,6 +283,7 @@ class Simulation {
   double expected_steady_time() const;
   std::string phase_;
   ProtocolState proto_;
+  std::function<std::string()> observer_state_;
   SnapshotSpec snapshot_spec_;
   std::uint64_t snapshot_every_ = 0;  // steps between snapshots; 0: none
   mutable std::vector<std::uint8_t> type_scratch_;  // all 1: flow particles
