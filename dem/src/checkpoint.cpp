@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -21,8 +22,9 @@ namespace {
 constexpr char kMagic[8] = {'B', 'S', 'L', 'T', 'D', 'E', 'M', '1'};
 // Version 3 appends the extension bytes of the layer above (Simulation's protocol state) to
 // version 2's engine state; version 4 adds the contact records of the last step when it
-// recorded them (a sample owed by a checkpoint written inside a sampling step needs them).
-// Versions 2 and 3 are still read (without an extension, without records).
+// recorded them (a sample owed by a checkpoint written inside a sampling step needs them)
+// and closes the file with a checksum of everything before it. Versions 2 and 3 are still
+// read (without an extension, without records, without a checksum).
 constexpr std::uint32_t kVersion = 4;
 constexpr std::uint32_t kOldestReadable = 2;
 
@@ -89,6 +91,7 @@ void Engine::save_checkpoint(const std::string& path) const {
   // The layer above stores its protocol state here, so that interval, signal and failure
   // checkpoints written from inside step() carry it too.
   w.str(checkpoint_extension_provider_ ? checkpoint_extension_provider_() : std::string());
+  w.pod(detail::checksum(w.buf.data(), w.buf.size()));
   detail::write_atomically(path, w.buf, "checkpoint");
 }
 
@@ -109,6 +112,16 @@ void Engine::load_checkpoint(const std::string& path) {
     throw std::runtime_error("checkpoint " + path + " has format version " + std::to_string(version) +
                              "; this basalt reads versions " + std::to_string(kOldestReadable) +
                              " to " + std::to_string(kVersion));
+  if (version >= 4) {
+    std::uint64_t stored = 0;
+    r.need(sizeof(stored));
+    const std::size_t body = r.buf.size() - sizeof(stored);
+    std::memcpy(&stored, r.buf.data() + body, sizeof(stored));
+    if (body < r.pos || stored != detail::checksum(r.buf.data(), body))
+      throw std::runtime_error("checkpoint " + path + " is corrupted (its checksum does not match its "
+                               "contents): it was damaged or cut short after it was written");
+    r.buf.resize(body);
+  }
   const double L = r.pod<double>(), W = r.pod<double>(), dt = r.pod<double>();
   const auto nb = r.pod<std::uint64_t>();
   const bool flat = r.pod<bool>();
@@ -140,11 +153,6 @@ void Engine::load_checkpoint(const std::string& path) {
   base_.radius = r.pod<double>();
   if (version >= 4) r.vec(contacts_);
   else contacts_.clear();
-  for (const auto& c : contacts_)
-    if (c.i >= size() || c.kind > ContactKind::flow_wall ||
-        (c.kind == ContactKind::flow_flow && c.j >= size()) ||
-        (c.kind == ContactKind::flow_base && c.j >= base_.size()))
-      throw std::runtime_error("checkpoint " + path + ": a contact record is malformed");
   // version 2 had no protocol state: the layer above sees an empty extension
   loaded_checkpoint_extension_ = version >= 3 ? r.str() : std::string();
   if (!r.at_end())
@@ -152,9 +160,90 @@ void Engine::load_checkpoint(const std::string& path) {
                              " trailing bytes after its end: it is not a basalt checkpoint of version " +
                              std::to_string(version));
   checkpoint_version_ = version;
+  check_loaded_state(path);
   refresh_jdata();  // predicted velocities are rebuilt from the state by the next step
   // the thread partition belongs to the thread count that wrote it
   if (threads_eff_ > run_.threads) lists_valid_ = false;
+}
+
+namespace {
+
+// A compressed-row list (start offsets per particle, then entries): the offsets start at 0,
+// never decrease and end at the entry count, and every entry indexes one of `targets`.
+bool valid_rows(const std::vector<std::uint32_t>& start, const std::vector<std::uint32_t>& j,
+                std::size_t rows, std::size_t targets) {
+  if (start.empty()) return j.empty();  // no list built yet
+  if (start.size() != rows + 1 || start.front() != 0 || start.back() != j.size()) return false;
+  for (std::size_t i = 0; i + 1 < start.size(); ++i)
+    if (start[i] > start[i + 1]) return false;
+  for (auto k : j)
+    if (k >= targets) return false;
+  return true;
+}
+
+template <class T>
+bool all_finite(const T* p, std::size_t n) {
+  static_assert(std::is_trivially_copyable_v<T> && sizeof(T) % sizeof(double) == 0);
+  const std::size_t m = n * sizeof(T) / sizeof(double);
+  for (std::size_t k = 0; k < m; ++k) {
+    double v;
+    std::memcpy(&v, reinterpret_cast<const char*>(p) + k * sizeof(double), sizeof(double));
+    if (!std::isfinite(v)) return false;
+  }
+  return true;
+}
+
+}  // namespace
+
+// What the next steps index with or divide by; a file that passes may still hold a state that
+// the physics checks of step() then stop (an overlap beyond bound, a particle lost).
+void Engine::check_loaded_state(const std::string& path) const {
+  const std::size_t N = x_.size(), nb = base_.x.size();
+  const auto refuse = [&](const std::string& what) {
+    throw std::runtime_error("checkpoint " + path + " is corrupted: " + what);
+  };
+  for (const auto* v : checkpoint_arrays(*this)) {
+    if (v->size() != N) refuse("per-particle arrays of different lengths");
+    if (!all_finite(v->data(), N)) refuse("a non-finite particle value");
+  }
+  if (id_.size() != N || wall_hist_.size() != N) refuse("per-particle arrays of different lengths");
+  if (base_.y.size() != nb || base_.z.size() != nb || !all_finite(base_.x.data(), nb) ||
+      !all_finite(base_.y.data(), nb) || !all_finite(base_.z.data(), nb))
+    refuse("the base layer");
+  if (!(std::isfinite(time_) && time_ >= 0) || !all_finite(g_, 3) || !all_finite(&ledger_, 1))
+    refuse("time, gravity or energy ledger not finite");
+  if (!(std::abs(std::hypot(g_[0], g_[1], g_[2]) - run_.gravity) <= 1e-9 * run_.gravity))
+    refuse("gravity of another magnitude than the run's");
+  for (std::size_t i = 0; i < N; ++i) {
+    if (id_[i] >= next_id_) refuse("a particle id beyond the next free id");
+    if (!(radius_[i] > 0 && radius_[i] <= 1.000001 * r_max_))
+      refuse("a particle radius outside (0, " + std::to_string(r_max_) + "] m");
+    if (!(mass_[i] > 0 && inv_mass_[i] > 0 && inv_inertia_[i] > 0)) refuse("a non-positive mass or inertia");
+    // positions are folded into the box at each list rebuild; between rebuilds they stay
+    // within a skin of it
+    if (x_[i] < -L_ || x_[i] > 2 * L_ || y_[i] < -W_ || y_[i] > 2 * W_) refuse("a particle outside the periodic box");
+  }
+  if (!valid_rows(ff_start_, ff_j_, N, N) || ff_hist_.size() != ff_j_.size())
+    refuse("the flow-flow neighbour list");
+  if (!valid_rows(fb_start_, fb_j_, N, nb) || fb_hist_.size() != fb_j_.size())
+    refuse("the flow-base neighbour list");
+  if (!all_finite(ff_hist_.data(), ff_hist_.size()) || !all_finite(fb_hist_.data(), fb_hist_.size()) ||
+      !all_finite(wall_hist_.data(), wall_hist_.size()))
+    refuse("a non-finite tangential history");
+  // the force loop keeps per-thread sums in arrays of 64
+  if (threads_eff_ < 1 || threads_eff_ > 64) refuse("thread count " + std::to_string(threads_eff_));
+  if (!thread_begin_.empty()) {
+    if (thread_begin_.size() != static_cast<std::size_t>(threads_eff_) + 1 || thread_begin_.front() != 0 ||
+        thread_begin_.back() != N)
+      refuse("the thread partition");
+    for (std::size_t t = 0; t + 1 < thread_begin_.size(); ++t)
+      if (thread_begin_[t] > thread_begin_[t + 1]) refuse("the thread partition");
+  }
+  for (const auto& c : contacts_)
+    if (c.i >= N || c.kind > ContactKind::flow_wall || (c.kind == ContactKind::flow_flow && c.j >= N) ||
+        (c.kind == ContactKind::flow_base && c.j >= nb) || !all_finite(c.f, 3) || !all_finite(c.branch_i, 3) ||
+        !all_finite(c.branch_j, 3))
+      refuse("a contact record");
 }
 
 }  // namespace basalt::dem

@@ -348,12 +348,25 @@ void Engine::rebuild_lists() {
     old_fb_j_.swap(fb_j_);
     old_fb_hist_.swap(fb_hist_);
   }
-  // 2. wrap into the periodic box
+  // 2. wrap into the periodic box. Far from the box (a blown-up particle, |x| >> L) the
+  //    subtraction loses every digit and lands anywhere: the binning below would index
+  //    outside its cells, so such a state stops here with a diagnosis.
   for (std::size_t i = 0; i < N; ++i) {
+    const double x = x_[i], y = y_[i];
     x_[i] -= L_ * std::floor(x_[i] / L_);
     y_[i] -= W_ * std::floor(y_[i] / W_);
     if (x_[i] >= L_) x_[i] = 0.0;  // floor rounding at the upper edge
     if (y_[i] >= W_) y_[i] = 0.0;
+    if (!(x_[i] >= 0 && x_[i] < L_ && y_[i] >= 0 && y_[i] < W_)) {
+      x_[i] = x;
+      y_[i] = y;
+      std::ostringstream why;
+      why << "run stopped at t = " << time_ << " s (step " << step_ << "): particle id " << id_[i]
+          << " is too far outside the periodic box to be folded back into it (position (" << x << ", " << y
+          << ", " << z_[i] << ") m, velocity (" << vx_[i] << ", " << vy_[i] << ", " << vz_[i]
+          << ") m/s): the integration has blown up";
+      fail(why.str());
+    }
   }
   // 3. spatial sort every few rebuilds (sort_perm_: new index -> old index)
   sort_perm_.clear();

@@ -83,6 +83,34 @@ std::string encode_protocol(const ProtocolState& p) {
   return std::move(w.buf);
 }
 
+// What the protocols index with or loop over, checked against the loaded engine.
+void check_protocol(const ProtocolState& p, const Engine& e, const std::string& path) {
+  const auto refuse = [&](const std::string& what) {
+    throw std::runtime_error("checkpoint " + path + " is corrupted: the protocol state's " + what);
+  };
+  const std::uint64_t step = e.step_count();
+  const auto finite = [](std::initializer_list<double> v) {
+    for (double x : v)
+      if (!std::isfinite(x)) return false;
+    return true;
+  };
+  if (!finite({p.settle_t_end, p.settle_t_min, p.settle_ke_stop, p.t_flow_start, p.steady_measure, p.below_since,
+               p.steady.t_steady, p.steady.relative_change, p.steady.ke_mean, p.hstop_ke_start}))
+    refuse("times or energies (not finite)");
+  for (double th : {p.settle_theta_deg, p.hstop_theta_deg})
+    if (!(th >= 0 && th < 90)) refuse("slope " + std::to_string(th) + " deg");
+  for (std::size_t k = 0; k < p.sample_t.size(); ++k)
+    if (!finite({p.sample_t[k], p.sample_ke[k]})) refuse("kinetic-energy samples (not finite)");
+  // sample and check steps lie ahead of the state, at most one sampling interval (a sample
+  // owed by a checkpoint written inside its step is due now)
+  const auto ahead = [&](std::uint64_t s) { return s <= step + 1000000000ULL; };
+  if (!ahead(p.next_sample_step) || !ahead(p.settle_next_check)) refuse("next sample step");
+  if (p.phase == ProtocolPhase::averaging &&
+      !(p.average_start_step <= p.average_last_sample_step && p.average_last_sample_step <= step))
+    refuse("averaging window (start " + std::to_string(p.average_start_step) + ", last sample " +
+           std::to_string(p.average_last_sample_step) + ", state at step " + std::to_string(step) + ")");
+}
+
 ProtocolState decode_protocol(const std::string& bytes, const std::string& path) {
   detail::Reader r;
   r.buf = bytes;
@@ -334,6 +362,7 @@ ResumeInfo Simulation::resume(const std::string& path) {
   // version 2 had no protocol state: the protocol starts over from this state (phase none)
   const std::string tag = proto_.scene_tag;
   proto_ = ext.empty() ? ProtocolState{} : decode_protocol(ext, path);
+  check_protocol(proto_, *engine_, path);
   if (!proto_.scene_tag.empty() && !tag.empty() && proto_.scene_tag != tag) {
     // name the entries ("key=value", separated by "; ") that differ
     auto split = [](const std::string& t) {

@@ -10,3 +10,4 @@ basalt_add_test(test_dem_protocols SOURCES test_protocols.cpp LIBS basalt_dem LA
 basalt_add_test(test_dem_snapshot SOURCES test_snapshot.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_protocol_resume SOURCES test_protocol_resume.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_tangential SOURCES test_tangential.cpp LIBS basalt_dem)
+basalt_add_test(test_dem_checkpoint_fuzz SOURCES test_checkpoint_fuzz.cpp LIBS basalt_coupling LABEL slow)

@@ -299,18 +299,19 @@ TEST(ProtocolResume, VersionsTwoAndThreeAreReadAndOthersAreRefused) {
   Simulation a(s.m, s.b, s.f, s.r);
   a.save_checkpoint(v4);
   const std::string bytes = read_bytes(v4);
-  // Version 4 = version 2 + (count, contact records: none here) + (length, protocol bytes);
-  // version 3 lacks the records. The version is after the magic.
-  const auto prot = bytes.rfind("PROT");
+  // Version 4 = version 2 + (count, contact records: none here) + (length, protocol bytes) +
+  // checksum; version 3 lacks the records and the checksum. The version is after the magic.
+  const std::string body = bytes.substr(0, bytes.size() - 8);
+  const auto prot = body.rfind("PROT");
   ASSERT_NE(prot, std::string::npos);
   const auto set_version = [](std::string b, std::uint32_t v) {
     b.replace(8, 4, reinterpret_cast<const char*>(&v), 4);
     return b;
   };
-  write_bytes(v3, set_version(bytes.substr(0, prot - 16) + bytes.substr(prot - 8), 3));
-  write_bytes(v2, set_version(bytes.substr(0, prot - 16), 2));
+  write_bytes(v3, set_version(body.substr(0, prot - 16) + body.substr(prot - 8), 3));
+  write_bytes(v2, set_version(body.substr(0, prot - 16), 2));
   write_bytes(v99, set_version(bytes, 99));
-  write_bytes(longer, bytes + "x");
+  write_bytes(longer, set_version(body.substr(0, prot - 16) + body.substr(prot - 8) + "x", 3));
 
   Simulation b(s.m, s.b, s.f, s.r);
   const ResumeInfo i4 = b.resume(v4);

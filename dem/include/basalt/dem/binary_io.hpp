@@ -67,6 +67,17 @@ struct Reader {
   bool at_end() const { return pos == buf.size(); }
 };
 
+/// 64-bit FNV-1a hash of `bytes`: the checksum that closes a checkpoint (format version 4),
+/// so that a file damaged after it was written is refused instead of resumed.
+inline std::uint64_t checksum(const char* bytes, std::size_t n) {
+  std::uint64_t h = 14695981039346656037ULL;
+  for (std::size_t i = 0; i < n; ++i) {
+    h ^= static_cast<unsigned char>(bytes[i]);
+    h *= 1099511628211ULL;
+  }
+  return h;
+}
+
 /// Write `data` to `path` so that a reader sees the old file or the new one, never a part:
 /// `path.tmp`, write, fsync, rename, fsync of the directory (the rename itself is durable).
 /// `what` names the kind of file in error messages ("checkpoint", "snapshot").

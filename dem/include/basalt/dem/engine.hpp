@@ -177,12 +177,16 @@ class Engine {
   // ---- checkpoints (binary, atomic: temp file, fsync, rename)
   void save_checkpoint(const std::string& path) const;
   /// Restore a state written by save_checkpoint. The parameters of this engine must be the
-  /// ones the checkpoint was written with (checked). Reads format versions 2 and 3; any other
-  /// is refused with a message naming the file and its version.
+  /// ones the checkpoint was written with (checked). Reads format versions 2 to 4; any other
+  /// is refused with a message naming the file and its version. The loaded state is checked
+  /// for what the next steps rely on (array lengths, list structure, indices, finite values):
+  /// a truncated or corrupted file is refused with std::runtime_error naming it and what is
+  /// wrong, and the engine must then not be stepped.
   void load_checkpoint(const std::string& path);
 
  private:
   // The per-particle double arrays of a checkpoint, in file order: one list for writer and reader.
+  void check_loaded_state(const std::string& path) const;
   template <class Self>
   static auto checkpoint_arrays(Self& e) {
     return std::array{&e.x_, &e.y_, &e.z_, &e.vx_, &e.vy_, &e.vz_, &e.wx_, &e.wy_, &e.wz_, &e.fx_,
