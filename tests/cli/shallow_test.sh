@@ -8,7 +8,7 @@ fail() { echo "FAIL($name): $*" >&2; exit 1; }
 
 case $name in
 shallow_writes_fields_front_and_summary)
-  "$basalt" shallow "$src/cases/shallow/finite_release.shallow" --out "$work/o" --no-plot >/dev/null || fail "exit $?"
+  "$basalt" shallow "$src/cases/shallow/finite_release.toml" --out "$work/o" --no-plot >/dev/null || fail "exit $?"
   for f in fields.csv front.csv summary.json; do [[ -s $work/o/$f ]] || fail "no $f"; done
   [[ ! -e $work/o/spacetime.png ]] || fail "--no-plot wrote a figure"
   grep -q '^t,x_over_d,h_over_d,u_mean,flux$' "$work/o/fields.csv" || fail "fields header"
@@ -25,12 +25,12 @@ PY
   ;;
 shallow_spacetime_figure)
   /usr/bin/python3 -c "import matplotlib, numpy" 2>/dev/null || { echo "skipped: no matplotlib"; exit 77; }
-  "$basalt" shallow "$src/cases/shallow/roughness_step.shallow" --out "$work/o" >/dev/null || fail "exit $?"
+  "$basalt" shallow "$src/cases/shallow/roughness_step.toml" --out "$work/o" >/dev/null || fail "exit $?"
   [[ -s $work/o/spacetime.png ]] || fail "no spacetime.png"
   [[ ! -e $work/o/front.csv ]] || fail "a front.csv for a periodic layer without front"
   ;;
 shallow_refuses_bad_case)
-  sed -e 's/^upstream = .*/upstream = "wal"/' "$src/cases/shallow/finite_release.shallow" >"$work/bad.toml"
+  sed -e 's/^upstream = .*/upstream = "wal"/' "$src/cases/shallow/finite_release.toml" >"$work/bad.toml"
   "$basalt" shallow "$work/bad.toml" --out "$work/o" 2>"$work/err"; rc=$?
   [[ $rc == 2 ]] || fail "exit $rc, want 2"
   grep -q 'bad.toml:[0-9]*: domain.upstream = "wal": must be one of' "$work/err" || fail "message: $(cat "$work/err")"

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
 namespace fs = std::filesystem;
@@ -85,6 +86,10 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
     }
     if (e.path().parent_path().filename() == "calibration") {  // a calibrated closure: below
       ++n_calibrations;
+      continue;
+    }
+    if (e.path().parent_path().filename() == "shallow") {  // depth-averaged scenes (docs/shallow.md)
+      ASSERT_NO_THROW(load_shallow_case(e.path().string())) << e.path();
       continue;
     }
     Case c;
