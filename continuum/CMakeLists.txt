@@ -3,6 +3,7 @@ add_library(basalt_continuum
   src/local_model.cpp
   src/nonlocal_model.cpp
   src/profile.cpp
+  src/shallow_closure.cpp
   src/shallow_friction.cpp
   src/shallow_solver.cpp
 )

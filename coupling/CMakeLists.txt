@@ -11,6 +11,7 @@ add_library(basalt_coupling
   src/export_deck.cpp
   src/shallow_case.cpp
   src/shallow_command.cpp
+  src/shallow_closures_command.cpp
 )
 target_include_directories(basalt_coupling PUBLIC include)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings

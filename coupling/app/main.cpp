@@ -223,6 +223,22 @@ int main(int argc, char** argv) {
   shallow->add_option("--out", out, "output directory")->required();
   shallow->add_flag("--no-plot", no_plot, "do not write spacetime.png");
 
+  coupling::ShallowClosuresRequest closures_req;
+  std::string closures_out;
+  auto* shallow_closures = app.add_subcommand(
+      "shallow-closures", "tabulate the depth-averaged closures from a column model (docs/shallow.md)");
+  shallow_closures->add_option("case", closures_req.case_path, "chute case file: material and model constants")
+      ->required();
+  shallow_closures->add_option("--out", closures_out, "the table file to write (CSV)")->required();
+  shallow_closures->add_option("--model", closures_req.model, "column model (default nonlocal)")
+      ->check(CLI::IsMember(coupling::continuum_model_names()));
+  shallow_closures->add_option("--R-a", closures_req.grid.R_a, "roughnesses, increasing in [0, 1]");
+  shallow_closures->add_option("--h", closures_req.grid.h, "depths h/d, increasing, > 0");
+  shallow_closures->add_option("--branch-nodes", closures_req.grid.branch_nodes, "nodes along each steady branch")
+      ->check(CLI::Range(4, 1000));
+  shallow_closures->add_option("--froude-max", closures_req.grid.froude_max, "top of the branches")
+      ->check(CLI::PositiveNumber);
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -274,6 +290,12 @@ int main(int argc, char** argv) {
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
     if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
+    if (*shallow_closures) {
+      closures_req.out = closures_out;
+      closures_req.command = "basalt";
+      for (int i = 1; i < argc; ++i) closures_req.command += std::string(" ") + argv[i];
+      return coupling::shallow_closures_command(closures_req);
+    }
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, run_options(resume, quiet));
   } catch (const coupling::CaseError& e) {
     std::cerr << "basalt: " << e.what() << "\n";

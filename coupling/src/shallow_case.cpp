@@ -3,8 +3,11 @@
 #include <cmath>
 #include <fstream>
 #include <initializer_list>
+#include <memory>
 #include <sstream>
 #include <string>
+#include <string_view>
+#include <utility>
 
 #include <fmt/format.h>
 #include <toml++/toml.h>
@@ -189,6 +192,69 @@ shallow::BasalFriction read_friction(const std::string& law, const Table& defaul
   return f;
 }
 
+// law = "table": the closure table file, read once per case (docs/shallow.md, "Closures from
+// the column"); its path is relative to the case file.
+void read_closure_table(ShallowCase& c, const Table& friction) {
+  for (auto key : {"mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"})
+    if (friction.find(key)) friction.fail(key, "not a parameter of law = \"table\" (allowed: file)");
+  const auto file = friction.string("file");
+  if (!file) friction.fail("file", "required for law = \"table\": the closure table (CSV) written by "
+                                   "`basalt shallow-closures`, relative to the case file");
+  const std::filesystem::path path = std::filesystem::path(c.source).parent_path() / *file;
+  std::ifstream in(path);
+  if (!in) friction.fail("file", "cannot read " + path.string());
+  std::stringstream text;
+  text << in.rdbuf();
+  try {
+    c.closure_table = std::make_shared<const shallow::ClosureInterpolant>(
+        shallow::parse_closure_table(text.str(), path.string()));
+  } catch (const std::exception& e) {  // ClosureTableError names the table's line and column
+    friction.fail("file", std::string("not a closure table: ") + e.what());
+  }
+  c.friction_table = path.string();
+}
+
+shallow::BasalFriction table_friction(const ShallowCase& c, const Table& stretch, double R_a) {
+  for (auto key : {"mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"})
+    if (stretch.find(key)) stretch.fail(key, "not a parameter of law = \"table\" (the table gives mu_b)");
+  try {
+    return shallow::tabulated_friction(c.closure_table, R_a, c.theta_deg);
+  } catch (const std::invalid_argument& e) {
+    stretch.fail("R_a", fmt::format("{} of {}", e.what(), c.friction_table));
+  }
+}
+
+// alpha = "table" or normal_stress_factor = "table": the value of the steady uniform flow at the
+// scene's slope and the initial depth (the layer's, else the block's), on the one R_a of the
+// base (the solver takes one shape factor per case).
+void factors_from_table(ShallowCase& c, const Table& scene) {
+  for (auto [key, wanted] : {std::pair{"alpha", c.alpha_from_table},
+                             std::pair{"normal_stress_factor", c.normal_stress_factor_from_table}}) {
+    if (!wanted) continue;
+    if (c.friction_law != "table") scene.fail(key, "\"table\" needs [friction] law = \"table\"");
+    for (const auto& st : c.stretches)
+      if (st.R_a != c.stretches.front().R_a)
+        scene.fail(key, "\"table\" needs one R_a for the whole base (the solver's factor is one number per "
+                        "case); give a number");
+    const double R_a = c.stretches.front().R_a;
+    const double h = c.initial.h_over_d > 0 ? c.initial.h_over_d : c.initial.block_h;
+    const auto br = c.closure_table->bracket(R_a);
+    double value = 0;
+    for (auto [block, weight] : {std::pair{br.lo, 1.0 - br.w}, std::pair{br.hi, br.w}}) {
+      if (weight == 0.0) continue;
+      const auto flow = c.closure_table->steady_flow(block, h, c.theta_deg);
+      if (!flow)
+        scene.fail(key, fmt::format("the table has no steady flow at theta = {:g} deg, h = {:g} d on R_a = {:g} "
+                                    "(its branch at that depth: {:.3f} to {:.3f} deg); give a number",
+                                    c.theta_deg, h, c.closure_table->R_a(block),
+                                    c.closure_table->theta_stop_deg(block, h),
+                                    c.closure_table->theta_top_deg(block, h)));
+      value += weight * (std::string_view(key) == "alpha" ? flow->alpha : flow->K);
+    }
+    (std::string_view(key) == "alpha" ? c.alpha : c.normal_stress_factor) = value;
+  }
+}
+
 void read_base(ShallowCase& c, const Table& top, const Table& friction) {
   const Table base = top.table("base", true, "[[base.stretches]] with from_x_over_d and R_a");
   base.only({"stretches"});
@@ -213,6 +279,11 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
     if (c.friction_law == "pouliquen" && s.find("mu"))
       s.fail("mu", "not a parameter of law = \"pouliquen\" (allowed: A, theta1_deg, theta2_deg, theta3_deg, beta, gamma)");
     if (auto m = s.number("mu")) non_negative(s, "mu", *m);
+    if (c.friction_law == "table") {
+      st.friction = table_friction(c, s, st.R_a);
+      c.stretches.push_back(st);
+      continue;
+    }
     st.friction = read_friction(c.friction_law, friction, s);
     c.stretches.push_back(st);
   }
@@ -229,10 +300,22 @@ ShallowCase read(const toml::table& root, const std::string& file) {
   scene.only({"theta_deg", "alpha", "normal_stress_factor", "plug_depth_over_d"});
   c.theta_deg = scene.required_number("theta_deg", "slope angle in degrees, in [0, 60]");
   if (!(c.theta_deg >= 0 && c.theta_deg <= 60)) scene.fail("theta_deg", "must lie in [0, 60] degrees");
-  c.alpha = scene.number_or("alpha", c.alpha);
-  if (!(c.alpha >= 1 && c.alpha <= 2))
-    scene.fail("alpha", "must lie in [1, 2] (<u^2>/u^2: 1 for a plug, 1.25 for Bagnold's profile)");
-  c.normal_stress_factor = positive(scene, "normal_stress_factor", scene.number_or("normal_stress_factor", 1.0));
+  // "table": from the closure table of law = "table", once the base and the initial state are read
+  auto from_table = [&](std::string_view key) {
+    const toml::node* n = scene.find(key);
+    if (!n || !n->is_string()) return false;
+    if (*scene.string(key) != "table") scene.fail(key, "must be a number or \"table\"");
+    return true;
+  };
+  c.alpha_from_table = from_table("alpha");
+  c.normal_stress_factor_from_table = from_table("normal_stress_factor");
+  if (!c.alpha_from_table) {
+    c.alpha = scene.number_or("alpha", c.alpha);
+    if (!(c.alpha >= 1 && c.alpha <= 2))
+      scene.fail("alpha", "must lie in [1, 2] (<u^2>/u^2: 1 for a plug, 1.25 for Bagnold's profile)");
+  }
+  if (!c.normal_stress_factor_from_table)
+    c.normal_stress_factor = positive(scene, "normal_stress_factor", scene.number_or("normal_stress_factor", 1.0));
   c.plug_depth_over_d = positive(scene, "plug_depth_over_d", scene.number_or("plug_depth_over_d", 1.0));
 
   const Table domain = top.table("domain", true, "[domain] with length_over_d, cells, upstream, downstream");
@@ -250,12 +333,16 @@ ShallowCase read(const toml::table& root, const std::string& file) {
     domain.fail("downstream", "periodic must be given at both ends (upstream and downstream)");
 
   const Table friction = top.table("friction", true, "[friction] with law = \"coulomb\" or \"pouliquen\"");
-  friction.only({"law", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"});
+  friction.only({"law", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma", "file"});
   const auto law = friction.string("law");
-  if (!law || (*law != "coulomb" && *law != "pouliquen"))
-    friction.fail("law", "must be \"coulomb\" (constant mu) or \"pouliquen\" (Pouliquen & Forterre 2002)");
+  if (!law || (*law != "coulomb" && *law != "pouliquen" && *law != "table"))
+    friction.fail("law", "must be \"coulomb\" (constant mu), \"pouliquen\" (Pouliquen & Forterre 2002) or "
+                         "\"table\" (tabulated from a column model)");
   c.friction_law = *law;
   if (c.friction_law == "coulomb" && friction.find("A")) friction.fail("A", "not a parameter of law = \"coulomb\"");
+  if (c.friction_law != "table" && friction.find("file"))
+    friction.fail("file", "only for law = \"table\" (the closure table)");
+  if (c.friction_law == "table") read_closure_table(c, friction);
   read_base(c, top, friction);
 
   const Table initial = top.table("initial", false, "");
@@ -288,6 +375,8 @@ ShallowCase read(const toml::table& root, const std::string& file) {
   c.cfl = time.number_or("cfl", c.cfl);
   if (!(c.cfl > 0 && c.cfl <= 0.5))
     time.fail("cfl", "must lie in (0, 0.5] (the scheme keeps h >= 0 up to 0.5)");
+
+  factors_from_table(c, scene);
 
   const Table output = top.table("output", false, "");
   output.only({"plot", "front_threshold_over_d"});

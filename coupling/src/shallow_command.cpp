@@ -120,6 +120,11 @@ int shallow_command(const ShallowCase& c, const fs::path& out, bool plot) {
       .set("mass_balance_error", imbalance / std::max(mass_start, 1e-300))
       .set("has_front", has_front)
       .set("stretches", static_cast<long long>(c.stretches.size()));
+  if (c.friction_law == "table")
+    summary.set("friction_table", c.friction_table)
+        .set("alpha_from_table", c.alpha_from_table)
+        .set("normal_stress_factor", c.normal_stress_factor)
+        .set("normal_stress_factor_from_table", c.normal_stress_factor_from_table);
   for (std::size_t k = 0; k < c.stretches.size(); ++k) {
     const auto& s = c.stretches[k];
     summary.set(fmt::format("stretch{}_from_x_over_d", k), s.from_x_over_d)

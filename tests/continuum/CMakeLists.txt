@@ -5,6 +5,11 @@ basalt_add_test(test_continuum
 basalt_add_test(test_shallow
   SOURCES test_shallow_friction.cpp test_shallow_verification.cpp
   LIBS basalt_continuum)
+# Closures tabulated from the nonlocal column model (docs/shallow.md, "Closures from the column");
+# the case-file tests read law = "table" through the coupling layer.
+basalt_add_test(test_shallow_closures
+  SOURCES test_shallow_closures.cpp
+  LIBS basalt_coupling)
 # The column BVP adds its own test executables here.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/column_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/column_tests.cmake)

@@ -8,6 +8,8 @@
 // of the variant. Equations and sources: docs/shallow.md, "Closures".
 #pragma once
 
+#include <cstddef>
+#include <memory>
 #include <variant>
 
 #include "basalt/continuum/closures.hpp"
@@ -40,7 +42,26 @@ struct PouliquenForterreFriction {
   double mu_dynamic(double h, double froude) const;
 };
 
-using BasalFriction = std::variant<CoulombFriction, PouliquenForterreFriction>;
+class ClosureInterpolant;  // shallow_closure.hpp
+
+// The basal friction tabulated from a steady column model (shallow_closure.hpp, docs/shallow.md
+// "Closures from the column"): mu_b(h, u) = tan(theta) of the model's steady uniform flow of
+// depth h and speed u on the stretch's base R_a, with the table's fall-backs below the slowest
+// and above the fastest steady flow; between two tabulated roughnesses, linear in R_a. The
+// table is shared by every cell that uses it (a copy of the closure copies a pointer).
+struct TabulatedFriction {
+  std::shared_ptr<const ClosureInterpolant> table;
+  double R_a = 0;
+  std::size_t lo = 0, hi = 0;  // the table's blocks bracketing R_a, and its weight on `hi`
+  double w = 0;
+  double cos_theta = 1;  // the scene's slope: the solver's Fr = |u|/sqrt(h cos theta) gives u back
+  double mu_b(double h, double froude) const;
+};
+// Throws std::invalid_argument where R_a is outside the table's roughnesses.
+TabulatedFriction tabulated_friction(std::shared_ptr<const ClosureInterpolant> table, double R_a,
+                                     double theta_deg);
+
+using BasalFriction = std::variant<CoulombFriction, PouliquenForterreFriction, TabulatedFriction>;
 
 // mu_b of whichever closure `f` holds.
 inline double basal_friction(const BasalFriction& f, double h, double froude) {

@@ -12,15 +12,20 @@
 //   int shallow_command(const ShallowCase&, const std::filesystem::path& out, bool plot);
 //       Runs the scene and writes OUT/fields.csv, OUT/front.csv (when the scene has a front),
 //       OUT/summary.json and OUT/spacetime.png; returns the exit status.
+//   int shallow_closures_command(const ShallowClosuresRequest&);
+//       `basalt shallow-closures`: tabulates the closures of a column model over a grid of
+//       (R_a, h, theta) and writes the table file (docs/shallow.md, "Closures from the column").
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "basalt/continuum/shallow.hpp"
+#include "basalt/continuum/shallow_closure.hpp"
 #include "basalt/coupling/case.hpp"
 
 namespace basalt::coupling {
@@ -41,7 +46,12 @@ struct ShallowCase {
     std::optional<double> mu_pw;     // wall friction of the stretch, recorded likewise
     continuum::shallow::BasalFriction friction;
   };
-  std::string friction_law;  // "coulomb" or "pouliquen"
+  std::string friction_law;  // "coulomb", "pouliquen" or "table"
+  // law = "table": the closure table file (as resolved against the case file's directory), its
+  // interpolant, and whether alpha and K were taken from it (`alpha = "table"`).
+  std::string friction_table;
+  std::shared_ptr<const continuum::shallow::ClosureInterpolant> closure_table;
+  bool alpha_from_table = false, normal_stress_factor_from_table = false;
   std::vector<Stretch> stretches;
   struct Initial {
     double h_over_d = 0, u = 0;  // the layer everywhere
@@ -60,5 +70,14 @@ continuum::shallow::Scene shallow_scene(const ShallowCase& c);
 continuum::shallow::State shallow_initial_state(const ShallowCase& c);
 
 int shallow_command(const ShallowCase& c, const std::filesystem::path& out, bool plot);
+
+struct ShallowClosuresRequest {
+  std::string case_path;           // a chute case: material, model constants (docs/case-format.md)
+  std::string model = "nonlocal";  // any of continuum_model_names()
+  std::filesystem::path out;       // the table file to write
+  continuum::shallow::TabulationGrid grid;
+  std::string command;             // the command line, recorded in the table
+};
+int shallow_closures_command(const ShallowClosuresRequest& r);
 
 }  // namespace basalt::coupling
