@@ -389,7 +389,9 @@ Case::Particles read_particles(const Section& s) {
 // The base: which geometry key was given decides the others (docs/case-format.md, [base]).
 Case::Base read_base(const Section& s) {
   s.only({"kind", "size_ratio", "spacing", "roughness", "areal_density", "wall_friction",
-          "restitution"});
+          "restitution", "stretch"});
+  if (s.has("stretch") && s.string("kind").value_or("") != "lattice")
+    s.fail("stretch", "only for a lattice base (a second lattice stretch along x)");
   Case::Base b;
   const auto kind = s.string("kind");
   if (!kind) s.fail_missing("kind", "base kind, one of \"flat\", \"lattice\", \"random\"");
@@ -479,6 +481,18 @@ Case::Base read_base(const Section& s) {
       b.spacing = std::max(0.0, lattice_spacing(ra, r));
     }
     b.areal_density = lattice_areal_density(b.spacing);
+    if (s.has("stretch")) {
+      const Section st = s.table("stretch", true, "");
+      st.only({"from_x_over_d", "roughness"});
+      b.second_from_over_d = positive(
+          st, "from_x_over_d",
+          st.required_number("from_x_over_d", "where the second stretch begins, in d along x (< flow.L_over_d)"),
+          "d");
+      const double ra2 = st.required_number("roughness", "R_a of the second stretch, in (0, 1]");
+      if (!(ra2 >= ra_min * (1 - 1e-12) && ra2 <= 1))
+        st.fail("roughness", fmt::format("must be in [{:.6g}, 1] for a lattice with size_ratio r = {}", ra_min, r));
+      b.second_roughness = ra2;
+    }
     return b;
   }
 
@@ -744,7 +758,7 @@ Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
 
 Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::Dem& dem) {
   s.only({"bin_over_d", "kernel_width_over_d", "snapshot_interval", "snapshot_format",
-          "snapshot_base", "plot"});
+          "snapshot_base", "plot", "fields_bin_over_d", "fields_interval"});
   Case::Output o;
   if (auto x = s.number("bin_over_d")) {
     if (!(*x > 0 && *x <= flow.H_over_d))
@@ -768,6 +782,17 @@ Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::D
   }
   if (auto b = s.boolean("snapshot_base")) o.snapshot_base = *b;
   if (auto b = s.boolean("plot")) o.plot = *b;
+  if (auto x = s.number("fields_bin_over_d")) {
+    o.fields_bin_over_d = non_negative(s, "fields_bin_over_d", *x, " (0 = no fields.csv)");
+    if (*x > 0 && !(*x >= 1 && *x <= flow.L_over_d))
+      s.fail("fields_bin_over_d", fmt::format("must be 0 or in [1, flow.L_over_d] = [1, {}] (bins of x "
+                                              "at least a grain wide)", flow.L_over_d));
+  }
+  if (auto x = s.number("fields_interval")) {
+    if (!(*x >= dem.sample_interval && *x <= 1e4))
+      s.fail("fields_interval", fmt::format("must be in [dem.sample_interval, 1e4] = [{}, 1e4] s", dem.sample_interval));
+    o.fields_interval = *x;
+  }
   return o;
 }
 
@@ -933,6 +958,10 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
                                              "\"random\""));
   check_lattice_holds_smallest_sphere(particles, c.particles, c.base);
   c.flow = read_flow(top.table("flow", true, "table [flow] with theta_deg and H_over_d"));
+  if (c.base.second_from_over_d > 0 && !(c.base.second_from_over_d <= c.flow.L_over_d - 3))
+    top.table("base", true, "").table("stretch", true, "")
+        .fail("from_x_over_d", fmt::format("must leave at least 3 d of the box to the second stretch "
+                                           "(flow.L_over_d = {})", c.flow.L_over_d));
   c.dem = read_dem(top.table("dem", false, ""), particles, c.particles);
   c.continuum = read_continuum(top.table("continuum", false, ""), c.flow);
   c.output = read_output(top.table("output", false, ""), c.flow, c.dem);
@@ -1118,6 +1147,9 @@ std::string describe_case(const Case& c) {
                                                        g(dv.max_spacing)));
       line(out, "roughness", g(b.roughness),
            from(RoughnessInput::roughness) + " R_a = (4/3)((1+eps)/(1+r))^2");
+      if (b.second_from_over_d > 0)
+        line(out, "stretch", fmt::format("from x = {} d, R_a = {}", g(b.second_from_over_d), g(b.second_roughness)),
+             "a second lattice to the end of the box (its spacing fitted to the width)");
     } else {
       line(out, "areal_density", g(b.areal_density),
            from(RoughnessInput::areal_density) + " base particles per d_b^2");

@@ -605,6 +605,9 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
 }
 
 ExportResult export_deck(const Case& c, PeerEngine engine, const fs::path& out_dir) {
+  if (c.base.second_from_over_d > 0)
+    throw std::invalid_argument(c.source + ": base.stretch: a base of two lattice stretches is not exported "
+                                "(the decks build one lattice); export a case with one base");
   ExportResult r;
   r.parameters = deck_parameters(c);
   std::error_code ec;

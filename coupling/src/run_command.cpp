@@ -88,6 +88,10 @@ JsonObject run_json(const Case& c, const dem::Simulation& sim, const dem::Steady
       .set("L", sim.L())
       .set("W", sim.W())
       .set("base", sim.base_report());
+  if (sim.second_stretch_from() > 0)
+    j.set("second_stretch_from_over_d", sim.second_stretch_from() / c.particles.d)
+        .set("R_a_second_measured", sim.second_roughness().mean)
+        .set("R_a_second_std", sim.second_roughness().stddev);
   return j;
 }
 
@@ -194,9 +198,11 @@ double largest_error(const std::vector<double>& err, const std::vector<double>& 
 // loop's log and progress. state()/restore_state() carry it through the checkpoints.
 struct AveragingWindow {
   static constexpr std::size_t kBaseForceSlabs = 8;
-  AveragingWindow(const Case& the_case, const Box& box, const Scales& scales, const CoarseGrainSettings& cgs)
-      : c(the_case), area(box.area()), profiles(box, scales, cgs), base_energy(box.area(), scales),
-        base_force_slabs(kBaseForceSlabs), slab_fx(kBaseForceSlabs) {}
+  AveragingWindow(const Case& the_case, const Box& box, const Scales& scales, const CoarseGrainSettings& cgs,
+                  std::size_t n_field_bins)
+      : c(the_case), area(box.area()), L(box.Lx), profiles(box, scales, cgs), base_energy(box.area(), scales),
+        base_force_slabs(kBaseForceSlabs), slab_fx(kBaseForceSlabs), field_bins(n_field_bins),
+        fields(dem::kSlopeSums * std::max<std::size_t>(1, n_field_bins)) {}
 
   void add_sample(const dem::SampleView& v, const dem::EnergyLedger& e) {
     if (hold_up == 0) hold_up = hold_up_of(v.radius, area, c.particles.d);
@@ -210,6 +216,10 @@ struct AveragingWindow {
       slab_fx[k] += r.f[0];
     }
     base_force_slabs.add(slab_fx);
+    if (field_bins > 0) {
+      dem::slope_bin_sums(v.x, v.z, v.vx, v.radius, v.mass, L, field_bins, field_sums);
+      fields.add(field_sums);
+    }
     profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
     if (last_t >= 0 && v.t > last_t)
       base_energy.add_sample(e.base_work_on_flow - last_work, e.dissipation_fb() - last_diss, v.t - last_t);
@@ -223,6 +233,7 @@ struct AveragingWindow {
     w.str(profiles.state());
     w.str(base_energy.state());
     w.str(base_force_slabs.state());
+    w.str(fields.state());
     w.pod(last_t); w.pod(last_work); w.pod(last_diss); w.pod(hold_up);
     w.pod(chunks_checked); w.pod(target_met);
     w.str(error_log);
@@ -236,6 +247,7 @@ struct AveragingWindow {
     profiles.restore_state(r.str(), what);
     base_energy.restore_state(r.str(), what);
     base_force_slabs.restore_state(r.str(), what);
+    fields.restore_state(r.str(), what);
     last_t = r.pod<double>(); last_work = r.pod<double>(); last_diss = r.pod<double>();
     hold_up = r.pod<double>();
     chunks_checked = r.pod<std::uint64_t>(); target_met = r.pod<bool>();
@@ -244,12 +256,15 @@ struct AveragingWindow {
   }
 
   const Case& c;
-  double area;
+  double area, L;
   ProfileAccumulator profiles;
   BaseEnergyAccumulator base_energy;
   BlockAverager base_force_slabs;
   std::vector<double> slab_fx;          // per-sample scratch
   std::vector<ContactSample> contacts;  // per-sample scratch
+  std::size_t field_bins;               // bins of x of the depth-averaged fields; 0: none
+  BlockAverager fields;                 // their sums per bin (dem::slope_bin_sums)
+  std::vector<double> field_sums;       // per-sample scratch
   double last_t = -1, last_work = 0, last_diss = 0;
   double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
   std::uint64_t chunks_checked = 0;
@@ -259,6 +274,37 @@ struct AveragingWindow {
       "# errors_converged: 1 once every column met the block length rule (before, the errors are lower bounds)\n"
       "t_average,wall_s,u_err_max,T_err_max,errors_converged\n";
 };
+
+// fields_mean.csv: the depth-averaged fields along x of the averaging window (steady state),
+// with block-averaging standard errors, in the units of fields.csv.
+std::string fields_mean_csv(const Case& c, const BlockAverager& sums, std::size_t bins, double L, double W,
+                            double t_start_s, double window_s) {
+  const double d = c.particles.d, g = 9.81, dx = L / static_cast<double>(bins), tau = std::sqrt(d / g);
+  const BlockedEstimate e = sums.estimate([&](std::span<const double> m) {
+    std::vector<double> out(4 * bins);
+    for (std::size_t k = 0; k < bins; ++k) {
+      const dem::SlopeField f = dem::slope_field(&m[dem::kSlopeSums * k], dx * W, d, g);
+      out[4 * k] = f.h;
+      out[4 * k + 1] = f.u_mean;
+      out[4 * k + 2] = f.flux;
+      out[4 * k + 3] = f.hold_up;
+    }
+    return out;
+  });
+  // a bin no particle visited has no error (0, and written so rather than NaN)
+  const auto err = [&](std::size_t i) { return std::isfinite(e.error[i]) ? e.error[i] : 0.0; };
+  std::string s = fmt::format(
+      "# case: {}\n# model: dem\n# source: {}\n# code: basalt {}\n# averaged over t = {:.6g} to {:.6g} sqrt(d/g) "
+      "after the start of the flow ({} samples); errors: block-averaging standard errors\n"
+      "# units: x and h in d, u in sqrt(g d); h = 2 z_com of the bin, hold_up = particle volume per base area / d\n"
+      "x_over_d,h_over_d,h_err,u_mean,u_err,flux,flux_err,hold_up_over_d,hold_up_err\n",
+      c.name, c.source, code_version(), t_start_s / tau, (t_start_s + window_s) / tau, sums.samples());
+  for (std::size_t k = 0; k < bins; ++k)
+    s += fmt::format("{:.10g},{:.10g},{:.6g},{:.10g},{:.6g},{:.10g},{:.6g},{:.10g},{:.6g}\n",
+                     (static_cast<double>(k) + 0.5) * dx / d, e.value[4 * k], err(4 * k), e.value[4 * k + 1],
+                     err(4 * k + 1), e.value[4 * k + 2], err(4 * k + 2), e.value[4 * k + 3], err(4 * k + 3));
+  return s;
+}
 
 // What `basalt run` and `basalt hstop` set on their Simulation before resuming or filling: the
 // scene tag of its checkpoints, the progress reports, the snapshots, the signal handlers.
@@ -294,6 +340,21 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                   fmt::format("case: {}\nmodel: dem\ncode: basalt {}\nunits: SI (s, J, m, kg/s)",
                               c.name, code_version()),
                   /*continue_existing=*/resumed);
+  const std::size_t field_bins =
+      c.output.fields_bin_over_d > 0
+          ? static_cast<std::size_t>(std::max(1L, std::lround(sim.L() / (c.output.fields_bin_over_d * c.particles.d))))
+          : 0;
+  if (field_bins > 0) {
+    const auto sample_steps = static_cast<std::uint64_t>(sim.engine().run_spec().sample_every);
+    const auto every = std::max<std::uint64_t>(
+        1, static_cast<std::uint64_t>(std::llround(c.output.fields_interval / (c.dem.dt * static_cast<double>(sample_steps)))));
+    sim.open_fields((out / "fields.csv").string(),
+                    fmt::format("case: {}\nmodel: dem\nsource: {}\ncode: basalt {}\nunits: t in sqrt(d/g) from the "
+                                "start of the flow, x and h in d, u in sqrt(g d); h = 2 z_com of the bin, "
+                                "hold_up = particle volume per base area / d (docs/dem.md)",
+                                c.name, c.source, code_version()),
+                    field_bins, every * sample_steps, /*continue_existing=*/resumed);
+  }
   // The energy ledger is read only while averaging (the base energy budget): not summed in the
   // fill and the approach to steady state.
   sim.engine().set_energy_tracking(false);
@@ -321,7 +382,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     cgs.method = Averaging::gaussian_kernel;
     cgs.kernel_width = c.output.kernel_width_over_d;
   }
-  AveragingWindow win(c, box, scales, cgs);
+  AveragingWindow win(c, box, scales, cgs, field_bins);
   const auto observer = [&](const dem::SampleView& v) { win.add_sample(v, sim.engine().energy()); };
   // Averaging: the whole average_time, or, with a target error, in chunks until every bin's
   // standard errors of u and T are below it (average_time is then the bound). The window is
@@ -438,6 +499,10 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
       .set("h_b_err", va.h_b_err)
       .set("fit_note", fit_note);
   write_file_atomically(out / "summary.json", summary.str());
+  if (field_bins > 0)
+    write_file_atomically(out / "fields_mean.csv",
+                          fields_mean_csv(c, win.fields, field_bins, sim.L(), sim.W(),
+                                          (steady.t_steady - t_flow_start), averaged));
   if (c.output.plot) {
     std::string why;
     if (!plot_profiles({out / "profile.csv"}, out / "profile.png", c.name + ": DEM", &why))

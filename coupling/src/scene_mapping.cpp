@@ -68,6 +68,8 @@ dem::BaseSpec dem_base(const Case& c) {
   // flat plane's and the base particles' alike.
   b.particle_friction = c.base.wall_friction;
   b.restitution = c.base.restitution;
+  b.second_from_over_d = c.base.second_from_over_d;
+  b.second_roughness = c.base.second_roughness;
   return b;
 }
 
@@ -110,6 +112,8 @@ std::string dem_scene_tag(const Case& c) {
     base += fmt::format(" r={:.12g} {}", b.size_ratio,
                         b.kind == BaseKind::lattice ? fmt::format("eps={:.12g}", b.spacing)
                                                     : fmt::format("n={:.12g}", b.areal_density));
+  if (b.second_from_over_d > 0)
+    base += fmt::format(" then from x/d={:.12g} R_a={:.12g}", b.second_from_over_d, b.second_roughness);
   return fmt::format(
       "d={:.12g}; size_spread={:.12g}; density={:.12g}; E={:.12g}; nu={:.12g}; e_n={:.12g}; "
       "mu_p={:.12g}; {}; mu_pw={:.12g}; e_n_base={:.12g}; theta_deg={:.12g}; H/d={:.12g}; "

@@ -51,6 +51,19 @@ LatticeFit make_lattice_base(double d_b, double epsilon, double L, double W) {
   return fit;
 }
 
+LatticeFit make_lattice_base_of_width(double d_b, double epsilon, double L, double W) {
+  if (!(d_b > 0.0) || epsilon < 0.0 || !(W > 0))
+    throw std::invalid_argument("lattice base needs d_b > 0, epsilon >= 0 and W > 0");
+  const double row = (1.0 + epsilon) * d_b * std::sqrt(3.0) / 2.0;
+  const int n_y = std::max(4, 2 * static_cast<int>(std::lround(W / (2.0 * row))));
+  const double spacing = W / n_y * 2.0 / std::sqrt(3.0);
+  if (spacing < d_b * (1 - 1e-12))
+    throw std::invalid_argument("lattice base of width W: the spacing fitting W would overlap the base spheres");
+  LatticeFit fit = make_lattice_base(d_b, spacing / d_b - 1.0, L, W);
+  fit.W = W;  // exact, not the product recomputed
+  return fit;
+}
+
 namespace {
 
 // Cell grid of side >= d_b over the periodic box: an overlap can only be with the 3x3

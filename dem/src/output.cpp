@@ -10,18 +10,19 @@
 
 namespace basalt::dem {
 
-SeriesWriter::SeriesWriter(const std::string& path, const std::string& comment) : out_(path) {
+SeriesWriter::SeriesWriter(const std::string& path, const std::string& comment, const char* columns)
+    : out_(path) {
   if (!out_) throw std::runtime_error("cannot write " + path);
   std::istringstream lines(comment);
   for (std::string line; std::getline(lines, line);) out_ << "# " << line << '\n';
-  out_ << "t,kinetic_energy,z_com,mass_flux\n";
+  out_ << columns << '\n';
   out_.precision(10);
 }
 
 SeriesWriter SeriesWriter::continue_after(const std::string& path, const std::string& comment,
-                                          double t_resume) {
+                                          double t_resume, const char* columns) {
   std::ifstream in(path);
-  if (!in) return SeriesWriter(path, comment);
+  if (!in) return SeriesWriter(path, comment, columns);
   // Keep the rows the resumed run will not write again (t <= t_resume); rows written after the
   // checkpoint by the interrupted run are dropped, since the resumed run repeats those steps.
   std::string kept, line;
@@ -39,7 +40,7 @@ SeriesWriter SeriesWriter::continue_after(const std::string& path, const std::st
     kept += line + '\n';
   }
   in.close();
-  if (!header) return SeriesWriter(path, comment);
+  if (!header) return SeriesWriter(path, comment, columns);
   // Rewrite atomically, then append to it.
   const std::string tmp = path + ".tmp";
   {
@@ -53,6 +54,32 @@ SeriesWriter SeriesWriter::continue_after(const std::string& path, const std::st
   if (!w.out_) throw std::runtime_error("cannot append to " + path);
   w.out_.precision(10);
   return w;
+}
+
+void slope_bin_sums(std::span<const double> x, std::span<const double> z, std::span<const double> vx,
+                    std::span<const double> radius, std::span<const double> mass, double L,
+                    std::size_t n_bins, std::vector<double>& out) {
+  out.assign(kSlopeSums * n_bins, 0.0);
+  const double per_length = static_cast<double>(n_bins) / L;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double xf = x[i] - L * std::floor(x[i] / L);
+    const auto k = std::min(n_bins - 1, static_cast<std::size_t>(std::max(0.0, xf * per_length)));
+    double* s = &out[kSlopeSums * k];
+    s[0] += 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
+    s[1] += mass[i];
+    s[2] += mass[i] * vx[i];
+    s[3] += mass[i] * z[i];
+  }
+}
+
+SlopeField slope_field(const double* s, double bin_area, double d, double g) {
+  SlopeField f;
+  if (!(s[1] > 0)) return f;
+  f.hold_up = s[0] / bin_area / d;
+  f.h = 2.0 * s[3] / s[1] / d;
+  f.u_mean = s[2] / s[1] / std::sqrt(g * d);
+  f.flux = f.h * f.u_mean;
+  return f;
 }
 
 void SeriesWriter::write_row(double t, double ke, double z_com, double flux) {

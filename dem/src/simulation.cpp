@@ -252,14 +252,45 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
             << "); size_spread must be < " << 1.0 - d_pass / d << " here, or the base denser";
         throw std::invalid_argument(why.str());
       }
-      LatticeFit fit = make_lattice_base(d_b, eps, L, W);
+      const bool striped = base.second_from_over_d > 0;
+      const double L_first = striped ? base.second_from_over_d * d : L;
+      if (striped && !(base.second_from_over_d < flow.L_over_d && base.second_roughness > 0 && base.second_roughness <= 1))
+        throw std::invalid_argument("base.second_from_over_d must lie inside the box (0, L_over_d) and "
+                                    "base.second_roughness in (0, 1]");
+      LatticeFit fit = make_lattice_base(d_b, eps, L_first, W);
       rep << "triangular lattice r = " << base.size_ratio << ", epsilon = " << eps << ", spacing "
           << fit.spacing << " m, " << fit.n_x << " x " << fit.n_y
-          << " spheres; spacing kept exact, box adjusted from " << L << " x " << W << " m to "
+          << " spheres; spacing kept exact, box adjusted from " << L_first << " x " << W << " m to "
           << fit.L << " x " << fit.W << " m";
       L = fit.L;
       W = fit.W;
       layer = std::move(fit.layer);
+      if (striped) {
+        // The second stretch has the width of the first exactly (its spacing adjusted to fill it
+        // with rows), its length the rest of the requested box. Its spheres follow the first
+        // stretch's; each stretch's R_a is measured on its own periodic tile.
+        const double eps2 = lattice_spacing_for_roughness(base.second_roughness, base.size_ratio);
+        LatticeFit second = make_lattice_base_of_width(d_b, eps2, flow.L_over_d * d - L, W);
+        if ((1.0 - material.size_spread) * d <= lattice_hole_passage_diameter(d_b, second.spacing / d_b - 1.0))
+          throw std::invalid_argument("base.second_roughness = " + std::to_string(base.second_roughness) +
+                                      ": the smallest flow spheres fall through the holes of the second lattice");
+        second_roughness_ = measure_roughness(second.layer, second.L, second.W, d);
+        roughness_ = measure_roughness(layer, L, W, d);  // the first stretch on its own tile
+        rep << "; then from x = " << L << " m a second lattice, spacing " << second.spacing << " m, "
+            << second.n_x << " x " << second.n_y << " spheres, " << second.L << " m long (measured R_a = "
+            << second_roughness_.mean << " +- " << second_roughness_.stddev << ")";
+        for (std::size_t k = 0; k < second.layer.size(); ++k) {
+          layer.x.push_back(L + second.layer.x[k]);
+          layer.y.push_back(second.layer.y[k]);
+          layer.z.push_back(second.layer.z[k]);
+        }
+        second_from_ = L;
+        L += second.L;
+        // where the two lattices meet the gaps are not a lattice's: a floor beneath the base
+        // (as under a random base) holds whatever passes them
+        flat = true;
+        wall_z = -d_b;
+      }
     } else {
       // The mean of A_i/A_m over a periodic triangulation is exactly L W / (2 N A_m) (Euler:
       // 2N triangles), so a target R_a fixes the areal fraction N pi d_b^2 / (4 L W).
@@ -277,7 +308,7 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
           << ", " << layer.size() << " spheres on a floor at z = -d_b; box " << L << " x " << W
           << " m";
     }
-    roughness_ = measure_roughness(layer, L, W, d);
+    if (second_from_ == 0) roughness_ = measure_roughness(layer, L, W, d);
     rep << "; measured R_a = " << roughness_.mean << " +- " << roughness_.stddev << " ("
         << roughness_.triangles << " triangles, " << roughness_.method << ")";
   }
@@ -288,6 +319,7 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
     // The series rows up to this step must be on disk before the checkpoint that makes the
     // resumed run skip them: a run killed now would lose rows still in the stream's buffer.
     series_.flush();
+    fields_.flush();
     if (proto_.phase == ProtocolPhase::averaging && observer_state_) proto_.observer_state = observer_state_();
     return encode_protocol(proto_);
   });
@@ -312,6 +344,45 @@ void Simulation::open_series(const std::string& path, const std::string& comment
                               : SeriesWriter(path, comment);
   if (continue_existing && step > 0 && step % static_cast<std::uint64_t>(run_.sample_every) == 0)
     series_.write(*engine_);
+}
+
+void Simulation::open_fields(const std::string& path, const std::string& comment, std::size_t n_bins,
+                             std::uint64_t every_steps, bool continue_existing) {
+  const auto sample = static_cast<std::uint64_t>(run_.sample_every);
+  if (n_bins == 0 || every_steps == 0 || every_steps % sample != 0)
+    throw std::invalid_argument("open_fields: need bins and an interval that is a multiple of the sampling interval");
+  fields_bins_ = n_bins;
+  fields_every_ = every_steps;
+  const double tau = std::sqrt(material_.d / run_.gravity);
+  const double t_now = (engine_->time() - proto_.t_flow_start) / tau;
+  fields_ = continue_existing
+                ? SeriesWriter::continue_after(path, comment, t_now - 0.5 * engine_->dt() / tau, kFieldsColumns)
+                : SeriesWriter(path, comment, kFieldsColumns);
+  // as for the series: the rows of the checkpoint's step are written again
+  if (continue_existing && fields_due()) write_fields_rows();
+}
+
+bool Simulation::fields_due() const {
+  const ProtocolPhase ph = proto_.phase;
+  return fields_every_ > 0 && engine_->step_count() % fields_every_ == 0 &&
+         (ph == ProtocolPhase::flowing || ph == ProtocolPhase::steady || ph == ProtocolPhase::averaging);
+}
+
+void Simulation::write_fields_rows() {
+  const Engine& e = *engine_;
+  slope_bin_sums(e.x(), e.z(), e.vx(), e.radius(), e.mass(), e.L(), fields_bins_, fields_scratch_);
+  const double d = material_.d, tau = std::sqrt(d / run_.gravity);
+  const double dx = e.L() / static_cast<double>(fields_bins_);
+  const double t = (e.time() - proto_.t_flow_start) / tau;
+  std::string rows;
+  char line[192];
+  for (std::size_t k = 0; k < fields_bins_; ++k) {
+    const SlopeField f = slope_field(&fields_scratch_[kSlopeSums * k], dx * e.W(), d, run_.gravity);
+    std::snprintf(line, sizeof line, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n", t, (static_cast<double>(k) + 0.5) * dx / d,
+                  f.h, f.u_mean, f.flux, f.hold_up);
+    rows += line;
+  }
+  fields_.write_rows(rows);
 }
 
 void Simulation::write_snapshot(const std::string& path, bool include_base) const {
@@ -471,6 +542,7 @@ void Simulation::advance(std::uint64_t steps, const std::string& phase, double t
     take_snapshot_if_due();
     if (!sample) continue;
     if (series_.is_open()) series_.write(*engine_);
+    if (fields_.is_open() && fields_due()) write_fields_rows();
     if (obs && *obs) (*obs)(view());
     report_progress(phase, t_end, false);
   }

@@ -5,7 +5,7 @@
 # random moments (10-150 ms after each start: while filling, settling, approaching steady
 # state, averaging, writing a checkpoint or the outputs), until one start runs to the end. Its
 # outputs must be bitwise those of an uninterrupted run (one thread): profile.csv, series.csv,
-# the snapshots, and summary.json but for its wall time. Checkpoints are written every 200
+# fields.csv and fields_mean.csv, the snapshots, and summary.json but for its wall time. Checkpoints are written every 200
 # steps, so that kills land inside checkpoint writes too (a `.tmp` left beside the checkpoint
 # shows one; they are counted). At least MIN_KILLS (default 20) kills, and at least one in
 # each of the phases settling, flowing and averaging (read from the resumed runs' messages).
@@ -16,9 +16,11 @@ trap '[[ -n ${KEEP:-} ]] || rm -rf "$work"' EXIT; echo "work: $work"
 fail() { echo "FAIL(kill_resume): $*" >&2; exit 1; }
 
 sed -e 's/^average_time = .*/average_time = 0.3/' -e 's/^checkpoint_interval = .*/checkpoint_interval = 0.002/' \
+    -e 's/^plot = false/plot = false\nfields_bin_over_d = 2.0\nfields_interval = 0.01/' \
     "$src/tests/cli/data/tiny_run.toml" >"$work/k.toml"
 grep -q "^average_time = 0.3" "$work/k.toml" && grep -q "^checkpoint_interval = 0.002" "$work/k.toml" ||
   fail "the test case has no average_time or checkpoint_interval line to change"
+grep -q "^fields_bin_over_d = 2.0" "$work/k.toml" || fail "the test case has no plot line to add the fields after"
 grep -q "^threads = 1" "$work/k.toml" || fail "the test case must run on one thread (bitwise comparison)"
 
 "$basalt" run "$work/k.toml" --out "$work/ref" --quiet >/dev/null 2>"$work/err" || fail "reference run exit $?: $(cat "$work/err")"
@@ -54,6 +56,8 @@ done
 
 cmp "$work/ref/profile.csv" "$work/k/profile.csv" || fail "profile.csv differs after $summary"
 cmp "$work/ref/series.csv" "$work/k/series.csv" || fail "series.csv differs after $summary"
+cmp "$work/ref/fields.csv" "$work/k/fields.csv" || fail "fields.csv differs after $summary"
+cmp "$work/ref/fields_mean.csv" "$work/k/fields_mean.csv" || fail "fields_mean.csv differs after $summary"
 diff -r "$work/ref/snapshots" "$work/k/snapshots" >/dev/null || fail "snapshots differ after $summary"
 diff <(grep -v '"wall_time_s"' "$work/ref/summary.json") <(grep -v '"wall_time_s"' "$work/k/summary.json") ||
   fail "summary.json differs after $summary"

@@ -91,6 +91,10 @@ struct Case {
     double areal_density = 0;  // base particles per d_b^2 of base area
     double wall_friction = 0.5;  // mu_pw of every flow-base contact (plane or base particle)
     double restitution = 0.8;    // e_n of every flow-base contact
+    // [base.stretch] (lattice only): a second lattice from x = second_from_over_d to the end of
+    // the box, of roughness second_roughness (the roughness-step chute); < 0: none
+    double second_from_over_d = -1;
+    double second_roughness = -1;
   };
 
   struct Flow {  // [flow]
@@ -150,6 +154,10 @@ struct Case {
     SnapshotFormat snapshot_format = SnapshotFormat::vtu;
     bool snapshot_base = true;         // snapshots include the fixed base particles (type 2)
     bool plot = true;                  // write the PNG plot of the profiles
+    // fields.csv (depth-averaged fields along x, the schema of `basalt shallow`): bins of
+    // fields_bin_over_d (0 = none), every fields_interval s of simulated time
+    double fields_bin_over_d = 0.0;
+    double fields_interval = 0.05;
   };
 
   struct Hstop {  // [hstop], all optional: the h_stop protocol (paper section 2.3)

@@ -24,6 +24,10 @@ struct LatticeFit {
   double spacing = 0;       ///< (1+eps) d_b [m]
 };
 LatticeFit make_lattice_base(double d_b, double epsilon, double L, double W);
+/// The same in a box of exactly the width W (a second stretch beside a first lattice): the
+/// spacing is the one nearest (1+eps) d_b whose rows (an even number) fill W exactly, so its
+/// R_a is close to, not exactly, the one of epsilon; the length is adjusted as above.
+LatticeFit make_lattice_base_of_width(double d_b, double epsilon, double L, double W);
 
 /// Random sequential addition stays practical up to this coverage (it jams at 0.547).
 inline constexpr double kRandomSequentialMaxCoverage = 0.5;

@@ -14,16 +14,22 @@ namespace basalt::dem {
 /// sum m v_x / (L W) in kg/(m s)).
 class SeriesWriter {
  public:
+  static constexpr const char* kSeriesColumns = "t,kinetic_energy,z_com,mass_flux";
   SeriesWriter() = default;
-  /// comment: lines written first, each prefixed with "# ".
-  SeriesWriter(const std::string& path, const std::string& comment);
-  /// For a resumed run: keep the rows of an existing series up to t_resume and append after
-  /// them (a missing or headerless file is started afresh with `comment`).
+  /// comment: lines written first, each prefixed with "# "; then the column line.
+  SeriesWriter(const std::string& path, const std::string& comment, const char* columns = kSeriesColumns);
+  /// For a resumed run: keep the rows of an existing file up to t_resume (rows start with t)
+  /// and append after them (a missing or headerless file is started afresh with `comment`).
   static SeriesWriter continue_after(const std::string& path, const std::string& comment,
-                                     double t_resume);
+                                     double t_resume, const char* columns = kSeriesColumns);
   bool is_open() const { return out_.is_open(); }
   void write(const Engine& e);
   void write_row(double t, double ke, double z_com, double flux);
+  /// Rows of another schema (fields.csv): written as given, then flushed.
+  void write_rows(const std::string& rows) {
+    out_ << rows;
+    out_.flush();
+  }
   /// Hands the buffered rows to the operating system (a process killed later keeps them).
   void flush() {
     if (out_.is_open()) out_.flush();
@@ -32,6 +38,25 @@ class SeriesWriter {
  private:
   std::ofstream out_;
 };
+
+/// Depth-averaged fields along the slope (docs/dem.md, "Fields along the slope"): the flow
+/// particles' sums in n_bins equal bins of x over [0, L) (positions folded into the box), four
+/// per bin in this order: volume, mass, x-momentum, mass times height. `out` is resized to
+/// 4 n_bins.
+inline constexpr std::size_t kSlopeSums = 4;
+void slope_bin_sums(std::span<const double> x, std::span<const double> z, std::span<const double> vx,
+                    std::span<const double> radius, std::span<const double> mass, double L,
+                    std::size_t n_bins, std::vector<double>& out);
+/// One bin's fields from its sums (over any number of samples: ratios of sums), in units of d
+/// and sqrt(g d): hold-up (particle volume per base area), h = twice the mass centre's height
+/// above the base (the depth of a layer of uniform density), u_mean = momentum / mass, and the
+/// flux h u_mean; an empty bin is dry (all 0).
+struct SlopeField {
+  double hold_up = 0, h = 0, u_mean = 0, flux = 0;
+};
+SlopeField slope_field(const double* sums, double bin_area, double d, double g);
+/// fields.csv, the depth-averaged schema of `basalt shallow` (t in sqrt(d/g)), for the DEM.
+inline constexpr const char* kFieldsColumns = "t,x_over_d,h_over_d,u_mean,flux,hold_up_over_d";
 
 /// Append one frame `ITEM: ATOMS id type x y z vx vy vz radius` (type 1 flow, 2 base; base ids
 /// follow the flow ids) to a LAMMPS text dump.

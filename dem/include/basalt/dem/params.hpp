@@ -50,6 +50,11 @@ struct BaseSpec {
   double wall_friction = 0.5;     ///< mu_pw of the flat wall
   double restitution = 0.8;       ///< e_n of every contact that involves the base
   double particle_friction = -1;  ///< mu of flow-base-particle contacts; < 0: Material::friction
+  /// A second lattice stretch along x (the roughness-step chute): from x = second_from_over_d
+  /// (in mean diameters; < 0: none) to the end of the box, of roughness second_roughness, the
+  /// first stretch from 0 being the lattice above. Lattice bases only.
+  double second_from_over_d = -1.0;
+  double second_roughness = -1.0;
 };
 
 /// The chute scene (paper section 2.1): lengths in mean diameters.

@@ -190,6 +190,10 @@ class Simulation {
   std::size_t n_flow() const { return engine_->size(); }
   std::size_t n_base() const { return engine_->base_layer().size(); }
   const RoughnessStats& roughness() const { return roughness_; }  ///< R_a = 0 for flat
+  /// A base of two lattice stretches (BaseSpec::second_from_over_d): where the second begins
+  /// [m] (0: one base), and its R_a; roughness() is then the first stretch's.
+  double second_stretch_from() const { return second_from_; }
+  const RoughnessStats& second_roughness() const { return second_roughness_; }
   /// How the base was made and fitted (e.g. the lattice's adjusted box), one line.
   const std::string& base_report() const { return base_report_; }
   Engine& engine() { return *engine_; }
@@ -240,6 +244,12 @@ class Simulation {
   /// continue_existing: a resumed run keeps the file's rows up to the current time and
   /// appends (nothing of the interrupted run's series is lost).
   void open_series(const std::string& path, const std::string& comment, bool continue_existing = false);
+  /// fields.csv (kFieldsColumns; docs/dem.md, "Fields along the slope"): the depth-averaged
+  /// fields in n_bins bins of x, every `every_steps` steps (a multiple of the sampling interval)
+  /// once the flow has started, t counted from its start in sqrt(d/g). continue_existing: as for
+  /// the series.
+  void open_fields(const std::string& path, const std::string& comment, std::size_t n_bins,
+                   std::uint64_t every_steps, bool continue_existing = false);
   void write_snapshot(const std::string& path, bool include_base = true) const;
   /// Take snapshots during the protocols from now on (interval 0: none); creates spec.dir.
   void set_snapshots(const SnapshotSpec& spec);
@@ -272,6 +282,8 @@ class Simulation {
   double theta_deg_;
   std::unique_ptr<Engine> engine_;
   RoughnessStats roughness_;
+  double second_from_ = 0;
+  RoughnessStats second_roughness_;
   std::string base_report_;
   SeriesWriter series_;
   ProgressCallback progress_;
@@ -284,6 +296,12 @@ class Simulation {
   std::string phase_;
   ProtocolState proto_;
   std::function<std::string()> observer_state_;
+  SeriesWriter fields_;
+  std::size_t fields_bins_ = 0;
+  std::uint64_t fields_every_ = 0;
+  std::vector<double> fields_scratch_;
+  bool fields_due() const;
+  void write_fields_rows();
   SnapshotSpec snapshot_spec_;
   std::uint64_t snapshot_every_ = 0;  // steps between snapshots; 0: none
   mutable std::vector<std::uint8_t> type_scratch_;  // all 1: flow particles
