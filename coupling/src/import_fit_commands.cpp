@@ -32,12 +32,21 @@ int import_command(const ImportRequest& r, const fs::path& out) {
       note = e.what();
     }
   }
-  const auto result = dem_model_result(im.cg, h_b);
   std::string source;
   for (const auto& f : r.atom_dumps) {
     if (!source.empty()) source += ' ';
     source += f.string();
   }
+  // The summary needs two rows at least: a profile of one slab is refused naming the dumps.
+  const auto result = [&] {
+    try {
+      return dem_model_result(im.cg, h_b);
+    } catch (const std::invalid_argument& e) {
+      throw std::runtime_error(fmt::format("import: {}: {} (the profile has {} row(s) of {:g} d)", source,
+                                           e.what(), im.cg.profile.size(),
+                                           r.settings.coarse_graining.bin_width));
+    }
+  }();
   const OutputHeader header{r.name, "dem", source};
   write_file_atomically(out / "profile.csv", profile_csv(header, im.cg.profile, &im.cg.errors));
   JsonObject s = summary_json(header, result, r.theta_deg.value_or(std::nan("")),

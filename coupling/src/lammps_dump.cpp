@@ -75,6 +75,40 @@ T parse_number(Lines& L, std::string_view tok, const char* what) {
   return v;
 }
 
+// Magnitudes of dump values: no quantity of a granular simulation, in any unit system, comes
+// near them, and within them the coarse-grainer's squares and sums of products stay finite.
+constexpr double kMaxMagnitude = 1e100, kMinMagnitude = 1e-100;
+
+// A number of a dump field: finite (from_chars reads "nan" and "inf") and zero or of a
+// magnitude in [kMinMagnitude, kMaxMagnitude].
+double finite_number(Lines& L, std::string_view tok, const char* what) {
+  const double v = parse_number<double>(L, tok, what);
+  if (!std::isfinite(v)) L.fail(fmt::format("'{}' is not a finite number ({})", tok, what));
+  if (v != 0 && !(std::abs(v) >= kMinMagnitude && std::abs(v) <= kMaxMagnitude))
+    L.fail(fmt::format("'{}' is out of range ({}: zero or a magnitude in [{:g}, {:g}])", tok, what,
+                       kMinMagnitude, kMaxMagnitude));
+  return v;
+}
+
+double positive_number(Lines& L, std::string_view tok, const char* what) {
+  const double v = finite_number(L, tok, what);
+  if (!(v > 0)) L.fail(fmt::format("{} '{}' must be > 0", what, tok));
+  return v;
+}
+
+// A particle id as a dump writes it: an integer, or (compute property/local) an integral
+// floating-point number, within the range of a 64-bit id.
+long long particle_id(Lines& L, std::string_view tok, const char* what) {
+  const double v = finite_number(L, tok, what);
+  if (v != std::floor(v) || std::abs(v) > 9.0e15)
+    L.fail(fmt::format("'{}' is not a particle id ({}: an integer of at most 9e15)", tok, what));
+  return static_cast<long long>(v);
+}
+
+// Rows of a frame are appended as they are read: the count in the header is not trusted with
+// memory before the rows are there.
+constexpr std::size_t kReserveRows = 1 << 16;
+
 bool starts_with(std::string_view s, std::string_view p) { return s.substr(0, p.size()) == p; }
 
 std::string_view trim(std::string_view s) {
@@ -130,9 +164,11 @@ bool read_header(Lines& L, Header& h, std::string_view count_item, std::string_v
         L.require(s, "box bounds");
         const auto t = split(s);
         if (t.size() != 2) L.fail("expected two numbers 'lo hi' for the box bounds");
-        h.box.lo[a] = parse_number<double>(L, t[0], "box bound");
-        h.box.hi[a] = parse_number<double>(L, t[1], "box bound");
-        if (!(h.box.hi[a] > h.box.lo[a])) L.fail("box bound hi must exceed lo");
+        h.box.lo[a] = finite_number(L, t[0], "box bound lo");
+        h.box.hi[a] = finite_number(L, t[1], "box bound hi");
+        if (!(h.box.length(a) >= kMinMagnitude))
+          L.fail(fmt::format("box bound hi must exceed lo: '{} {}' of axis {} (expected lo < hi)",
+                             t[0], t[1], "xyz"[a]));
       }
       have_box = true;
     } else if (item == "UNITS" || item == "TIME") {
@@ -221,13 +257,15 @@ bool AtomDumpReader::next(AtomFrame& f) {
   f.timestep = h.timestep;
   f.box = h.box;
   const std::size_t n = h.count;
-  f.id.resize(n);
-  f.type.resize(n);
-  for (auto* v : {&f.x, &f.y, &f.z, &f.vx, &f.vy, &f.vz, &f.radius}) v->resize(n);
-  f.mass.assign(cmass >= 0 ? n : 0, 0.0);
-  f.density.assign(cdens >= 0 ? n : 0, 0.0);
+  for (auto* v : {&f.x, &f.y, &f.z, &f.vx, &f.vy, &f.vz, &f.radius, &f.mass, &f.density}) v->clear();
+  f.id.clear();
+  f.type.clear();
+  for (auto* v : {&f.x, &f.y, &f.z, &f.vx, &f.vy, &f.vz, &f.radius}) v->reserve(std::min(n, kReserveRows));
   std::vector<double>* pos[3] = {&f.x, &f.y, &f.z};
   std::vector<double>* vel[3] = {&f.vx, &f.vy, &f.vz};
+  std::unordered_map<long long, std::size_t> line_of_id;  // duplicate ids: a corrupted dump
+  line_of_id.reserve(std::min(n, kReserveRows));
+  const double largest_box = std::max({h.box.length(0), h.box.length(1), h.box.length(2)});
   std::string s;
   for (std::size_t i = 0; i < n; ++i) {
     if (!L.get(s))
@@ -235,20 +273,25 @@ bool AtomDumpReader::next(AtomFrame& f) {
     const auto t = split(s);
     if (t.size() != c.size())
       L.fail(fmt::format("atom line has {} values, the ATOMS header names {} columns", t.size(), c.size()));
-    f.id[i] = parse_number<long long>(L, t[cid], "id");
-    f.type[i] = parse_number<int>(L, t[ctype], "type");
+    f.id.push_back(particle_id(L, t[cid], "id"));
+    if (const auto [it, fresh] = line_of_id.emplace(f.id.back(), L.line()); !fresh)
+      L.fail(fmt::format("atom id {} appears twice in timestep {} (also on line {})", f.id.back(),
+                         h.timestep, it->second));
+    f.type.push_back(parse_number<int>(L, t[ctype], "type"));
     for (int a = 0; a < 3; ++a) {
-      double v = parse_number<double>(L, t[cpos[a]], axis_names[a]);
+      double v = finite_number(L, t[cpos[a]], axis_names[a]);
       if (scaled[a]) v = h.box.lo[a] + v * h.box.length(a);
-      (*pos[a])[i] = v;
-      (*vel[a])[i] = parse_number<double>(L, t[cv[a]], "velocity");
+      if (!std::isfinite(v)) L.fail(fmt::format("scaled position '{}' lies outside any box", t[cpos[a]]));
+      pos[a]->push_back(v);
+      vel[a]->push_back(finite_number(L, t[cv[a]], "velocity"));
     }
-    const double r = crad >= 0 ? parse_number<double>(L, t[crad], "radius")
-                               : 0.5 * parse_number<double>(L, t[cdiam], "diameter");
-    if (!(r > 0)) L.fail("radius must be > 0");
-    f.radius[i] = r;
-    if (cmass >= 0) f.mass[i] = parse_number<double>(L, t[cmass], "mass");
-    if (cdens >= 0) f.density[i] = parse_number<double>(L, t[cdens], "density");
+    const double r = crad >= 0 ? finite_number(L, t[crad], "radius")
+                               : 0.5 * finite_number(L, t[cdiam], "diameter");
+    if (!(r > 0 && r < largest_box))
+      L.fail(fmt::format("radius must be > 0 and smaller than the box ({:g}), got {:g}", largest_box, r));
+    f.radius.push_back(r);
+    if (cmass >= 0) f.mass.push_back(positive_number(L, t[cmass], "mass"));
+    if (cdens >= 0) f.density.push_back(positive_number(L, t[cdens], "density"));
   }
   return true;
 }
@@ -308,12 +351,13 @@ bool ContactDumpReader::next(ContactFrame& f) {
   const double sign = cc.force_on_first ? 1.0 : -1.0;
   f.timestep = h.timestep;
   const std::size_t n = h.count;
-  f.id1.resize(n);
-  f.id2.resize(n);
-  f.fx.resize(n);
-  f.fy.resize(n);
-  f.fz.resize(n);
-  f.line.resize(n);
+  for (auto* v : {&f.fx, &f.fy, &f.fz}) {
+    v->clear();
+    v->reserve(std::min(n, kReserveRows));
+  }
+  f.id1.clear();
+  f.id2.clear();
+  f.line.clear();
   std::vector<double>* F[3] = {&f.fx, &f.fy, &f.fz};
   std::string s;
   for (std::size_t k = 0; k < n; ++k) {
@@ -324,12 +368,10 @@ bool ContactDumpReader::next(ContactFrame& f) {
       L.fail(fmt::format("entry line has {} values, the ENTRIES header names {} columns", t.size(),
                          h.columns.size()));
     // Ids are often written as floating-point numbers by compute property/local.
-    const double a = parse_number<double>(L, t[i1], "id1"), b = parse_number<double>(L, t[i2], "id2");
-    if (a != std::floor(a) || b != std::floor(b)) L.fail("particle ids must be integers");
-    f.id1[k] = static_cast<long long>(a);
-    f.id2[k] = static_cast<long long>(b);
-    for (int c = 0; c < 3; ++c) (*F[c])[k] = sign * parse_number<double>(L, t[fc[c]], "force");
-    f.line[k] = L.line();
+    f.id1.push_back(particle_id(L, t[i1], "id1"));
+    f.id2.push_back(particle_id(L, t[i2], "id2"));
+    for (int c = 0; c < 3; ++c) F[c]->push_back(sign * finite_number(L, t[fc[c]], "force"));
+    f.line.push_back(L.line());
   }
   return true;
 }
@@ -340,6 +382,70 @@ bool contains(const std::vector<int>& v, int t) { return std::find(v.begin(), v.
 
 double min_image(double dx, double L, bool periodic) {
   return periodic ? dx - L * std::round(dx / L) : dx;
+}
+
+std::string file_list(const std::vector<fs::path>& files) {
+  std::string s;
+  for (const auto& f : files) s += (s.empty() ? "" : ", ") + f.string();
+  return s;
+}
+
+// The coarse-grainer sizes its depth grid from the first frame's highest particle; a stray
+// particle far above the flow (or a dump in other units than its radii) would ask for millions
+// of points. No chute flow is this deep.
+constexpr double kMaxDepthPoints = 4000;
+
+// The first frame's flow must lie above the base and within kMaxDepthPoints slabs of it.
+void check_flow_height(const AtomFrame& f, const std::vector<std::size_t>& flow, double z_base, double d,
+                       const ImportSettings& s, const fs::path& file) {
+  std::size_t top = flow.front();
+  for (auto i : flow)
+    if (f.z[i] + f.radius[i] > f.z[top] + f.radius[top]) top = i;
+  const double height = f.z[top] + f.radius[top] - z_base;
+  const double dz = s.coarse_graining.bin_width * d;
+  if (!(height > 0))
+    throw std::runtime_error(fmt::format(
+        "import: {} timestep {}: every flow particle lies below the base surface z = {:g} (give "
+        "--z-base or --base-types for this dump)", file.string(), f.timestep, z_base));
+  if (s.coarse_graining.n_points == 0 && !(1.25 * height / dz <= kMaxDepthPoints))
+    throw std::runtime_error(fmt::format(
+        "import: {} timestep {}: particle id {} reaches {:.4g} d above the base, which would need "
+        "{:.4g} depth points of {:g} d (at most {:g}): a particle far from the flow, or a dump whose "
+        "positions and radii are in different units", file.string(), f.timestep, f.id[top], height / d,
+        std::ceil(1.25 * height / dz), s.coarse_graining.bin_width, kMaxDepthPoints));
+}
+
+// A refusal of the coarse-grainer (no particle above the base, no row dense enough, ...) is
+// about the dumps: it is passed on with the file and timestep in front.
+template <class Step>
+void coarse_grain_step(Step&& step, const std::string& where) {
+  try {
+    step();
+  } catch (const std::invalid_argument& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  } catch (const DumpFormatError&) {
+    throw;
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(where + ": " + e.what());
+  }
+}
+
+// The coarse-grained profile may hold NaN where a quantity is undefined (u of an empty slab,
+// T of a slab with one particle, mu where P = 0: the CSV leaves them empty), but never an
+// infinity, and z and phi are always defined: either would come from values that overflow.
+void check_profile(const CoarseGrainedProfile& cg, const std::vector<fs::path>& files) {
+  const continuum::Profile& p = cg.profile;
+  const std::pair<const char*, const std::vector<double>*> cols[] = {
+      {"z", &p.z}, {"phi", &p.phi}, {"u", &p.u}, {"gammadot", &p.gammadot}, {"T", &p.T},
+      {"P", &p.P}, {"tau", &p.tau}, {"mu", &p.mu}, {"I", &p.I}};
+  for (const auto& [name, v] : cols)
+    for (std::size_t k = 0; k < v->size(); ++k) {
+      const bool always_defined = v == &p.z || v == &p.phi;
+      if (std::isinf((*v)[k]) || (always_defined && std::isnan((*v)[k])))
+        throw std::runtime_error(fmt::format(
+            "import: {}: the profile's {} is {} at z = {:g} d: the dumps hold values too large or "
+            "too small for double precision", file_list(files), name, (*v)[k], p.z[k]));
+    }
 }
 }  // namespace
 
@@ -365,8 +471,8 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
       cframe_valid = creader->next(cframe);
       if (!cframe_valid) creader.reset();
     }
-    throw std::runtime_error(fmt::format("import: no contact frame for timestep {} of {} in the contact dumps",
-                                         ts, atom_file.string()));
+    throw std::runtime_error(fmt::format("import: no contact frame for timestep {} of {} in the contact dumps {}",
+                                         ts, atom_file.string(), file_list(contact_dumps)));
   };
 
   long long last_ts = std::numeric_limits<long long>::min();
@@ -418,6 +524,7 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
           else if (!f.mass.empty()) rho_sum += f.mass[i] / V;
         }
         res.scales.d = dsum / static_cast<double>(flow.size());
+        check_flow_height(f, flow, z0, res.scales.d, s, file);
         // The box's zlo is the base only if the flow rests on it; a dump that left its base
         // particles out would be measured from the wrong origin.
         if (!s.z_base && base.empty() && std::abs(lowest - z0) > 0.05 * res.scales.d)
@@ -435,6 +542,10 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
         else if (s.rho_p > 0) res.scales.rho_p = s.rho_p;
         else throw std::runtime_error(fmt::format("import: {} has neither a mass nor a density column; "
                                                   "give the particle density (rho_p)", file.string()));
+        if (!(std::isfinite(res.scales.rho_p) && res.scales.rho_p > 0))
+          throw std::runtime_error(fmt::format("import: {} timestep {}: the particle density from the "
+                                               "masses and radii is {:g}, not a finite number > 0",
+                                               file.string(), f.timestep, res.scales.rho_p));
         if (!f.box.periodic(0) || !f.box.periodic(1))
           res.warnings.push_back("box is not periodic in x and y ('pp'); slabs still use Lx Ly as area");
         res.box = {f.box.length(0), f.box.length(1)};
@@ -475,8 +586,8 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
           if (fa == flow_index.end()) {
             if (base_index.count(a) && base_index.count(b)) continue;  // base-base: not the flow
             throw DumpFormatError(creader ? creader->file() : contact_dumps.back(), cf.line[k],
-                                  fmt::format("contact {} {} names no flow particle of timestep {}",
-                                              cf.id1[k], cf.id2[k], f.timestep));
+                                  fmt::format("contact {} {} names no flow particle of timestep {} of {}",
+                                              cf.id1[k], cf.id2[k], f.timestep, file.string()));
           }
           ContactSample c;
           c.i = fa->second;
@@ -492,22 +603,37 @@ ImportResult import_dumps(const std::vector<fs::path>& atom_dumps,
             else
               throw DumpFormatError(creader ? creader->file() : contact_dumps.back(), cf.line[k],
                                     fmt::format("contact partner {} is neither a flow nor a base particle of "
-                                                "timestep {} (missing from the atom dump, or of another type)",
-                                                b, f.timestep));
+                                                "timestep {} of {} (missing from the atom dump, or of another type)",
+                                                b, f.timestep, file.string()));
             c.branch = {min_image(f.x[ia] - f.x[ib], Lx, px), min_image(f.y[ia] - f.y[ib], Ly, py),
                         f.z[ia] - f.z[ib]};
+            if (!std::isfinite(c.branch[0]) || !std::isfinite(c.branch[1]) || !std::isfinite(c.branch[2]))
+              throw DumpFormatError(creader ? creader->file() : contact_dumps.back(), cf.line[k],
+                                    fmt::format("contact {} {}: the particles' positions in {} timestep {} are too "
+                                                "far apart for a branch vector", cf.id1[k], cf.id2[k],
+                                                file.string(), f.timestep));
           }
           contacts.push_back(c);
         }
       }
       ParticleSample ps{x, y, z, vx, vy, vz, r, m};
-      acc->add_sample(ps, contacts);
+      coarse_grain_step([&] { acc->add_sample(ps, contacts); },
+                        fmt::format("import: {} timestep {}", file.string(), f.timestep));
       res.last_timestep = f.timestep;
       ++res.frames;
     }
   }
-  if (!acc) throw std::runtime_error("import: no frame inside the timestep window");
-  res.cg = acc->result();
+  if (!acc)
+    throw std::runtime_error(fmt::format("import: {}: no frame inside the timestep window [{}, {}] ({})",
+                                         file_list(atom_dumps), s.first_timestep, s.last_timestep,
+                                         last_ts == std::numeric_limits<long long>::min()
+                                             ? "the dumps hold no frame at all" : "every frame lies outside it"));
+  std::vector<fs::path> inputs = atom_dumps;
+  inputs.insert(inputs.end(), contact_dumps.begin(), contact_dumps.end());
+  coarse_grain_step([&] { res.cg = acc->result(); },
+                    fmt::format("import: {} (box Lx x Ly = {:g} x {:g}, the area of a slab)",
+                                file_list(inputs), res.box.Lx, res.box.Ly));
+  check_profile(res.cg, inputs);
   if (res.cg.clipped_particles > 0)
     res.warnings.push_back(fmt::format("{} particle-samples reached above the top depth point and were "
                                        "partly ignored", res.cg.clipped_particles));

@@ -4,7 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
+#include <limits>
+#include <sstream>
 #include <map>
 #include <thread>
 
@@ -13,6 +16,7 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/local_model.hpp"
+#include "basalt/dem/params.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
@@ -29,7 +33,8 @@ const std::map<std::string, SweepAxisParameter> kAxisNames = {
 
 [[noreturn]] void refuse(const std::string& file, const toml::node* n, const std::string& key,
                          const std::string& value, const std::string& problem) {
-  const int line = n ? static_cast<int>(n->source().begin.line) : 0;
+  // A key that is missing is reported at the first line (CaseError: line 0 only without text).
+  const int line = n ? std::max(1, static_cast<int>(n->source().begin.line)) : 1;
   throw CaseError(file, line, 0, key, value, problem);
 }
 
@@ -44,24 +49,78 @@ std::string shown(const toml::node& n) {
 }
 
 double number(const std::string& file, const toml::node& n, const std::string& key) {
-  if (auto i = n.as_integer()) return static_cast<double>(i->get());
-  if (auto f = n.as_floating_point()) return f->get();
-  refuse(file, &n, key, shown(n), "must be a number");
+  double v;
+  if (auto i = n.as_integer()) v = static_cast<double>(i->get());
+  else if (auto f = n.as_floating_point()) v = f->get();
+  else refuse(file, &n, key, shown(n), "must be a number");
+  if (!std::isfinite(v)) refuse(file, &n, key, shown(n), "must be a finite number");
+  return v;
 }
 
-// The range each axis may take (the case check refuses the same values in a case file).
-void check_axis_value(const std::string& file, const toml::node* n, const std::string& key,
-                      SweepAxisParameter p, double v) {
-  auto bad = [&](const char* allowed) { refuse(file, n, key, fmt::format("{}", v), allowed); };
-  switch (p) {
-    case SweepAxisParameter::R_a: if (!(v >= 0 && v <= 1)) bad("R_a must be in [0, 1] (0 = flat base)"); break;
-    case SweepAxisParameter::theta_deg: if (!(v > 0 && v < 90)) bad("theta_deg must be in (0, 90)"); break;
-    case SweepAxisParameter::hold_up_over_d:
-    case SweepAxisParameter::H_over_d: if (!(v > 0)) bad("must be > 0"); break;
-    case SweepAxisParameter::e_n:
-    case SweepAxisParameter::e_n_base: if (!(v > 0 && v <= 1)) bad("restitution must be in (0, 1]"); break;
-    case SweepAxisParameter::mu_p: if (!(v >= 0)) bad("friction must be >= 0"); break;
+// The range each axis may take: the case check's range of the same quantity (flow.theta_deg,
+// base.roughness, particles.restitution and friction, flow.H_over_d, continuum.hold_up_over_d).
+struct AxisRange {
+  double lo, hi;
+  bool lo_open, hi_open;
+  const char* meaning;
+  bool contains(double v) const {
+    return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi);
   }
+  std::string text() const {
+    return fmt::format("{}{:g}, {:g}{} ({})", lo_open ? '(' : '[', lo, hi, hi_open ? ')' : ']', meaning);
+  }
+};
+
+AxisRange axis_range(SweepAxisParameter p) {
+  switch (p) {
+    case SweepAxisParameter::R_a: return {0, 1, false, false, "base roughness; 0 = flat base"};
+    case SweepAxisParameter::theta_deg: return {0, 90, true, true, "slope in degrees"};
+    case SweepAxisParameter::hold_up_over_d:
+      return {0, kMaxSweepThickness, true, false, "particle volume per base area / d; deeper than any chute flow, "
+              "and a column solve takes seconds at the limit"};
+    case SweepAxisParameter::H_over_d:
+      return {0, kMaxSweepThickness, true, false, "fill thickness / d; deeper than any chute flow, and a column "
+              "solve takes seconds at the limit"};
+    case SweepAxisParameter::e_n:
+    case SweepAxisParameter::e_n_base: return {0, 1, true, false, "normal coefficient of restitution"};
+    case SweepAxisParameter::mu_p:
+      return {0, dem::MaterialLimits::friction_max, false, false, dem::MaterialLimits::friction_reason};
+  }
+  return {0, 0, false, false, ""};
+}
+
+// The hold-up an axis value gives (NaN when the axis is not a thickness).
+double hold_up_of(SweepAxisParameter p, double v) {
+  if (p == SweepAxisParameter::hold_up_over_d) return v;
+  if (p == SweepAxisParameter::H_over_d) return kFillPacking * v;
+  return std::nan("");
+}
+
+// One value of an axis: inside the quantity's range and, for a thickness solved by the column,
+// thicker than the column's free-surface cutoff (the case check's m_eps < hold_up / 100).
+void check_axis_value(const SweepSpec& s, const toml::node* n, const std::string& key,
+                      SweepAxisParameter p, double v) {
+  const AxisRange r = axis_range(p);
+  if (!r.contains(v)) refuse(s.source, n, key, fmt::format("{}", v), "must be in " + r.text());
+  const double M = hold_up_of(p, v);
+  const bool column = std::find(s.models.begin(), s.models.end(), "column") != s.models.end();
+  const double m_eps = s.base.continuum.column.m_eps;
+  if (column && std::isfinite(M) && !(m_eps < 0.01 * M))
+    refuse(s.source, n, key, fmt::format("{}", v),
+           fmt::format("gives a hold-up of {:g} d, below 100 m_eps = {:g} d (the column model's "
+                       "free-surface cutoff, [continuum.column] m_eps of the case)", M, 100 * m_eps));
+}
+
+std::string allowed_list(const std::map<std::string, SweepAxisParameter>& m) {
+  std::string allowed;
+  for (const auto& [n, _] : m) allowed += (allowed.empty() ? std::string() : std::string(", ")) + n;
+  return allowed;
+}
+
+// Two axes may not set the same scene quantity (H_over_d and hold_up_over_d both set the hold-up).
+int quantity_of(SweepAxisParameter p) {
+  return p == SweepAxisParameter::H_over_d ? static_cast<int>(SweepAxisParameter::hold_up_over_d)
+                                           : static_cast<int>(p);
 }
 
 continuum::ContinuumScene apply(continuum::ContinuumScene s, const SweepAxis& a, double v) {
@@ -134,10 +193,87 @@ std::string slip_regime(double r) {
   return "transition";
 }
 
-SweepSpec load_sweep(const std::string& path) {
+namespace {
+
+void read_models(SweepSpec& s, const toml::node& m) {
+  const auto* arr = m.as_array();
+  if (!arr || arr->empty())
+    refuse(s.source, &m, "models", shown(m), "must be a non-empty array of model names (allowed: " +
+                                                 continuum_model_list() + ")");
+  s.models.clear();
+  for (const auto& e : *arr) {
+    const auto* name = e.as_string();
+    const auto& names = continuum_model_names();
+    if (!name || std::find(names.begin(), names.end(), name->get()) == names.end())
+      refuse(s.source, &e, "models", shown(e), "allowed: " + continuum_model_list());
+    if (std::find(s.models.begin(), s.models.end(), name->get()) != s.models.end())
+      refuse(s.source, &e, "models", shown(e), "names the model twice");
+    s.models.push_back(name->get());
+  }
+}
+
+// An axis of values or of start/stop/count; every value is checked (a range by its ends, which
+// bound every point between them since each allowed range is an interval).
+SweepAxis read_axis(const SweepSpec& s, const toml::node& node, const std::string& prefix) {
+  const std::string& path = s.source;
+  const auto* t = node.as_table();
+  if (!t) refuse(path, &node, prefix, shown(node), "must be a table ([[axis]])");
+  for (auto&& [k, v] : *t) {
+    const std::string key(k.str());
+    if (key != "parameter" && key != "values" && key != "start" && key != "stop" && key != "count")
+      refuse(path, &v, prefix + "." + key, shown(v), "unknown key (allowed: parameter, values, start, stop, count)");
+  }
+  const toml::node* p = t->get("parameter");
+  if (!p || !p->is_string() || !kAxisNames.count(p->as_string()->get()))
+    refuse(path, p ? p : &node, prefix + ".parameter", p ? shown(*p) : "(missing)",
+           "allowed: " + allowed_list(kAxisNames));
+  SweepAxis axis{kAxisNames.at(p->as_string()->get()), p->as_string()->get(), {}};
+  const toml::node* values = t->get("values");
+  const bool range = t->get("start") || t->get("stop") || t->get("count");
+  if (values && range)
+    refuse(path, values, prefix + ".values", shown(*values), "give values or start/stop/count, not both");
+  if (values) {
+    const auto* va = values->as_array();
+    if (!va || va->empty())
+      refuse(path, values, prefix + ".values", shown(*values), "must be a non-empty array of numbers");
+    if (va->size() > kMaxAxisPoints)
+      refuse(path, values, prefix + ".values", fmt::format("({} values)", va->size()),
+             fmt::format("at most {} values per axis", kMaxAxisPoints));
+    for (const auto& e : *va) {  // each element refused at its own line
+      axis.values.push_back(number(path, e, prefix + ".values"));
+      check_axis_value(s, &e, prefix + ".values", axis.parameter, axis.values.back());
+    }
+    return axis;
+  }
+  if (!range)
+    refuse(path, &node, prefix + ".values", "(missing)", "give values = [...] or start, stop and count");
+  for (const char* k : {"start", "stop", "count"})
+    if (!t->get(k)) refuse(path, &node, prefix + "." + k, "(missing)", "needed with start/stop/count (or give values)");
+  const toml::node* c = t->get("count");
+  if (!c->as_integer() || c->as_integer()->get() < 1 ||
+      c->as_integer()->get() > static_cast<long long>(kMaxAxisPoints))
+    refuse(path, c, prefix + ".count", shown(*c), fmt::format("must be an integer in [1, {}]", kMaxAxisPoints));
+  double ends[2];
+  for (int e = 0; e < 2; ++e) {
+    const char* k = e == 0 ? "start" : "stop";
+    ends[e] = number(path, *t->get(k), prefix + "." + k);
+    check_axis_value(s, t->get(k), prefix + "." + k, axis.parameter, ends[e]);
+  }
+  // (1 - w) start + w stop: exact at both ends, and no overflow of stop - start.
+  const auto n = static_cast<std::size_t>(c->as_integer()->get());
+  for (std::size_t i = 0; i < n; ++i) {
+    const double w = n == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(n - 1);
+    axis.values.push_back((1 - w) * ends[0] + w * ends[1]);
+  }
+  return axis;
+}
+
+}  // namespace
+
+SweepSpec parse_sweep(std::string_view text, const std::string& path) {
   toml::table root;
   try {
-    root = toml::parse_file(path);
+    root = toml::parse(text, path);
   } catch (const toml::parse_error& e) {
     throw CaseError(path, static_cast<int>(e.source().begin.line),
                     static_cast<int>(e.source().begin.column), "", "",
@@ -151,28 +287,20 @@ SweepSpec load_sweep(const std::string& path) {
       refuse(path, &v, key, shown(v), "unknown key (allowed: case, models, threads, [[axis]])");
   }
   const toml::node* case_node = root.get("case");
-  if (!case_node || !case_node->is_string())
+  if (!case_node || !case_node->is_string() || case_node->as_string()->get().empty())
     refuse(path, case_node, "case", case_node ? shown(*case_node) : "(missing)",
            "required: the path of the base case file, relative to the sweep file");
   const fs::path case_path = fs::path(path).parent_path() / case_node->as_string()->get();
+  std::error_code ec;
+  if (!fs::is_regular_file(case_path, ec))
+    refuse(path, case_node, "case", shown(*case_node),
+           fmt::format("{} is not a case file (no such file, or not a regular file)", case_path.string()));
   s.base = load_case(case_path.string());
-  if (const toml::node* m = root.get("models")) {
-    const auto* arr = m->as_array();
-    if (!arr || arr->empty()) refuse(path, m, "models", shown(*m), "must be a non-empty array of model names");
-    s.models.clear();
-    for (const auto& e : *arr) {
-      const auto* name = e.as_string();
-      bool known = false;
-      if (name)
-        for (const auto& n : continuum_model_names()) known |= (n == name->get());
-      if (!known)
-        refuse(path, &e, "models", shown(e), "allowed: " + continuum_model_list());
-      s.models.push_back(name->get());
-    }
-  }
+  if (const toml::node* m = root.get("models")) read_models(s, *m);
   if (const toml::node* t = root.get("threads")) {
     const auto* i = t->as_integer();
-    if (!i || i->get() < 0) refuse(path, t, "threads", shown(*t), "must be an integer >= 0");
+    if (!i || i->get() < 0 || i->get() > static_cast<long long>(kMaxSweepThreads))
+      refuse(path, t, "threads", shown(*t), fmt::format("must be an integer in [0, {}] (0: all cores)", kMaxSweepThreads));
     s.threads = static_cast<unsigned>(i->get());
   }
   const toml::node* axes = root.get("axis");
@@ -180,48 +308,32 @@ SweepSpec load_sweep(const std::string& path) {
   if (!arr || arr->empty())
     refuse(path, axes, "axis", axes ? shown(*axes) : "(missing)",
            "at least one [[axis]] table with parameter and values (or start, stop, count)");
+  double solves = static_cast<double>(s.models.size());
   for (std::size_t ia = 0; ia < arr->size(); ++ia) {
-    const auto* t = (*arr)[ia].as_table();
     const std::string prefix = fmt::format("axis[{}]", ia);
-    if (!t) refuse(path, &(*arr)[ia], prefix, shown((*arr)[ia]), "must be a table ([[axis]])");
-    for (auto&& [k, v] : *t) {
-      const std::string key(k.str());
-      if (key != "parameter" && key != "values" && key != "start" && key != "stop" && key != "count")
-        refuse(path, &v, prefix + "." + key, shown(v),
-               "unknown key (allowed: parameter, values, start, stop, count)");
-    }
-    const toml::node* p = t->get("parameter");
-    if (!p || !p->is_string() || !kAxisNames.count(p->as_string()->get())) {
-      std::string allowed;
-      for (const auto& [n, _] : kAxisNames) allowed += (allowed.empty() ? std::string() : std::string(", ")) + n;
-      refuse(path, p ? p : &(*arr)[ia], prefix + ".parameter", p ? shown(*p) : "(missing)",
-             "allowed: " + allowed);
-    }
-    SweepAxis axis{kAxisNames.at(p->as_string()->get()), p->as_string()->get(), {}};
-    const toml::node* values = t->get("values");
-    const bool range = t->get("start") || t->get("stop") || t->get("count");
-    if (values && range)
-      refuse(path, values, prefix + ".values", shown(*values), "give values or start/stop/count, not both");
-    if (values) {
-      const auto* va = values->as_array();
-      if (!va || va->empty()) refuse(path, values, prefix + ".values", shown(*values), "must be a non-empty array of numbers");
-      for (const auto& e : *va) axis.values.push_back(number(path, e, prefix + ".values"));
-    } else {
-      for (const char* k : {"start", "stop", "count"})
-        if (!t->get(k)) refuse(path, &(*arr)[ia], prefix + "." + k, "(missing)", "needed with start/stop/count (or give values)");
-      const double a = number(path, *t->get("start"), prefix + ".start");
-      const double b = number(path, *t->get("stop"), prefix + ".stop");
-      const auto* c = t->get("count")->as_integer();
-      if (!c || c->get() < 1 || c->get() > 100000)
-        refuse(path, t->get("count"), prefix + ".count", shown(*t->get("count")), "must be an integer in [1, 100000]");
-      const auto n = static_cast<std::size_t>(c->get());
-      for (std::size_t i = 0; i < n; ++i)
-        axis.values.push_back(n == 1 ? a : a + (b - a) * static_cast<double>(i) / static_cast<double>(n - 1));
-    }
-    for (double v : axis.values) check_axis_value(path, values ? values : t->get("start"), prefix + ".values", axis.parameter, v);
+    SweepAxis axis = read_axis(s, (*arr)[ia], prefix);
+    for (std::size_t k = 0; k < s.axes.size(); ++k)
+      if (quantity_of(s.axes[k].parameter) == quantity_of(axis.parameter))
+        refuse(path, (*arr)[ia].as_table()->get("parameter"), prefix + ".parameter", axis.name,
+               fmt::format("axis[{}] ({}) sweeps the same quantity already", k, s.axes[k].name));
+    solves *= static_cast<double>(axis.values.size());
+    if (solves > static_cast<double>(kMaxSweepSolves))
+      refuse(path, &(*arr)[ia], prefix, fmt::format("({} points)", axis.values.size()),
+             fmt::format("the sweep would solve {:.4g} points (points of every axis times {} model(s)); "
+                         "at most {} are allowed: split the sweep or use fewer points",
+                         solves, s.models.size(), kMaxSweepSolves));
     s.axes.push_back(std::move(axis));
   }
   return s;
+}
+
+SweepSpec load_sweep(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the sweep file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw CaseError(path, 0, 0, "", "", "cannot read the sweep file");
+  return parse_sweep(text.str(), path);
 }
 
 SweepRows run_sweep(const SweepSpec& s) {
@@ -263,6 +375,12 @@ SweepRows run_sweep(const SweepSpec& s) {
             pt.status = continuum::SweepPoint::Status::converged;
           } catch (const continuum::NoSteadyFlow& e) {
             pt.status = continuum::SweepPoint::Status::no_steady_flow;
+            pt.message = e.what();
+          } catch (const std::invalid_argument& e) {  // the model refuses the point's scene
+            pt.status = continuum::SweepPoint::Status::failed;
+            pt.message = e.what();
+          } catch (const std::domain_error& e) {  // outside the domain of the model
+            pt.status = continuum::SweepPoint::Status::failed;
             pt.message = e.what();
           }
           r.push_back(std::move(pt));

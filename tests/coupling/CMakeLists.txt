@@ -17,3 +17,10 @@ basalt_add_test(test_crossval_liggghts
 basalt_add_test(test_case_fuzz
   SOURCES test_case_fuzz.cpp
   LIBS basalt_coupling basalt_dem LABEL slow)
+# Corrupted dumps (basalt import) and sweep files (basalt sweep): refused naming the file, or
+# run without NaN; time-boxed for CI, BASALT_FUZZ_SCALE=N for more.
+basalt_add_test(test_input_fuzz
+  SOURCES test_input_fuzz.cpp
+  LIBS basalt_coupling LABEL slow)
+target_compile_definitions(test_input_fuzz PRIVATE BASALT_EXE="$<TARGET_FILE:basalt>")
+add_dependencies(test_input_fuzz basalt)

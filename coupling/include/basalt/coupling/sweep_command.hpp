@@ -16,6 +16,7 @@
 
 #include <filesystem>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "basalt/continuum/column.hpp"
@@ -39,7 +40,16 @@ struct SweepSpec {
   unsigned threads = 0;
 };
 
+// Limits of a sweep file: points per axis, solves (points of all axes times models) and threads.
+// A sweep beyond them is refused before anything is solved.
+inline constexpr std::size_t kMaxAxisPoints = 100000;
+inline constexpr std::size_t kMaxSweepSolves = 1000000;
+inline constexpr unsigned kMaxSweepThreads = 1024;
+inline constexpr double kMaxSweepThickness = 1e4;  // hold_up_over_d and H_over_d, in d
+
 // Validates like a case file: every problem is a CaseError naming file, line, key and value.
+// parse_sweep reads the text of a sweep file named `path` (the base case is relative to it).
+SweepSpec parse_sweep(std::string_view text, const std::string& path);
 SweepSpec load_sweep(const std::string& path);
 
 // Regime of a steady solution from u_b/u_s (docs/user-guide.md): no-slip below 0.02, slip at
