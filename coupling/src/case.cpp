@@ -538,7 +538,7 @@ Case::Base read_base(const Section& s) {
 }
 
 Case::Flow read_flow(const Section& s) {
-  s.only({"theta_deg", "H_over_d", "L_over_d", "W_over_d"});
+  s.only({"theta_deg", "H_over_d", "L_over_d", "W_over_d", "release"});
   Case::Flow f;
   f.theta_deg = s.required_number("theta_deg", "slope angle in degrees, 0 < theta_deg < 90");
   if (!(f.theta_deg > 0 && f.theta_deg < 90))
@@ -553,6 +553,24 @@ Case::Flow read_flow(const Section& s) {
                                 kMinBoxOverD));
       *target = *x;
     }
+  }
+  if (s.has("release")) {
+    const Section r = s.table("release", true, "");
+    r.only({"from_x_over_d", "to_x_over_d", "outflow_from_over_d", "t_end", "stop_ke"});
+    auto& rel = f.release;
+    rel.from_x_over_d = r.required_number("from_x_over_d", "start of the block along x, in d (>= 2)");
+    rel.to_x_over_d = r.required_number("to_x_over_d", "end of the block along x, in d");
+    rel.outflow_from_over_d = r.required_number("outflow_from_over_d", "where particles leave the box, in d");
+    rel.t_end = positive(r, "t_end", r.required_number("t_end", "duration after the release in s"), "s");
+    if (!(rel.from_x_over_d >= 2))
+      r.fail("from_x_over_d", "must be >= 2 (an empty stretch upstream keeps the block off the periodic seam)");
+    if (!(rel.to_x_over_d >= rel.from_x_over_d + 3))
+      r.fail("to_x_over_d", fmt::format("must be >= from_x_over_d + 3 = {} (a block at least 3 d long)",
+                                        rel.from_x_over_d + 3));
+    if (!(rel.outflow_from_over_d > rel.to_x_over_d && rel.outflow_from_over_d <= f.L_over_d - 5))
+      r.fail("outflow_from_over_d", fmt::format("must lie after the block and at least 5 d before the end of "
+                                                "the box: in ({}, {}]", rel.to_x_over_d, f.L_over_d - 5));
+    if (auto x = r.number("stop_ke")) rel.stop_ke = positive(r, "stop_ke", *x, "KE / (N m g d)");
   }
   return f;
 }
@@ -782,6 +800,7 @@ Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::D
   }
   if (auto b = s.boolean("snapshot_base")) o.snapshot_base = *b;
   if (auto b = s.boolean("plot")) o.plot = *b;
+  if (flow.release.present()) o.fields_bin_over_d = 2.0;  // a release's results are its fields
   if (auto x = s.number("fields_bin_over_d")) {
     o.fields_bin_over_d = non_negative(s, "fields_bin_over_d", *x, " (0 = no fields.csv)");
     if (*x > 0 && !(*x >= 1 && *x <= flow.L_over_d))
@@ -1073,7 +1092,9 @@ CaseDerived derive(const Case& c) {
     out.n_base_estimate = b.areal_density * f.L_over_d * f.W_over_d * b.size_ratio * b.size_ratio;
   }
   out.mean_particle_volume = mean_particle_volume(p.d, p.size_spread);
-  const double box = f.L_over_d * f.W_over_d * f.H_over_d * p.d * p.d * p.d;
+  // a finite release fills its block only
+  const double filled_length = f.release.present() ? f.release.to_x_over_d - f.release.from_x_over_d : f.L_over_d;
+  const double box = filled_length * f.W_over_d * f.H_over_d * p.d * p.d * p.d;
   out.n_flow_estimate = kFillPacking * box / out.mean_particle_volume;
   out.d_min = (1.0 - p.size_spread) * p.d;
   out.contact_time = hertz_contact_time(out.d_min, p.density, p.youngs_modulus, p.poisson_ratio,

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <iostream>
 #include <numbers>
 #include <algorithm>
@@ -306,6 +307,77 @@ std::string fields_mean_csv(const Case& c, const BlockAverager& sums, std::size_
   return s;
 }
 
+// front.csv of a finite release from its fields.csv: per output time the downstream face of the
+// last bin and the upstream face of the first whose hold-up exceeds threshold_over_d (a bin
+// with a few saltating grains is not material); the schema of `basalt shallow`.
+std::string front_csv(const Case& c, const fs::path& fields, double bin_over_d, double threshold_over_d) {
+  std::ifstream in(fields);
+  if (!in) throw std::runtime_error("cannot read " + fields.string());
+  std::string out = fmt::format("# case: {}\n# model: dem\n# front and rear: faces of the outermost bins with a hold-up "
+                                "above {} d\nt,x_front_over_d,x_rear_over_d\n",
+                                c.name, threshold_over_d);
+  std::string line;
+  double t_cur = std::nan(""), front = -1, rear = -1;
+  const auto flush = [&] {
+    if (std::isfinite(t_cur) && front >= 0) out += fmt::format("{:.10g},{:.10g},{:.10g}\n", t_cur, front, rear);
+  };
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    double v[6];
+    std::size_t pos = 0;
+    for (double& x : v) {
+      const std::size_t comma = line.find(',', pos);
+      x = std::stod(line.substr(pos, comma - pos));
+      pos = comma == std::string::npos ? line.size() : comma + 1;
+    }
+    if (v[0] != t_cur) {
+      flush();
+      t_cur = v[0];
+      front = rear = -1;
+    }
+    if (v[5] > threshold_over_d) {
+      if (rear < 0) rear = v[1] - 0.5 * bin_over_d;
+      front = v[1] + 0.5 * bin_over_d;
+    }
+  }
+  flush();
+  return out;
+}
+
+// The finite release after its fill: run it to t_end or until it stops, then the files. The
+// profiles of a uniform flow do not apply; fields.csv and front.csv are the results.
+int finish_release(const Case& c, dem::Simulation& sim, const fs::path& out, const RunOptions& o,
+                   std::chrono::steady_clock::time_point t0, bool resumed, const dem::ResumeInfo& resume_info) {
+  const auto& rel = c.flow.release;
+  const double m_mean = c.particles.density * std::numbers::pi / 6.0 * std::pow(c.particles.d, 3) *
+                        (1.0 + c.particles.size_spread * c.particles.size_spread);
+  const std::size_t n_start = sim.n_flow();
+  const dem::ReleaseReport r = sim.run_release(rel.t_end, rel.stop_ke * m_mean * 9.81 * c.particles.d);
+  if (o.progress && !o.on_progress) std::cerr << "\n";
+  sim.save_checkpoint((out / "checkpoint.bin").string());
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto st = sim.stats();
+  const double tau = std::sqrt(c.particles.d / 9.81);
+  JsonObject j = run_json(c, sim, dem::SteadyReport{}, st, wall);
+  j.set("protocol", std::string("release"))
+      .set("stopped", r.stopped)
+      .set("t_release_end", r.t_end)
+      .set("t_release_end_over_tau", r.t_end / tau)
+      .set("n_left", static_cast<long long>(r.n_left))
+      .set("n_at_start_of_this_run", static_cast<long long>(n_start))
+      .set("resumed", resumed)
+      .set("resumed_at", resumed ? resume_info.t : std::nan(""))
+      .set("resumed_phase", resumed ? std::string(dem::to_string(resume_info.phase)) : std::string());
+  write_file_atomically(out / "run.json", j.str());
+  if (c.output.fields_bin_over_d > 0) {
+    const double bin = sim.L() / c.particles.d / std::max(1.0, std::round(sim.L() / (c.output.fields_bin_over_d * c.particles.d)));
+    write_file_atomically(out / "front.csv", front_csv(c, out / "fields.csv", bin, 0.1));
+  }
+  std::cout << fmt::format("dem  release {} at t = {:.2f} s ({:.1f} sqrt(d/g)) after the release, {} particles left -> {}\n",
+                           r.stopped ? "stopped" : "ran to t_end", r.t_end, r.t_end / tau, r.n_left, out.string());
+  return 0;
+}
+
 // What `basalt run` and `basalt hstop` set on their Simulation before resuming or filling: the
 // scene tag of its checkpoints, the progress reports, the snapshots, the signal handlers.
 void prepare_simulation(dem::Simulation& sim, const Case& c, const fs::path& out, const RunOptions& o) {
@@ -364,11 +436,12 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   if (!resumed || resume_info.phase == dem::ProtocolPhase::settling) {
     sim.fill();
     started_from = "rest";
-    if (c.dem.start != DemStart::rest) {
+    if (c.dem.start != DemStart::rest && !c.flow.release.present()) {
       const std::string used = start_from_continuum(c, sim);
       if (!used.empty()) started_from = used;
     }
   }
+  if (c.flow.release.present()) return finish_release(c, sim, out, o, t0, resumed, resume_info);
   const dem::SteadyReport steady = sim.run_to_steady();
   sim.engine().set_energy_tracking(true);
   const double t_flow_start = sim.protocol().t_flow_start;

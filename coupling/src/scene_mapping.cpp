@@ -74,7 +74,13 @@ dem::BaseSpec dem_base(const Case& c) {
 }
 
 dem::FlowSpec dem_flow(const Case& c) {
-  return {c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
+  dem::FlowSpec f{c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
+  if (c.flow.release.present()) {
+    f.release_from_over_d = c.flow.release.from_x_over_d;
+    f.release_to_over_d = c.flow.release.to_x_over_d;
+    f.outflow_from_over_d = c.flow.release.outflow_from_over_d;
+  }
+  return f;
 }
 
 dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out) {
@@ -114,6 +120,9 @@ std::string dem_scene_tag(const Case& c) {
                                                     : fmt::format("n={:.12g}", b.areal_density));
   if (b.second_from_over_d > 0)
     base += fmt::format(" then from x/d={:.12g} R_a={:.12g}", b.second_from_over_d, b.second_roughness);
+  if (f.release.present())
+    base += fmt::format("; release x/d={:.12g}..{:.12g} out {:.12g}", f.release.from_x_over_d, f.release.to_x_over_d,
+                        f.release.outflow_from_over_d);
   return fmt::format(
       "d={:.12g}; size_spread={:.12g}; density={:.12g}; E={:.12g}; nu={:.12g}; e_n={:.12g}; "
       "mu_p={:.12g}; {}; mu_pw={:.12g}; e_n_base={:.12g}; theta_deg={:.12g}; H/d={:.12g}; "

@@ -80,6 +80,7 @@ std::string encode_protocol(const ProtocolState& p) {
   w.pod(p.average_start_step);
   w.pod(p.average_last_sample_step);
   w.str(p.observer_state);
+  w.pod(p.release_ke_max);
   return std::move(w.buf);
 }
 
@@ -168,6 +169,7 @@ ProtocolState decode_protocol(const std::string& bytes, const std::string& path)
     p.average_start_step = r.pod<std::uint64_t>();
     p.average_last_sample_step = r.pod<std::uint64_t>();
     p.observer_state = r.str();
+    p.release_ke_max = r.pod<double>();
   }
   if (!r.at_end() || p.sample_t.size() != p.sample_ke.size())
     throw std::runtime_error("checkpoint " + path + ": the protocol state is malformed");
@@ -264,6 +266,7 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
           << fit.L << " x " << fit.W << " m";
       L = fit.L;
       W = fit.W;
+      lattice_spacing_ = fit.spacing;
       layer = std::move(fit.layer);
       if (striped) {
         // The second stretch has the width of the first exactly (its spacing adjusted to fill it
@@ -549,6 +552,10 @@ void Simulation::advance(std::uint64_t steps, const std::string& phase, double t
 }
 
 void Simulation::fill() {
+  if (flow_.is_release() && proto_.phase == ProtocolPhase::none) {
+    fill_release_block();
+    return;
+  }
   if (proto_.phase == ProtocolPhase::settling) {  // resumed while settling
     settle_cut_and_tilt();
     return;
@@ -628,6 +635,93 @@ void Simulation::settle_cut_and_tilt() {
   set_theta_deg(p.settle_theta_deg);
   begin_flowing();
   report_progress("settle", p.settle_t_end, true);
+}
+
+// The block of a finite release, settled on its own: the same base in a periodic box as long
+// as the block (a whole number of lattice columns, so that the settled block sits on this base
+// in registry), its particles then placed over [release_from, release_to) of this box. The
+// block's end faces are those of a periodic packing, cut: a gate lifted at once. Not
+// checkpointed while it settles (a resume settles it again, the same way).
+void Simulation::fill_release_block() {
+  if (base_spec_.kind == BaseKind::random)
+    throw std::invalid_argument("a finite release needs a lattice or flat base (a random base offers no "
+                                "registry for the block settled on its own)");
+  const double d = material_.d;
+  const double period = lattice_spacing_ > 0 ? lattice_spacing_ : d;
+  const double x0 = std::round(flow_.release_from_over_d * d / period) * period;
+  FlowSpec bf = flow_;
+  bf.L_over_d = (flow_.release_to_over_d - flow_.release_from_over_d);
+  bf.release_from_over_d = bf.release_to_over_d = bf.outflow_from_over_d = 0;
+  BaseSpec bb = base_spec_;
+  bb.second_from_over_d = -1;
+  RunSpec br = run_;
+  br.checkpoint_interval = 0;
+  br.checkpoint_path.clear();
+  Simulation block(material_, bb, bf, br);
+  if (std::abs(block.W() - engine_->W()) > 1e-9 * engine_->W() ||
+      (lattice_spacing_ > 0 && std::abs(block.lattice_spacing_ - lattice_spacing_) > 1e-12 * lattice_spacing_))
+    throw std::logic_error("fill_release_block: the block's base is not this base's lattice");
+  if (x0 + block.L() > flow_.outflow_from_over_d * d || (second_from_ > 0 && x0 + block.L() > second_from_))
+    throw std::invalid_argument("the release block must end before the outflow (and on the first stretch)");
+  block.fill();
+  Engine& e = *engine_;
+  const Engine& b = block.engine();
+  for (std::size_t i = 0; i < b.size(); ++i) {
+    e.add_particle(b.x()[i] + x0, b.y()[i], b.z()[i], b.radius()[i]);
+    e.set_velocity(e.size() - 1, b.vx()[i], b.vy()[i], b.vz()[i]);
+    e.set_angular_velocity(e.size() - 1, b.wx()[i], b.wy()[i], b.wz()[i]);
+  }
+  set_theta_deg(flow_.theta_deg);
+  begin_flowing();
+  if (fields_.is_open() && fields_due()) write_fields_rows();  // the block at the release, t = 0
+}
+
+// Particles that reached the outflow leave the box. A particle upstream of the first metre of
+// the box came around the periodic seam (or the rear of the release reached the box's start):
+// either way the scene is no longer a finite release on an open incline.
+std::size_t Simulation::remove_outflow() {
+  Engine& e = *engine_;
+  const double x_out = flow_.outflow_from_over_d * material_.d, guard = material_.d;
+  for (std::size_t i = 0; i < e.size(); ++i)
+    if (e.x()[i] < guard)
+      throw SimulationError("finite release: particle id " + std::to_string(e.id()[i]) + " at x = " +
+                                  std::to_string(e.x()[i] / material_.d) + " d reached the upstream end of the box "
+                                  "(x < 1 d): start the block further downstream (release_from_over_d)",
+                              "");
+  const std::size_t before = e.size();
+  e.remove_particles_if([&](std::size_t i) { return e.x()[i] >= x_out; });
+  return before - e.size();
+}
+
+ReleaseReport Simulation::run_release(double t_end, double ke_stop_per_particle) {
+  Engine& e = *engine_;
+  ProtocolState& p = proto_;
+  if (!flow_.is_release() || p.phase != ProtocolPhase::flowing)
+    throw std::logic_error("run_release: a finite release after fill()");
+  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
+  const double t_stop = p.t_flow_start + t_end;
+  ReleaseReport rep;
+  // At each sampling step: the outflow, then the stop test; then the steps to the next one. A
+  // checkpoint written inside a sampling step resumes before that step's pass, as it should;
+  // one written at another step resumes with the steps to the next sampling step.
+  for (;;) {
+    if (e.step_count() % chunk == 0) {
+      remove_outflow();
+      const double ke = e.size() > 0 ? e.kinetic_energy() / static_cast<double>(e.size()) : 0.0;
+      p.release_ke_max = std::max(p.release_ke_max, ke);
+      if (e.size() == 0 || (p.release_ke_max > 100 * ke_stop_per_particle && ke < ke_stop_per_particle)) {
+        rep.stopped = true;
+        break;
+      }
+    }
+    if (e.time() >= t_stop - 0.5 * e.dt()) break;
+    const std::uint64_t to_next = chunk - e.step_count() % chunk;
+    advance(to_next, "release", t_stop, nullptr, false);
+  }
+  rep.t_end = e.time() - p.t_flow_start;
+  rep.n_left = e.size();
+  report_progress("release", t_stop, true);
+  return rep;
 }
 
 void Simulation::begin_flowing() {

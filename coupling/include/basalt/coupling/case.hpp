@@ -102,6 +102,13 @@ struct Case {
     double H_over_d = 0;    // initial (fill) thickness H/d > 0 (required)
     double L_over_d = 20;   // periodic length, >= 3
     double W_over_d = 10;   // periodic width, >= 3
+    struct Release {  // [flow.release]: a finite release (docs/dem.md, "Finite release")
+      double from_x_over_d = 0, to_x_over_d = 0;  // the block; to > from when present
+      double outflow_from_over_d = 0;             // particles reaching it are removed
+      double t_end = 0;                           // s after the release
+      double stop_ke = 1e-6;                      // KE / (N m_mean g d) below which it has stopped
+      bool present() const { return to_x_over_d > from_x_over_d; }
+    } release;
   };
 
   struct Dem {  // [dem], all optional

@@ -63,6 +63,12 @@ struct FlowSpec {
   double H_over_d = 20.0;
   double L_over_d = 20.0;
   double W_over_d = 10.0;
+  /// A finite release (release_to_over_d > release_from_over_d >= 0): fill() settles a block
+  /// of height H over [release_from, release_to) of x only (docs/dem.md, "Finite release"),
+  /// and run_release() lets it go; particles reaching x >= outflow_from_over_d are removed.
+  double release_from_over_d = 0.0, release_to_over_d = 0.0;
+  double outflow_from_over_d = 0.0;
+  bool is_release() const { return release_to_over_d > release_from_over_d; }
 };
 
 /// How contact damping is derived from the target restitution e.

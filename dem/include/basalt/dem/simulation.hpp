@@ -128,6 +128,9 @@ struct ProtocolState {
   std::uint64_t average_start_step = 0;
   std::uint64_t average_last_sample_step = 0;
   std::string observer_state;
+  /// The finite release: the largest kinetic energy per particle since the release [J]; the
+  /// flow counts as stopped only once it has moved (a settled block starts at rest).
+  double release_ke_max = 0;
 };
 
 /// What resume() found.
@@ -150,6 +153,12 @@ struct SnapshotSpec {
   bool include_base = true;  ///< also write the fixed base spheres (type 2)
 };
 
+
+struct ReleaseReport {
+  bool stopped = false;        ///< the kinetic-energy criterion was met before t_end
+  double t_end = 0;            ///< simulated time after the release at the end [s]
+  std::size_t n_left = 0;      ///< flow particles in the box at the end
+};
 
 struct HstopSpec {
   double hold_time = 1.0;        ///< seconds at each angle
@@ -232,6 +241,11 @@ class Simulation {
   /// sample that a checkpoint written inside a sampling step still owes (after a resume), so
   /// that the resumed window sees exactly the samples of an uninterrupted one.
   void average_until(std::uint64_t steps, const Observer& obs, bool with_contacts = false);
+  /// The finite release (FlowSpec::is_release; after fill(), which settles the block): run
+  /// until t_end [s after the release] or until the flow has stopped (kinetic energy per particle
+  /// below ke_stop_per_particle [J] at a sample), removing at every sample the particles that
+  /// reached the outflow. A resumed run continues it (the same trajectory, one thread).
+  ReleaseReport run_release(double t_end, double ke_stop_per_particle);
   /// h_stop protocol of paper section 2.3, starting at the current theta. After resuming a
   /// checkpoint written during h_stop, continues the stage it was holding (bitwise with one
   /// thread); once done, returns the stored result without stepping.
@@ -269,6 +283,8 @@ class Simulation {
                const Observer* obs, bool with_contacts);
   void report_progress(const std::string& phase, double t_end, bool force);
   void settle_cut_and_tilt();
+  void fill_release_block();
+  std::size_t remove_outflow();
   void begin_flowing();
   void reset_detector();
   bool take_steady_sample(std::size_t window);
@@ -283,6 +299,7 @@ class Simulation {
   std::unique_ptr<Engine> engine_;
   RoughnessStats roughness_;
   double second_from_ = 0;
+  double lattice_spacing_ = 0;  // of the (first) lattice [m]; 0 for other bases
   RoughnessStats second_roughness_;
   std::string base_report_;
   SeriesWriter series_;
