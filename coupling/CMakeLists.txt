@@ -9,6 +9,7 @@ add_library(basalt_coupling
   src/compare_command.cpp
   src/sweep_command.cpp
   src/export_deck.cpp
+  src/fields_compare.cpp
   src/shallow_case.cpp
   src/shallow_command.cpp
   src/shallow_closures_command.cpp

@@ -19,6 +19,7 @@
 #include "basalt/coupling/calibrate_command.hpp"
 #include "basalt/coupling/compare_command.hpp"
 #include "basalt/coupling/export_deck.hpp"
+#include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
@@ -218,6 +219,15 @@ int main(int argc, char** argv) {
   sweep->add_option("--out", out, "output directory")->required();
   sweep->add_flag("--no-plot", no_plot, "do not write the PNG figures");
 
+  std::string fields_ref, fields_model;
+  double wet_h = 0.5;
+  auto* compare_fields = app.add_subcommand(
+      "compare-fields", "depth-averaged fields side by side: a DEM run against basalt shallow (docs/shallow.md)");
+  compare_fields->add_option("reference", fields_ref, "directory with the reference fields.csv (the DEM)")->required();
+  compare_fields->add_option("model", fields_model, "directory with the model's fields.csv")->required();
+  compare_fields->add_option("--out", out, "output directory")->required();
+  compare_fields->add_option("--wet-h", wet_h, "depth (d) above which a bin holds material (default 0.5)")
+      ->check(CLI::PositiveNumber);
   auto* shallow = app.add_subcommand("shallow", "depth-averaged flow along the slope (docs/shallow.md)");
   shallow->add_option("case", case_path, "depth-averaged case file (TOML)")->required();
   shallow->add_option("--out", out, "output directory")->required();
@@ -289,6 +299,7 @@ int main(int argc, char** argv) {
       req.run = run_options(resume, quiet);
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
+    if (*compare_fields) return coupling::compare_fields_command(fields_ref, fields_model, out, wet_h);
     if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
     if (*shallow_closures) {
       closures_req.out = closures_out;

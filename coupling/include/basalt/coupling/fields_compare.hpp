@@ -1,0 +1,44 @@
+#pragma once
+// Depth-averaged fields side by side (issue: the DEM's scenes along the slope against
+// `basalt shallow`): two fields.csv files of the schema t, x_over_d, h_over_d, u_mean, flux
+// (docs/shallow.md, docs/dem.md "Scenes along the slope"), the model interpolated onto the
+// reference's bins and output times, relative L2 errors of h and u, and the front and rear.
+//
+//   basalt compare-fields REFERENCE_DIR MODEL_DIR --out DIR
+//
+// REFERENCE_DIR (the DEM) and MODEL_DIR (the depth-averaged model) each hold fields.csv; DIR
+// gets errors.csv (one row per reference output time), errors.md (the table and its summary)
+// and, for a steady chute whose reference holds fields_mean.csv, the errors of the model's last
+// output against that mean.
+#include <filesystem>
+#include <string>
+#include <vector>
+
+namespace basalt::coupling {
+
+// One fields.csv: the output times and, per time, the rows of its bins in x order.
+struct FieldsSeries {
+  std::vector<double> t;
+  std::vector<std::vector<double>> x, h, u;
+  std::vector<std::vector<double>> hold_up;  // -1 where the file has no hold_up_over_d column
+};
+// Reads fields.csv (or fields_mean.csv: a single time, t = 0); errors name the file and line.
+FieldsSeries read_fields_csv(const std::filesystem::path& path);
+
+struct FieldsErrors {
+  double t = 0;
+  double h_l2 = 0;  // ||h_m - h_r|| / ||h_r|| over the reference's bins
+  double u_l2 = 0;  // the same for u over the bins where the reference is wet (h_r > threshold)
+  double front_ref = -1, front_model = -1, rear_ref = -1, rear_model = -1;  // -1: no material
+};
+// The model at the reference's time t: linear in time between its outputs, linear in x.
+FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h);
+// Front and rear: the outer faces of the bins whose `wet` exceeds threshold (bins of equal
+// width); -1 when none does.
+void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
+                    double& rear);
+
+int compare_fields_command(const std::filesystem::path& reference, const std::filesystem::path& model,
+                           const std::filesystem::path& out, double wet_h_over_d);
+
+}  // namespace basalt::coupling

@@ -1,0 +1,190 @@
+#include "basalt/coupling/fields_compare.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <iostream>
+#include <sstream>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "basalt/coupling/output.hpp"
+
+namespace basalt::coupling {
+namespace fs = std::filesystem;
+
+namespace {
+
+// A dense layer's packing fraction: the hold-up of a wet DEM bin against the model's depth.
+constexpr double kDensePacking = 0.6;
+
+std::vector<std::string> split(const std::string& line) {
+  std::vector<std::string> v;
+  std::stringstream s(line);
+  for (std::string f; std::getline(s, f, ',');) v.push_back(f);
+  return v;
+}
+
+// Linear interpolation of f(x) at q, constant beyond the ends.
+double interpolate(const std::vector<double>& x, const std::vector<double>& f, double q) {
+  if (x.empty()) return 0;
+  if (q <= x.front()) return f.front();
+  if (q >= x.back()) return f.back();
+  const auto it = std::upper_bound(x.begin(), x.end(), q);
+  const std::size_t j = static_cast<std::size_t>(it - x.begin());
+  const double w = (q - x[j - 1]) / (x[j] - x[j - 1]);
+  return (1 - w) * f[j - 1] + w * f[j];
+}
+
+}  // namespace
+
+FieldsSeries read_fields_csv(const fs::path& path) {
+  std::ifstream in(path);
+  if (!in) throw std::runtime_error("cannot read " + path.string());
+  FieldsSeries s;
+  std::string line;
+  int n = 0, ct = -1, cx = -1, ch = -1, cu = -1, cm = -1;
+  std::size_t columns = 0;
+  while (std::getline(in, line)) {
+    ++n;
+    if (line.empty() || line[0] == '#') continue;
+    const auto f = split(line);
+    if (cx < 0) {  // the header
+      for (std::size_t i = 0; i < f.size(); ++i) {
+        if (f[i] == "t") ct = static_cast<int>(i);
+        if (f[i] == "x_over_d") cx = static_cast<int>(i);
+        if (f[i] == "h_over_d") ch = static_cast<int>(i);
+        if (f[i] == "u_mean") cu = static_cast<int>(i);
+        if (f[i] == "hold_up_over_d") cm = static_cast<int>(i);
+      }
+      if (cx < 0 || ch < 0 || cu < 0)
+        throw std::runtime_error(fmt::format("{}:{}: not a fields file (need columns x_over_d, h_over_d, u_mean)",
+                                             path.string(), n));
+      columns = f.size();
+      continue;
+    }
+    if (f.size() != columns)
+      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), columns));
+    double v[5] = {0, 0, 0, 0, -1};
+    const int cols[5] = {ct, cx, ch, cu, cm};
+    for (int k = 0; k < 5; ++k) {
+      if (cols[k] < 0) continue;
+      std::size_t used = 0;
+      try {
+        v[k] = std::stod(f[static_cast<std::size_t>(cols[k])], &used);
+      } catch (const std::exception&) {
+        used = 0;
+      }
+      if (used == 0 || !std::isfinite(v[k]))
+        throw std::runtime_error(fmt::format("{}:{}: '{}' is not a finite number", path.string(), n,
+                                             f[static_cast<std::size_t>(cols[k])]));
+    }
+    if (s.t.empty() || v[0] != s.t.back()) {
+      if (!s.t.empty() && v[0] < s.t.back())
+        throw std::runtime_error(fmt::format("{}:{}: time {} after {}: rows must be in time order", path.string(),
+                                             n, v[0], s.t.back()));
+      s.t.push_back(v[0]);
+      s.x.emplace_back();
+      s.h.emplace_back();
+      s.u.emplace_back();
+      s.hold_up.emplace_back();
+    }
+    if (!s.x.back().empty() && !(v[1] > s.x.back().back()))
+      throw std::runtime_error(fmt::format("{}:{}: x = {} not after the previous bin", path.string(), n, v[1]));
+    s.x.back().push_back(v[1]);
+    s.h.back().push_back(v[2]);
+    s.u.back().push_back(v[3]);
+    s.hold_up.back().push_back(v[4]);
+  }
+  if (s.t.empty()) throw std::runtime_error(path.string() + ": no rows");
+  return s;
+}
+
+void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
+                    double& rear) {
+  front = rear = -1;
+  const double half = x.size() > 1 ? 0.5 * (x[1] - x[0]) : 0.5;
+  for (std::size_t i = 0; i < x.size(); ++i)
+    if (wet[i] > threshold) {
+      if (rear < 0) rear = x[i] - half;
+      front = x[i] + half;
+    }
+}
+
+FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h) {
+  FieldsErrors e;
+  e.t = ref.t[k];
+  // the model's two outputs around t (the last one beyond its end)
+  const auto& mt = model.t;
+  std::size_t j = static_cast<std::size_t>(std::upper_bound(mt.begin(), mt.end(), e.t) - mt.begin());
+  const std::size_t a = j == 0 ? 0 : std::min(j - 1, mt.size() - 1), b = std::min(j, mt.size() - 1);
+  const double w = (a == b) ? 0.0 : (e.t - mt[a]) / (mt[b] - mt[a]);
+  const auto& xr = ref.x[k];
+  std::vector<double> hm(xr.size()), um(xr.size());
+  for (std::size_t i = 0; i < xr.size(); ++i) {
+    hm[i] = (1 - w) * interpolate(model.x[a], model.h[a], xr[i]) + w * interpolate(model.x[b], model.h[b], xr[i]);
+    um[i] = (1 - w) * interpolate(model.x[a], model.u[a], xr[i]) + w * interpolate(model.x[b], model.u[b], xr[i]);
+  }
+  double dh = 0, nh = 0, du = 0, nu = 0;
+  for (std::size_t i = 0; i < xr.size(); ++i) {
+    dh += (hm[i] - ref.h[k][i]) * (hm[i] - ref.h[k][i]);
+    nh += ref.h[k][i] * ref.h[k][i];
+    if (ref.h[k][i] > wet_h) {
+      du += (um[i] - ref.u[k][i]) * (um[i] - ref.u[k][i]);
+      nu += ref.u[k][i] * ref.u[k][i];
+    }
+  }
+  e.h_l2 = nh > 0 ? std::sqrt(dh / nh) : 0;
+  e.u_l2 = nu > 0 ? std::sqrt(du / nu) : 0;
+  // A DEM bin is wet when it holds a dense layer wet_h deep (hold-up above kDensePacking wet_h:
+  // a bin with a few saltating grains has a depth 2 z_com of a grain but little hold-up).
+  const bool has_hold_up = !ref.hold_up[k].empty() && ref.hold_up[k][0] >= 0;
+  front_and_rear(xr, has_hold_up ? ref.hold_up[k] : ref.h[k], has_hold_up ? kDensePacking * wet_h : wet_h,
+                 e.front_ref, e.rear_ref);
+  front_and_rear(xr, hm, wet_h, e.front_model, e.rear_model);
+  return e;
+}
+
+int compare_fields_command(const fs::path& reference, const fs::path& model, const fs::path& out, double wet_h) {
+  if (!(wet_h > 0)) throw std::invalid_argument("--wet-h must be > 0");
+  const FieldsSeries ref = read_fields_csv(reference / "fields.csv");
+  const FieldsSeries mod = read_fields_csv(model / "fields.csv");
+  fs::create_directories(out);
+  std::string csv = fmt::format(
+      "# reference: {}\n# model: {}\n# h_L2, u_L2: relative L2 errors of the model on the reference's bins (u where "
+      "the reference is deeper than {} d); fronts and rears: outer faces of the wet bins (the DEM's: hold-up above "
+      "{} x {} d)\n# front_err: (model - reference) / (reference front travel since t = 0)\n"
+      "t,h_L2,u_L2,x_front_ref,x_front_model,front_err,x_rear_ref,x_rear_model\n",
+      (reference / "fields.csv").string(), (model / "fields.csv").string(), wet_h, kDensePacking, wet_h);
+  double h_max = 0, u_max = 0, front_max = 0;
+  std::vector<FieldsErrors> all;
+  double front0 = -1;
+  for (std::size_t k = 0; k < ref.t.size(); ++k) {
+    const FieldsErrors e = compare_at(ref, k, mod, wet_h);
+    if (k == 0) front0 = e.front_ref;
+    const double travel = e.front_ref - front0;
+    const double front_err = travel > 0 && e.front_model >= 0 ? (e.front_model - e.front_ref) / travel : 0.0;
+    csv += fmt::format("{:.8g},{:.6g},{:.6g},{:.8g},{:.8g},{:.6g},{:.8g},{:.8g}\n", e.t, e.h_l2, e.u_l2, e.front_ref,
+                       e.front_model, front_err, e.rear_ref, e.rear_model);
+    h_max = std::max(h_max, e.h_l2);
+    u_max = std::max(u_max, e.u_l2);
+    if (k > 0) front_max = std::max(front_max, std::abs(front_err));
+    all.push_back(e);
+  }
+  write_file_atomically(out / "errors.csv", csv);
+  const FieldsErrors& last = all.back();
+  std::string md = fmt::format(
+      "# Depth-averaged fields: {} against {}\n\n"
+      "| quantity | largest over the {} reference times | at the last ({:.4g} sqrt(d/g)) |\n|---|---|---|\n"
+      "| h, relative L2 | {:.3f} | {:.3f} |\n| u, relative L2 (wet bins) | {:.3f} | {:.3f} |\n"
+      "| front, error / travel | {:.3f} | front {:.2f} d (reference {:.2f} d) |\n"
+      "| deposit length | | model {:.2f} d, reference {:.2f} d |\n\nPer time: errors.csv.\n",
+      model.string(), reference.string(), ref.t.size(), last.t, h_max, last.h_l2, u_max, last.u_l2, front_max,
+      last.front_model, last.front_ref, last.front_model - last.rear_model, last.front_ref - last.rear_ref);
+  write_file_atomically(out / "errors.md", md);
+  std::cout << md;
+  return 0;
+}
+
+}  // namespace basalt::coupling

@@ -1,0 +1,102 @@
+// basalt compare-fields: reading fields.csv, the model interpolated onto the reference's bins
+// and times, relative L2 errors, fronts and rears.
+#include <unistd.h>
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "basalt/coupling/fields_compare.hpp"
+
+using namespace basalt::coupling;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path dir(const std::string& n) {
+  const fs::path p = fs::temp_directory_path() / ("basalt_fields_compare_" + std::to_string(::getpid()) + "_" + n);
+  fs::create_directories(p);
+  return p;
+}
+
+// A block h = 4 over [x0(t), x0(t) + 10) moving at speed c, in bins of width dx, times 0..T.
+void write_block(const fs::path& d, double dx, double c, double dt_out, int outputs, bool hold_up) {
+  std::ofstream f(d / "fields.csv");
+  f << "# a test block\nt,x_over_d,h_over_d,u_mean,flux" << (hold_up ? ",hold_up_over_d" : "") << "\n";
+  for (int k = 0; k < outputs; ++k) {
+    const double t = k * dt_out, x0 = 10 + c * t;
+    for (double x = 0.5 * dx; x < 100; x += dx) {
+      const bool in = x >= x0 && x < x0 + 10;
+      f << t << "," << x << "," << (in ? 4.0 : 0.0) << "," << (in ? c : 0.0) << "," << (in ? 4 * c : 0.0);
+      if (hold_up) f << "," << (in ? 2.4 : 0.0);
+      f << "\n";
+    }
+  }
+}
+
+}  // namespace
+
+TEST(FieldsCompare, IdenticalFieldsHaveNoError) {
+  const fs::path a = dir("a"), out = dir("out_same");
+  write_block(a, 2.0, 1.0, 5.0, 5, true);
+  const FieldsSeries s = read_fields_csv(a / "fields.csv");
+  ASSERT_EQ(s.t.size(), 5u);
+  ASSERT_EQ(s.x[0].size(), 50u);
+  for (std::size_t k = 0; k < s.t.size(); ++k) {
+    const FieldsErrors e = compare_at(s, k, s, 0.5);
+    EXPECT_EQ(e.h_l2, 0.0);
+    EXPECT_EQ(e.u_l2, 0.0);
+    EXPECT_NEAR(e.front_ref, 20 + 5.0 * static_cast<double>(k), 2.0);  // within a bin of the block's end
+    EXPECT_DOUBLE_EQ(e.front_model, e.front_ref);
+    EXPECT_DOUBLE_EQ(e.rear_model, e.rear_ref);
+  }
+  EXPECT_EQ(compare_fields_command(a, a, out, 0.5), 0);
+  EXPECT_TRUE(fs::exists(out / "errors.csv") && fs::exists(out / "errors.md"));
+  fs::remove_all(a);
+  fs::remove_all(out);
+}
+
+// A model on a finer mesh and at other times, of a block moving at another speed: the error of
+// h is that of two boxes of height 4 and length 10 displaced by (c_m - c_r) t, i.e.
+// sqrt(2 |shift| / 10) while the shift is under 10; the front error per travel is (c_m - c_r)/c_r.
+TEST(FieldsCompare, AShiftedBlockHasTheErrorOfItsShift) {
+  const fs::path r = dir("ref"), m = dir("model");
+  write_block(r, 2.0, 1.0, 4.0, 3, true);       // t = 0, 4, 8
+  write_block(m, 0.5, 1.5, 2.0, 5, false);      // t = 0, 2, .. 8 on bins of 0.5 d
+  const FieldsSeries ref = read_fields_csv(r / "fields.csv"), mod = read_fields_csv(m / "fields.csv");
+  const FieldsErrors e0 = compare_at(ref, 0, mod, 0.5);
+  EXPECT_NEAR(e0.h_l2, 0.0, 1e-12);
+  const FieldsErrors e = compare_at(ref, 2, mod, 0.5);  // t = 8: shift 4 d
+  EXPECT_NEAR(e.h_l2, std::sqrt(2 * 4.0 / 10), 0.06);  // up to the interpolation of the edges
+  EXPECT_NEAR(e.front_ref, 28, 1e-9);
+  EXPECT_NEAR(e.front_model, 32, 1.0);  // the model's edge on the reference's 2 d bins
+  fs::remove_all(r);
+  fs::remove_all(m);
+}
+
+TEST(FieldsCompare, MalformedFilesAreRefusedNamingFileAndLine) {
+  const fs::path a = dir("bad");
+  {
+    std::ofstream f(a / "fields.csv");
+    f << "t,x_over_d,h_over_d,u_mean,flux\n0,1,2,3,4\n0,0.5,2,3,4\n";
+  }
+  try {
+    read_fields_csv(a / "fields.csv");
+    FAIL() << "bins out of order accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("fields.csv:3"), std::string::npos) << e.what();
+  }
+  {
+    std::ofstream f(a / "fields.csv");
+    f << "t,x_over_d,h_over_d,u_mean,flux\n0,1,nan,3,4\n";
+  }
+  EXPECT_THROW(read_fields_csv(a / "fields.csv"), std::runtime_error);
+  {
+    std::ofstream f(a / "fields.csv");
+    f << "t,x,h\n0,1,2\n";
+  }
+  EXPECT_THROW(read_fields_csv(a / "fields.csv"), std::runtime_error);
+  fs::remove_all(a);
+}
