@@ -9,10 +9,12 @@
 
 #include <fmt/format.h>
 
+#include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/output.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
+using continuum::interpolate;  // linear, constant beyond the ends
 
 namespace {
 
@@ -24,17 +26,6 @@ std::vector<std::string> split(const std::string& line) {
   std::stringstream s(line);
   for (std::string f; std::getline(s, f, ',');) v.push_back(f);
   return v;
-}
-
-// Linear interpolation of f(x) at q, constant beyond the ends.
-double interpolate(const std::vector<double>& x, const std::vector<double>& f, double q) {
-  if (x.empty()) return 0;
-  if (q <= x.front()) return f.front();
-  if (q >= x.back()) return f.back();
-  const auto it = std::upper_bound(x.begin(), x.end(), q);
-  const std::size_t j = static_cast<std::size_t>(it - x.begin());
-  const double w = (q - x[j - 1]) / (x[j] - x[j - 1]);
-  return (1 - w) * f[j - 1] + w * f[j];
 }
 
 }  // namespace

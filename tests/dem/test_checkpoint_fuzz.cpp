@@ -43,16 +43,9 @@ double fuzz_scale() {
   return v > 0 ? v : 1.0;
 }
 
-std::string tmp(const std::string& n) {
-  return (fs::temp_directory_path() / ("basalt_ckpt_fuzz_" + std::to_string(::getpid()) + "_" + n)).string();
-}
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-void write_bytes(const std::string& path, const std::string& b) {
-  std::ofstream(path, std::ios::binary | std::ios::trunc) << b;
-}
+std::string tmp(const std::string& n) { return dem::test::temp_path("basalt_ckpt_fuzz_", n); }
+using dem::test::read_bytes;
+using dem::test::write_bytes;
 
 // The corrupted versions of a good file: every truncation inside the first 64 bytes (magic,
 // version, scene identity), n_trunc random truncations, n_flip random bytes replaced, and
@@ -118,12 +111,7 @@ bool has_nan_or_inf(const std::string& text) {
 
 TEST(CheckpointFuzz, CorruptedCheckpointsAreRefusedOrStep) {
   using namespace basalt::dem;
-  test::Scene s = test::lattice_scene(0.75, 24, 4, 5, 5);
-  s.r.dt = 1e-5;
-  s.r.min_steps_per_contact = 10;
-  s.r.threads = 1;
-  s.r.steady_window = 0.05;
-  s.r.steady_tolerance = 0.3;
+  test::Scene s = test::small_flowing_scene(24, 5);
   // a checkpoint from the middle of a flow: lists built, histories and contact records present
   const std::string good_path = tmp("good.bin"), path = tmp("variant.bin");
   {

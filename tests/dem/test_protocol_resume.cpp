@@ -27,28 +27,15 @@ using test::Scene;
 // whole protocol (fill, detection with its persistence, averaging) takes well under a second
 // of simulated time. Interval checkpoints every 2000 steps, on sample steps.
 Scene flowing_scene() {
-  Scene s = test::lattice_scene(0.75, 24, 4, 5, 5);
-  s.r.dt = 1e-5;
-  s.r.min_steps_per_contact = 10;
-  s.r.threads = 1;
+  Scene s = test::small_flowing_scene(24, 5);
   s.r.t_max = 2.0;
-  s.r.steady_window = 0.05;
-  s.r.steady_tolerance = 0.3;
   s.r.checkpoint_interval = 0.02;
   return s;
 }
 
-std::string tmp(const std::string& n) {
-  return (fs::temp_directory_path() / ("basalt_dem_resume_" + std::to_string(::getpid()) + "_" + n)).string();
-}
-
-std::string read_bytes(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
-}
-void write_bytes(const std::string& path, const std::string& b) {
-  std::ofstream(path, std::ios::binary) << b;
-}
+std::string tmp(const std::string& n) { return test::temp_path("basalt_dem_resume_", n); }
+using test::read_bytes;
+using test::write_bytes;
 
 // Everything a trajectory comparison needs, copied once.
 struct State {

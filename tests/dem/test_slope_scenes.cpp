@@ -75,18 +75,13 @@ TEST(SlopeScenes, TwoLatticeStretches) {
 
 namespace {
 test::Scene release_scene() {
-  test::Scene s = test::lattice_scene(0.75, 30, 4, 50, 5);
-  s.r.dt = 1e-5;
-  s.r.min_steps_per_contact = 10;
-  s.r.threads = 1;
+  test::Scene s = test::small_flowing_scene(30, 50);
   s.f.release_from_over_d = 6;
   s.f.release_to_over_d = 16;
   s.f.outflow_from_over_d = 40;
   return s;
 }
-std::string tmp(const std::string& n) {
-  return (fs::temp_directory_path() / ("basalt_slope_" + std::to_string(::getpid()) + "_" + n)).string();
-}
+std::string tmp(const std::string& n) { return test::temp_path("basalt_slope_", n); }
 }  // namespace
 
 // The block settles on its own and is placed over [from, to) in registry with the base; at 30
