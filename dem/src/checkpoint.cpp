@@ -36,9 +36,14 @@ using detail::Writer;
 namespace detail {
 
 void write_atomically(const std::string& path, const std::string& data, const char* what) {
-  const std::string tmp = path + ".tmp";
+  // The temporary name carries the process id: two processes never write the same one.
+  const std::string tmp = path + ".tmp." + std::to_string(::getpid());
+  const auto fail = [&](const char* doing, int err) {
+    ::unlink(tmp.c_str());
+    throw std::runtime_error(std::string("cannot ") + doing + " " + what + " " + tmp + ": " + std::strerror(err));
+  };
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  if (fd < 0) throw std::runtime_error(std::string("cannot write ") + what + " " + tmp + ": " + std::strerror(errno));
+  if (fd < 0) fail("write", errno);
   std::size_t done = 0;
   while (done < data.size()) {
     const ssize_t w = ::write(fd, data.data() + done, data.size() - done);
@@ -46,15 +51,21 @@ void write_atomically(const std::string& path, const std::string& data, const ch
       if (errno == EINTR) continue;
       const int err = errno;
       ::close(fd);
-      ::unlink(tmp.c_str());
-      throw std::runtime_error(std::string("cannot write ") + what + " " + tmp + ": " + std::strerror(err));
+      fail("write", err);
     }
     done += static_cast<std::size_t>(w);
   }
-  if (::fsync(fd) != 0 || ::close(fd) != 0)
-    throw std::runtime_error(std::string("cannot flush ") + what + " " + tmp + ": " + std::strerror(errno));
-  if (std::rename(tmp.c_str(), path.c_str()) != 0)
-    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(errno));
+  if (::fsync(fd) != 0) {
+    const int err = errno;
+    ::close(fd);
+    fail("flush", err);
+  }
+  if (::close(fd) != 0) fail("flush", errno);
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    const int err = errno;
+    ::unlink(tmp.c_str());
+    throw std::runtime_error("cannot rename " + tmp + " to " + path + ": " + std::strerror(err));
+  }
   // make the rename itself durable
   auto dir = std::filesystem::absolute(path).parent_path();
   const int dfd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY);

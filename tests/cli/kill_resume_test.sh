@@ -38,7 +38,7 @@ for _ in $(seq 2000); do
   if kill -9 "$pid" 2>/dev/null; then
     wait "$pid" 2>/dev/null
     kills=$((kills + 1))
-    [[ -e $work/k/checkpoint.bin.tmp ]] && in_write=$((in_write + 1))
+    [[ -e $work/k/checkpoint.bin.tmp.$pid ]] && in_write=$((in_write + 1))
     continue
   fi
   wait "$pid"; rc=$?

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <limits>
@@ -106,4 +107,36 @@ TEST(AtomicWrite, ReplacesTheFileWholeAndLeavesNoTemporary) {
   EXPECT_EQ(files, 1);
   EXPECT_THROW(coupling::write_file_atomically("/proc/basalt_cannot_write/x", "x"), std::exception);
   fs::remove_all(dir);
+}
+
+// A full disk: the write fails with the system's reason, the old file stays, and no temporary
+// file is left. Needs a small tmpfs (root); skipped where it cannot be mounted.
+TEST(Output, AtomicWriteOnAFullDiskKeepsTheOldFileAndSaysWhy) {
+  const fs::path mnt = fs::temp_directory_path() / ("basalt_full_" + std::to_string(::getpid()));
+  fs::create_directories(mnt);
+  const std::string cmd = "mount -t tmpfs -o size=16k tmpfs " + mnt.string() + " 2>/dev/null";
+  if (std::system(cmd.c_str()) != 0) {
+    fs::remove(mnt);
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root)";
+  }
+  coupling::write_file_atomically(mnt / "a.csv", "old\n");
+  try {
+    coupling::write_file_atomically(mnt / "a.csv", std::string(64 * 1024, 'x'));
+    ADD_FAILURE() << "64 kB written to a 16 kB file system";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("No space left on device"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("a.csv"), std::string::npos) << e.what();
+  }
+  {
+    std::ifstream in(mnt / "a.csv");
+    std::string line;
+    std::getline(in, line);
+    EXPECT_EQ(line, "old");
+  }
+  std::size_t files = 0;
+  for ([[maybe_unused]] const auto& f : fs::directory_iterator(mnt)) ++files;
+  EXPECT_EQ(files, 1u) << "a temporary file was left";
+  EXPECT_EQ(std::system(("umount " + mnt.string()).c_str()), 0);
+  std::error_code ec;
+  fs::remove(mnt, ec);
 }

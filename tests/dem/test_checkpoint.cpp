@@ -218,7 +218,7 @@ TEST(Checkpoint, IntervalCheckpointsAreWrittenAtomically) {
   EXPECT_FALSE(std::filesystem::exists(r.checkpoint_path));
   eng.run_steps(1);
   EXPECT_TRUE(std::filesystem::exists(r.checkpoint_path));
-  EXPECT_FALSE(std::filesystem::exists(r.checkpoint_path + ".tmp"));
+  EXPECT_FALSE(std::filesystem::exists(r.checkpoint_path + ".tmp." + std::to_string(::getpid())));
   Engine again(m, b, r, fit.L, fit.W, fit.layer, false);
   again.load_checkpoint(r.checkpoint_path);
   EXPECT_EQ(again.step_count(), 200u);

@@ -79,7 +79,9 @@ inline std::uint64_t checksum(const char* bytes, std::size_t n) {
 }
 
 /// Write `data` to `path` so that a reader sees the old file or the new one, never a part:
-/// `path.tmp`, write, fsync, rename, fsync of the directory (the rename itself is durable).
+/// `path.tmp.<pid>`, write, fsync, rename, fsync of the directory (the rename itself is
+/// durable); on any failure the temporary file is removed and the message names it and the
+/// system's reason (a full disk: "No space left on device").
 /// `what` names the kind of file in error messages ("checkpoint", "snapshot").
 void write_atomically(const std::string& path, const std::string& data, const char* what);
 
