@@ -1,5 +1,5 @@
 // The `basalt` command line. Each subcommand is a thin shell around the library: parse, call,
-// report. Exit status: 0 success, 1 failure while running, 2 bad input (case file or command
+// report. Exit status: 0 success, 1 failure while running, 2 bad input (case file, dump or command
 // line), 3 the scene has no steady flow in the requested model.
 #include <CLI/CLI.hpp>
 #include <fmt/format.h>
@@ -21,6 +21,7 @@
 #include "basalt/coupling/export_deck.hpp"
 #include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"
+#include "basalt/coupling/lammps_dump.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/shallow_case.hpp"
@@ -309,6 +310,9 @@ int main(int argc, char** argv) {
     }
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, run_options(resume, quiet));
   } catch (const coupling::CaseError& e) {
+    std::cerr << "basalt: " << e.what() << "\n";
+    return kBadInput;
+  } catch (const coupling::DumpFormatError& e) {  // a malformed dump is bad input too
     std::cerr << "basalt: " << e.what() << "\n";
     return kBadInput;
   } catch (const CLI::Error& e) {
