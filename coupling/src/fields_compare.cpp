@@ -117,22 +117,26 @@ FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeri
     hm[i] = (1 - w) * interpolate(model.x[a], model.h[a], xr[i]) + w * interpolate(model.x[b], model.h[b], xr[i]);
     um[i] = (1 - w) * interpolate(model.x[a], model.u[a], xr[i]) + w * interpolate(model.x[b], model.u[b], xr[i]);
   }
+  // A DEM bin is wet when it holds a dense layer wet_h deep (hold-up above kDensePacking wet_h):
+  // a bin with a few saltating grains has the depth 2 z_com of grains in flight (tens of d) but
+  // almost no hold-up, and counts as dry (depth 0).
+  const bool has_hold_up = !ref.hold_up[k].empty() && ref.hold_up[k][0] >= 0;
+  const std::vector<double>& wetness = has_hold_up ? ref.hold_up[k] : ref.h[k];
+  const double wet_at = has_hold_up ? kDensePacking * wet_h : wet_h;
   double dh = 0, nh = 0, du = 0, nu = 0;
   for (std::size_t i = 0; i < xr.size(); ++i) {
-    dh += (hm[i] - ref.h[k][i]) * (hm[i] - ref.h[k][i]);
-    nh += ref.h[k][i] * ref.h[k][i];
-    if (ref.h[k][i] > wet_h) {
+    const bool wet = wetness[i] > wet_at;
+    const double hr = wet ? ref.h[k][i] : 0.0;
+    dh += (hm[i] - hr) * (hm[i] - hr);
+    nh += hr * hr;
+    if (wet) {
       du += (um[i] - ref.u[k][i]) * (um[i] - ref.u[k][i]);
       nu += ref.u[k][i] * ref.u[k][i];
     }
   }
   e.h_l2 = nh > 0 ? std::sqrt(dh / nh) : 0;
   e.u_l2 = nu > 0 ? std::sqrt(du / nu) : 0;
-  // A DEM bin is wet when it holds a dense layer wet_h deep (hold-up above kDensePacking wet_h:
-  // a bin with a few saltating grains has a depth 2 z_com of a grain but little hold-up).
-  const bool has_hold_up = !ref.hold_up[k].empty() && ref.hold_up[k][0] >= 0;
-  front_and_rear(xr, has_hold_up ? ref.hold_up[k] : ref.h[k], has_hold_up ? kDensePacking * wet_h : wet_h,
-                 e.front_ref, e.rear_ref);
+  front_and_rear(xr, wetness, wet_at, e.front_ref, e.rear_ref);
   front_and_rear(xr, hm, wet_h, e.front_model, e.rear_model);
   return e;
 }
@@ -145,9 +149,13 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
   std::string csv = fmt::format(
       "# reference: {}\n# model: {}\n# h_L2, u_L2: relative L2 errors of the model on the reference's bins (u where "
       "the reference is deeper than {} d); fronts and rears: outer faces of the wet bins (the DEM's: hold-up above "
-      "{} x {} d)\n# front_err: (model - reference) / (reference front travel since t = 0)\n"
+      "{} x {} d; a dry DEM bin has depth 0)\n# front_err: (model - reference) / (reference front travel since t = "
+      "0), once that travel spans 5 bins (empty before)\n"
       "t,h_L2,u_L2,x_front_ref,x_front_model,front_err,x_rear_ref,x_rear_model\n",
       (reference / "fields.csv").string(), (model / "fields.csv").string(), wet_h, kDensePacking, wet_h);
+  // The front error is a fraction of the reference front's travel, counted once that travel
+  // spans 5 bins (before, the binning alone makes it a large fraction).
+  const double min_travel = ref.x[0].size() > 1 ? 5 * (ref.x[0][1] - ref.x[0][0]) : 5.0;
   double h_max = 0, u_max = 0, front_max = 0;
   std::vector<FieldsErrors> all;
   double front0 = -1;
@@ -155,12 +163,14 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
     const FieldsErrors e = compare_at(ref, k, mod, wet_h);
     if (k == 0) front0 = e.front_ref;
     const double travel = e.front_ref - front0;
-    const double front_err = travel > 0 && e.front_model >= 0 ? (e.front_model - e.front_ref) / travel : 0.0;
-    csv += fmt::format("{:.8g},{:.6g},{:.6g},{:.8g},{:.8g},{:.6g},{:.8g},{:.8g}\n", e.t, e.h_l2, e.u_l2, e.front_ref,
-                       e.front_model, front_err, e.rear_ref, e.rear_model);
+    const bool counted = travel >= min_travel && e.front_model >= 0;
+    const double front_err = counted ? (e.front_model - e.front_ref) / travel : 0.0;
+    csv += fmt::format("{:.8g},{:.6g},{:.6g},{:.8g},{:.8g},{},{:.8g},{:.8g}\n", e.t, e.h_l2, e.u_l2, e.front_ref,
+                       e.front_model, counted ? fmt::format("{:.6g}", front_err) : std::string(), e.rear_ref,
+                       e.rear_model);
     h_max = std::max(h_max, e.h_l2);
     u_max = std::max(u_max, e.u_l2);
-    if (k > 0) front_max = std::max(front_max, std::abs(front_err));
+    front_max = std::max(front_max, std::abs(front_err));
     all.push_back(e);
   }
   write_file_atomically(out / "errors.csv", csv);
