@@ -498,8 +498,11 @@ continuum::ModelResult dem_model_result(const CoarseGrainedProfile& cg, double h
   r.h_b = h_b;
   r.extras["n_samples"] = static_cast<double>(cg.n_samples);
   r.extras["tau_base"] = cg.tau_base;
+  r.extras["tau_base_err"] = cg.tau_base_err;
   r.extras["P_base"] = cg.P_base;
+  r.extras["P_base_err"] = cg.P_base_err;
   r.extras["mu_w"] = cg.mu_w;
+  r.extras["mu_w_err"] = cg.mu_w_err;
   r.extras["error_block_samples"] = static_cast<double>(cg.longest_block);
   r.extras["error_blocks_min"] = static_cast<double>(cg.fewest_blocks);
   // Whole-layer means and the lowest row's errors, for comparisons between runs and codes.

@@ -553,6 +553,13 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const double W_slip = slip.value[0], W_slip_err = slip.error[0];
   const double Q_base = W_slip - be.D_base;
   const double Q_base_err = std::hypot(W_slip_err, be.D_base_err);
+  // The base carries the layer: its normal traction balances the weight per area, M cos theta,
+  // always; its shear the drive M sin theta once the flow is steady (docs/coarse-graining.md).
+  const double th = c.flow.theta_deg * std::numbers::pi / 180.0;
+  summary.set("P_base_over_weight", cg.P_base / (hold_up * std::cos(th)))
+      .set("P_base_over_weight_err", cg.P_base_err / (hold_up * std::cos(th)))
+      .set("tau_base_over_drive", cg.tau_base / (hold_up * std::sin(th)))
+      .set("tau_base_over_drive_err", cg.tau_base_err / (hold_up * std::sin(th)));
   summary.set("hold_up", hold_up)
       .set("e_n", c.particles.restitution)
       .set("mu_pw", c.base.wall_friction)
