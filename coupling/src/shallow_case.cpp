@@ -13,6 +13,7 @@
 #include <toml++/toml.h>
 
 #include "basalt/coupling/shallow_case.hpp"
+#include "toml_section.hpp"
 
 namespace basalt::coupling {
 
@@ -20,121 +21,10 @@ namespace shallow = continuum::shallow;
 
 namespace {
 
-std::string render(const toml::node& n) {
-  if (auto s = n.as_string()) return fmt::format("\"{}\"", s->get());
-  if (auto i = n.as_integer()) return fmt::format("{}", i->get());
-  if (auto f = n.as_floating_point()) return fmt::format("{}", f->get());
-  if (auto b = n.as_boolean()) return b->get() ? "true" : "false";
-  if (n.is_array()) return "(array)";
-  if (n.is_table()) return "(table)";
-  return "(date/time)";
-}
-
-// One table of the file and its dotted path; every read and every refusal goes through it.
-class Table {
- public:
-  Table(const std::string& file, const toml::table* t, std::string path, int line)
-      : file_(&file), t_(t), path_(std::move(path)), line_(line) {}
-
-  bool present() const { return t_ != nullptr; }
-  std::string dotted(std::string_view key) const {
-    return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
-  }
-  const toml::node* find(std::string_view key) const { return t_ ? t_->get(key) : nullptr; }
-
-  [[noreturn]] void fail(std::string_view key, const std::string& problem) const {
-    const toml::node* n = find(key);
-    const int l = n ? static_cast<int>(n->source().begin.line) : 0;
-    throw CaseError(*file_, l > 0 ? l : line_, 0, dotted(key), n ? render(*n) : "(missing)", problem);
-  }
-
-  void only(std::initializer_list<std::string_view> known) const {
-    if (!t_) return;
-    for (const auto& [k, v] : *t_) {
-      if (std::find(known.begin(), known.end(), k.str()) != known.end()) continue;
-      std::string allowed;
-      for (auto name : known) allowed += (allowed.empty() ? "" : ", ") + std::string(name);
-      const int l = static_cast<int>(k.source().begin.line);
-      throw CaseError(*file_, l > 0 ? l : line_, 0, dotted(k.str()), render(v),
-                      fmt::format("unknown key in [{}] (allowed: {})", path_.empty() ? "top level" : path_,
-                                  allowed));
-    }
-  }
-
-  std::optional<double> number(std::string_view key) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    double x;
-    if (auto i = n->as_integer()) {
-      x = static_cast<double>(i->get());
-    } else if (auto f = n->as_floating_point()) {
-      x = f->get();
-    } else {
-      fail(key, "must be a number");
-    }
-    if (!std::isfinite(x)) fail(key, "must be a finite number");
-    return x;
-  }
-  double number_or(std::string_view key, double fallback) const { return number(key).value_or(fallback); }
-  double required_number(std::string_view key, const std::string& what) const {
-    if (auto x = number(key)) return *x;
-    fail(key, "required: " + what);
-  }
-  std::optional<std::string> string(std::string_view key) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    if (auto s = n->as_string()) return s->get();
-    fail(key, "must be a string");
-  }
-  std::optional<bool> boolean(std::string_view key) const {
-    const toml::node* n = find(key);
-    if (!n) return std::nullopt;
-    if (auto b = n->as_boolean()) return b->get();
-    fail(key, "must be a boolean (true or false)");
-  }
-  Table table(std::string_view key, bool required, const std::string& what) const {
-    const toml::node* n = find(key);
-    if (!n) {
-      if (required) fail(key, "required: " + what);
-      return Table(*file_, nullptr, dotted(key), line_);
-    }
-    const toml::table* t = n->as_table();
-    if (!t) fail(key, fmt::format("must be a table [{}]", dotted(key)));
-    const int l = static_cast<int>(t->source().begin.line);
-    return Table(*file_, t, dotted(key), l > 0 ? l : line_);
-  }
-  // The tables of an array of tables ([[key]]).
-  std::vector<Table> tables(std::string_view key, const std::string& what) const {
-    std::vector<Table> out;
-    const toml::node* n = find(key);
-    if (!n) fail(key, "required: " + what);
-    const toml::array* a = n->as_array();
-    if (!a || a->empty()) fail(key, "must be a non-empty array of tables [[" + dotted(key) + "]]");
-    for (std::size_t i = 0; i < a->size(); ++i) {
-      const toml::table* t = a->get(i)->as_table();
-      if (!t) fail(key, "must be an array of tables [[" + dotted(key) + "]]");
-      const int l = static_cast<int>(t->source().begin.line);
-      out.emplace_back(*file_, t, fmt::format("{}[{}]", dotted(key), i), l > 0 ? l : line_);
-    }
-    return out;
-  }
-
- private:
-  const std::string* file_;
-  const toml::table* t_;
-  std::string path_;
-  int line_;
-};
-
-double positive(const Table& t, std::string_view key, double x) {
-  if (!(x > 0)) t.fail(key, "must be > 0");
-  return x;
-}
-
-double non_negative(const Table& t, std::string_view key, double x) {
-  if (!(x >= 0)) t.fail(key, "must be >= 0");
-  return x;
-}
+// Every table is read through the chute cases' Section: the same messages, the same checks.
+using Table = toml_input::Section;
+using toml_input::non_negative;
+using toml_input::positive;
 
 // ---- sections ------------------------------------------------------------------------------
 
@@ -289,8 +179,9 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
   }
 }
 
-ShallowCase read(const toml::table& root, const std::string& file) {
-  const Table top(file, &root, "", 1);
+ShallowCase read(const toml::table& root, const std::string& file, std::string_view text) {
+  const toml_input::Doc doc{file, toml_input::split_lines(text)};
+  const Table top(doc, &root, "", 1);
   top.only({"name", "scene", "domain", "friction", "base", "initial", "time", "output"});
   ShallowCase c;
   c.source = file;
@@ -396,7 +287,7 @@ ShallowCase parse_shallow_case(std::string_view text, const std::string& source_
     throw CaseError(source_name, static_cast<int>(e.source().begin.line),
                     static_cast<int>(e.source().begin.column), "", "", std::string(e.description()));
   }
-  return read(root, source_name);
+  return read(root, source_name, text);
 }
 
 ShallowCase load_shallow_case(const std::string& path) {
