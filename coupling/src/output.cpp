@@ -44,6 +44,20 @@ OutputDirLock::OutputDirLock(const std::filesystem::path& dir) {
   if (::ftruncate(fd_, 0) == 0) {
     [[maybe_unused]] const ssize_t w = ::pwrite(fd_, pid.data(), pid.size(), 0);
   }
+  // Holding the lock, no other basalt process writes here: a temporary left in the directory
+  // (or its snapshots/) is one a killed process was writing when it died (name.tmp.<pid>).
+  for (const fs::path& d : {dir, dir / "snapshots"}) {
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(d, ec)) {
+      const std::string name = e.path().filename().string();
+      const auto at = name.rfind(".tmp");
+      const bool temporary = at != std::string::npos && at > 0 &&
+                             (at + 4 == name.size() ||
+                              (name[at + 4] == '.' && at + 5 < name.size() &&
+                               name.find_first_not_of("0123456789", at + 5) == std::string::npos));
+      if (temporary && e.is_regular_file(ec)) fs::remove(e.path(), ec);
+    }
+  }
 }
 
 OutputDirLock::~OutputDirLock() {

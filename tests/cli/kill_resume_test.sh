@@ -7,7 +7,8 @@
 # outputs must be bitwise those of an uninterrupted run (one thread): profile.csv, series.csv,
 # fields.csv and fields_mean.csv, the snapshots, and summary.json but for its wall time. Checkpoints are written every 200
 # steps, so that kills land inside checkpoint writes too (a `.tmp` left beside the checkpoint
-# shows one; they are counted). At least MIN_KILLS (default 20) kills, and at least one in
+# shows one; they are counted, and the next start, holding the directory's lock, removes it).
+# At least MIN_KILLS (default 20) kills, and at least one in
 # each of the phases settling, flowing and averaging (read from the resumed runs' messages).
 set -u
 basalt=$1 src=$2 min_kills=${3:-20}
@@ -54,6 +55,8 @@ for p in settling flowing averaging; do
   (( ${phase_kills[$p]:-0} >= 1 )) || fail "no kill in phase $p: $summary"
 done
 
+left=$(find "$work/k" -name '*.tmp*')
+[[ -z $left ]] || fail "temporaries of killed starts left behind: $left"
 cmp "$work/ref/profile.csv" "$work/k/profile.csv" || fail "profile.csv differs after $summary"
 cmp "$work/ref/series.csv" "$work/k/series.csv" || fail "series.csv differs after $summary"
 cmp "$work/ref/fields.csv" "$work/k/fields.csv" || fail "fields.csv differs after $summary"

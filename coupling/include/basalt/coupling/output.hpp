@@ -15,7 +15,8 @@ namespace basalt::coupling {
 
 // Exclusive use of an output directory by one process (an advisory lock on DIR/.basalt.lock,
 // which the system releases when the process ends, however it ends). A second run into the
-// same directory throws std::runtime_error naming the holder's pid.
+// same directory throws std::runtime_error naming the holder's pid. Once held, the temporaries
+// that processes killed while writing left in the directory and its snapshots/ are removed.
 class OutputDirLock {
  public:
   explicit OutputDirLock(const std::filesystem::path& dir);
