@@ -5,11 +5,11 @@
 # random moments (10-150 ms after each start: while filling, settling, approaching steady
 # state, averaging, writing a checkpoint or the outputs), until one start runs to the end. Its
 # outputs must be bitwise those of an uninterrupted run (one thread): profile.csv, series.csv,
-# fields.csv and fields_mean.csv, the snapshots, and summary.json but for its wall time. Checkpoints are written every 200
-# steps, so that kills land inside checkpoint writes too (a `.tmp` left beside the checkpoint
-# shows one; they are counted, and the next start, holding the directory's lock, removes it).
-# At least MIN_KILLS (default 20) kills, and at least one in
-# each of the phases settling, flowing and averaging (read from the resumed runs' messages).
+# fields.csv and fields_mean.csv, the snapshots, and summary.json but for its wall time.
+# Checkpoints are written every 200 steps, so that kills land inside checkpoint writes too (a
+# `.tmp.<pid>` left beside the checkpoint shows one; they are counted, and the next start,
+# holding the directory's lock, removes it). At least MIN_KILLS (default 20) kills, and at
+# least one in each of the phases settling, flowing and averaging (from the resume messages).
 set -u
 basalt=$1 src=$2 min_kills=${3:-20}
 work=$(mktemp -d)
