@@ -601,6 +601,9 @@ std::vector<std::string> sweep_keys(const toml::table& root, bool elements) {
   return keys;
 }
 
+constexpr const char* kInt64Min = "-9223372036854775808";
+constexpr const char* kInt64MinSentinel = "-4242424242424242424";
+
 // The sweep text with `key` set to the TOML value `value` ("" removes it); the case path made
 // absolute when `absolute_case` (a copy written elsewhere).
 std::string with_value(const std::string& text, const std::string& source,
@@ -621,7 +624,10 @@ std::string with_value(const std::string& text, const std::string& source,
       t.erase(leaf);
       continue;
     }
-    toml::table parsed = toml::parse("v = " + value);
+    // toml++'s printer negates integers to count their digits, undefined for INT64_MIN: that
+    // one value goes in as a sentinel and is put back as text after printing.
+    const bool int64_min = value == kInt64Min;
+    toml::table parsed = toml::parse("v = " + (int64_min ? std::string(kInt64MinSentinel) : value));
     parsed.get("v")->visit([&](auto&& v) {
       if (index == std::string::npos) t.insert_or_assign(leaf, v);
       else if (auto* arr = t.get(leaf) ? t.get(leaf)->as_array() : nullptr; arr && index < arr->size())
@@ -633,7 +639,10 @@ std::string with_value(const std::string& text, const std::string& source,
       root.insert_or_assign("case", (fs::path(source).parent_path() / c->as_string()->get()).lexically_normal().string());
   std::ostringstream s;
   s << root << "\n";
-  return s.str();
+  std::string out = s.str();
+  for (std::size_t at; (at = out.find(kInt64MinSentinel)) != std::string::npos;)
+    out.replace(at, std::string_view(kInt64MinSentinel).size(), kInt64Min);
+  return out;
 }
 
 struct SweepTally {
