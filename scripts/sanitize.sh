@@ -17,6 +17,8 @@ cmake --build "$build" -j "$jobs"
 export ASAN_OPTIONS=halt_on_error=1:detect_leaks=1:abort_on_error=0
 export UBSAN_OPTIONS=halt_on_error=1:print_stacktrace=1
 regex=${1:-.}
-# Excluded: the scipy cross-checks (Python, not sanitized code), peers, and the few long DEM runs.
+# Excluded: the scipy cross-checks (Python, not sanitized code), peers, the few long DEM runs,
+# and the kill -9 test, whose kills 10-150 ms after each start leave a sanitized run (10x
+# slower) no time to get past its fill.
 ctest --test-dir "$build" -j "$jobs" -R "$regex" \
-  -E "Scipy|liggghts|LIGGGHTS|crossval|python|ChuteMomentum|LongRun" --output-on-failure
+  -E "Scipy|liggghts|LIGGGHTS|crossval|python|ChuteMomentum|LongRun|kill9" --output-on-failure

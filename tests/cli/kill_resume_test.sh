@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Resume under kill -9: kill_resume_test.sh BASALT SOURCE_DIR [MIN_KILLS]
+# Resume under kill -9: kill_resume_test.sh BASALT SOURCE_DIR [MIN_KILLS [MAX_KILLS]]
 #
 # `basalt run --resume` of a tiny case is started again and again and killed with SIGKILL at
 # random moments (10-150 ms after each start: while filling, settling, approaching steady
@@ -9,9 +9,10 @@
 # Checkpoints are written every 200 steps, so that kills land inside checkpoint writes too (a
 # `.tmp.<pid>` left beside the checkpoint shows one; they are counted, and the next start,
 # holding the directory's lock, removes it). At least MIN_KILLS (default 20) kills, and at
-# least one in each of the phases settling, flowing and averaging (from the resume messages).
+# least one in each of the phases settling, flowing and averaging (from the resume messages);
+# after MAX_KILLS (default 400) the next start is let run to its end.
 set -u
-basalt=$1 src=$2 min_kills=${3:-20}
+basalt=$1 src=$2 min_kills=${3:-20} max_kills=${4:-400}
 work=$(mktemp -d)
 trap '[[ -n ${KEEP:-} ]] || rm -rf "$work"' EXIT; echo "work: $work"
 fail() { echo "FAIL(kill_resume): $*" >&2; exit 1; }
@@ -32,6 +33,9 @@ declare -A phase_kills=()
 for _ in $(seq 2000); do
   "$basalt" run "$work/k.toml" --out "$work/k" --quiet --resume >/dev/null 2>"$work/err" &
   pid=$!
+  # after max_kills kills the start runs to its end (a slow build, e.g. with sanitizers, would
+  # otherwise never get through a start between kills)
+  if (( kills >= max_kills )); then wait "$pid"; rc=$?; [[ $rc == 0 ]] || fail "the last start exit $rc: $(cat "$work/err")"; finished=1; break; fi
   sleep "0.$(printf %03d $(( RANDOM % 141 + 10 )))"
   # the phase this start resumed in is where the previous kill struck
   ph=$(grep -o "resumed at t = [^ ]* s in phase [a-z]*" "$work/err" | awk '{print $NF}')
