@@ -17,6 +17,7 @@
 #include "basalt/coupling/base_energy.hpp"
 #include "basalt/coupling/block_average.hpp"
 #include "basalt/coupling/coarse_grain.hpp"
+#include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/fits.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
@@ -310,37 +311,16 @@ std::string fields_mean_csv(const Case& c, const BlockAverager& sums, std::size_
 // front.csv of a finite release from its fields.csv: per output time the downstream face of the
 // last bin and the upstream face of the first whose hold-up exceeds threshold_over_d (a bin
 // with a few saltating grains is not material); the schema of `basalt shallow`.
-std::string front_csv(const Case& c, const fs::path& fields, double bin_over_d, double threshold_over_d) {
-  std::ifstream in(fields);
-  if (!in) throw std::runtime_error("cannot read " + fields.string());
+std::string front_csv(const Case& c, const fs::path& fields, double threshold_over_d) {
+  const FieldsSeries f = read_fields_csv(fields);
   std::string out = fmt::format("# case: {}\n# model: dem\n# front and rear: faces of the outermost bins with a hold-up "
                                 "above {} d\nt,x_front_over_d,x_rear_over_d\n",
                                 c.name, threshold_over_d);
-  std::string line;
-  double t_cur = std::nan(""), front = -1, rear = -1;
-  const auto flush = [&] {
-    if (std::isfinite(t_cur) && front >= 0) out += fmt::format("{:.10g},{:.10g},{:.10g}\n", t_cur, front, rear);
-  };
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
-    double v[6];
-    std::size_t pos = 0;
-    for (double& x : v) {
-      const std::size_t comma = line.find(',', pos);
-      x = std::stod(line.substr(pos, comma - pos));
-      pos = comma == std::string::npos ? line.size() : comma + 1;
-    }
-    if (v[0] != t_cur) {
-      flush();
-      t_cur = v[0];
-      front = rear = -1;
-    }
-    if (v[5] > threshold_over_d) {
-      if (rear < 0) rear = v[1] - 0.5 * bin_over_d;
-      front = v[1] + 0.5 * bin_over_d;
-    }
+  for (std::size_t k = 0; k < f.t.size(); ++k) {
+    double front = -1, rear = -1;
+    front_and_rear(f.x[k], f.hold_up[k], threshold_over_d, front, rear);
+    if (front >= 0) out += fmt::format("{:.10g},{:.10g},{:.10g}\n", f.t[k], front, rear);
   }
-  flush();
   return out;
 }
 
@@ -349,8 +329,7 @@ std::string front_csv(const Case& c, const fs::path& fields, double bin_over_d, 
 int finish_release(const Case& c, dem::Simulation& sim, const fs::path& out, const RunOptions& o,
                    std::chrono::steady_clock::time_point t0, bool resumed, const dem::ResumeInfo& resume_info) {
   const auto& rel = c.flow.release;
-  const double m_mean = c.particles.density * std::numbers::pi / 6.0 * std::pow(c.particles.d, 3) *
-                        (1.0 + c.particles.size_spread * c.particles.size_spread);
+  const double m_mean = c.particles.density * derive(c).mean_particle_volume;
   const std::size_t n_start = sim.n_flow();
   const dem::ReleaseReport r = sim.run_release(rel.t_end, rel.stop_ke * m_mean * 9.81 * c.particles.d);
   if (o.progress && !o.on_progress) std::cerr << "\n";
@@ -369,10 +348,7 @@ int finish_release(const Case& c, dem::Simulation& sim, const fs::path& out, con
       .set("resumed_at", resumed ? resume_info.t : std::nan(""))
       .set("resumed_phase", resumed ? std::string(dem::to_string(resume_info.phase)) : std::string());
   write_file_atomically(out / "run.json", j.str());
-  if (c.output.fields_bin_over_d > 0) {
-    const double bin = sim.L() / c.particles.d / std::max(1.0, std::round(sim.L() / (c.output.fields_bin_over_d * c.particles.d)));
-    write_file_atomically(out / "front.csv", front_csv(c, out / "fields.csv", bin, 0.1));
-  }
+  if (c.output.fields_bin_over_d > 0) write_file_atomically(out / "front.csv", front_csv(c, out / "fields.csv", 0.1));
   std::cout << fmt::format("dem  release {} at t = {:.2f} s ({:.1f} sqrt(d/g)) after the release, {} particles left -> {}\n",
                            r.stopped ? "stopped" : "ran to t_end", r.t_end, r.t_end / tau, r.n_left, out.string());
   return 0;

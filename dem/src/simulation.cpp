@@ -676,10 +676,10 @@ void Simulation::fill_release_block() {
   if (fields_.is_open() && fields_due()) write_fields_rows();  // the block at the release, t = 0
 }
 
-// Particles that reached the outflow leave the box. A particle upstream of the first metre of
-// the box came around the periodic seam (or the rear of the release reached the box's start):
+// Particles that reached the outflow leave the box. A particle within 1 d of the box's upstream
+// end came around the periodic seam (or the rear of the release reached the box's start):
 // either way the scene is no longer a finite release on an open incline.
-std::size_t Simulation::remove_outflow() {
+void Simulation::remove_outflow() {
   Engine& e = *engine_;
   const double x_out = flow_.outflow_from_over_d * material_.d, guard = material_.d;
   for (std::size_t i = 0; i < e.size(); ++i)
@@ -688,9 +688,7 @@ std::size_t Simulation::remove_outflow() {
                                   std::to_string(e.x()[i] / material_.d) + " d reached the upstream end of the box "
                                   "(x < 1 d): start the block further downstream (release_from_over_d)",
                               "");
-  const std::size_t before = e.size();
   e.remove_particles_if([&](std::size_t i) { return e.x()[i] >= x_out; });
-  return before - e.size();
 }
 
 ReleaseReport Simulation::run_release(double t_end, double ke_stop_per_particle) {

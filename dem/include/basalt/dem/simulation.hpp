@@ -284,7 +284,7 @@ class Simulation {
   void report_progress(const std::string& phase, double t_end, bool force);
   void settle_cut_and_tilt();
   void fill_release_block();
-  std::size_t remove_outflow();
+  void remove_outflow();
   void begin_flowing();
   void reset_detector();
   bool take_steady_sample(std::size_t window);
