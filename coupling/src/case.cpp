@@ -25,6 +25,8 @@
 #include "toml_section.hpp"
 
 #include "basalt/continuum/closures.hpp"
+#include "basalt/continuum/scene.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
 
 namespace basalt::coupling {
@@ -937,6 +939,11 @@ std::string describe_case(const Case& c) {
            from(RoughnessInput::roughness) + " target mean R_a = 1/(2 n A_m), "
                                              "A_m = (3 sqrt3/16)(1+r)^2 d_b^2");
       line(out, "equivalent spacing", g(b.spacing), "epsilon of the lattice with the same mean R_a");
+      const dem::RoughnessStats ra = base_roughness(c);
+      line(out, "measured roughness", fmt::format("{} +- {}", g(ra.mean), g(ra.stddev)),
+           "mean and standard deviation of R_a^i of the base this case builds (seed, box)");
+      line(out, "effective roughness", g(continuum::effective_roughness(ra.mean, ra.stddev)),
+           "mean + sigma: the R_a the continuum models take (docs/nonlocal_model.md)");
       line(out, "generator",
            dv.base_coverage <= dem::kRandomSequentialMaxCoverage ? "random sequential addition"
                                                                  : "overlap relaxation",

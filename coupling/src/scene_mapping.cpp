@@ -9,11 +9,26 @@
 
 namespace basalt::coupling {
 
+dem::RoughnessStats base_roughness(const Case& c) {
+  dem::RoughnessStats r;
+  if (c.base.kind == BaseKind::flat) return r;
+  if (c.base.kind == BaseKind::lattice) {
+    // R_a of a lattice is exact (its box is adjusted to the period), its R_a^i all equal
+    r.mean = c.base.roughness;
+    return r;
+  }
+  // A random base is the realisation the DEM of this case stands on: the same builder, box and seed.
+  return dem::build_chute_base(dem_material(c), dem_base(c), dem_flow(c), c.dem.seed).roughness;
+}
+
 continuum::ContinuumScene continuum_scene(const Case& c) {
   continuum::ContinuumScene s;
   s.theta_deg = c.flow.theta_deg;
   s.hold_up = derive(c).hold_up_over_d;
-  s.R_a = c.base.kind == BaseKind::flat ? 0.0 : c.base.roughness;
+  const dem::RoughnessStats ra = base_roughness(c);
+  s.R_a_mean = ra.mean;
+  s.R_a_spread = ra.stddev;
+  s.R_a = continuum::effective_roughness(ra.mean, ra.stddev);
   s.mu_pw = c.base.wall_friction;
   s.e_n_base = c.base.restitution;
   s.kinetic.e_n = c.particles.restitution;

@@ -9,6 +9,7 @@
 #include <limits>
 #include <sstream>
 #include <map>
+#include <numbers>
 #include <thread>
 
 #include <fmt/format.h>
@@ -19,6 +20,7 @@
 #include "basalt/dem/params.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
+#include "basalt/dem/base.hpp"
 #include "basalt/coupling/solve_command.hpp"
 
 namespace basalt::coupling {
@@ -102,6 +104,14 @@ void check_axis_value(const SweepSpec& s, const toml::node* n, const std::string
                       SweepAxisParameter p, double v) {
   const AxisRange r = axis_range(p);
   if (!r.contains(v)) refuse(s.source, n, key, fmt::format("{}", v), "must be in " + r.text());
+  if (p == SweepAxisParameter::R_a && s.base.base.kind == BaseKind::random) {
+    const double ra_min = random_roughness(dem::kRandomBaseMaxCoverage / (std::numbers::pi / 4.0), s.base.base.size_ratio);
+    if (!(v >= ra_min * (1 - 1e-12)))
+      refuse(s.source, n, key, fmt::format("{}", v),
+             fmt::format("must be >= {:.6g} on this case's random base (size_ratio r = {}): a lower mean "
+                         "R_a needs a coverage above {}, the densest random base basalt generates",
+                         ra_min, s.base.base.size_ratio, dem::kRandomBaseMaxCoverage));
+  }
   const double M = hold_up_of(p, v);
   const bool column = std::find(s.models.begin(), s.models.end(), "column") != s.models.end();
   const double m_eps = s.base.continuum.column.m_eps;
@@ -123,9 +133,16 @@ int quantity_of(SweepAxisParameter p) {
                                            : static_cast<int>(p);
 }
 
-continuum::ContinuumScene apply(continuum::ContinuumScene s, const SweepAxis& a, double v) {
+// roughness maps the axis value R_a (a lattice's R_a, a random base's target mean) to the
+// scene's effective roughness.
+continuum::ContinuumScene apply(continuum::ContinuumScene s, const SweepAxis& a, double v,
+                                const std::map<double, continuum::ContinuumScene>& roughness) {
   switch (a.parameter) {
-    case SweepAxisParameter::R_a: s.R_a = v; break;
+    case SweepAxisParameter::R_a: {
+      const auto& r = roughness.at(v);
+      s.R_a = r.R_a, s.R_a_mean = r.R_a_mean, s.R_a_spread = r.R_a_spread;
+      break;
+    }
     case SweepAxisParameter::theta_deg: s.theta_deg = v; break;
     case SweepAxisParameter::hold_up_over_d: s.hold_up = v; break;
     case SweepAxisParameter::H_over_d: s.hold_up = kFillPacking * v; break;
@@ -338,6 +355,22 @@ SweepSpec load_sweep(const std::string& path) {
 
 SweepRows run_sweep(const SweepSpec& s) {
   const continuum::ContinuumScene base = continuum_scene(s.base);
+  // The R_a axis on a random base: each value is a base of that target mean, built and measured
+  // as the DEM would (its sigma changes with the coverage); a lattice's R_a is its own.
+  std::map<double, continuum::ContinuumScene> roughness;
+  for (const auto& axis : s.axes) {
+    if (axis.parameter != SweepAxisParameter::R_a) continue;
+    for (double v : axis.values) {
+      continuum::ContinuumScene r;
+      r.R_a = r.R_a_mean = v, r.R_a_spread = 0;
+      if (s.base.base.kind == BaseKind::random && v > 0) {
+        Case c = s.base;
+        c.base.roughness = v;
+        r = continuum_scene(c);
+      }
+      roughness[v] = r;
+    }
+  }
   // Paths: the first axis varies along a path; the outer axes enumerate the paths.
   std::vector<std::vector<double>> outer{{}};
   for (std::size_t a = 1; a < s.axes.size(); ++a) {
@@ -353,9 +386,9 @@ SweepRows run_sweep(const SweepSpec& s) {
   std::vector<std::vector<continuum::ContinuumScene>> paths;
   for (const auto& o : outer) {
     continuum::ContinuumScene scene = base;
-    for (std::size_t a = 1; a < s.axes.size(); ++a) scene = apply(scene, s.axes[a], o[a - 1]);
+    for (std::size_t a = 1; a < s.axes.size(); ++a) scene = apply(scene, s.axes[a], o[a - 1], roughness);
     std::vector<continuum::ContinuumScene> path;
-    for (double v : s.axes[0].values) path.push_back(apply(scene, s.axes[0], v));
+    for (double v : s.axes[0].values) path.push_back(apply(scene, s.axes[0], v, roughness));
     paths.push_back(path);
   }
   SweepRows rows;
@@ -407,7 +440,7 @@ std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTall
                                 s.source, s.base.name, code_version());
   for (const auto& a : s.axes) csv += a.name + ",";
   csv += "model,status,h_over_d,u_b,u_s,u_b_over_u_s,l_s,u_b_over_sqrt_T_b,h_b_over_d,u_mean,"
-         "hold_up_over_d,regime,newton_iterations,wall_time_s,message\n";
+         "hold_up_over_d,R_a_effective,regime,newton_iterations,wall_time_s,message\n";
   SweepTally t;
   for (const auto& r : rows) {
     for (double v : r.params) csv += fmt::format("{:.10g},", v);
@@ -426,12 +459,14 @@ std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTall
       };
       t.slowest_s = std::max(t.slowest_s, get("wall_time_s"));
       auto f = [](double x) { return std::isfinite(x) ? fmt::format("{:.8g}", x) : std::string(); };
-      csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n", r.model, status, f(sm.h),
+      csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n", r.model, status, f(sm.h),
                          f(sm.u_b), f(sm.u_s), f(sm.u_b_over_u_s), f(sm.l_s), f(sm.u_b_over_sqrt_T_b),
-                         f(p.result.h_b), f(sm.u_mean), f(p.scene.hold_up), slip_regime(sm.u_b_over_u_s),
+                         f(p.result.h_b), f(sm.u_mean), f(p.scene.hold_up), f(p.scene.R_a),
+                         slip_regime(sm.u_b_over_u_s),
                          f(get("newton_iterations")), f(get("wall_time_s")));
     } else {
-      csv += fmt::format("{},{},,,,,,,,,{:.8g},,,,{}\n", r.model, status, p.scene.hold_up, csv_escape(p.message));
+      csv += fmt::format("{},{},,,,,,,,,{:.8g},{:.8g},,,,{}\n", r.model, status, p.scene.hold_up, p.scene.R_a,
+                         csv_escape(p.message));
     }
   }
   if (tally) *tally = t;

@@ -214,109 +214,18 @@ double relative_trend(std::span<const double> t, std::span<const double> y) {
 Simulation::Simulation(const Material& material, const BaseSpec& base, const FlowSpec& flow,
                        const RunSpec& run)
     : material_(material), base_spec_(base), flow_(flow), run_(run), theta_deg_(flow.theta_deg) {
-  std::ostringstream why;
   if (!(flow.theta_deg >= 0 && flow.theta_deg < 90))
     throw std::invalid_argument("flow.theta_deg must lie in [0, 90), got " + std::to_string(flow.theta_deg));
   if (!(flow.H_over_d > 0 && flow.L_over_d > 0 && flow.W_over_d > 0))
     throw std::invalid_argument("flow.H_over_d, L_over_d and W_over_d must be > 0");
-  const double d = material.d;
-  double L = flow.L_over_d * d, W = flow.W_over_d * d;
-  BaseLayer layer;
-  bool flat = false;
-  double wall_z = 0.0;
-  std::ostringstream rep;
-  if (base.kind == BaseKind::flat) {
-    flat = true;
-    rep << "flat frictional wall z = 0, mu_pw = " << base.wall_friction << "; box " << L << " x " << W << " m";
-  } else {
-    if (!(base.size_ratio > 0))
-      throw std::invalid_argument("base.size_ratio must be > 0, got " + std::to_string(base.size_ratio));
-    const double d_b = d / base.size_ratio;
-    if (base.kind == BaseKind::lattice) {
-      double eps = base.spacing;
-      if (eps < 0) {
-        if (base.roughness < 0)
-          throw std::invalid_argument("lattice base needs base.spacing (epsilon) or base.roughness (R_a)");
-        eps = lattice_spacing_for_roughness(base.roughness, base.size_ratio);
-      }
-      const double eps_max = std::sqrt(3.0) / 2.0 * (1.0 + base.size_ratio) - 1.0;
-      if (eps > eps_max) {
-        why << "base.spacing epsilon = " << eps << " gives R_a = " << lattice_roughness(eps, base.size_ratio)
-            << " > 1 (void filling); for r = " << base.size_ratio << " epsilon must be <= " << eps_max;
-        throw std::invalid_argument(why.str());
-      }
-      // R_a <= 1 holds the mean sphere; a size spread lets the smallest through earlier.
-      const double d_pass = lattice_hole_passage_diameter(d_b, eps);
-      if ((1.0 - material.size_spread) * d <= d_pass) {
-        why << "particles.size_spread = " << material.size_spread << ": the smallest flow spheres (diameter "
-            << (1.0 - material.size_spread) * d << " m) fall through the holes of this lattice (r = "
-            << base.size_ratio << ", epsilon = " << eps << ", R_a = " << lattice_roughness(eps, base.size_ratio)
-            << "); size_spread must be < " << 1.0 - d_pass / d << " here, or the base denser";
-        throw std::invalid_argument(why.str());
-      }
-      const bool striped = base.second_from_over_d > 0;
-      const double L_first = striped ? base.second_from_over_d * d : L;
-      if (striped && !(base.second_from_over_d < flow.L_over_d && base.second_roughness > 0 && base.second_roughness <= 1))
-        throw std::invalid_argument("base.second_from_over_d must lie inside the box (0, L_over_d) and "
-                                    "base.second_roughness in (0, 1]");
-      LatticeFit fit = make_lattice_base(d_b, eps, L_first, W);
-      rep << "triangular lattice r = " << base.size_ratio << ", epsilon = " << eps << ", spacing "
-          << fit.spacing << " m, " << fit.n_x << " x " << fit.n_y
-          << " spheres; spacing kept exact, box adjusted from " << L_first << " x " << W << " m to "
-          << fit.L << " x " << fit.W << " m";
-      L = fit.L;
-      W = fit.W;
-      lattice_spacing_ = fit.spacing;
-      layer = std::move(fit.layer);
-      if (striped) {
-        // The second stretch has the width of the first exactly (its spacing adjusted to fill it
-        // with rows), its length the rest of the requested box. Its spheres follow the first
-        // stretch's; each stretch's R_a is measured on its own periodic tile.
-        const double eps2 = lattice_spacing_for_roughness(base.second_roughness, base.size_ratio);
-        LatticeFit second = make_lattice_base_of_width(d_b, eps2, flow.L_over_d * d - L, W);
-        if ((1.0 - material.size_spread) * d <= lattice_hole_passage_diameter(d_b, second.spacing / d_b - 1.0))
-          throw std::invalid_argument("base.second_roughness = " + std::to_string(base.second_roughness) +
-                                      ": the smallest flow spheres fall through the holes of the second lattice");
-        second_roughness_ = measure_roughness(second.layer, second.L, second.W, d);
-        roughness_ = measure_roughness(layer, L, W, d);  // the first stretch on its own tile
-        rep << "; then from x = " << L << " m a second lattice, spacing " << second.spacing << " m, "
-            << second.n_x << " x " << second.n_y << " spheres, " << second.L << " m long (measured R_a = "
-            << second_roughness_.mean << " +- " << second_roughness_.stddev << ")";
-        for (std::size_t k = 0; k < second.layer.size(); ++k) {
-          layer.x.push_back(L + second.layer.x[k]);
-          layer.y.push_back(second.layer.y[k]);
-          layer.z.push_back(second.layer.z[k]);
-        }
-        second_from_ = L;
-        L += second.L;
-        // where the two lattices meet the gaps are not a lattice's: a floor beneath the base
-        // (as under a random base) holds whatever passes them
-        flat = true;
-        wall_z = -d_b;
-      }
-    } else {
-      // The mean of A_i/A_m over a periodic triangulation is exactly L W / (2 N A_m) (Euler:
-      // 2N triangles), so a target R_a fixes the areal fraction N pi d_b^2 / (4 L W).
-      double fraction = base.areal_fraction;
-      if (base.roughness > 0) {
-        const double A_m = 3.0 * std::sqrt(3.0) / 16.0 * (1 + base.size_ratio) * (1 + base.size_ratio) * d_b * d_b;
-        fraction = M_PI * d_b * d_b / (8.0 * A_m * base.roughness);
-      }
-      layer = make_random_base(d_b, fraction, L, W, run.seed ^ 0x9e3779b97f4a7c15ULL);
-      // Random insertion leaves gaps a flow sphere can pass: the spheres stand on a floor (the
-      // plate of a glued-bead chute), which holds what falls into a gap.
-      flat = true;
-      wall_z = -d_b;
-      rep << "random base r = " << base.size_ratio << ", areal fraction " << fraction
-          << ", " << layer.size() << " spheres on a floor at z = -d_b; box " << L << " x " << W
-          << " m";
-    }
-    if (second_from_ == 0) roughness_ = measure_roughness(layer, L, W, d);
-    rep << "; measured R_a = " << roughness_.mean << " +- " << roughness_.stddev << " ("
-        << roughness_.triangles << " triangles, " << roughness_.method << ")";
-  }
-  base_report_ = rep.str();
-  engine_ = std::make_unique<Engine>(material, base, run, L, W, std::move(layer), flat, wall_z);
+  ChuteBase built = build_chute_base(material, base, flow, run.seed);
+  roughness_ = built.roughness;
+  second_roughness_ = built.second_roughness;
+  second_from_ = built.second_from;
+  lattice_spacing_ = built.lattice_spacing;
+  base_report_ = std::move(built.report);
+  engine_ = std::make_unique<Engine>(material, base, run, built.L, built.W, std::move(built.layer), built.flat,
+                                     built.wall_z);
   engine_->set_theta_deg(theta_deg_);
   engine_->set_checkpoint_extension([this] {
     // The series rows up to this step must be on disk before the checkpoint that makes the

@@ -1,5 +1,6 @@
 basalt_add_test(test_coupling
   SOURCES test_case.cpp test_output.cpp test_export.cpp test_fields_compare.cpp
+          test_effective_roughness.cpp
   LIBS basalt_coupling)
 # DEM -> coarse-graining chain against the momentum balance of a steady chute.
 basalt_add_test(test_chute_momentum

@@ -11,10 +11,22 @@ struct ContinuumScene {
   // Hold-up M: particle volume per unit base area, in units of d. It fixes the amount of
   // material (the DEM knows it exactly from its particle count); h follows from the model.
   double hold_up = 24.0;
-  double R_a = 0.25;            // base roughness; 0 is the flat frictional plane
+  // The base roughness the models see, effective_roughness() of its R_a^i; 0 is the flat
+  // frictional plane. R_a_mean and R_a_spread record what it came from (for a report).
+  double R_a = 0.25;
+  double R_a_mean = 0.25, R_a_spread = 0.0;
   double mu_pw = 0.5;           // particle-wall friction of a flat base
   double e_n_base = 0.8;        // restitution of flow-base contacts
   KineticParameters kinetic{};  // flow-flow e_n, mu_p, phi_c, the Lambda switch
 };
+
+// The roughness of a base as the base closures take it, from the statistics of its R_a^i
+// (the void areas of its Delaunay triangles over the densest ones, paper eq. 2.1): the mean
+// plus one standard deviation. A lattice's R_a^i are all equal, so it is the lattice's R_a;
+// a random base slips less than the lattice of its mean R_a, because the flow's lowest grains
+// sink into its largest voids, and two random bases (a calibration of the rule and a test of
+// it committed before the run) flow within 10 % of the lattice of mean + sigma
+// (docs/nonlocal_model.md, "Random bases").
+inline double effective_roughness(double mean, double stddev) { return mean + stddev; }
 
 }  // namespace basalt::continuum

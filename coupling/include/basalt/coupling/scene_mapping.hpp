@@ -16,6 +16,9 @@
 namespace basalt::coupling {
 
 continuum::ContinuumScene continuum_scene(const Case& c);
+// The statistics of the base's R_a^i: exact for a lattice and the flat plane; a random base is
+// built as the DEM of the case builds it (its box and seed) and measured.
+dem::RoughnessStats base_roughness(const Case& c);
 continuum::LocalModelParameters local_parameters(const Case& c);
 continuum::NonlocalModelParameters nonlocal_parameters(const Case& c);
 

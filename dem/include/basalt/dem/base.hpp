@@ -80,4 +80,22 @@ enum class RoughnessMethod : std::uint8_t {
 RoughnessStats measure_roughness(const BaseLayer& base, double L, double W, double d_flow,
                                  RoughnessMethod method = RoughnessMethod::automatic);
 
+/// The base of a chute as the Simulation builds it (paper section 2.2): the box is the flow's
+/// L x W, adjusted to a lattice's period; a random base (from seed) and the two-stretch
+/// lattice stand on a floor at z = -d_b that holds what passes their gaps. Throws
+/// std::invalid_argument, naming the key, for a base that cannot be built.
+struct ChuteBase {
+  BaseLayer layer;
+  double L = 0, W = 0;          ///< the box [m]
+  bool flat = false;            ///< a flat wall (the plane itself, or the floor beneath)
+  double wall_z = 0;            ///< its height [m]
+  double lattice_spacing = 0;   ///< of the (first) lattice [m]; 0 for other bases
+  double second_from = 0;       ///< where a second lattice stretch begins [m]; 0: none
+  RoughnessStats roughness;     ///< R_a = 0 for the flat plane; the first stretch's
+  RoughnessStats second_roughness;
+  std::string report;           ///< one line for run.json and the log
+};
+ChuteBase build_chute_base(const Material& material, const BaseSpec& base, const FlowSpec& flow,
+                           std::uint64_t seed);
+
 }  // namespace basalt::dem
