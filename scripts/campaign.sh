@@ -6,7 +6,8 @@
 # command and every run resumes where it stopped; a case whose reference is already stored is
 # skipped. A finished case's outputs (profiles, summaries, series, error tables, figures; no
 # checkpoints, no particle data) are copied into cases/reference/validation/<case>/ with a
-# provenance file (code version, case, seed, machine, wall time).
+# provenance file (code version, case, seed, machine, wall time). A run parked in the
+# repository by scripts/park.sh is unpacked first (scripts/unpark.sh).
 #
 #   bash scripts/campaign.sh [--workers N] [--work DIR] [CASE.toml ...]
 set -euo pipefail
@@ -44,6 +45,7 @@ run_one() {
   if [ -f "$dest/PROVENANCE.md" ]; then echo "[$name] stored already, skipped"; return 0; fi
   [ -f "$work/STOP" ] && return 0  # the campaign is being stopped: start nothing new
   mkdir -p "$dir"
+  bash "$root/scripts/unpark.sh" validation "$name" "$dir"
   echo "[$name] started $(date -u +%FT%TZ)"
   local rc=0
   echo "== $(date -u +%FT%TZ) $(tail -1 "$work/bin/REVISION")" >>"$dir/log.txt"
@@ -66,6 +68,7 @@ run_one() {
     echo "- case: cases/validation/$name.toml (copied here as case.toml)"
     echo "- command: basalt compare cases/validation/$name.toml --out DIR --resume (scripts/campaign.sh)"
     echo "- code: the git trees the executable was built from, one line per binary (out/campaign/bin/REVISION):"
+    [ -f "$dir/REVISION.earlier" ] && sed 's/^/  - earlier stretch: /' "$dir/REVISION.earlier"
     sed 's/^/  - /' "$work/bin/REVISION"
     echo "- seed: $(sed -n 's/^seed *= *\([0-9]*\).*/\1/p' "$case"), threads: 1"
     echo "- machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
@@ -74,6 +77,7 @@ run_one() {
       "$(sed -n 's/.*"wall_time_s": *\([0-9.e+-]*\).*/\1/p' "$dir/dem/run.json" | head -1)"
   } >"$dest.tmp/PROVENANCE.md"
   rm -rf "$dest" && mv "$dest.tmp" "$dest"
+  rm -f "$root/cases/in_progress/validation/$name.tar.xz"
   echo "[$name] stored in cases/reference/validation/$name $(date -u +%FT%TZ)"
 }
 export -f run_one

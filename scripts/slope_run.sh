@@ -9,7 +9,8 @@
 # stopped (SIGTERM, end of a working stretch), the same command resumes it. A finished run's
 # outputs (fields.csv, fields_mean.csv or front.csv, series.csv, run.json; no checkpoint) are
 # copied with the case and a provenance file into cases/reference/<name>/, its DEM output in
-# cases/reference/<name>/dem/. A scene stored already is skipped.
+# cases/reference/<name>/dem/. A scene stored already is skipped; a run parked in the repository
+# by scripts/park.sh is unpacked first (scripts/unpark.sh).
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 work=$root/out/slope
@@ -28,6 +29,7 @@ dir=$work/$name
 if [ -f "$dest/PROVENANCE.md" ]; then echo "[$name] stored already, skipped"; exit 0; fi
 bindir=$work/bin-$name
 mkdir -p "$bindir" "$dir"
+bash "$root/scripts/unpark.sh" slope "$name" "$dir"
 if [ ! -x "$bindir/basalt" ]; then
   cp "${BASALT_BUILD_DIR:-$root/build}/basalt" "$bindir/basalt.tmp" && mv "$bindir/basalt.tmp" "$bindir/basalt"
   echo "from $(date -u +%FT%TZ): $("$bindir/basalt" --version | sed 's/^basalt //')" >>"$bindir/REVISION"
@@ -48,6 +50,7 @@ cp "$case_file" "$dest.tmp/case.toml"
   echo "- case: $case_file (copied here as case.toml)"
   echo "- command: basalt run $case_file --out DIR --resume (scripts/slope_run.sh)"
   echo "- code: the git trees the executable was built from, one line per binary:"
+  [ -f "$dir/REVISION.earlier" ] && sed 's/^/  - earlier stretch: /' "$dir/REVISION.earlier"
   sed 's/^/  - /' "$bindir/REVISION"
   echo "- seed: $(sed -n 's/^seed *= *\([0-9]*\).*/\1/p' "$case_file"), threads: 1"
   echo "- machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
@@ -56,4 +59,5 @@ cp "$case_file" "$dest.tmp/case.toml"
     "$(sed -n 's/.*"wall_time_s": *\([0-9.e+-]*\).*/\1/p' "$dir/run.json" | head -1)"
 } >"$dest.tmp/PROVENANCE.md"
 rm -rf "$dest" && mv "$dest.tmp" "$dest"
+rm -f "$root/cases/in_progress/slope/$name.tar.xz"
 echo "[$name] stored in cases/reference/slope_$name $(date -u +%FT%TZ)"
