@@ -141,6 +141,47 @@ FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeri
   return e;
 }
 
+namespace {
+
+// A steady (periodic) chute: the model's last output against the DEM's mean over its steady
+// window (fields_mean.csv, with standard errors). Writes steady.csv bin by bin; returns the
+// errors.md section.
+std::string steady_comparison(const fs::path& reference, const fs::path& model, const fs::path& out,
+                              const FieldsSeries& mod, double wet_h) {
+  const FieldsSeries mean = read_fields_csv(reference / "fields_mean.csv");
+  FieldsSeries last;
+  const std::size_t n = mod.t.size() - 1;
+  last.t = {0.0};
+  last.x = {mod.x[n]}, last.h = {mod.h[n]}, last.u = {mod.u[n]}, last.hold_up = {mod.hold_up[n]};
+  const FieldsErrors e = compare_at(mean, 0, last, wet_h);
+  std::string csv = fmt::format(
+      "# reference: {} (mean over its steady window)\n# model: {} at its last output, t = {:.6g} sqrt(d/g)\n"
+      "# h, u: the reference's bin values, the model interpolated linearly in x onto the bins\n"
+      "x_over_d,h_ref,h_model,u_ref,u_model\n",
+      (reference / "fields_mean.csv").string(), (model / "fields.csv").string(), mod.t[n]);
+  const auto& x = mean.x[0];
+  double h_lo = 1e300, h_hi = -1e300, u_lo = 1e300, u_hi = -1e300;
+  double hm_lo = 1e300, hm_hi = -1e300, um_lo = 1e300, um_hi = -1e300;
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    const double hm = interpolate(last.x[0], last.h[0], x[i]), um = interpolate(last.x[0], last.u[0], x[i]);
+    csv += fmt::format("{:.8g},{:.8g},{:.8g},{:.8g},{:.8g}\n", x[i], mean.h[0][i], hm, mean.u[0][i], um);
+    h_lo = std::min(h_lo, mean.h[0][i]), h_hi = std::max(h_hi, mean.h[0][i]);
+    u_lo = std::min(u_lo, mean.u[0][i]), u_hi = std::max(u_hi, mean.u[0][i]);
+    hm_lo = std::min(hm_lo, hm), hm_hi = std::max(hm_hi, hm);
+    um_lo = std::min(um_lo, um), um_hi = std::max(um_hi, um);
+  }
+  write_file_atomically(out / "steady.csv", csv);
+  return fmt::format(
+      "\n## Steady state\n\nThe model's last output (t = {:.4g} sqrt(d/g)) against the reference's mean over its "
+      "steady window (fields_mean.csv); bin by bin in steady.csv.\n\n"
+      "| quantity | relative L2 | reference range | model range |\n|---|---|---|---|\n"
+      "| h (d) | {:.3f} | {:.3f} … {:.3f} | {:.3f} … {:.3f} |\n| u (sqrt(g d)) | {:.3f} | {:.3f} … {:.3f} | {:.3f} … "
+      "{:.3f} |\n",
+      mod.t[n], e.h_l2, h_lo, h_hi, hm_lo, hm_hi, e.u_l2, u_lo, u_hi, um_lo, um_hi);
+}
+
+}  // namespace
+
 int compare_fields_command(const fs::path& reference, const fs::path& model, const fs::path& out, double wet_h) {
   if (!(wet_h > 0)) throw std::invalid_argument("--wet-h must be > 0");
   const FieldsSeries ref = read_fields_csv(reference / "fields.csv");
@@ -183,6 +224,7 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
       "| deposit length | | model {:.2f} d, reference {:.2f} d |\n\nPer time: errors.csv.\n",
       model.string(), reference.string(), ref.t.size(), last.t, h_max, last.h_l2, u_max, last.u_l2, front_max,
       last.front_model, last.front_ref, last.front_model - last.rear_model, last.front_ref - last.rear_ref);
+  if (fs::exists(reference / "fields_mean.csv")) md += steady_comparison(reference, model, out, mod, wet_h);
   write_file_atomically(out / "errors.md", md);
   std::cout << md;
   return 0;

@@ -76,6 +76,39 @@ TEST(FieldsCompare, AShiftedBlockHasTheErrorOfItsShift) {
   fs::remove_all(m);
 }
 
+// A steady chute: the model's last output against the DEM's fields_mean.csv. A model whose
+// last state is the mean scaled by 1.1 in h and 0.8 in u has relative L2 errors of 0.1 and 0.2;
+// its earlier outputs do not count.
+TEST(FieldsCompare, ASteadyChuteIsComparedOnTheModelsLastOutput) {
+  const fs::path r = dir("steady_ref"), m = dir("steady_model"), out = dir("steady_out");
+  const auto h = [](double x) { return 6.0 + 2.0 * std::sin(2 * M_PI * x / 100); };
+  const auto u = [](double x) { return 3.0 - std::cos(2 * M_PI * x / 100); };
+  {
+    std::ofstream f(r / "fields_mean.csv");
+    f << "# steady mean\nx_over_d,h_over_d,h_err,u_mean,u_err,flux,flux_err,hold_up_over_d,hold_up_err\n";
+    for (double x = 1; x < 100; x += 2) f << x << "," << h(x) << ",0.01," << u(x) << ",0.01," << h(x) * u(x) << ",0.1,3.6,0.01\n";
+    std::ofstream g(r / "fields.csv");  // the transient: only its times are compared, not checked here
+    g << "t,x_over_d,h_over_d,u_mean,flux,hold_up_over_d\n";
+    for (double x = 1; x < 100; x += 2) g << "0," << x << ",8,0,0,4.8\n";
+  }
+  {
+    std::ofstream f(m / "fields.csv");
+    f << "t,x_over_d,h_over_d,u_mean,flux\n";
+    for (double x = 0.25; x < 100; x += 0.5) f << "0," << x << ",8,0,0\n";  // the start: not compared
+    for (double x = 0.25; x < 100; x += 0.5)
+      f << "50," << x << "," << 1.1 * h(x) << "," << 0.8 * u(x) << "," << 0.88 * h(x) * u(x) << "\n";
+  }
+  EXPECT_EQ(compare_fields_command(r, m, out, 0.5), 0);
+  ASSERT_TRUE(fs::exists(out / "steady.csv"));
+  std::ifstream md(out / "errors.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| h (d) | 0.100 |"), std::string::npos) << text;
+  EXPECT_NE(text.find("| u (sqrt(g d)) | 0.200 |"), std::string::npos) << text;
+  fs::remove_all(r);
+  fs::remove_all(m);
+  fs::remove_all(out);
+}
+
 TEST(FieldsCompare, MalformedFilesAreRefusedNamingFileAndLine) {
   const fs::path a = dir("bad");
   {
