@@ -6,6 +6,11 @@ basalt_add_test(test_coupling
 basalt_add_test(test_chute_momentum
   SOURCES test_chute_momentum.cpp
   LIBS basalt_coupling basalt_dem LABEL slow)
+# The base's traction against the weight and the down-slope drive (the unsteady momentum
+# balance where the flow is not steady), on every base kind.
+basalt_add_test(test_base_balances
+  SOURCES test_base_balances.cpp
+  LIBS basalt_coupling basalt_dem LABEL slow)
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/fields_tests.cmake)
 endif()
