@@ -61,6 +61,7 @@ if(BASALT_BUILD_PYTHON)
   endif()
 endif()
 
+add_subdirectory(geometry)
 add_subdirectory(dem)
 add_subdirectory(continuum)
 add_subdirectory(coupling)

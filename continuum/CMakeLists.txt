@@ -8,7 +8,7 @@ add_library(basalt_continuum
   src/shallow_solver.cpp
 )
 target_include_directories(basalt_continuum PUBLIC include)
-target_link_libraries(basalt_continuum PRIVATE basalt_warnings)
+target_link_libraries(basalt_continuum PUBLIC basalt_geometry PRIVATE basalt_warnings)
 # Column BVP sources (SUNDIALS) are listed in column.cmake when present.
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/column.cmake)
   include(${CMAKE_CURRENT_SOURCE_DIR}/column.cmake)

@@ -10,13 +10,13 @@ add_library(basalt_dem STATIC
   src/simulation.cpp
 )
 target_include_directories(basalt_dem PUBLIC include)
-target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX PRIVATE basalt_warnings)
+target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX basalt_geometry PRIVATE basalt_warnings)
 target_compile_features(basalt_dem PUBLIC cxx_std_20)
 
 # CGAL is header-heavy and slow to compile: it is confined to this one object library.
 add_library(basalt_dem_cgal OBJECT src/roughness_cgal.cpp)
 target_include_directories(basalt_dem_cgal PRIVATE include)
-target_link_libraries(basalt_dem_cgal PRIVATE CGAL::CGAL)
+target_link_libraries(basalt_dem_cgal PRIVATE CGAL::CGAL basalt_geometry)
 target_sources(basalt_dem PRIVATE $<TARGET_OBJECTS:basalt_dem_cgal>)
 # Link-only: CGAL's usage requirements (e.g. -frounding-math) must not reach the engine sources.
 target_link_libraries(basalt_dem PRIVATE $<LINK_ONLY:CGAL::CGAL>)

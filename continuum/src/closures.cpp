@@ -1,5 +1,7 @@
 #include "basalt/continuum/closures.hpp"
 
+#include "basalt/geometry/base_geometry.hpp"
+
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -168,26 +170,9 @@ double phi_of_I_cubic(double I, const PhiIParameters& p) {
   return p.phi_c / std::pow(p.kappa_cubic * I + 1.0, 3);
 }
 
-double lattice_roughness(double size_ratio, double spacing) {
-  const double s = (1.0 + spacing) / (1.0 + size_ratio);
-  return 4.0 / 3.0 * s * s;
-}
-
-double lattice_spacing_for_roughness(double R_a, double size_ratio) {
-  if (!(R_a > 0.0 && R_a <= 1.0))
-    domain("lattice R_a must lie in (0, 1], got " + std::to_string(R_a));
-  if (!(size_ratio > 0.0)) domain("size ratio r must be > 0, got " + std::to_string(size_ratio));
-  const double eps = (1.0 + size_ratio) * std::sqrt(0.75 * R_a) - 1.0;
-  if (eps < 0.0)
-    domain("R_a = " + std::to_string(R_a) + " needs overlapping base particles at r = " +
-           std::to_string(size_ratio) + " (smallest lattice R_a is " +
-           std::to_string(lattice_roughness(size_ratio, 0.0)) + ")");
-  return eps;
-}
-
 double roughness_angle(double R_a) {
   if (!(R_a >= 0.0 && R_a <= 1.0)) domain("R_a must lie in [0, 1], got " + std::to_string(R_a));
-  return std::asin(std::sqrt(0.75 * R_a));
+  return geometry::roughness_angle(R_a);
 }
 
 double kt_slip_ratio(double phi_b, double R_a, double mu_b, const KineticConstants& k) {

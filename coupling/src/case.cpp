@@ -28,6 +28,7 @@
 #include "basalt/continuum/scene.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
+#include "basalt/dem/contact_law.hpp"
 
 namespace basalt::coupling {
 
@@ -792,49 +793,21 @@ Case load_case(const std::string& path, const std::vector<CaseOverride>& overrid
 
 
 
-double lattice_roughness(double spacing, double size_ratio) {
-  return continuum::lattice_roughness(size_ratio, spacing);  // eq. 2.1, one implementation
-}
-
-double lattice_spacing(double roughness, double size_ratio) {
-  return std::sqrt(0.75 * roughness) * (1.0 + size_ratio) - 1.0;
-}
-
-double max_lattice_spacing(double size_ratio) { return 0.5 * kSqrt3 * (1.0 + size_ratio) - 1.0; }
-
-double trap_area_over_db2(double size_ratio) {
-  return (3.0 * kSqrt3 / 16.0) * (1.0 + size_ratio) * (1.0 + size_ratio);
-}
-
 double lattice_areal_density(double spacing) {
   // One particle per rhombic cell of area (sqrt3/2) a^2, a = (1+eps) d_b.
   return 2.0 / (kSqrt3 * (1.0 + spacing) * (1.0 + spacing));
-}
-
-double random_roughness(double areal_density, double size_ratio) {
-  return 1.0 / (2.0 * areal_density * trap_area_over_db2(size_ratio));
-}
-
-double random_areal_density(double roughness, double size_ratio) {
-  return 1.0 / (2.0 * roughness * trap_area_over_db2(size_ratio));
 }
 
 double roughness_angle_deg(double roughness) {
   return continuum::roughness_angle(roughness) * 180.0 / kPi;
 }
 
-double mean_particle_volume(double d, double size_spread) {
-  // E[D^3] for D uniform on [d(1-s), d(1+s)] = d^3 ((1+s)^4 - (1-s)^4) / (8 s) = d^3 (1 + s^2).
-  return (kPi / 6.0) * d * d * d * (1.0 + size_spread * size_spread);
-}
-
 double hertz_contact_time(double d_p, double density, double youngs_modulus,
                           double poisson_ratio, double impact_speed) {
   const double m = density * kPi * d_p * d_p * d_p / 6.0;
-  const double m_eff = 0.5 * m;
-  const double r_eff = 0.25 * d_p;  // R* = R R / (R + R) with R = d_p / 2
   const double e_eff = youngs_modulus / (2.0 * (1.0 - poisson_ratio * poisson_ratio));
-  return 2.87 * std::pow(m_eff * m_eff / (r_eff * e_eff * e_eff * impact_speed), 0.2);
+  // m* = m/2 and R* = R R/(R + R) = d_p/4 of two identical spheres; the engine's own law
+  return dem::hertz_contact_time(0.5 * m, 0.25 * d_p, e_eff, impact_speed);
 }
 
 CaseDerived derive(const Case& c) {

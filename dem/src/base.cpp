@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -19,7 +20,7 @@ double lattice_spacing_for_roughness(double R_a, double size_ratio) {
     why << "base roughness R_a must lie in (0, 1] (R_a > 1 means void filling), got " << R_a;
     throw std::invalid_argument(why.str());
   }
-  const double eps = (1.0 + size_ratio) * std::sqrt(3.0 * R_a / 4.0) - 1.0;
+  const double eps = geometry::lattice_spacing(R_a, size_ratio);
   if (eps < 0.0) {
     why << "R_a = " << R_a << " with r = " << size_ratio << " needs epsilon = " << eps
         << " < 0 (overlapping base spheres); the smallest R_a for this r is "
@@ -150,7 +151,7 @@ void relaxed_random_packing(BaseLayer& layer, std::size_t n, double d_b, double 
   // pair at least d_relax apart, so its voids are bounded and nearly uniform (a relaxation to
   // contact alone leaves clusters of touching spheres next to large holes); the margin keeps
   // round-off from leaving an overlap behind.
-  const double coverage = static_cast<double>(n) * M_PI * d_b * d_b / (4.0 * L * W);
+  const double coverage = static_cast<double>(n) * std::numbers::pi * d_b * d_b / (4.0 * L * W);
   const double d_relax = d_b * std::max(1.0, std::sqrt(kRelaxationCoverage / coverage));
   const double target = d_relax * (1.0 + 1e-9);
   constexpr int kMaxSweeps = 20000;
@@ -204,7 +205,7 @@ BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W
                                 std::to_string(kRandomBaseMaxCoverage) + "], got " +
                                 std::to_string(areal_fraction));
   const auto n = static_cast<std::size_t>(
-      std::lround(areal_fraction * L * W / (M_PI * d_b * d_b / 4.0)));
+      std::lround(areal_fraction * L * W / (std::numbers::pi * d_b * d_b / 4.0)));
   BaseLayer layer;
   layer.radius = 0.5 * d_b;
   std::mt19937_64 rng(seed);
@@ -239,7 +240,7 @@ ChuteBase build_chute_base(const Material& material, const BaseSpec& base, const
           throw std::invalid_argument("lattice base needs base.spacing (epsilon) or base.roughness (R_a)");
         eps = lattice_spacing_for_roughness(base.roughness, base.size_ratio);
       }
-      const double eps_max = std::sqrt(3.0) / 2.0 * (1.0 + base.size_ratio) - 1.0;
+      const double eps_max = geometry::max_lattice_spacing(base.size_ratio);
       if (eps > eps_max) {
         why << "base.spacing epsilon = " << eps << " gives R_a = " << lattice_roughness(eps, base.size_ratio)
             << " > 1 (void filling); for r = " << base.size_ratio << " epsilon must be <= " << eps_max;
@@ -299,8 +300,8 @@ ChuteBase build_chute_base(const Material& material, const BaseSpec& base, const
       // 2N triangles), so a target R_a fixes the areal fraction N pi d_b^2 / (4 L W).
       double fraction = base.areal_fraction;
       if (base.roughness > 0) {
-        const double A_m = 3.0 * std::sqrt(3.0) / 16.0 * (1 + base.size_ratio) * (1 + base.size_ratio) * d_b * d_b;
-        fraction = M_PI * d_b * d_b / (8.0 * A_m * base.roughness);
+        const double A_m = geometry::trap_area_over_db2(base.size_ratio) * d_b * d_b;
+        fraction = std::numbers::pi * d_b * d_b / (8.0 * A_m * base.roughness);
       }
       layer = make_random_base(d_b, fraction, L, W, seed ^ 0x9e3779b97f4a7c15ULL);
       // Random insertion leaves gaps a flow sphere can pass: the spheres stand on a floor (the

@@ -1,6 +1,7 @@
 // The DEM core: neighbour lists, contact force loop, velocity Verlet, health checks.
 #include "basalt/dem/engine.hpp"
 
+#include <numbers>
 #include <omp.h>
 
 #include <algorithm>
@@ -174,7 +175,7 @@ bool Engine::kind_present(int k) const {
 }
 
 Engine::ImpactPair Engine::impact_pair(int k, double r) const {
-  const double m = material_.density * 4.0 / 3.0 * M_PI * r * r * r;
+  const double m = material_.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
   if (k == 0) return {0.5 * m, 0.5 * r, r};  // two equal flow particles
   if (k == 1) return {m, r * base_.radius / (r + base_.radius), std::min(r, base_.radius)};  // fixed sphere
   return {m, r, r};  // flat wall
@@ -227,7 +228,7 @@ std::size_t Engine::add_particle(double x, double y, double z, double radius, do
   if (!(radius > 0)) throw std::invalid_argument("particle radius must be > 0");
   if (radius > r_max_ * (1 + 1e-12))
     throw std::invalid_argument("particle radius exceeds d (1 + size_spread) / 2");
-  const double m = material_.density * 4.0 / 3.0 * M_PI * radius * radius * radius;
+  const double m = material_.density * 4.0 / 3.0 * std::numbers::pi * radius * radius * radius;
   x_.push_back(x); y_.push_back(y); z_.push_back(z);
   vx_.push_back(vx); vy_.push_back(vy); vz_.push_back(vz);
   wx_.push_back(0); wy_.push_back(0); wz_.push_back(0);
@@ -281,7 +282,7 @@ void Engine::compact_after_removal(const std::vector<char>& keep) {
 
 void Engine::set_theta_deg(double theta_deg) {
   if (!(theta_deg > -90 && theta_deg < 90)) throw std::invalid_argument("theta must lie in (-90, 90) deg");
-  const double th = theta_deg * M_PI / 180.0;
+  const double th = theta_deg * std::numbers::pi / 180.0;
   set_gravity_vector(run_.gravity * std::sin(th), 0.0, -run_.gravity * std::cos(th));
 }
 

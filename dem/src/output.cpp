@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <numbers>
 #include <sstream>
 #include <stdexcept>
 
@@ -65,7 +66,7 @@ void slope_bin_sums(std::span<const double> x, std::span<const double> z, std::s
     const double xf = x[i] - L * std::floor(x[i] / L);
     const auto k = std::min(n_bins - 1, static_cast<std::size_t>(std::max(0.0, xf * per_length)));
     double* s = &out[kSlopeSums * k];
-    s[0] += 4.0 / 3.0 * M_PI * radius[i] * radius[i] * radius[i];
+    s[0] += 4.0 / 3.0 * std::numbers::pi * radius[i] * radius[i] * radius[i];
     s[1] += mass[i];
     s[2] += mass[i] * vx[i];
     s[3] += mass[i] * z[i];
@@ -178,7 +179,7 @@ std::string vtu_snapshot(const Engine& e, bool include_base) {
   const auto& b = e.base_layer();
   const std::size_t nf = e.size(), n = nf + (include_base ? b.size() : 0);
   const std::uint32_t id0 = first_base_id(e);
-  const double base_mass = e.material().density * 4.0 / 3.0 * M_PI * b.radius * b.radius * b.radius;
+  const double base_mass = e.material().density * 4.0 / 3.0 * std::numbers::pi * b.radius * b.radius * b.radius;
   // Point k is flow particle k, then base sphere k - nf. A 3-vector column: the flow arrays,
   // then the base arrays (none: the fixed base does not move).
   struct Columns {

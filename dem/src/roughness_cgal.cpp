@@ -46,7 +46,7 @@ RoughnessStats measure_roughness(const BaseLayer& base, double L, double W, doub
   if (base.size() < 3) throw std::invalid_argument("measure_roughness: fewer than 3 base spheres");
   const double d_b = 2.0 * base.radius;
   const double r = d_flow / d_b;
-  const double A_m = 3.0 * std::sqrt(3.0) / 16.0 * (1.0 + r) * (1.0 + r) * d_b * d_b;
+  const double A_m = geometry::trap_area_over_db2(r) * d_b * d_b;
   RoughnessStats out;
   std::vector<double> values;
   int tx = 1, ty = 1;

@@ -2,10 +2,11 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
-#include <cmath>
+#include <numbers>
 #include <random>
 #include <sstream>
 #include <stdexcept>
@@ -191,7 +192,7 @@ bool time_left_or_sample_owed(const Engine& e, double t_end, std::uint64_t next,
 }  // namespace
 
 std::size_t estimate_particle_count(const Material& m, double L, double W, double H, double phi) {
-  const double v_mean = M_PI / 6.0 * m.d * m.d * m.d * (1.0 + m.size_spread * m.size_spread);
+  const double v_mean = geometry::mean_particle_volume(m.d, m.size_spread);
   return static_cast<std::size_t>(std::lround(phi * L * W * H / v_mean));
 }
 
@@ -340,7 +341,7 @@ ResumeInfo Simulation::resume(const std::string& path) {
   engine_->load_checkpoint(path);
   // the checkpoint carries gravity: recover the slope angle from it (h_stop may have lowered it)
   const double* g = engine_->gravity();
-  theta_deg_ = std::atan2(g[0], -g[2]) * 180.0 / M_PI;
+  theta_deg_ = std::atan2(g[0], -g[2]) * 180.0 / std::numbers::pi;
   const std::string& ext = engine_->loaded_checkpoint_extension();
   // version 2 had no protocol state: the protocol starts over from this state (phase none)
   const std::string tag = proto_.scene_tag;
@@ -478,7 +479,7 @@ void Simulation::fill() {
   const std::size_t n = estimate_particle_count(material_, L, W, H, 0.6 * 1.05);
   const double r_max = 0.5 * d * (1 + material_.size_spread);
   // Insert in a taller box at packing fraction ~0.3, where random insertion is easy.
-  const double v_mean = M_PI / 6.0 * d * d * d * (1.0 + material_.size_spread * material_.size_spread);
+  const double v_mean = geometry::mean_particle_volume(d, material_.size_spread);
   const double z_lo = r_max * 1.01, z_hi = z_lo + static_cast<double>(n) * v_mean / (0.3 * L * W);
   std::mt19937_64 rng(run_.seed);
   std::uniform_real_distribution<double> u01(0.0, 1.0);

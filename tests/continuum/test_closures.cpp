@@ -7,6 +7,7 @@
 #include <stdexcept>
 
 #include "basalt/continuum/closures.hpp"
+#include "basalt/geometry/base_geometry.hpp"
 
 using namespace basalt::continuum;
 namespace {
@@ -174,15 +175,19 @@ TEST(PhiI, LinearAndCubicLaws) {
   EXPECT_GT(phi_of_I_cubic(50.0, p), 0.0);  // stays positive in the dilute limit
 }
 
+// eq. 2.1 and its inverse live in basalt/geometry (one definition for the DEM, the models and
+// the case check); the continuum's roughness angle is the checked form of geometry's.
 TEST(Roughness, LatticeFormulaAndInverse) {
-  EXPECT_NEAR(lattice_roughness(2.0, 0.299), 4.0 / 3.0 * std::pow(1.299 / 3.0, 2), 1e-15);
-  EXPECT_NEAR(lattice_roughness(2.0, 0.299), 0.25, 0.001);
+  using basalt::geometry::lattice_roughness;
+  using basalt::geometry::lattice_spacing;
+  EXPECT_NEAR(lattice_roughness(0.299, 2.0), 4.0 / 3.0 * std::pow(1.299 / 3.0, 2), 1e-15);
+  EXPECT_NEAR(lattice_roughness(0.299, 2.0), 0.25, 0.001);
   for (double Ra : {0.15, 0.25, 0.45, 0.85})
-    EXPECT_NEAR(lattice_roughness(2.0, lattice_spacing_for_roughness(Ra, 2.0)), Ra, 1e-14);
-  EXPECT_THROW(lattice_spacing_for_roughness(1.2, 2.0), std::domain_error);  // void filling
-  EXPECT_THROW(lattice_spacing_for_roughness(0.1, 2.0), std::domain_error);  // eps < 0
+    EXPECT_NEAR(lattice_roughness(lattice_spacing(Ra, 2.0), 2.0), Ra, 1e-14);
+  EXPECT_NEAR(lattice_roughness(basalt::geometry::max_lattice_spacing(2.0), 2.0), 1.0, 1e-15);
   EXPECT_NEAR(std::pow(std::sin(roughness_angle(0.6)), 2), 0.45, 1e-15);      // R_a = 4/3 sin^2
   EXPECT_NEAR(roughness_angle(1.0), pi / 3, 1e-15);
+  EXPECT_THROW(roughness_angle(1.2), std::domain_error);
 }
 
 TEST(KineticSlip, ReferenceValuesAtTwentyFiveDegrees) {

@@ -812,10 +812,13 @@ TEST(CaseDerived, MeanParticleVolumeOfTheUniformSpread) {
 
 TEST(CaseDerived, HertzContactTimeOfThePaperScene) {
   // By hand (python): d_min = 4.5 mm, rho 2650, E 50 MPa, nu 0.4, v = 3 m/s
-  //   m* = 6.322e-5 kg, R* = 1.125e-3 m, E* = 2.976e7 Pa -> t_c = 1.919127e-4 s.
-  EXPECT_NEAR(hertz_contact_time(0.0045, 2650, 5e7, 0.4, 3.0), 1.9191267945e-4, 1e-12);
+  //   m* = 6.321964e-5 kg, R* = 1.125e-3 m, E* = 2.976190e7 Pa; the exact Hertz duration is
+  //   2 (15/16)^(2/5) int_0^1 dx / sqrt(1 - x^(5/2)) (m*^2/(R* E*^2 v))^(1/5) = 2.8682657 (...)
+  //   = 1.9179671e-4 s; the engine's law rounds the constant to 2.868 (1.9177894e-4 s).
+  EXPECT_NEAR(hertz_contact_time(0.0045, 2650, 5e7, 0.4, 3.0), 1.9177894239e-4, 1e-13);
+  EXPECT_NEAR(hertz_contact_time(0.0045, 2650, 5e7, 0.4, 3.0) / 1.9179670931e-4, 1.0, 1e-4);
   const CaseDerived dv = derive(parse_case(kValid, "probe.toml"));
-  EXPECT_NEAR(dv.steps_per_contact, 19.191267945, 1e-6);
+  EXPECT_NEAR(dv.steps_per_contact, 19.177894239, 1e-6);
   // The stated rule: refuse when t_c/dt < kMinStepsPerContact.
   EXPECT_NO_THROW(parse_case(append("[dem]\ndt = 1.9e-5\n"), "ok.toml"));
   EXPECT_THROW(parse_case(append("[dem]\ndt = 1.95e-5\n"), "bad.toml"), CaseError);

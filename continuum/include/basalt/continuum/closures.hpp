@@ -109,12 +109,9 @@ double phi_of_I_linear(double I, const PhiIParameters& p);  // phi_c - kappa I
 double phi_of_I_cubic(double I, const PhiIParameters& p);   // phi_c / (kappa' I + 1)^3
 
 // ---- base roughness and slip laws ------------------------------------------------------------
-// R_a of a triangular lattice (paper eq. 2.1) and the roughness angle, R_a = (4/3) sin^2 psi.
-double lattice_roughness(double size_ratio, double spacing);
-// Spacing epsilon that gives R_a for size ratio r; throws std::domain_error if R_a > 1 or if the
-// spacing would be negative (R_a below the close-packed value (4/3)/(1+r)^2).
-double lattice_spacing_for_roughness(double R_a, double size_ratio);
-double roughness_angle(double R_a);  // psi in radians; R_a in [0, 1]
+// The roughness angle of R_a = (4/3) sin^2 psi (basalt/geometry/base_geometry.hpp, with eq. 2.1),
+// in radians; throws std::domain_error outside R_a in [0, 1].
+double roughness_angle(double R_a);
 
 // Richman (1988) / Gollin et al. (2017) slip condition, paper eq. (3.7): u_b / sqrt(T_b) as a
 // function of the basal volume fraction, R_a and mu_b (= tan theta in steady flow). Diverges

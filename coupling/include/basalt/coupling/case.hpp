@@ -25,6 +25,7 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
+#include "basalt/geometry/base_geometry.hpp"
 
 namespace basalt::coupling {
 
@@ -221,25 +222,22 @@ inline constexpr double kParticleStepsPerCoreSecond = 1.0e7;
 inline constexpr double kMaxRunCoreSeconds = 30.0 * 86400.0;
 inline constexpr double kMaxParticles = 2.0e7;
 
-// Lattice: R_a = (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1) and its inverse.
-double lattice_roughness(double spacing, double size_ratio);
-double lattice_spacing(double roughness, double size_ratio);
-// Largest spacing with R_a <= 1: (sqrt3/2)(1+r) - 1.
-double max_lattice_spacing(double size_ratio);
-// Trapping area A_m / d_b^2 = (3 sqrt3/16)(1+r)^2.
-double trap_area_over_db2(double size_ratio);
+// The base and grain geometry (paper eq. 2.1 and its inverse, the lattice's largest spacing,
+// the trapping area, the random base's mean R_a, the mean sphere volume): one definition in
+// basalt/geometry/base_geometry.hpp.
+using geometry::lattice_roughness;
+using geometry::lattice_spacing;
+using geometry::max_lattice_spacing;
+using geometry::mean_particle_volume;
+using geometry::random_areal_density;
+using geometry::random_roughness;
+using geometry::trap_area_over_db2;
 // Number of base particles per d_b^2 of a triangular lattice of spacing (1+eps) d_b.
 double lattice_areal_density(double spacing);
-// Random base: a periodic Delaunay triangulation of N points has exactly 2N triangles, so the
-// mean triangle area is A/(2N) and mean R_a = 1/(2 n A_m); n in units of 1/d_b^2.
-double random_roughness(double areal_density, double size_ratio);
-double random_areal_density(double roughness, double size_ratio);
 // Roughness angle: sin psi = (1+eps)/(1+r) = sqrt(3 R_a / 4); degrees.
 double roughness_angle_deg(double roughness);
-// Mean volume of a sphere with diameter uniform in [(1-s)d, (1+s)d]: (pi/6) d^3 (1 + s^2).
-double mean_particle_volume(double d, double size_spread);
-// Hertz contact time of two identical spheres of diameter d_p colliding at speed v:
-// t_c = 2.87 (m*^2 / (R* E*^2 v))^(1/5), m* = m/2, R* = d_p/4, E* = E/(2(1-nu^2)).
+// Hertz contact time of two identical spheres of diameter d_p colliding at speed v, the
+// engine's law (dem::hertz_contact_time) with m* = m/2, R* = d_p/4, E* = E/(2(1-nu^2)).
 double hertz_contact_time(double d_p, double density, double youngs_modulus,
                           double poisson_ratio, double impact_speed);
 

@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "basalt/dem/params.hpp"
+#include "basalt/geometry/base_geometry.hpp"
 
 namespace basalt::dem {
 
@@ -47,10 +48,7 @@ BaseLayer make_random_base(double d_b, double areal_fraction, double L, double W
 double lattice_spacing_for_roughness(double R_a, double size_ratio);
 
 /// R_a of a perfect lattice, (4/3)((1+eps)/(1+r))^2 (paper eq. 2.1).
-inline double lattice_roughness(double epsilon, double size_ratio) {
-  const double s = (1.0 + epsilon) / (1.0 + size_ratio);
-  return 4.0 / 3.0 * s * s;
-}
+using geometry::lattice_roughness;
 
 /// The largest flow-sphere diameter that passes a triangular hole of a lattice of base spheres of
 /// diameter d_b at spacing (1 + epsilon) d_b: a sphere of radius a passes when a + d_b/2 <=

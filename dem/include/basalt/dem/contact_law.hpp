@@ -3,6 +3,7 @@
 // they sit in the innermost loop. No state: history lives in TangentialHistory records owned
 // by the neighbour lists.
 #include <cmath>
+#include <numbers>
 
 #include "basalt/dem/params.hpp"
 
@@ -24,7 +25,7 @@ struct PairParams {
 inline double restitution_beta(double e) {
   if (e >= 1.0) return 0.0;
   const double le = std::log(e);
-  return le / std::sqrt(le * le + M_PI * M_PI);
+  return le / std::sqrt(le * le + std::numbers::pi * std::numbers::pi);
 }
 
 /// The closed-form damping prefactor -2 sqrt(5/6) beta (LIGGGHTS hertz/material).
