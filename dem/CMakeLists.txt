@@ -1,4 +1,4 @@
-# basalt_dem: the particle engine (owned by the DEM work; see DESIGN.md section 4).
+# basalt_dem: the particle engine (docs/dem.md).
 find_package(CGAL REQUIRED)
 
 add_library(basalt_dem STATIC

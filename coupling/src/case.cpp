@@ -1,7 +1,7 @@
 // Case files: reading and validating them, the quantities derived from them, and the resolved
 // scene that `basalt check` prints. The whole file is checked before a Case is returned, so no
 // DEM or continuum work ever starts on a bad scene; every problem becomes one CaseError naming
-// file, line, dotted key, the value as written, and what is allowed (DESIGN.md section 8).
+// file, line, dotted key, the value as written, and what is allowed (docs/case-format.md).
 // Schema, rules and formulas: docs/case-format.md. Sections of this file:
 //   CaseError and names; "did you mean"; Doc/Section (typed reads, messages); one reader per
 //   table; parse_case/load_case; derived quantities; describe_case.

@@ -119,7 +119,7 @@ Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& ru
         << cutoff << " m (3 x (largest diameter + skin)); periodic images would be ambiguous";
     throw std::invalid_argument(why.str());
   }
-  // Bin the base once: it never moves (DESIGN.md: "their cells built once").
+  // Bin the base once: it never moves (the base never moves).
   if (!base_.x.empty()) {
     const double cs = r_max_ + base_.radius + skin_;
     base_nx_ = static_cast<int>(L / cs);

@@ -1,4 +1,4 @@
-// Output files: the schema of DESIGN.md section 7 and atomic writes.
+// Output files: the schema of docs/user-guide.md ("Outputs") and atomic writes.
 #include <unistd.h>  // getpid: temporary names unique to this process
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-// Depth profiles in the dimensionless schema shared by every model (DESIGN.md section 7):
+// Depth profiles in the dimensionless schema shared by every model (docs/user-guide.md, "Outputs"):
 // z/d, phi, u/sqrt(gd), gammadot sqrt(d/g), T/(gd), P/(rho_p g d), tau/(rho_p g d), mu, I.
 #pragma once
 
@@ -14,7 +14,7 @@ struct Profile {
   void resize(std::size_t n);
 };
 
-// Summary quantities of DESIGN.md section 7, computed the same way for every continuum model.
+// Summary quantities of summary.json (docs/user-guide.md, "Outputs"), computed the same way for every continuum model.
 struct ProfileSummary {
   double h = 0;                   // flow thickness h/d
   double u_b = 0;                 // u at the basal point z_b (0.5 d, the paper's lowest bin)

@@ -1,4 +1,4 @@
-// Coarse-graining of particle data into depth profiles (DESIGN.md sections 3 and 5).
+// Coarse-graining of particle data into depth profiles (docs/coarse-graining.md).
 //
 // Input per sample: plain arrays (structure of arrays) of the flow particles and, optionally, a
 // list of contacts, so that the DEM's sampling hook and the dump reader feed the same code.
@@ -85,7 +85,7 @@ struct ContactSample {
 // Branch x_i - x_j with the minimum-image convention in the periodic x and y.
 Vec3 minimum_image_branch(const Vec3& xi, const Vec3& xj, const Box& box);
 
-// Scales of the dimensionless output (DESIGN.md section 3).
+// Scales of the dimensionless output (docs/user-guide.md, "Outputs").
 struct Scales {
   double d = 0;       // mean flow-particle diameter (m)
   double rho_p = 0;   // particle density (kg/m^3)
@@ -106,7 +106,7 @@ struct CoarseGrainSettings {
 
 // ---- output ----------------------------------------------------------------------------------
 struct CoarseGrainedProfile {
-  continuum::Profile profile;  // dimensionless, DESIGN.md section 7 (rows trimmed at min_phi)
+  continuum::Profile profile;  // dimensionless, docs/user-guide.md "Outputs" (rows trimmed at min_phi)
   ProfileErrors errors;        // standard errors of every column
   std::vector<double> Txx, Tyy, Tzz, Txx_err, Tyy_err, Tzz_err;  // T components, g d
   std::vector<double> P_contact, tau_contact;  // contact parts of P and tau (rho_p g d)

@@ -1,4 +1,4 @@
-// Output files of every command (DESIGN.md section 7): profile.csv, summary.json, the plot.
+// Output files of every command (docs/user-guide.md, "Outputs"): profile.csv, summary.json, the plot.
 // Every file is written atomically (temporary file, fsync, rename), so a crash never leaves a
 // half-written result behind.
 #pragma once

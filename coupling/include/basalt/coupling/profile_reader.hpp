@@ -1,4 +1,4 @@
-// Reader of the profile.csv files written by profile_csv() (DESIGN.md section 7), so that
+// Reader of the profile.csv files written by profile_csv() (docs/user-guide.md, "Outputs"), so that
 // `basalt fit` can fit profiles from basalt's own runs, imported dumps or continuum models.
 #pragma once
 

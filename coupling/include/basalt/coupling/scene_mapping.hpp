@@ -1,4 +1,4 @@
-// One case -> the continuum's own parameter types (DESIGN.md section 2: coupling knows both
+// One case -> the continuum's own parameter types (docs/contributing.md, the dependency rule: coupling knows both
 // sides; continuum/ and dem/ know only their own structs).
 #pragma once
 

@@ -6,7 +6,7 @@
 
 namespace basalt::dem {
 
-/// Flow particle material (DESIGN.md section 4 defaults: the paper's section 2.1).
+/// Flow particle material (defaults: the paper's section 2.1).
 struct Material {
   double d = 0.005;              ///< mean diameter [m]
   double size_spread = 0.1;      ///< uniform diameter spread: d*(1 +- size_spread)
