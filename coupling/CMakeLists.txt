@@ -1,5 +1,6 @@
 add_library(basalt_coupling
   src/case.cpp
+  src/case_describe.cpp
   src/output.cpp
   src/closures_report.cpp
   src/scene_mapping.cpp
