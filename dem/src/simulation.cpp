@@ -648,7 +648,6 @@ void Simulation::reset_detector() {
   p.steady = SteadyReport{};
 }
 
-void Simulation::restart_steady_detection() { begin_flowing(); }
 
 // One KE sample of the detector: keep the last `window` samples, and once the window is full
 // test the criterion. True when steady.

@@ -218,9 +218,6 @@ class Simulation {
   /// Continues a detection in progress (after resume); once steady, returns the stored report
   /// without stepping (a resumed run does not detect steady state again).
   SteadyReport run_to_steady();
-  /// Forget the steady state and start a new detection at the current time (e.g. after
-  /// changing theta).
-  void restart_steady_detection();
   const ProtocolState& protocol() const { return proto_; }
   /// Run for `window` simulated seconds, calling obs once per sampling step. Not part of the
   /// checkpointed protocol (a resumed run does not know it was averaging): see begin_averaging.
