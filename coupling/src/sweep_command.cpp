@@ -17,6 +17,7 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/local_model.hpp"
+#include "basalt/continuum/shallow_friction.hpp"
 #include "basalt/dem/params.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
@@ -205,8 +206,8 @@ void write_hstop_tables(const SweepSpec& s, const SweepRows& rows, const fs::pat
 
 std::string slip_regime(double r) {
   if (!std::isfinite(r)) return "";
-  if (r < 0.02) return "no-slip";
-  if (r >= 0.15) return "slip";
+  if (r < kNoSlipBelow) return "no-slip";
+  if (r >= kSlipFrom) return "slip";
   return "transition";
 }
 
@@ -473,6 +474,32 @@ std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTall
   return csv;
 }
 
+namespace {
+
+// The flow-rule figure scales h by h_stop(theta): where the sweep cannot give the model's own
+// (no thickness axis, or no layer that stops), it uses the paper's eq. 2.2, evaluated here so
+// that the law and its constants stay in continuum/closures.cpp; beta draws Pouliquen's rule,
+// and the regime bounds are slip_regime's.
+std::vector<std::string> plot_arguments(const SweepSpec& s, const fs::path& out) {
+  std::vector<double> thetas{s.base.flow.theta_deg};
+  for (const auto& a : s.axes)
+    if (a.parameter == SweepAxisParameter::theta_deg) thetas = a.values;
+  std::string hstop;
+  for (double th : thetas) {
+    const double h = continuum::hstop_over_d(th, continuum::HstopParameters{});
+    if (std::isfinite(h) && h > 0)  // theta as table.csv writes it, so that the script finds it
+      hstop += fmt::format("{}{:.10g}={:.8g}", hstop.empty() ? "" : ",", th, h);
+  }
+  std::vector<std::string> args{"--out", out.string()};
+  if (!hstop.empty()) args.insert(args.end(), {"--paper-hstop", hstop});
+  const double beta = continuum::shallow::PouliquenForterreFriction{}.beta;
+  args.insert(args.end(), {"--pouliquen-beta", fmt::format("{:g}", beta), "--regime-bounds",
+                           fmt::format("{:g},{:g}", kNoSlipBelow, kSlipFrom), (out / "table.csv").string()});
+  return args;
+}
+
+}  // namespace
+
 int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
   const auto t0 = std::chrono::steady_clock::now();
   const SweepRows rows = run_sweep(s);
@@ -487,7 +514,7 @@ int sweep_command(const SweepSpec& s, const fs::path& out, bool plot) {
                            (out / "table.csv").string());
   if (plot) {
     std::string why;
-    if (!run_plot_script("plot_sweep.py", {"--out", out.string(), (out / "table.csv").string()}, &why))
+    if (!run_plot_script("plot_sweep.py", plot_arguments(s, out), &why))
       std::cerr << "basalt sweep: plots not written: " << why << "\n";
   }
   return t.failed > 0 ? 1 : 0;

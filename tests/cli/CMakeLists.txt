@@ -2,7 +2,8 @@
 foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_case check_refuses_missing_file
           solve_local_writes_schema solve_all_models_with_plot solve_no_steady_flow
           solve_unknown_model closures_json fit_recovers_local_model_laws
-          compare_reuse_against_itself sweep_hstop_brackets_the_law sweep_refuses_bad_axis
+          compare_reuse_against_itself sweep_hstop_brackets_the_law sweep_draws_its_figures
+          sweep_refuses_bad_axis
           run_writes_snapshots run_resume_keeps_steady_state run_stops_at_target_error
           run_continuum_start_checks_impact_speed hstop_resumes_where_it_stopped
           calibrate_reproduces_the_shipped_closure calibrate_refuses_incomplete_run

@@ -135,6 +135,14 @@ for r in rows:
     assert upper - step <= law <= upper + 1e-9, (r, law)
 PY
   ;;
+sweep_draws_its_figures)
+  # The figures of a thickness-by-slope sweep, under the names the user guide gives them; a plot
+  # script that fails (a bad argument from basalt, a figure that cannot be drawn) is reported on stderr.
+  [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
+  "$basalt" sweep "$src/cases/sweeps/hstop_local.toml" --out "$work/sw" >/dev/null 2>"$work/err" || fail "sweep exit $?"
+  ! grep -q "plots not written" "$work/err" || fail "$(cat "$work/err")"
+  for f in local_ub_us local_flow_rule local_hstop; do [[ -s $work/sw/$f.png ]] || fail "no $f.png"; done
+  ;;
 sweep_refuses_bad_axis)
   abs=$(cd "$src" && pwd)/cases/default.toml
   printf 'case = "%s"\n[[axis]]\nparameter = "R_a"\nvalues = [0.2, 1.5]\n' "$abs" >"$work/s.toml"

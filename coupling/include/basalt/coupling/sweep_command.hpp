@@ -10,7 +10,7 @@
 //   values = [0.05, 0.15, 0.25]      # or: start = 0.05, stop = 0.75, count = 15
 //
 // Outputs: table.csv (one row per point and model: parameters, status, summary quantities,
-// regime), hstop.csv (when a thickness axis is swept: the thinnest steady layer per group),
+// regime), <model>_hstop.csv (when a thickness axis is swept: the thinnest steady layer per group),
 // and the plots of coupling/scripts/plot_sweep.py. See docs/user-guide.md.
 #pragma once
 
@@ -55,6 +55,8 @@ SweepSpec load_sweep(const std::string& path);
 // Regime of a steady solution from u_b/u_s (docs/user-guide.md): no-slip below 0.02, slip at
 // 0.15 and above (the paper's u_b/u_s at R_a = 0.45, the end of its slip regime), transition
 // between.
+inline constexpr double kNoSlipBelow = 0.02;
+inline constexpr double kSlipFrom = 0.15;
 std::string slip_regime(double u_b_over_u_s);
 
 // One solved point: the axis values (first axis first), the model and its result.
