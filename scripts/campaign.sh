@@ -30,6 +30,7 @@ mkdir -p "$work/bin"
 bin=$work/bin/basalt
 if [ ! -x "$bin" ] || [ "${BASALT_CAMPAIGN_REFRESH:-0}" = 1 ]; then
   cp "${BASALT_BUILD_DIR:-$root/build}/basalt" "$bin.tmp" && mv "$bin.tmp" "$bin"
+  rm -rf "$work/bin/scripts" && cp -r "${BASALT_BUILD_DIR:-$root/build}/scripts" "$work/bin/scripts"  # its plots
   # REVISION keeps one line per binary: which code ran which stretch of a resumed case
   # (the binary's own version, stamped at build time; the checkout may have moved on since)
   rev=$("$bin" --version 2>/dev/null) && rev=${rev#basalt } || rev=unknown

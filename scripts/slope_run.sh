@@ -32,6 +32,7 @@ mkdir -p "$bindir" "$dir"
 bash "$root/scripts/unpark.sh" slope "$name" "$dir"
 if [ ! -x "$bindir/basalt" ]; then
   cp "${BASALT_BUILD_DIR:-$root/build}/basalt" "$bindir/basalt.tmp" && mv "$bindir/basalt.tmp" "$bindir/basalt"
+  rm -rf "$bindir/scripts" && cp -r "${BASALT_BUILD_DIR:-$root/build}/scripts" "$bindir/scripts"  # its plots
   echo "from $(date -u +%FT%TZ): $("$bindir/basalt" --version | sed 's/^basalt //')" >>"$bindir/REVISION"
 fi
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}

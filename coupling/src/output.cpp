@@ -2,6 +2,7 @@
 
 #include "basalt/dem/binary_io.hpp"
 
+#include <dlfcn.h>
 #include <fcntl.h>
 #include <sys/file.h>
 #include <unistd.h>
@@ -187,15 +188,46 @@ JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, 
   return j;
 }
 
+namespace {
+
+// The directory of the file this code was loaded from: the executable, or the Python module's
+// shared object.
+fs::path loaded_from_dir() {
+  Dl_info info{};
+  if (::dladdr(reinterpret_cast<void*>(&loaded_from_dir), &info) == 0 || !info.dli_fname) return {};
+  std::error_code ec;
+  const fs::path p = fs::canonical(info.dli_fname, ec);
+  return ec ? fs::path(info.dli_fname).parent_path() : p.parent_path();
+}
+
+// Where the plotting scripts are: BASALT_SCRIPT_DIR, else beside the binary (the build tree, a
+// private copy of the executable, the Python package), else the installed share/basalt/scripts.
+std::vector<fs::path> script_dirs() {
+  if (const char* env = std::getenv("BASALT_SCRIPT_DIR")) return {fs::path(env)};
+  const fs::path d = loaded_from_dir();
+  return {d / "scripts", d.parent_path() / "share" / "basalt" / "scripts"};
+}
+
+}  // namespace
+
 bool run_plot_script(const std::string& script_name, const std::vector<std::string>& args,
                      std::string* why_not) {
   const char* env_python = std::getenv("BASALT_PYTHON");
-  const std::string python = env_python ? env_python : "/usr/bin/python3";
-  const char* env_dir = std::getenv("BASALT_SCRIPT_DIR");
-  const std::string script =
-      (env_dir ? std::string(env_dir) : std::string(BASALT_SOURCE_DIR) + "/coupling/scripts") + "/" + script_name;
-  if (!fs::exists(python) || !fs::exists(script)) {
-    if (why_not) *why_not = "plotting needs " + python + " and " + script;
+  const std::string python = env_python ? env_python : BASALT_PLOT_PYTHON;
+  std::string script, looked;
+  for (const auto& dir : script_dirs()) {
+    looked += (looked.empty() ? "" : ", ") + (dir / script_name).string();
+    if (fs::exists(dir / script_name)) {
+      script = (dir / script_name).string();
+      break;
+    }
+  }
+  if (script.empty()) {
+    if (why_not) *why_not = "plotting script not found (looked for " + looked + "; BASALT_SCRIPT_DIR sets the folder)";
+    return false;
+  }
+  if (python.find('/') != std::string::npos && !fs::exists(python)) {
+    if (why_not) *why_not = "plotting needs " + python + " (BASALT_PYTHON sets the interpreter)";
     return false;
   }
   auto quoted = [](const std::string& a) {
