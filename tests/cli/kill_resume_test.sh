@@ -10,7 +10,9 @@
 # `.tmp.<pid>` left beside the checkpoint shows one; they are counted, and the next start,
 # holding the directory's lock, removes it). At least MIN_KILLS (default 20) kills, and at
 # least one in each of the phases settling, flowing and averaging (from the resume messages);
-# after MAX_KILLS (default 400) the next start is let run to its end.
+# after MAX_KILLS (default 400) the next start is let run to its end. On a loaded machine a start
+# may get no further than its own start-up within those windows: after 20 starts that resumed at
+# the same time the delays are doubled (up to 16 times), so the run moves on through its phases.
 set -u
 basalt=$1 src=$2 min_kills=${3:-20} max_kills=${4:-400}
 work=$(mktemp -d)
@@ -28,7 +30,7 @@ grep -q "^threads = 1" "$work/k.toml" || fail "the test case must run on one thr
 "$basalt" run "$work/k.toml" --out "$work/ref" --quiet >/dev/null 2>"$work/err" || fail "reference run exit $?: $(cat "$work/err")"
 
 RANDOM=20261222
-kills=0 in_write=0 finished=0
+kills=0 in_write=0 finished=0 scale=1 stalled=0 last_t=
 declare -A phase_kills=()
 for _ in $(seq 2000); do
   "$basalt" run "$work/k.toml" --out "$work/k" --quiet --resume >/dev/null 2>"$work/err" &
@@ -36,10 +38,14 @@ for _ in $(seq 2000); do
   # after max_kills kills the start runs to its end (a slow build, e.g. with sanitizers, would
   # otherwise never get through a start between kills)
   if (( kills >= max_kills )); then wait "$pid"; rc=$?; [[ $rc == 0 ]] || fail "the last start exit $rc: $(cat "$work/err")"; finished=1; break; fi
-  sleep "0.$(printf %03d $(( RANDOM % 141 + 10 )))"
+  ms=$(( (RANDOM % 141 + 10) * scale ))
+  sleep "$(( ms / 1000 )).$(printf %03d $(( ms % 1000 )))"
   # the phase this start resumed in is where the previous kill struck
   ph=$(grep -o "resumed at t = [^ ]* s in phase [a-z]*" "$work/err" | awk '{print $NF}')
   [[ -n $ph ]] && phase_kills[$ph]=$(( ${phase_kills[$ph]:-0} + 1 ))
+  t=$(grep -o "resumed at t = [^ ]*" "$work/err" | awk '{print $NF}')
+  if [[ $t == "$last_t" ]]; then stalled=$((stalled + 1)); else stalled=0 last_t=$t; fi
+  if (( stalled >= 20 && scale < 16 )); then scale=$((scale * 2)) stalled=0; fi
   if kill -9 "$pid" 2>/dev/null; then
     wait "$pid" 2>/dev/null
     kills=$((kills + 1))
@@ -52,7 +58,7 @@ for _ in $(seq 2000); do
   break
 done
 [[ $finished == 1 ]] || fail "no start ran to the end"
-summary="$kills kills (settling ${phase_kills[settling]:-0}, flowing ${phase_kills[flowing]:-0}, averaging ${phase_kills[averaging]:-0}; $in_write inside a checkpoint write)"
+summary="$kills kills (settling ${phase_kills[settling]:-0}, flowing ${phase_kills[flowing]:-0}, averaging ${phase_kills[averaging]:-0}; $in_write inside a checkpoint write; delays x$scale)"
 echo "$summary"
 (( kills >= min_kills )) || fail "only $summary; want >= $min_kills"
 for p in settling flowing averaging; do
