@@ -1,6 +1,13 @@
 # Column BVP of extended kinetic theory (SUNDIALS KINSOL + band linear solver).
 target_sources(basalt_continuum PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/column_model.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_domain.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_kinsol.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_newton.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_problem.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_strategies.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_refine.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_result.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/column_solver.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/column_sweep.cpp)
 target_link_libraries(basalt_continuum PRIVATE
