@@ -24,6 +24,7 @@
 #include "basalt/coupling/lammps_dump.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/run_command.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
@@ -70,10 +71,11 @@ int cmd_solve(const std::string& path, std::vector<std::string> models, const fs
   const bool plot = c.output.plot && !no_plot;
   int status = 0;
   std::vector<fs::path> csvs;
+  const auto scene = coupling::continuum_scene(c);
   for (const auto& m : models) {
     const fs::path dir = models.size() == 1 ? out : out / m;
     try {
-      auto solved = coupling::solve_model(c, m);
+      auto solved = coupling::solve_model(c, scene, m);
       coupling::write_model_outputs(c, solved, dir, plot);
       csvs.push_back(dir / "profile.csv");
       const auto& s = solved.result.summary;

@@ -9,6 +9,7 @@
 #include "basalt/continuum/column.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/profile_reader.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
 
 namespace basalt::coupling {
@@ -70,12 +71,13 @@ int compare_command(const Case& c, const fs::path& out, const CompareRequest& r)
 
   std::vector<ModelErrors> table;
   std::vector<fs::path> csvs{dem_dir / "profile.csv"};
+  const continuum::ContinuumScene scene = continuum_scene(cc);
   for (auto model_kind : cc.continuum.models) {
     const std::string model(to_string(model_kind));
     ModelErrors e;
     e.model = model;
     try {
-      auto m = solve_model(cc, model);
+      auto m = solve_model(cc, scene, model);
       write_model_outputs(cc, m, out / model, false);
       csvs.push_back(out / model / "profile.csv");
       const auto& mp = m.result.profile;

@@ -46,19 +46,22 @@ continuum::ModelResult solve_scene(const Case& c, const continuum::ContinuumScen
   throw std::invalid_argument("unknown model '" + model + "' (allowed: " + continuum_model_list() + ")");
 }
 
-SolvedModel solve_model(const Case& c, const std::string& model) {
+SolvedModel solve_model(const Case& c, const continuum::ContinuumScene& scene, const std::string& model) {
   const auto t0 = std::chrono::steady_clock::now();
   SolvedModel m;
-  m.result = solve_scene(c, continuum_scene(c), model);
+  m.scene = scene;
+  m.result = solve_scene(c, scene, model);
   m.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return m;
 }
+
+SolvedModel solve_model(const Case& c, const std::string& model) { return solve_model(c, continuum_scene(c), model); }
 
 void write_model_outputs(const Case& c, SolvedModel& m, const std::filesystem::path& dir, bool plot) {
   const OutputHeader header{c.name, m.result.model, c.source};
   m.dir = dir;
   write_file_atomically(dir / "profile.csv", profile_csv(header, m.result.profile));
-  const auto summary = summary_json(header, m.result, c.flow.theta_deg, continuum_scene(c).R_a,
+  const auto summary = summary_json(header, m.result, c.flow.theta_deg, m.scene.R_a,
                                     c.flow.H_over_d, m.wall_time_s);
   write_file_atomically(dir / "summary.json", summary.str());
   if (plot) {

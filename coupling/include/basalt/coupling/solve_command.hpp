@@ -13,6 +13,7 @@ namespace basalt::coupling {
 
 struct SolvedModel {
   continuum::ModelResult result;
+  continuum::ContinuumScene scene;  // what it was solved on
   double wall_time_s = 0;
   std::filesystem::path dir;  // where profile.csv and summary.json were written
 };
@@ -30,7 +31,9 @@ continuum::ModelResult solve_scene(const Case& c, const continuum::ContinuumScen
 
 // Solves one model; throws continuum::NoSteadyFlow when the scene has no steady flow in it,
 // continuum::ColumnSolveError when the column solver fails (with its residual and history),
-// std::invalid_argument for an unknown model name.
+// std::invalid_argument for an unknown model name. The scene is continuum_scene(c), which for
+// a random base builds and measures the base: a caller solving several models maps it once.
+SolvedModel solve_model(const Case& c, const continuum::ContinuumScene& scene, const std::string& model);
 SolvedModel solve_model(const Case& c, const std::string& model);
 
 // Writes profile.csv, summary.json (and, with plot, profile.png) of one solved model into dir.
