@@ -55,19 +55,6 @@ void print_progress(const dem::Progress& p, double average_time) {
     std::cerr << line << "\n";
 }
 
-// The branch x_i - x_j of a DEM contact record (both branches point to the contact point;
-// for the flat wall branch_j is zero and the branch ends on the wall).
-ContactSample to_contact_sample(const dem::ContactRecord& r) {
-  ContactSample s;
-  s.i = r.i;
-  s.base = r.kind != dem::ContactKind::flow_flow;
-  for (int a = 0; a < 3; ++a) {
-    s.force[a] = r.f[a];
-    s.branch[a] = r.branch_j[a] - r.branch_i[a];
-  }
-  return s;
-}
-
 JsonObject run_json(const Case& c, const dem::Simulation& sim, const dem::SteadyReport& s,
                      const dem::RunStats& st, double wall) {
   JsonObject j;

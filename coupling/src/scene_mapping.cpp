@@ -88,6 +88,17 @@ dem::BaseSpec dem_base(const Case& c) {
   return b;
 }
 
+ContactSample to_contact_sample(const dem::ContactRecord& r) {
+  ContactSample s;
+  s.i = r.i;
+  s.base = r.kind != dem::ContactKind::flow_flow;
+  for (int a = 0; a < 3; ++a) {
+    s.force[a] = r.f[a];
+    s.branch[a] = r.branch_j[a] - r.branch_i[a];
+  }
+  return s;
+}
+
 dem::FlowSpec dem_flow(const Case& c) {
   dem::FlowSpec f{c.flow.theta_deg, c.flow.H_over_d, c.flow.L_over_d, c.flow.W_over_d};
   if (c.flow.release.present()) {

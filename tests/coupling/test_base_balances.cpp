@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "basalt/coupling/coarse_grain.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/simulation.hpp"
 
 using namespace basalt;
@@ -98,16 +99,7 @@ Balance measure(const Scene& s) {
   momentum(sim.view(), px0, pz0, mass0);
   sim.average(s.window, [&](const dem::SampleView& v) {
     contacts.clear();
-    for (const auto& c : v.contacts) {
-      coupling::ContactSample cs;
-      cs.i = c.i;
-      cs.base = c.kind != dem::ContactKind::flow_flow;
-      for (int a = 0; a < 3; ++a) {
-        cs.force[a] = c.f[a];
-        cs.branch[a] = c.branch_j[a] - c.branch_i[a];
-      }
-      contacts.push_back(cs);
-    }
+    for (const auto& c : v.contacts) contacts.push_back(coupling::to_contact_sample(c));
     acc.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
   }, /*with_contacts=*/true);
   const auto v = sim.view();

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "basalt/coupling/coarse_grain.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/simulation.hpp"
 
 using namespace basalt;
@@ -41,16 +42,7 @@ TEST(ChuteMomentumBalance, SteadyFlowOnARoughBaseCarriesItsWeight) {
   std::vector<coupling::ContactSample> contacts;
   sim.average(1.5, [&](const dem::SampleView& v) {
     contacts.clear();
-    for (const auto& c : v.contacts) {
-      coupling::ContactSample s;
-      s.i = c.i;
-      s.base = c.kind != dem::ContactKind::flow_flow;
-      for (int a = 0; a < 3; ++a) {
-        s.force[a] = c.f[a];
-        s.branch[a] = c.branch_j[a] - c.branch_i[a];
-      }
-      contacts.push_back(s);
-    }
+    for (const auto& c : v.contacts) contacts.push_back(coupling::to_contact_sample(c));
     acc.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
   }, /*with_contacts=*/true);
   const auto cg = acc.result();

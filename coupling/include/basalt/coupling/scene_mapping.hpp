@@ -6,6 +6,7 @@
 #include "basalt/continuum/nonlocal_model.hpp"
 #include "basalt/continuum/scene.hpp"
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/coarse_grain.hpp"
 #include "basalt/dem/output.hpp"
 #include "basalt/dem/params.hpp"
 #include "basalt/dem/simulation.hpp"
@@ -32,6 +33,10 @@ dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out);
 // not t_max, the steady-state rule, averaging or outputs, which a resumed run may change), as
 // "key=value; ..." text: the scene tag of its checkpoints (dem::Simulation::set_scene_tag).
 std::string dem_scene_tag(const Case& c);
+// A DEM contact record as the coarse-graining takes it: the force on the flow particle i and
+// the branch x_i - x_j (both DEM branches point to the contact point; for the flat wall
+// branch_j is zero and the branch ends on the wall).
+ContactSample to_contact_sample(const dem::ContactRecord& r);
 // Snapshots of [output] into out/snapshots/ (interval 0: none).
 dem::SnapshotSpec dem_snapshots(const Case& c, const std::filesystem::path& out);
 
