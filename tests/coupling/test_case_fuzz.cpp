@@ -70,15 +70,25 @@ bool no_nan(const continuum::ModelResult& r) {
 // What runs on an accepted case: every model, and the DEM scene (base, box, engine guards).
 void exercise(const Case& c, Tally& t, const std::string& what) {
   ++t.accepted;
+  continuum::ContinuumScene scene;
+  try {
+    scene = coupling::continuum_scene(c);  // a random base is built and measured here
+  } catch (const std::invalid_argument&) {
+    ++t.diagnosed;
+    return;
+  } catch (const std::runtime_error&) {
+    ++t.diagnosed;  // a random base that cannot be placed
+    return;
+  }
   for (const std::string& model : coupling::continuum_model_names()) {
     try {
       continuum::ModelResult r;
       if (model == "column") {
         continuum::ColumnOptions o = coupling::column_options(c);
         o.time_limit_s = 1.0;  // a hostile scene may be slow: the budget is part of the contract
-        r = continuum::solve_column(coupling::continuum_scene(c), o);
+        r = continuum::solve_column(scene, o);
       } else {
-        r = coupling::solve_scene(c, coupling::continuum_scene(c), model);
+        r = coupling::solve_scene(c, scene, model);
       }
       EXPECT_TRUE(no_nan(r)) << what << ": model " << model << " wrote NaN or inf";
       ++t.solved;
