@@ -19,6 +19,7 @@ namespace basalt::coupling {
 namespace {
 constexpr double kSqrt3 = std::numbers::sqrt3;
 constexpr double kPi = std::numbers::pi;
+constexpr double kMaxBaseSpheresMeasuredByCheck = 1e5;
 }  // namespace
 
 // ==== derived quantities ========================================================================
@@ -144,11 +145,17 @@ std::string describe_case(const Case& c) {
            from(RoughnessInput::roughness) + " target mean R_a = 1/(2 n A_m), "
                                              "A_m = (3 sqrt3/16)(1+r)^2 d_b^2");
       line(out, "equivalent spacing", g(b.spacing), "epsilon of the lattice with the same mean R_a");
-      const dem::RoughnessStats ra = base_roughness(c);
-      line(out, "measured roughness", fmt::format("{} +- {}", g(ra.mean), g(ra.stddev)),
-           "mean and standard deviation of R_a^i of the base this case builds (seed, box)");
-      line(out, "effective roughness", g(continuum::effective_roughness(ra.mean, ra.stddev)),
-           "mean + sigma: the R_a the continuum models take (docs/nonlocal_model.md)");
+      // Measuring builds the base; `check` stays quick on a box of millions of base spheres.
+      if (dv.n_base_estimate <= kMaxBaseSpheresMeasuredByCheck) {
+        const dem::RoughnessStats ra = base_roughness(c);
+        line(out, "measured roughness", fmt::format("{} +- {}", g(ra.mean), g(ra.stddev)),
+             "mean and standard deviation of R_a^i of the base this case builds (seed, box)");
+        line(out, "effective roughness", g(continuum::effective_roughness(ra.mean, ra.stddev)),
+             "mean + sigma: the R_a the continuum models take (docs/nonlocal_model.md)");
+      } else {
+        line(out, "effective roughness", "measured when a model or the DEM builds the base",
+             fmt::format("about {:.3g} base spheres: more than `check` builds", dv.n_base_estimate));
+      }
       line(out, "generator",
            dv.base_coverage <= dem::kRandomSequentialMaxCoverage ? "random sequential addition"
                                                                  : "overlap relaxation",
