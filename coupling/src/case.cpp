@@ -273,7 +273,7 @@ Case::Base read_base(const Section& s) {
     s.fail("spacing", "only for a lattice base; a random base is set by areal_density or roughness");
   // The densest random base the generator makes (dem/src/base.cpp): coverage 0.7.
   const double n_max = dem::kRandomBaseMaxCoverage / (kPi / 4.0);
-  const double ra_min_random = random_roughness(n_max, r);
+  const double ra_min_random = min_random_roughness(r);
   const double n_min = random_areal_density(1.0, r);
   if (exactly_one("areal_density", "roughness") == "areal_density") {
     const double n = *s.number("areal_density");

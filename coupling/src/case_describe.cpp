@@ -31,6 +31,10 @@ double lattice_areal_density(double spacing) {
   return 2.0 / (kSqrt3 * (1.0 + spacing) * (1.0 + spacing));
 }
 
+double min_random_roughness(double size_ratio) {
+  return random_roughness(dem::kRandomBaseMaxCoverage / (kPi / 4.0), size_ratio);
+}
+
 double roughness_angle_deg(double roughness) {
   return continuum::roughness_angle(roughness) * 180.0 / kPi;
 }

@@ -9,7 +9,6 @@
 #include <limits>
 #include <sstream>
 #include <map>
-#include <numbers>
 #include <thread>
 
 #include <fmt/format.h>
@@ -106,7 +105,7 @@ void check_axis_value(const SweepSpec& s, const toml::node* n, const std::string
   const AxisRange r = axis_range(p);
   if (!r.contains(v)) refuse(s.source, n, key, fmt::format("{}", v), "must be in " + r.text());
   if (p == SweepAxisParameter::R_a && s.base.base.kind == BaseKind::random) {
-    const double ra_min = random_roughness(dem::kRandomBaseMaxCoverage / (std::numbers::pi / 4.0), s.base.base.size_ratio);
+    const double ra_min = min_random_roughness(s.base.base.size_ratio);
     if (!(v >= ra_min * (1 - 1e-12)))
       refuse(s.source, n, key, fmt::format("{}", v),
              fmt::format("must be >= {:.6g} on this case's random base (size_ratio r = {}): a lower mean "

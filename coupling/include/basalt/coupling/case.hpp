@@ -232,6 +232,9 @@ using geometry::mean_particle_volume;
 using geometry::random_areal_density;
 using geometry::random_roughness;
 using geometry::trap_area_over_db2;
+// The lowest mean R_a of a random base basalt generates (its densest coverage,
+// dem::kRandomBaseMaxCoverage) at size ratio r.
+double min_random_roughness(double size_ratio);
 // Number of base particles per d_b^2 of a triangular lattice of spacing (1+eps) d_b.
 double lattice_areal_density(double spacing);
 // Roughness angle: sin psi = (1+eps)/(1+r) = sqrt(3 R_a / 4); degrees.
