@@ -5,6 +5,8 @@ add_library(basalt_dem STATIC
   src/contact_law.cpp
   src/base.cpp
   src/engine.cpp
+  src/force_loop.cpp
+  src/integration.cpp
   src/checkpoint.cpp
   src/output.cpp
   src/simulation.cpp

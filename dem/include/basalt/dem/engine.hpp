@@ -12,6 +12,7 @@
 
 #include "basalt/dem/base.hpp"
 #include "basalt/dem/contact_law.hpp"
+#include "basalt/dem/force_buffers.hpp"
 #include "basalt/dem/params.hpp"
 
 namespace basalt::dem {
@@ -216,8 +217,12 @@ class Engine {
   void compute_forces(bool kick);
   template <bool Friction, bool Energy, bool Record>
   void force_loop(bool kick);
+  template <bool Friction>
+  void reduce_and_kick(int thread, bool kick);
   void check_health();
   [[noreturn]] void fail(const std::string& why);
+  /// A contact of kind k overlapped by max_overlap x its bound (> 1): fail with the diagnosis.
+  [[noreturn]] void fail_overlap(int k, double max_overlap);
   void invalidate() { lists_valid_ = false; forces_valid_ = false; }
   void compact_after_removal(const std::vector<char>& keep);
 
@@ -249,18 +254,8 @@ class Engine {
   std::vector<double> x_, y_, z_, vx_, vy_, vz_, wx_, wy_, wz_, fx_, fy_, fz_, tx_, ty_, tz_;
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
   // (The predicted v_{n+1} of the normal damping live in jdata_ only, written by the drift.)
-  /// Per-particle data read by the contact loop, packed into two cache lines: geometry,
-  /// predicted velocity and mass (all a frictionless contact needs), then mid-step velocity and
-  /// spin. Written by the drift loop of every step (refresh_jdata elsewhere).
-  struct alignas(64) JData {
-    double x, y, z, r, pvx, pvy, pvz, m;
-    double vx, vy, vz, pad0, wx, wy, wz, pad1;
-  };
-  std::vector<JData> jdata_;
-  struct alignas(64) ForceAcc {
-    double f[3] = {0, 0, 0}, t[3] = {0, 0, 0}, pad[2] = {0, 0};
-  };
-  std::vector<ForceAcc> facc_;  // threads x N force/torque accumulators
+  std::vector<PackedParticle> jdata_;
+  std::vector<ForceAccumulator> facc_;  // threads x N force/torque accumulators
   bool facc_primed_ = false;    // facc_ holds gravity (thread 0) and zeros for the next evaluation
   void refresh_jdata();
   std::vector<std::uint32_t> id_;
@@ -310,24 +305,7 @@ class Engine {
     std::vector<std::uint32_t> ff, fb;
   };
   std::vector<ThreadLists> thread_lists_;  // per-thread list blocks of a rebuild
-  /// Touching contacts of a block of particles, structure of arrays (see force_loop): one
-  /// column per quantity, each pass of the contact laws reads some columns and writes others.
-  struct ContactBatch {
-    enum Column { nx, ny, nz, delta, ai, aj, R_star, m_star, vn, vtx, vty, vtz, fn, sqrt_Rd,
-                  sqrt_Sm, ftx, fty, ftz, kColumns };
-    std::size_t cap = 0;
-    std::vector<std::uint32_t> i, j, k;
-    std::vector<double> col;  // kColumns x cap
-    void reserve(std::size_t n) {
-      cap = n;
-      i.resize(n); j.resize(n); k.resize(n);
-      col.resize(kColumns * n);
-    }
-  };
-  struct TouchBuffers {
-    ContactBatch ff, fb, wall;
-  };
-  std::vector<TouchBuffers> touch_;  // per thread; sized by size_touch_buffers()
+  std::vector<ContactBatches> touch_;  // per thread; sized by size_touch_buffers()
   void size_touch_buffers();
   std::vector<ContactRecord> contacts_;
   std::vector<std::vector<ContactRecord>> thread_contacts_;

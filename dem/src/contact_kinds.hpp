@@ -1,0 +1,204 @@
+#pragma once
+// Contact geometry, one policy per contact kind (docs/dem.md, "Contact laws" and "Integration
+// and neighbour search"): where a flow particle's candidates are, whether one touches, and the
+// geometry and relative velocity the laws need. The passes of contact_gather.hpp are written
+// once over these policies. A policy is a handful of pointers and constants, built by each
+// thread as locals of its own: stores through the batch and history arrays then cannot force
+// reloads of them.
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "basalt/dem/engine.hpp"
+#include "basalt/dem/force_buffers.hpp"
+
+namespace basalt::dem::contact {
+
+/// The list entries of one flow particle's candidates: [begin, end).
+struct Candidates {
+  std::uint32_t begin, end;
+  std::uint32_t count() const { return end - begin; }
+};
+
+/// The centre and radius of the flow particle whose candidates are tested.
+struct Centre {
+  double x, y, z, r;
+};
+inline Centre centre_of(const PackedParticle& p) { return {p.x, p.y, p.z, p.r}; }
+
+/// Vector from the partner's centre to i's (through the entry's periodic image) and the sum of
+/// the radii.
+struct Separation {
+  double dx, dy, dz, rs;
+  bool touching() const { return dx * dx + dy * dy + dz * dz < rs * rs; }
+};
+
+/// What the laws and the scatter need of one touching contact (docs/dem.md, section 2).
+struct ContactGeometry {
+  double n[3] = {0, 0, 0};   ///< unit normal, from the partner to i
+  double delta = 0;          ///< overlap
+  double ai = 0, aj = 0;     ///< levers from the centres to the contact point (aj = 0: wall)
+  double R_star = 0, m_star = 0;
+  double vn = 0;             ///< normal velocity from the predicted velocities (< 0 approaching)
+  double r_min = 0;          ///< the smaller radius, for the overlap bound
+  double vt[3] = {0, 0, 0};  ///< tangential velocity of the contact points, mid-step (friction only)
+};
+
+/// Largest overlap / (r_min x bound) of the sphere kinds; the division happens only at a new
+/// maximum.
+inline void track_sphere_overlap(double delta, double r_min, double bound, double& max_ov) {
+  const double rmin = r_min * bound;
+  if (delta > max_ov * rmin) max_ov = delta / rmin;
+}
+
+/// Periodic image shifts by image code (Engine::ff_img_): code (sx + 1) + 3 (sy + 1).
+struct ImageShifts {
+  double x[9], y[9];
+};
+
+/// Flow-flow: the half list (each pair once, reaction on j).
+struct FlowFlowContacts {
+  static constexpr ContactKind kind = ContactKind::flow_flow;
+  static constexpr bool two_sided = true;
+  const PackedParticle* P;
+  const std::uint32_t* start;    // entries of i: [start[i], start[i + 1])
+  const std::uint32_t* partner_of;
+  const std::uint8_t* image;
+  const ImageShifts* shift;
+  double overlap_bound;
+
+  Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  std::uint32_t partner(std::uint32_t k) const { return partner_of[k]; }
+  Separation separation(const Centre& c, std::uint32_t k) const {
+    const PackedParticle& pj = P[partner_of[k]];
+    const unsigned img = image[k];
+    return {c.x - pj.x + shift->x[img], c.y - pj.y + shift->y[img], c.z - pj.z, c.r + pj.r};
+  }
+  bool touches(const Centre& c, std::uint32_t k) const { return separation(c, k).touching(); }
+
+  template <bool Friction>
+  ContactGeometry geometry(const PackedParticle& pi, std::uint32_t k) const {
+    const PackedParticle& pj = P[partner_of[k]];
+    const Separation s = separation(centre_of(pi), k);
+    const double Ri = pi.r, Rj = pj.r, mi = pi.m, mj = pj.m, rs = s.rs;
+    const double r = std::sqrt(s.dx * s.dx + s.dy * s.dy + s.dz * s.dz), inv_r = 1.0 / r;
+    ContactGeometry g;
+    g.n[0] = s.dx * inv_r; g.n[1] = s.dy * inv_r; g.n[2] = s.dz * inv_r;
+    const double* n = g.n;
+    g.delta = rs - r;
+    g.ai = Ri - 0.5 * g.delta;
+    g.aj = Rj - 0.5 * g.delta;
+    // R* = Ri Rj / (Ri + Rj) and m* = mi mj / (mi + mj) with one division
+    const double inv_den = 1.0 / (rs * (mi + mj));
+    g.vn = (pi.pvx - pj.pvx) * n[0] + (pi.pvy - pj.pvy) * n[1] + (pi.pvz - pj.pvz) * n[2];
+    g.r_min = std::min(Ri, Rj);
+    g.R_star = Ri * Rj * (mi + mj) * inv_den;
+    g.m_star = mi * mj * rs * inv_den;
+    if constexpr (Friction) {
+      // v_contact,i - v_contact,j = v_i - v_j - (a_i w_i + a_j w_j) x n, its tangential part
+      const double ai = g.ai, aj = g.aj;
+      const double sx = ai * pi.wx + aj * pj.wx, sy = ai * pi.wy + aj * pj.wy,
+                   sz = ai * pi.wz + aj * pj.wz;
+      const double vr[3] = {pi.vx - pj.vx - (sy * n[2] - sz * n[1]),
+                            pi.vy - pj.vy - (sz * n[0] - sx * n[2]),
+                            pi.vz - pj.vz - (sx * n[1] - sy * n[0])};
+      const double vnm = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+      for (int c = 0; c < 3; ++c) g.vt[c] = vr[c] - vnm * n[c];
+    }
+    return g;
+  }
+  void track_overlap(const ContactGeometry& g, double& max_ov) const {
+    track_sphere_overlap(g.delta, g.r_min, overlap_bound, max_ov);
+  }
+};
+
+/// Flow-base: fixed spheres of one radius (infinite mass, no velocity).
+struct FlowBaseContacts {
+  static constexpr ContactKind kind = ContactKind::flow_base;
+  static constexpr bool two_sided = false;
+  const std::uint32_t* start;
+  const std::uint32_t* partner_of;  // base sphere index
+  const std::uint8_t* image;
+  const ImageShifts* shift;
+  const double *bx, *by, *bz;
+  double Rb;
+  double overlap_bound;
+
+  Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  std::uint32_t partner(std::uint32_t k) const { return partner_of[k]; }
+  Separation separation(const Centre& c, std::uint32_t k) const {
+    const std::uint32_t b = partner_of[k];
+    const unsigned img = image[k];
+    return {c.x - bx[b] + shift->x[img], c.y - by[b] + shift->y[img], c.z - bz[b], c.r + Rb};
+  }
+  bool touches(const Centre& c, std::uint32_t k) const { return separation(c, k).touching(); }
+
+  template <bool Friction>
+  ContactGeometry geometry(const PackedParticle& pi, std::uint32_t k) const {
+    const Separation s = separation(centre_of(pi), k);
+    const double Ri = pi.r, rs = s.rs;
+    const double r = std::sqrt(s.dx * s.dx + s.dy * s.dy + s.dz * s.dz), inv_r = 1.0 / r;
+    ContactGeometry g;
+    g.n[0] = s.dx * inv_r; g.n[1] = s.dy * inv_r; g.n[2] = s.dz * inv_r;
+    const double* n = g.n;
+    g.delta = rs - r;
+    g.ai = Ri - 0.5 * g.delta;
+    g.aj = Rb - 0.5 * g.delta;
+    g.vn = pi.pvx * n[0] + pi.pvy * n[1] + pi.pvz * n[2];
+    g.r_min = std::min(Ri, Rb);
+    g.R_star = Ri * Rb / rs;
+    g.m_star = pi.m;
+    if constexpr (Friction) {
+      const double ai = g.ai;
+      const double vr[3] = {pi.vx - ai * (pi.wy * n[2] - pi.wz * n[1]),
+                            pi.vy - ai * (pi.wz * n[0] - pi.wx * n[2]),
+                            pi.vz - ai * (pi.wx * n[1] - pi.wy * n[0])};
+      const double vnm = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+      for (int c = 0; c < 3; ++c) g.vt[c] = vr[c] - vnm * n[c];
+    }
+    return g;
+  }
+  void track_overlap(const ContactGeometry& g, double& max_ov) const {
+    track_sphere_overlap(g.delta, g.r_min, overlap_bound, max_ov);
+  }
+};
+
+/// The plane z = wall_z: one analytic candidate per particle (list entry = the particle).
+struct FlatWallContacts {
+  static constexpr ContactKind kind = ContactKind::flow_wall;
+  static constexpr bool two_sided = false;
+  double wall_z;
+  double overlap_bound;
+
+  Candidates candidates(std::uint32_t i) const { return {i, i + 1}; }
+  std::uint32_t partner(std::uint32_t) const { return 0; }
+  static double overlap(double r, double height) { return r - height; }
+  bool touches(const Centre& c, std::uint32_t) const { return overlap(c.r, c.z - wall_z) > 0.0; }
+
+  template <bool Friction>
+  ContactGeometry geometry(const PackedParticle& pi, std::uint32_t) const {
+    const double Ri = pi.r, zi = pi.z - wall_z;  // height above the plane
+    ContactGeometry g;
+    g.n[2] = 1.0;
+    g.delta = overlap(Ri, zi);
+    g.ai = zi;  // lever from the centre to the contact point on the plane
+    g.R_star = Ri;
+    g.m_star = pi.m;
+    g.vn = pi.pvz;
+    g.r_min = Ri;
+    if constexpr (Friction) {
+      // v_contact = v - a (w x n), w x e_z = (wy, -wx, 0): already tangential
+      g.vt[0] = pi.vx - g.ai * pi.wy;
+      g.vt[1] = pi.vy + g.ai * pi.wx;
+      g.vt[2] = pi.vz - pi.vz;
+    }
+    return g;
+  }
+  // (max x r) x bound here, max x (r x bound) for the spheres: in the last bit the diagnostic
+  // of the two may differ.
+  void track_overlap(const ContactGeometry& g, double& max_ov) const {
+    if (g.delta > max_ov * g.r_min * overlap_bound) max_ov = g.delta / (g.r_min * overlap_bound);
+  }
+};
+
+}  // namespace basalt::dem::contact

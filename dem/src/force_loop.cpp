@@ -1,0 +1,233 @@
+// The force loop (docs/dem.md, sections 2 and 3): the contacts of a block of particles go
+// through five passes over structure-of-arrays batches, one batch per contact kind:
+//   1. select the touching candidates of the lists   (contact_gather.hpp)
+//   2. gather their geometry and relative velocity   (contact_gather.hpp over contact_kinds.hpp)
+//   3. the normal law, 4. the tangential law         (contact_law_pass.hpp)
+//   5. scatter forces and torques onto the particles (contact_scatter.hpp)
+// then the per-thread accumulators are reduced and the second half kick applied
+// (Engine::reduce_and_kick, integration.cpp). Each pass is a short loop with independent
+// iterations, so the processor overlaps the square roots and divisions of several contacts,
+// where one long loop body per contact would wait for each in turn. Passes 1, 2 and 5 are
+// [[gnu::always_inline]] into the block loop: left to GCC 12, some stay out of line and reload
+// what the block loop holds in registers (3-4 % more instructions and time per step). Passes 3
+// and 4 are one out-of-line function shared by the three kinds (contact_law_passes).
+#include <omp.h>
+
+#include <algorithm>
+#include <sstream>
+
+#include "basalt/dem/engine.hpp"
+#include "contact_gather.hpp"
+#include "contact_kinds.hpp"
+#include "contact_law_pass.hpp"
+#include "contact_scatter.hpp"
+
+namespace basalt::dem {
+
+namespace {
+
+struct alignas(64) ThreadAccum {
+  // [0..3] ff: normal damping, tangential damping, sliding, stiffness work; [4..7] the same
+  // for flow-base and wall contacts; [8] work of base forces on the flow
+  double e[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
+  double max_overlap[3] = {0, 0, 0};  // largest overlap / (min radius x overlap_bound), per kind
+  double max_approach = 0;  // largest normal approach speed -v_n over the contacts
+};
+
+/// Passes 3-5 for one kind's batch. e: the kind's energy channels (ThreadAccum::e or e + 4);
+/// e[4] is the work of base forces on the flow, accumulated by the one-sided kinds.
+template <bool Friction, bool Energy, bool Record, class Kind>
+[[gnu::always_inline]] inline void evaluate_contacts(ContactBatch& b, std::uint32_t nc,
+                                                     const PairParams& p, TangentialHistory* H,
+                                                     double dt, double* e, ForceAccumulator* F,
+                                                     std::vector<ContactRecord>& rec) {
+  const contact::LawSums sums = contact::contact_law_passes<Friction, Energy>(p, b, nc, H, dt);
+  const bool tangential = Friction && p.mu > 0.0;
+  if constexpr (Energy) {
+    if (tangential) {
+      e[1] += sums.tangential.damping;
+      e[2] += sums.tangential.sliding;
+      e[3] += sums.tangential.stiffness;
+    }
+    e[0] += sums.normal_damping;
+    if (!Kind::two_sided) e[4] += sums.power * dt;
+  }
+  contact::scatter<Friction, Record, Kind>(b, nc, tangential, F, rec);
+}
+
+}  // namespace
+
+template <bool Friction, bool Energy, bool Record>
+void Engine::force_loop(bool kick) {
+  using namespace contact;
+  const std::size_t N = size();
+  const int T = threads_eff_;
+  // a re-evaluation (forces_valid_ false) advances no spring and accumulates no energy
+  const double dt_hist = forces_valid_ ? run_.dt : 0.0;
+  if (facc_.size() != static_cast<std::size_t>(T) * N) {
+    facc_.resize(static_cast<std::size_t>(T) * N);
+    facc_primed_ = false;
+  }
+  const bool primed = facc_primed_;
+  ThreadAccum acc[64];
+  // Locals, not members: stores through the double* accumulators could alias members, which
+  // would force reloads in the inner loops.
+  ImageShifts shift;
+  for (int c = 0; c < 9; ++c) {
+    shift.x[c] = (c % 3 - 1) * L_;
+    shift.y[c] = (c / 3 - 1) * W_;
+  }
+  const PairParams pff = pair_[0], pfb = pair_[1], pw = pair_[2];
+  const bool wall = flat_wall_;
+
+#pragma omp parallel num_threads(T) if (T > 1)
+  {
+    const int t = omp_get_thread_num();
+    ForceAccumulator* F = facc_.data() + static_cast<std::size_t>(t) * N;
+    // Gravity goes into thread 0's accumulators, the others start at zero; a barrier follows
+    // because the j-contributions of any thread may land anywhere. The reduction at the end
+    // of the previous evaluation already left them so (facc_primed_), unless gravity, the
+    // particles or their order changed since.
+    if (!primed) {
+      if (t == 0) {
+        for (std::size_t i = 0; i < N; ++i)
+          F[i] = ForceAccumulator{
+              {mass_[i] * g_[0], mass_[i] * g_[1], mass_[i] * g_[2]}, {0, 0, 0}, {0, 0}};
+      } else {
+        std::fill(F, F + N, ForceAccumulator{});
+      }
+      if (T > 1) {
+#pragma omp barrier
+      }
+    }
+    ThreadAccum a;  // thread-local (register-friendly); copied to acc[t] after the loop
+    std::vector<ContactRecord>& rec = thread_contacts_[static_cast<std::size_t>(t)];
+    if constexpr (Record) rec.clear();
+    const PackedParticle* P = jdata_.data();
+    const FlowFlowContacts ff{P, ff_start_.data(), ff_j_.data(), ff_img_.data(), &shift,
+                              overlap_bound_[0]};
+    const FlowBaseContacts fb{fb_start_.data(), fb_j_.data(), fb_img_.data(), &shift,
+                              base_.x.data(), base_.y.data(), base_.z.data(),
+                              base_.x.empty() ? 0.0 : base_.radius, overlap_bound_[1]};
+    const FlatWallContacts wl{wall_z_, overlap_bound_[2]};
+    const ContactState sff{ff_touch_.data(), Friction ? ff_hist_.data() : nullptr};
+    const ContactState sfb{fb_touch_.data(), Friction ? fb_hist_.data() : nullptr};
+    const ContactState swl{wall_touch_.data(), Friction ? wall_hist_.data() : nullptr};
+    ContactBatches& tb = touch_[static_cast<std::size_t>(t)];
+    const Selection off(tb.ff), ofb(tb.fb), owl(tb.wall);
+    const std::uint32_t i_end = thread_begin_[static_cast<std::size_t>(t) + 1];
+    for (std::uint32_t i = thread_begin_[static_cast<std::size_t>(t)]; i < i_end;) {
+      // pass 1 over a block of particles: as many as the batches hold (a particle's
+      // candidates go into one block whole; the wall's one slot is kept free also in a scene
+      // without a wall)
+      std::uint32_t nff = 0, nfb = 0, nwl = 0;
+      for (; i < i_end; ++i) {
+        const Candidates cff = ff.candidates(i), cfb = fb.candidates(i), cwl = wl.candidates(i);
+        if (!off.fits(nff, cff) || !ofb.fits(nfb, cfb) || !owl.fits(nwl, cwl)) break;
+        const Centre c = centre_of(P[i]);
+        nff = select_touching<Friction>(ff, cff, i, c, off.i, off.k, nff, sff);
+        nfb = select_touching<Friction>(fb, cfb, i, c, ofb.i, ofb.k, nfb, sfb);
+        if (wall) nwl = select_touching<Friction>(wl, cwl, i, c, owl.i, owl.k, nwl, swl);
+      }
+      // pass 2
+      gather<Friction>(ff, P, tb.ff, nff, a.max_approach, a.max_overlap[0]);
+      gather<Friction>(fb, P, tb.fb, nfb, a.max_approach, a.max_overlap[1]);
+      gather<Friction>(wl, P, tb.wall, nwl, a.max_approach, a.max_overlap[2]);
+      // passes 3-5
+      evaluate_contacts<Friction, Energy, Record, FlowFlowContacts>(tb.ff, nff, pff, sff.history,
+                                                                    dt_hist, a.e, F, rec);
+      evaluate_contacts<Friction, Energy, Record, FlowBaseContacts>(tb.fb, nfb, pfb, sfb.history,
+                                                                    dt_hist, a.e + 4, F, rec);
+      evaluate_contacts<Friction, Energy, Record, FlatWallContacts>(tb.wall, nwl, pw, swl.history,
+                                                                    dt_hist, a.e + 4, F, rec);
+    }
+    acc[t] = a;
+    // the j-contributions of every thread must be in before the reduction
+    if (T > 1) {
+#pragma omp barrier
+    }
+    reduce_and_kick<Friction>(t, kick);
+  }
+  facc_primed_ = true;
+  double max_overlap[3] = {0, 0, 0};
+  for (int t = 0; t < T; ++t) {
+    for (int k = 0; k < 3; ++k) max_overlap[k] = std::max(max_overlap[k], acc[t].max_overlap[k]);
+    perf_.max_approach_speed = std::max(perf_.max_approach_speed, acc[t].max_approach);
+    if constexpr (Energy) {
+      ledger_.normal_damping_ff += acc[t].e[0];
+      ledger_.tangential_damping_ff += acc[t].e[1];
+      ledger_.sliding_ff += acc[t].e[2];
+      ledger_.tangential_stiffness_work += acc[t].e[3] + acc[t].e[7];
+      ledger_.normal_damping_fb += acc[t].e[4];
+      ledger_.tangential_damping_fb += acc[t].e[5];
+      ledger_.sliding_fb += acc[t].e[6];
+      ledger_.base_work_on_flow += acc[t].e[8];
+    }
+  }
+  if constexpr (Record) {
+    contacts_.clear();
+    for (auto& r : thread_contacts_) contacts_.insert(contacts_.end(), r.begin(), r.end());
+  }
+  for (int k = 0; k < 3; ++k)
+    if (max_overlap[k] > 1.0) fail_overlap(k, max_overlap[k]);
+}
+
+void Engine::fail_overlap(int k, double max_overlap) {
+  static const char* const kind[3] = {"flow-flow", "flow-base", "flow-wall"};
+  std::ostringstream why;
+  why << "overlap of " << max_overlap * overlap_bound_[k] << " x the smaller radius in a "
+      << kind[k] << " contact exceeds the bound " << overlap_bound_[k] << " (the larger of "
+      << "max_overlap_fraction = " << run_.max_overlap_fraction << " and " << kOverlapLoadMargin
+      << " x the Hertz overlap of a head-on impact at max_impact_speed = " << run_.max_impact_speed
+      << " m/s) at t = " << time_ << " s (step " << step_ << "); largest approach speed so far "
+      << perf_.max_approach_speed << " m/s: impacts faster than the time-step check assumed, "
+      << "or dt too large";
+  fail(why.str());
+}
+
+void Engine::compute_forces(bool kick) {
+  if (!images_valid_ || ff_img_.size() != ff_j_.size() || fb_img_.size() != fb_j_.size() ||
+      wall_touch_.size() != size())
+    assign_images();
+  const bool fr = any_friction_, en = run_.track_energy && forces_valid_, rc = record_contacts_;
+  if (fr) {
+    if (en) { rc ? force_loop<true, true, true>(kick) : force_loop<true, true, false>(kick); }
+    else { rc ? force_loop<true, false, true>(kick) : force_loop<true, false, false>(kick); }
+  } else {
+    if (en) { rc ? force_loop<false, true, true>(kick) : force_loop<false, true, false>(kick); }
+    else { rc ? force_loop<false, false, true>(kick) : force_loop<false, false, false>(kick); }
+  }
+  if (!rc) contacts_.clear();
+  record_contacts_ = false;
+}
+
+void Engine::size_touch_buffers() {
+  // Blocks of particles are cut so that a block's list entries fit; one particle's list must
+  // fit whole, hence at least the longest list.
+  constexpr std::size_t kBlock = 256;
+  std::size_t mff = 0, mfb = 0;
+  for (std::size_t i = 0; i + 1 < ff_start_.size(); ++i) mff = std::max<std::size_t>(mff, ff_start_[i + 1] - ff_start_[i]);
+  for (std::size_t i = 0; i + 1 < fb_start_.size(); ++i) mfb = std::max<std::size_t>(mfb, fb_start_[i + 1] - fb_start_[i]);
+  touch_.resize(static_cast<std::size_t>(std::max(run_.threads, threads_eff_)));
+  for (auto& b : touch_) {
+    if (b.ff.cap < std::max(kBlock, mff)) b.ff.reserve(std::max(kBlock, mff));
+    if (b.fb.cap < std::max(kBlock / 4, mfb)) b.fb.reserve(std::max(kBlock / 4, mfb));
+    if (b.wall.cap < kBlock / 4) b.wall.reserve(kBlock / 4);
+  }
+}
+
+void Engine::refresh_jdata() {
+  size_touch_buffers();
+  facc_primed_ = false;  // (particles reordered, added, removed or loaded)
+  const std::size_t N = size();
+  layers_valid_ = false;  // (after load_checkpoint: z_ref_ may be another state's)
+  images_valid_ = false;
+  // outside a step the predicted velocity is the velocity (a re-evaluation, or a state just
+  // loaded, whose next step recomputes both)
+  jdata_.resize(N);
+  for (std::size_t i = 0; i < N; ++i)
+    jdata_[i] = PackedParticle{x_[i], y_[i], z_[i], radius_[i], vx_[i], vy_[i], vz_[i], mass_[i],
+                               vx_[i], vy_[i], vz_[i], 0.0, wx_[i], wy_[i], wz_[i], 0.0};
+}
+
+}  // namespace basalt::dem

@@ -1,0 +1,174 @@
+// Velocity Verlet (docs/dem.md, "Integration and neighbour search"): the first half kick and
+// the drift of a step, and, fused into the reduction of the force loop's per-thread
+// accumulators, the second half kick.
+#include <omp.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include "basalt/dem/engine.hpp"
+#include "engine_internal.hpp"
+
+namespace basalt::dem {
+
+void Engine::step() {
+  const auto wall0 = std::chrono::steady_clock::now();
+  if (!lists_valid_) rebuild_lists();
+  if (!forces_valid_) {
+    refresh_jdata();
+    const bool rec = record_contacts_;
+    record_contacts_ = false;
+    compute_forces(false);  // a re-evaluation: advances no spring, accumulates no energy
+    record_contacts_ = rec;
+    forces_valid_ = true;
+  }
+  const std::size_t N = size();
+  const double dt = run_.dt, hdt = 0.5 * dt;
+  const int T = threads_eff_;
+  const bool rot = any_friction_;
+  if (jdata_.size() != N) jdata_.resize(N);
+  if (!layers_valid_ || layer_of_.size() != N) assign_layers();
+  const int nl = n_layers_;
+  layer_box_.assign(static_cast<std::size_t>(T) * 6 * static_cast<std::size_t>(nl),
+                    std::numeric_limits<double>::infinity());
+  const double z_reach = z_base_reach_;
+  double gw[64] = {0}, md[64] = {0}, bad[64] = {0};
+  // first half kick + drift (velocity Verlet), gravity work with the mid-step velocity
+#pragma omp parallel num_threads(T) if (T > 1)
+  {
+    const int t = omp_get_thread_num();
+    double work = 0, maxd = 0, sum = 0;
+    double* box = layer_box_.data() + static_cast<std::size_t>(t) * 6 * static_cast<std::size_t>(nl);
+    for (std::size_t i = detail::chunk(N, t, T); i < detail::chunk(N, t + 1, T); ++i) {
+      const double im = inv_mass_[i];
+      vx_[i] += hdt * fx_[i] * im;
+      vy_[i] += hdt * fy_[i] * im;
+      vz_[i] += hdt * fz_[i] * im;
+      x_[i] += dt * vx_[i];
+      y_[i] += dt * vy_[i];
+      z_[i] += dt * vz_[i];
+      // v_{n+1} predicted as v_{n+1/2} + dt/2 a_n: the damping and friction laws then see a
+      // second-order velocity (with v_{n+1/2} the restitution error is first order in dt).
+      const double pvx = vx_[i] + hdt * fx_[i] * im;
+      const double pvy = vy_[i] + hdt * fy_[i] * im;
+      const double pvz = vz_[i] + hdt * fz_[i] * im;
+      if (rot) {
+        const double ii = inv_inertia_[i];
+        wx_[i] += hdt * tx_[i] * ii;
+        wy_[i] += hdt * ty_[i] * ii;
+        wz_[i] += hdt * tz_[i] * ii;
+      }
+      jdata_[i] = PackedParticle{x_[i], y_[i], z_[i], radius_[i], pvx, pvy, pvz, mass_[i],
+                                 vx_[i], vy_[i], vz_[i], 0.0, wx_[i], wy_[i], wz_[i], 0.0};
+      work += mass_[i] * (g_[0] * vx_[i] + g_[1] * vy_[i] + g_[2] * vz_[i]);
+      // displacement since the last rebuild: layer boxes and the base test (lists_need_rebuild)
+      const double ex = x_[i] - x_ref_[i], ey = y_[i] - y_ref_[i], ez = z_[i] - z_ref_[i];
+      double* b = box + 6 * static_cast<std::size_t>(layer_of_[i]);
+      b[0] = std::min(b[0], ex); b[1] = std::min(b[1], ey); b[2] = std::min(b[2], ez);
+      b[3] = std::min(b[3], -ex); b[4] = std::min(b[4], -ey); b[5] = std::min(b[5], -ez);
+      const double d2 = ex * ex + ey * ey + ez * ez;
+      sum += d2;  // NaN detection
+      maxd = std::max(maxd, z_[i] < z_reach ? d2 : 0.0);
+    }
+    gw[t] = work * dt;
+    md[t] = maxd;
+    bad[t] = sum;
+  }
+  double max_low2 = 0;
+  bool finite = true;
+  for (int t = 0; t < T; ++t) {
+    if (run_.track_energy) ledger_.gravity_work += gw[t];
+    max_low2 = std::max(max_low2, md[t]);
+    finite = finite && bad[t] == bad[t];
+  }
+  for (int t = 1; t < T; ++t) {
+    const double* b = layer_box_.data() + static_cast<std::size_t>(t) * 6 * static_cast<std::size_t>(nl);
+    for (std::size_t q = 0; q < 6 * static_cast<std::size_t>(nl); ++q) layer_box_[q] = std::min(layer_box_[q], b[q]);
+  }
+  time_ += dt;
+  ++step_;
+  if (!finite) fail("non-finite position at t = " + std::to_string(time_));
+  // Verlet skin: the lists stay valid while no unlisted pair can have come into contact.
+  if (lists_need_rebuild(max_low2)) rebuild_lists();
+  compute_forces(true);  // forces at t_{n+1}, then the second half kick
+  ++perf_.steps;
+  perf_.particle_steps += N;
+  perf_.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  if (step_ % static_cast<std::uint64_t>(run_.check_every) == 0) check_health();
+  if (run_.checkpoint_interval > 0 && !run_.checkpoint_path.empty()) {
+    const auto every = static_cast<std::uint64_t>(std::max(1.0, std::round(run_.checkpoint_interval / dt)));
+    if (step_ % every == 0) save_checkpoint(run_.checkpoint_path);
+  }
+  if (stop_requested()) {
+    std::string msg = "stopped by signal at t = " + std::to_string(time_) + " s";
+    if (!run_.checkpoint_path.empty()) {
+      save_checkpoint(run_.checkpoint_path);
+      msg += "; checkpoint written to " + run_.checkpoint_path;
+    }
+    throw Interrupted(msg);
+  }
+}
+
+void Engine::run_steps(std::uint64_t n) {
+  for (std::uint64_t s = 0; s < n; ++s) step();
+}
+
+template <bool Friction>
+void Engine::reduce_and_kick(int t, bool kick) {
+  // Runs inside the force loop's parallel region, after its barrier: thread t reduces its chunk
+  // of particles over the threads' accumulators in a fixed order (deterministic for a given
+  // thread count), leaves them primed for the next evaluation, and kicks. (Array pointers in
+  // locals: through the members every store would reload them.)
+  const std::size_t N = size();
+  const int T = threads_eff_;
+  const double gx = g_[0], gy = g_[1], gz = g_[2];
+  const double hdt = 0.5 * run_.dt;
+  ForceAccumulator* __restrict const acc = facc_.data();
+  const double* __restrict const mass = mass_.data();
+  const double* __restrict const inv_mass = inv_mass_.data();
+  const double* __restrict const inv_inertia = inv_inertia_.data();
+  double* __restrict const fx = fx_.data();
+  double* __restrict const fy = fy_.data();
+  double* __restrict const fz = fz_.data();
+  double* __restrict const tx = tx_.data();
+  double* __restrict const ty = ty_.data();
+  double* __restrict const tz = tz_.data();
+  double* __restrict const vx = vx_.data();
+  double* __restrict const vy = vy_.data();
+  double* __restrict const vz = vz_.data();
+  double* __restrict const wx = wx_.data();
+  double* __restrict const wy = wy_.data();
+  double* __restrict const wz = wz_.data();
+  for (std::size_t i = detail::chunk(N, t, T); i < detail::chunk(N, t + 1, T); ++i) {
+    ForceAccumulator s = acc[i];
+    const double m = mass[i];
+    acc[i] = ForceAccumulator{{m * gx, m * gy, m * gz}, {0, 0, 0}, {0, 0}};  // primed for the next
+    for (int q = 1; q < T; ++q) {
+      ForceAccumulator& b = acc[static_cast<std::size_t>(q) * N + i];
+      for (int c = 0; c < 3; ++c) { s.f[c] += b.f[c]; s.t[c] += b.t[c]; }
+      b = ForceAccumulator{};
+    }
+    fx[i] = s.f[0]; fy[i] = s.f[1]; fz[i] = s.f[2];
+    tx[i] = s.t[0]; ty[i] = s.t[1]; tz[i] = s.t[2];
+    if (kick) {
+      const double im = inv_mass[i];
+      vx[i] += hdt * fx[i] * im;
+      vy[i] += hdt * fy[i] * im;
+      vz[i] += hdt * fz[i] * im;
+      if constexpr (Friction) {
+        const double ii = inv_inertia[i];
+        wx[i] += hdt * tx[i] * ii;
+        wy[i] += hdt * ty[i] * ii;
+        wz[i] += hdt * tz[i] * ii;
+      }
+    }
+  }
+}
+
+template void Engine::reduce_and_kick<true>(int, bool);
+template void Engine::reduce_and_kick<false>(int, bool);
+
+}  // namespace basalt::dem
