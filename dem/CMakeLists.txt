@@ -5,6 +5,7 @@ add_library(basalt_dem STATIC
   src/contact_law.cpp
   src/base.cpp
   src/engine.cpp
+  src/neighbour_list.cpp
   src/force_loop.cpp
   src/integration.cpp
   src/checkpoint.cpp

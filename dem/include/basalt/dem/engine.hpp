@@ -211,6 +211,18 @@ class Engine {
   void setup_pair_types();
   void check_time_step() const;
   void rebuild_lists();
+  // the steps of a rebuild (neighbour_list.cpp)
+  std::size_t keep_previous_lists();
+  void wrap_into_box();
+  struct CellGrid {
+    int nx = 0, ny = 0, nz = 0;
+    std::vector<int> wrap_x, wrap_y, wrap_z;  // periodic cell coordinate of c - 1 .. n, at c + 1
+  };
+  CellGrid bin_particles();
+  void list_pairs(const CellGrid& grid);
+  void concatenate_thread_lists();
+  void carry_history(std::size_t N_old);
+  void finish_rebuild();
   void spatial_sort();
   void assign_layers();
   bool lists_need_rebuild(double max_low_disp2) const;
