@@ -5,7 +5,8 @@
 #
 #   bash scripts/park.sh            # every stopped, unfinished run under out/
 #
-# A run is parked as cases/in_progress/<kind>/<name>.tar.xz: its work directory (checkpoint,
+# A run whose result is stored in cases/reference/ is finished and not parked. A run is parked as
+# cases/in_progress/<kind>/<name>.tar.xz: its work directory (checkpoint,
 # series, fields, log; not the lock, snapshots or temporaries) and the REVISION lines of the
 # executables that ran it. Stop the runs first (SIGTERM: they checkpoint); a run whose lock is
 # held by a live process is refused. The run scripts unpark a run whose work directory has no
@@ -15,7 +16,10 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 cd "$root"
 parked=0 running=0
 park_one() {  # KIND NAME RUN_DIR REVISION_FILE
-  local kind=$1 name=$2 dir=$3 revision=$4 lock dest tmp
+  local kind=$1 name=$2 dir=$3 revision=$4 lock dest tmp stored
+  stored=cases/reference/$kind/$name/PROVENANCE.md
+  [ "$kind" = slope ] && stored=cases/reference/slope_$name/PROVENANCE.md
+  if [ -f "$stored" ]; then echo "$dir: stored already (${stored%/PROVENANCE.md}), not parked"; return 0; fi
   lock=$dir/.basalt.lock
   [ -f "$dir/dem/.basalt.lock" ] && lock=$dir/dem/.basalt.lock
   if [ -f "$lock" ] && kill -0 "$(cat "$lock")" 2>/dev/null; then
