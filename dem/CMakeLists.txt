@@ -7,6 +7,7 @@ add_library(basalt_dem STATIC
   src/engine.cpp
   src/neighbour_list.cpp
   src/force_loop.cpp
+  src/contact_law_pass.cpp
   src/integration.cpp
   src/checkpoint.cpp
   src/output.cpp

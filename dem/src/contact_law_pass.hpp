@@ -9,14 +9,14 @@
 
 namespace basalt::dem::contact {
 
-/// Sums of the normal pass over a batch (with Energy only).
+/// Sums of the normal pass over a batch (with Energy only; power only with Power).
 struct NormalPassSums {
   double damping = 0;  ///< energy dissipated by the normal damping this step
   double power = 0;    ///< sum of F_n v_n: the normal part of the work rate on i
 };
 
 /// Pass 3, the normal law: reads delta, v_n, R*, m*; writes F_n, sqrt(R* delta), sqrt(S_n m*).
-template <bool Energy>
+template <bool Energy, bool Power>
 inline NormalPassSums normal_law_pass(const PairParams& p, ContactBatch& b, std::uint32_t nc,
                                       double dt) {
   using B = ContactBatch;
@@ -36,7 +36,7 @@ inline NormalPassSums normal_law_pass(const PairParams& p, ContactBatch& b, std:
     if constexpr (Energy) {
       // Dissipation rate = elastic power - actual power = v_n (F_el - F_n) >= 0 (also when clipped).
       e_n += VN[q] * (f.elastic - f.total) * dt;
-      power += f.total * VN[q];
+      if constexpr (Power) power += f.total * VN[q];
     }
   }
   return {e_n, power};
@@ -44,8 +44,8 @@ inline NormalPassSums normal_law_pass(const PairParams& p, ContactBatch& b, std:
 
 /// Pass 4, the tangential law with its history (H, indexed by list entry): reads n, v_t and the
 /// normal pass's columns; writes F_t. With Energy, returns the damping, sliding and stiffness
-/// channels and adds F_t . v_t to `power`.
-template <bool Energy>
+/// channels, and with Power adds F_t . v_t to `power`.
+template <bool Energy, bool Power>
 inline TangentialEnergy tangential_law_pass(const PairParams& p, ContactBatch& b,
                                             std::uint32_t nc, TangentialHistory* H, double dt,
                                             double& power) {
@@ -81,7 +81,7 @@ inline TangentialEnergy tangential_law_pass(const PairParams& p, ContactBatch& b
       e_d += te.damping;
       e_s += te.sliding;
       e_k += te.stiffness;
-      pw += ft[0] * vt[0] + ft[1] * vt[1] + ft[2] * vt[2];
+      if constexpr (Power) pw += ft[0] * vt[0] + ft[1] * vt[1] + ft[2] * vt[2];
     }
   }
   power = pw;
@@ -99,23 +99,11 @@ struct LawSums {
   TangentialEnergy tangential;
 };
 
-/// Passes 3 and 4 over one batch of any contact kind. Out of line, one instance per
-/// (Friction, Energy), so that GCC inlines the per-contact laws into a small function: in the
-/// force loop's large one GCC 12 may leave them out of line (a step is then 12 % slower), and
-/// forced inline there it vectorises parts of them at a loss (3 %).
-template <bool Friction, bool Energy>
-[[gnu::noinline]] LawSums contact_law_passes(const PairParams& p, ContactBatch& b,
-                                             std::uint32_t nc, TangentialHistory* H, double dt) {
-  const PairParams pl = p;  // a local: the history stores cannot alias it, no reload per contact
-  const NormalPassSums normal = normal_law_pass<Energy>(pl, b, nc, dt);
-  LawSums sums;
-  sums.normal_damping = normal.damping;
-  double power = normal.power;
-  if constexpr (Friction) {
-    if (pl.mu > 0.0) sums.tangential = tangential_law_pass<Energy>(pl, b, nc, H, dt, power);
-  }
-  sums.power = power;
-  return sums;
-}
+/// Passes 3 and 4 over one batch of any contact kind (contact_law_pass.cpp). Power: sum F . v,
+/// the work rate on the flow particles, which only the one-sided kinds need (base work);
+/// without it the tangential loop carries one sum less.
+template <bool Friction, bool Energy, bool Power>
+LawSums contact_law_passes(const PairParams& p, ContactBatch& b, std::uint32_t nc,
+                           TangentialHistory* H, double dt);
 
 }  // namespace basalt::dem::contact

@@ -2,7 +2,7 @@
 // through five passes over structure-of-arrays batches, one batch per contact kind:
 //   1. select the touching candidates of the lists   (contact_gather.hpp)
 //   2. gather their geometry and relative velocity   (contact_gather.hpp over contact_kinds.hpp)
-//   3. the normal law, 4. the tangential law         (contact_law_pass.hpp)
+//   3. the normal law, 4. the tangential law         (contact_law_pass.hpp, .cpp)
 //   5. scatter forces and torques onto the particles (contact_scatter.hpp)
 // then the per-thread accumulators are reduced and the second half kick applied
 // (Engine::reduce_and_kick, integration.cpp). Each pass is a short loop with independent
@@ -10,7 +10,7 @@
 // where one long loop body per contact would wait for each in turn. Passes 1, 2 and 5 are
 // [[gnu::always_inline]] into the block loop: left to GCC 12, some stay out of line and reload
 // what the block loop holds in registers (3-4 % more instructions and time per step). Passes 3
-// and 4 are one out-of-line function shared by the three kinds (contact_law_passes).
+// and 4 are compiled apart (contact_law_pass.cpp says why) and shared by the three kinds.
 #include <omp.h>
 
 #include <algorithm>
@@ -41,7 +41,8 @@ template <bool Friction, bool Energy, bool Record, class Kind>
                                                      const PairParams& p, TangentialHistory* H,
                                                      double dt, double* e, ForceAccumulator* F,
                                                      std::vector<ContactRecord>& rec) {
-  const contact::LawSums sums = contact::contact_law_passes<Friction, Energy>(p, b, nc, H, dt);
+  const contact::LawSums sums =
+      contact::contact_law_passes<Friction, Energy, Energy && !Kind::two_sided>(p, b, nc, H, dt);
   const bool tangential = Friction && p.mu > 0.0;
   if constexpr (Energy) {
     if (tangential) {
