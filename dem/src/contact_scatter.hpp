@@ -10,10 +10,12 @@
 namespace basalt::dem::contact {
 
 /// F = F_n n + F_t on i, -F on j; torque on a body = -lever n x F_t. `tangential`: the batch has
-/// F_t columns (a frictional pair type); otherwise they are stale and F_t = 0.
+/// F_t columns (a frictional pair type); otherwise they are stale and F_t = 0. Out of line: its
+/// registers are then its own, where inlined into the block loop it costs that loop 3 % of a
+/// step without the energy ledger in spills.
 template <bool Friction, bool Record, class Kind>
-[[gnu::always_inline]] inline void scatter(ContactBatch& b, std::uint32_t nc, bool tangential,
-                                           ForceAccumulator* F, std::vector<ContactRecord>& rec) {
+[[gnu::noinline]] void scatter(ContactBatch& b, std::uint32_t nc, bool tangential,
+                               ForceAccumulator* F, std::vector<ContactRecord>& rec) {
   using B = ContactBatch;
   const double* __restrict const NX = b.column(B::nx);
   const double* __restrict const NY = b.column(B::ny);

@@ -7,10 +7,12 @@
 // then the per-thread accumulators are reduced and the second half kick applied
 // (Engine::reduce_and_kick, integration.cpp). Each pass is a short loop with independent
 // iterations, so the processor overlaps the square roots and divisions of several contacts,
-// where one long loop body per contact would wait for each in turn. Passes 1, 2 and 5 are
-// [[gnu::always_inline]] into the block loop: left to GCC 12, some stay out of line and reload
-// what the block loop holds in registers (3-4 % more instructions and time per step). Passes 3
-// and 4 are compiled apart (contact_law_pass.cpp says why) and shared by the three kinds.
+// where one long loop body per contact would wait for each in turn. How the passes are compiled
+// moves a step by several per cent with GCC 12, so it is fixed, not left to its heuristics:
+// passes 1 and 2 are [[gnu::always_inline]] into the block loop (pass 1 runs per particle; pass 2
+// out of line reloads its pointers from the stack, about 1 % of a step), pass 5 has a function
+// of its own per kind (contact_scatter.hpp says why), passes 3 and 4 are compiled apart and
+// shared by the three kinds (contact_law_pass.cpp says why).
 #include <omp.h>
 
 #include <algorithm>
