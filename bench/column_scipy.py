@@ -92,7 +92,7 @@ class Kinetics:
 
 
 class Column:
-    def __init__(self, theta=25.0, Ra=0.45, M=22.0, e_w=0.8, m_eps=1e-6, kin=None):
+    def __init__(self, theta=25.0, Ra=0.45, M=22.0, e_w=0.8, m_eps=1e-6, kin=None, wall=None):
         self.k = kin or Kinetics()
         th = math.radians(theta)
         self.c, self.s, self.t = math.cos(th), math.sin(th), math.tan(th)
@@ -100,6 +100,13 @@ class Column:
         self.sin2 = 0.75 * Ra
         self.cos_psi = math.sqrt(1 - self.sin2)
         self.phi_star = self.k.dense_phi(self.t)
+        # calibrated wall (docs/continuum.md): (dilation, slip factor) or None for the energy flux
+        self.wall = wall
+        if wall is not None:
+            f1w = self.k.coefficients(np.array([self.phi_star - wall[0]]))[3][0]
+            self.lnT_wall = math.log(self.c * M / f1w)
+            x = self.t / 0.5  # tan(theta)/mu_pw, the paper's flat-base slip length (eq. 3.5)
+            self.wall_slip = wall[1] * 2.09 * (x / (1.05 - x)) ** 0.42
 
     def fields(self, m, lnT):
         T = np.exp(np.clip(lnT, -40.0, 40.0))
@@ -112,6 +119,8 @@ class Column:
 
     def base(self, lnT_b):
         T, phi, gamma, Gamma, f4, g0, J = self.fields(np.array([self.M]), np.array([lnT_b]))
+        if self.wall is not None:  # Navier slip on the wall's shear rate; Q_b is the interior's
+            return self.wall_slip * gamma[0], float("nan"), float("nan"), T[0], phi[0]
         T, phi, g0, J = T[0], phi[0], g0[0], J[0]
         e = self.k.e
         G = phi * g0
@@ -140,6 +149,10 @@ class Column:
 
     def bc(self, ya, yb):
         u_b, Q_b, _, _, _ = self.base(yb[0])
+        if self.wall is not None:  # wall temperature moved from the core's to T_w by lambda
+            f1s = self.k.coefficients(np.array([self.phi_star]))[3][0]
+            target = (1 - self.lam) * math.log(self.c * self.M / f1s) + self.lam * self.lnT_wall
+            return np.array([ya[1], ya[4], yb[0] - target, yb[2] - u_b, yb[3]])
         return np.array([ya[1], ya[4], yb[1] - self.lam * Q_b, yb[2] - u_b, yb[3]])
 
     def solve(self, tol=1e-8, max_nodes=200000, verbose=0):
@@ -185,6 +198,8 @@ class Column:
         y = sol.y
         lnT_b = y[0, -1]
         u_b, Q_b, D_b, T_b, phi_b = self.base(lnT_b)
+        if self.wall is not None:
+            Q_b = y[1, -1]
         m = np.exp(xi)
         T, phi, gamma, Gamma, f4, _, _ = self.fields(m, y[0])
         tail = self.m_eps * self.m_eps / phi[0]
@@ -210,8 +225,9 @@ class Column:
                 "nodes": int(xi.size)}
 
 
-def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None):
+def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None, wall=None):
     head = [binary] + (["--phi-c", repr(phi_c)] if phi_c is not None else [])
+    head += ["--wall", repr(wall[0]), repr(wall[1])] if wall is not None else []
     out = subprocess.run([*head, str(theta), str(Ra), str(M), *map(str, extra)],
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out)
@@ -226,8 +242,10 @@ def main():
     ap.add_argument("--basalt", default=None, help="path of bench's column_reference binary")
     ap.add_argument("--phi-c", type=float, default=0.58,
                     help="jamming fraction of the closures (0.58: the paper; the case files' default is calibrated)")
+    ap.add_argument("--wall", type=float, nargs=2, metavar=("DILATION", "SLIP_FACTOR"), default=None,
+                    help="the calibrated wall with these values instead of the base energy flux")
     args = ap.parse_args()
-    col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c))
+    col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c), wall=args.wall)
     t0 = time.perf_counter()
     sol = col.solve(tol=args.tol)
     wall = time.perf_counter() - t0
@@ -235,7 +253,7 @@ def main():
     s["wall_time_s"] = wall
     print(json.dumps({"scipy": s}, indent=1))
     if args.basalt:
-        b = run_basalt(args.basalt, args.theta, args.Ra, args.M, phi_c=args.phi_c)
+        b = run_basalt(args.basalt, args.theta, args.Ra, args.M, phi_c=args.phi_c, wall=args.wall)
         worst = 0.0
         for key in ("u_wall", "T_wall", "phi_wall", "u_s", "u_b", "h", "h_b", "Q_base"):
             d = abs(s[key] - b[key]) / abs(b[key])

@@ -3,7 +3,9 @@
 // [0.1, 0.97], mu_p in [0, 1]. Each point is solved cold (no continuation: the hardest case).
 // Prints the fraction converged, the no-steady-flow diagnoses by kind, every failure, NaN
 // checks and the worst solve time.
-//   column_stress [N_RANDOM=4000] [SEED=1]
+//   column_stress [N_RANDOM=4000] [SEED=1] [energy_flux|calibrated_wall]
+// (the third argument: the base condition; calibrated_wall also takes the case files' calibrated
+//  phi_c = 0.591649, i.e. the column as `basalt solve` runs it by default)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -19,7 +21,7 @@ using namespace basalt::continuum;
 
 namespace {
 std::string kind_of(const std::string& what) {
-  for (const char* k : {"below the onset", "too steep", "flat-base", "runs away"})
+  for (const char* k : {"below the onset", "too steep", "flat-base", "runs away", "calibrated wall"})
     if (what.find(k) != std::string::npos) return k;
   return "other";
 }
@@ -29,6 +31,13 @@ int main(int argc, char** argv) {
   const int n_random = argc > 1 ? std::atoi(argv[1]) : 4000;
   std::mt19937_64 rng(argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1);
   std::uniform_real_distribution<double> U(0.0, 1.0);
+  const bool calibrated_wall = argc > 3 && std::string(argv[3]) == "calibrated_wall";
+  if (argc > 3 && !calibrated_wall && std::string(argv[3]) != "energy_flux") {
+    std::fprintf(stderr, "column_stress: base condition must be energy_flux or calibrated_wall, got %s\n", argv[3]);
+    return 2;
+  }
+  ColumnOptions options;
+  if (calibrated_wall) options.base_condition = BaseCondition::calibrated_wall;
   std::vector<ContinuumScene> scenes;
   for (int i = 0; i < n_random; ++i) {
     ContinuumScene s;
@@ -69,7 +78,9 @@ int main(int argc, char** argv) {
       std::fflush(stdout);
     }
     try {
-      const ModelResult r = solve_column(s);
+      ContinuumScene scene = s;
+      if (calibrated_wall) scene.kinetic.phi_c = 0.591649;
+      const ModelResult r = solve_column(scene, options);
       ++ok;
       bool finite = std::isfinite(r.summary.u_s) && std::isfinite(r.summary.h);
       for (std::size_t i = 0; i < r.profile.size(); ++i)

@@ -8,5 +8,6 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/base_energy.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/profile_reader.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/calibrate_command.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/calibrate_column_wall.cpp
 )
 target_link_libraries(basalt_coupling PRIVATE GSL::gsl fmt::fmt)

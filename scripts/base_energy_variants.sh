@@ -16,7 +16,7 @@ for d in "$root"/cases/reference/validation/Ra*/; do
       o=$out/$c/$v-$fr
       mkdir -p "$o"
       { sed 's/^models = .*/models = ["column"]/' "$d/case.toml"
-        printf '\n[continuum.column]\nbase_energy = "%s"\nfrictional_base_restitution = %s\n' "$v" "$fr"; } >"$o/case.toml"
+        printf '\n[continuum.column]\nbase_condition = "energy_flux"\nbase_energy = "%s"\nfrictional_base_restitution = %s\n' "$v" "$fr"; } >"$o/case.toml"
       "$build/basalt" compare "$o/case.toml" --reuse "$d/dem" --out "$o/out" --quiet >"$o/log.txt" 2>&1 \
         || { echo "$c $v $fr: basalt compare failed (see $o/log.txt)" >&2; exit 1; }
     done

@@ -37,7 +37,7 @@ void ColumnDomain::scales(double* us, double* fs) const {
     fs[2 * j] = q;      // rows 0 (top flux) and 2j (energy balance of interval j-1)
     fs[2 * j + 1] = 1;  // rows 2j+1: conduction law of interval j; last row: base flux
   }
-  fs[2 * N_ - 1] = q;
+  fs[2 * N_ - 1] = ph_.wall_dirichlet ? 1.0 : q;  // (W1) is a condition on ln T
 }
 
 bool ColumnDomain::node(const double* u, std::size_t j, NodeFields& out) const {
@@ -54,6 +54,7 @@ bool ColumnDomain::base_node(double y_b, NodeFields& out) const {
 // Row 2j+1:   y_{j+1} - y_j - h_j/2 (a_j Q_j + a_{j+1} Q_{j+1})        (E1, trapezoid)
 // Row 2j+2:   Q_{j+1} - Q_j - h_j/2 (G_j + G_{j+1}),  G = FQ [+ 3/2 (T - T_old)/dt]  (E2)
 // Row 2N-1:   Q_{N-1} - lambda Q_b(T_b, phi_b)                                       (B3)
+//   calibrated wall: y_{N-1} - [(1 - lambda) ln T_core + lambda ln T_w]                 (W1)
 bool ColumnDomain::evaluate_nodes(const double* u) {
   NodeFields nf{};
   for (std::size_t j = 0; j < N_; ++j) {
@@ -73,6 +74,11 @@ double ColumnDomain::base_flux(double y_b, double& zeta_b) const {
   return evaluate_base(ph_, nf.T, nf.phi).Q_b;
 }
 
+// The homotopy moves the imposed wall temperature from the core's (the Bagnold start) to T_w.
+double ColumnDomain::wall_target() const {
+  return (1.0 - lambda) * std::log(ph_.T_core_base) + lambda * ph_.lnT_wall;
+}
+
 int ColumnDomain::residual(const double* u, double* F) {
   try {
     if (!evaluate_nodes(u)) return 1;
@@ -85,6 +91,10 @@ int ColumnDomain::residual(const double* u, double* F) {
       const double G0 = FQ_[j] + time_coef * (T_[j] - T_old[j]);
       const double G1 = FQ_[j + 1] + time_coef * (T_[j + 1] - T_old[j + 1]);
       F[2 * j + 2] = q1 - q0 - 0.5 * h * (G0 + G1);
+    }
+    if (ph_.wall_dirichlet && !opt_.manufactured) {
+      F[2 * N_ - 1] = u[2 * N_ - 2] - wall_target();
+      return 0;
     }
     double zb = zeta_[N_ - 1];
     const double Qb = base_flux(u[2 * N_ - 2], zb);
@@ -127,6 +137,10 @@ int ColumnDomain::jacobian(const double* u, SUNMatrix Jm) {
       set(r2, 2 * j + 3, 1.0);
     }
     const std::size_t rb = 2 * N_ - 1;
+    if (ph_.wall_dirichlet && !opt_.manufactured) {
+      set(rb, 2 * N_ - 2, 1.0);
+      return 0;
+    }
     double dQb = 0.0;
     if (!opt_.manufactured) {
       double zp = zeta_[N_ - 1], zm = zeta_[N_ - 1];

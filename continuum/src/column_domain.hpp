@@ -62,6 +62,7 @@ class ColumnDomain {
  private:
   bool evaluate_nodes(const double* u);
   double base_flux(double y_b, double& zeta_b) const;
+  double wall_target() const;  // ln T imposed at the base by a calibrated wall (W1)
 
   const ColumnOptions& opt_;
   const Physics& ph_;

@@ -24,6 +24,10 @@ struct Physics {
   double phi_star = 0;             // dense-core volume fraction phi*(theta)
   double Q_ref = 1;                // flux scale: sin(theta) M sqrt(T_core(M))
   double T_core_base = 1;          // c M / f1(phi*)
+  // BaseCondition::calibrated_wall: the wall temperature is imposed (W1) and the slip is Navier
+  // with wall_slip_length (W2); the flux Q_b is the interior's.
+  bool wall_dirichlet = false;
+  double phi_wall = 0, lnT_wall = 0, wall_slip_length = 0;
 };
 
 // Builds Physics; throws NoSteadyFlow when no steady state can exist (see dense_core_phi and
@@ -47,7 +51,7 @@ bool evaluate_node_derivatives(const Physics& p, double m, double lnT, double& z
                                NodeFields& out, double& da_dy, double& dFQ_dy);
 
 struct BaseState {
-  double u_b, work, D_b, Q_b, gamma_b;
+  double u_b, work, D_b, Q_b, gamma_b;  // D_b, Q_b: NaN on a calibrated wall (Q_b is the interior's)
 };
 BaseState evaluate_base(const Physics& p, double T_b, double phi_b);
 

@@ -2,6 +2,7 @@
 // dense-core target and the initial mesh. Equations are numbered as in docs/continuum.md.
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <sstream>
 #include <stdexcept>
@@ -117,6 +118,39 @@ ColumnSolveError::ColumnSolveError(const std::string& what, double residual,
       residual_(residual),
       history_(std::move(history)),
       last_converged_(std::move(last_converged)) {}
+
+const CalibratedWallTable& calibrated_wall_table() {
+  // basalt calibrate --model column_wall on the theta = 25 deg roughness series
+  // (cases/calibration/column_wall.toml, docs/continuum.md "Calibrated wall").
+  static const CalibratedWallTable table{
+      {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
+      {0.309928, 0.297911, 0.21843, 0.156522, 0.106516, 0.115609, 0.112607, 0.0711445},
+      {1.65639, 0.969182, 0.546152, 0.299292, 0.145412, 0.11188, 0.101226, 0.069188}};
+  return table;
+}
+
+CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R_a) {
+  const std::size_t n = t.R_a.size();
+  if (n == 0 || t.dilation.size() != n || t.slip_factor.size() != n)
+    throw std::invalid_argument("calibrated wall table: R_a, dilation and slip_factor need the same "
+                                "number of nodes, at least one");
+  for (std::size_t i = 0; i < n; ++i) {
+    if (i > 0 && !(t.R_a[i] > t.R_a[i - 1]))
+      throw std::invalid_argument("calibrated wall table: R_a must increase strictly");
+    if (!(t.dilation[i] >= 0.0 && t.dilation[i] < 0.6) || !(t.slip_factor[i] > 0.0))
+      throw std::invalid_argument("calibrated wall table: node " + std::to_string(i) +
+                                  " needs dilation in [0, 0.6) and slip_factor > 0");
+  }
+  if (!(R_a >= 0.0)) throw std::invalid_argument("calibrated wall: R_a must be >= 0");
+  if (R_a <= t.R_a.front()) return {t.dilation.front(), t.slip_factor.front()};
+  if (R_a >= t.R_a.back()) return {t.dilation.back(), t.slip_factor.back()};
+  const auto it = std::upper_bound(t.R_a.begin(), t.R_a.end(), R_a);
+  const std::size_t i = static_cast<std::size_t>(it - t.R_a.begin());
+  const double w = (R_a - t.R_a[i - 1]) / (t.R_a[i] - t.R_a[i - 1]);
+  // The slip factor spans 1.5 decades over the series: interpolate its logarithm.
+  return {(1.0 - w) * t.dilation[i - 1] + w * t.dilation[i],
+          std::exp((1.0 - w) * std::log(t.slip_factor[i - 1]) + w * std::log(t.slip_factor[i]))};
+}
 
 namespace column {
 namespace {
@@ -250,6 +284,25 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
       }
     }
   }
+  if (opt.base_condition == BaseCondition::calibrated_wall && !opt.manufactured) {
+    if (p.custom)
+      throw std::invalid_argument("column: custom_base_dissipation needs base_condition = energy_flux");
+    const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a);
+    p.wall_dirichlet = true;
+    p.phi_wall = p.phi_star - w.dilation;  // (W1)
+    if (!(p.phi_wall > 0.0))
+      throw std::invalid_argument("column: calibrated wall dilation " + std::to_string(w.dilation) +
+                                  " is not below phi* = " + std::to_string(p.phi_star));
+    p.lnT_wall = std::log(p.c * p.M / transport_coefficients(p.phi_wall, p.k).f1);
+    try {  // (W2) the paper's eq. 3.5 carries the slope and wall-friction dependence of the slip
+      p.wall_slip_length = w.slip_factor * flat_base_slip_length(p.tan_t, p.mu_pw, opt.flat_slip);
+    } catch (const std::domain_error&) {
+      throw NoSteadyFlow("no steady flow on the calibrated wall: its slip length l_s0(tan(theta)/mu_pw) "
+                         "(the paper's eq. 3.5) exists for tan(theta)/mu_pw < " +
+                         std::to_string(opt.flat_slip.c) + " only, here " +
+                         std::to_string(p.tan_t / p.mu_pw) + " (too steep for the wall's friction)");
+    }
+  }
   p.T_core_base = p.c * p.M / transport_coefficients(p.phi_star, p.k).f1;
   p.Q_ref = p.s * p.M * std::sqrt(p.T_core_base);
   return p;
@@ -319,6 +372,12 @@ BaseState evaluate_base(const Physics& p, double T_b, double phi_b) {
   const double sqT = std::sqrt(T_b);
   const double f2 = transport_coefficients(phi_b, p.k).f2;
   b.gamma_b = p.s * p.M / (f2 * sqT);
+  if (p.wall_dirichlet) {
+    b.u_b = p.wall_slip_length * b.gamma_b;  // (W2)
+    b.work = p.s * p.M * b.u_b;
+    b.D_b = b.Q_b = std::numeric_limits<double>::quiet_NaN();
+    return b;
+  }
   if (p.flat) {
     // (B2) flat base: Navier slip u_b = l_s^0(tan(theta)/mu_pw) gamma_b (paper eq. 3.5),
     // applied at the wall.

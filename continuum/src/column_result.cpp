@@ -109,13 +109,17 @@ ModelResult assemble_result(ColumnProblem& col) {
   e["gammadot_wall"] = gam[N - 1];
   e["Q_base"] = u[2 * N - 1];
   e["slip_work"] = base.work;
+  // On a calibrated wall Q_base is what the interior draws from the wall, the base and the DEM's
+  // wall layer together: the base's own dissipation is not modelled (NaN), and the global
+  // identity below closes with the wall's net input W - Q_base instead.
+  const double base_sink = ph.wall_dirichlet ? base.work - u[2 * N - 1] : base.D_b;
   e["D_base"] = base.D_b;
   e["e_w"] = ph.e_w;  // the base restitution used (after frictional_base_restitution)
   e["gravity_work"] = work;
   e["dissipation_bulk"] = diss;
   // Global identity gravity work = bulk + base dissipation, each integral by its own
   // quadrature: closes to the discretisation error O(h^2).
-  e["energy_residual"] = (work - diss - base.D_b) / work;
+  e["energy_residual"] = (work - diss - base_sink) / work;
   // The scheme's own balance, Q_b + int S u' dz = int Gamma dz with the trapezoid sums the
   // residual uses: closes to the solver tolerance (the box scheme is conservative).
   e["energy_residual_discrete"] = (u[2 * N - 1] + prod - diss) / diss;

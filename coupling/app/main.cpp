@@ -203,9 +203,9 @@ int main(int argc, char** argv) {
   calibrate->add_flag("--leave-one-out", leave_one_out, "also predict each run from a fit to the others");
   std::string calibrate_model = "nonlocal";
   calibrate->add_option("--model", calibrate_model,
-                        "nonlocal (the fluidity model's base closure, default) or kinetic (phi_c of the "
-                        "kinetic-theory closures)")
-      ->check(CLI::IsMember({"nonlocal", "kinetic"}));
+                        "nonlocal (the fluidity model's base closure, default), kinetic (phi_c of the "
+                        "kinetic-theory closures) or column_wall (the column's calibrated wall)")
+      ->check(CLI::IsMember({"nonlocal", "kinetic", "column_wall"}));
 
   std::string reuse;
   auto* compare = app.add_subcommand("compare", "DEM and every continuum model side by side");
@@ -287,10 +287,11 @@ int main(int argc, char** argv) {
       req.runs.assign(calibrate_runs.begin(), calibrate_runs.end());
       req.out = out;
       req.leave_one_out = leave_one_out;
-      req.model = calibrate_model == "kinetic" ? coupling::CalibratedModel::kinetic
-                                               : coupling::CalibratedModel::nonlocal;
+      req.model = calibrate_model == "kinetic"       ? coupling::CalibratedModel::kinetic
+                  : calibrate_model == "column_wall" ? coupling::CalibratedModel::column_wall
+                                                     : coupling::CalibratedModel::nonlocal;
       req.command = "basalt calibrate";
-      if (req.model == coupling::CalibratedModel::kinetic) req.command += " --model kinetic";
+      if (calibrate_model != "nonlocal") req.command += " --model " + calibrate_model;
       for (const auto& r : calibrate_runs) req.command += " " + r;
       req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
       return coupling::calibrate_command(req);

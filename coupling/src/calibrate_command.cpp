@@ -102,6 +102,11 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
   if (r.u.size() < 3)
     throw std::runtime_error(fmt::format("training run {}: fewer than 3 velocity bins below the top one",
                                          dir.string()));
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.T[i] > 0.0) {  // false for NaN
+      r.T_z.push_back(p.z[i]);
+      r.T.push_back(p.T[i]);
+    }
   const double h = get_or_nan(numbers, "h_over_d");
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!(p.z[i] >= 4.0 && p.z[i] <= h - 4.0)) continue;  // false for a NaN h: no bulk rows
@@ -239,12 +244,71 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
                            runs.size(), f.n_points, rms(f), req.out.string(), f.values[0], f.errors[0]);
   return 0;
 }
+
+std::string list(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) s += fmt::format("{}{:.6g}", s.empty() ? "" : ", ", x);
+  return "[" + s + "]";
+}
+
+int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
+  const auto cal = calibrate_column_wall(runs);
+  const auto& t = cal.table;
+  std::string out;
+  out += "# The column's calibrated wall, measured by `basalt calibrate --model column_wall`\n";
+  out += "# (docs/continuum.md, \"Calibrated wall\").\n";
+  out += fmt::format("# command: {}\n", req.command);
+  out += "# One node per training run: the wall dilation phi* - phi_w whose column matches the DEM's T\n";
+  out += fmt::format("# (in ln) over the bins centred in [{}, {}] d, then the slip factor that puts the column's\n",
+                     kWallWindowLow, kWallWindowHigh);
+  out += "# velocity on the DEM's bins from there up. The [column_wall] values are the defaults of\n";
+  out += "# base_condition = \"calibrated_wall\" (continuum::calibrated_wall_table()).\n\n[column_wall]\n";
+  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\n\n", list(t.R_a), list(t.dilation), list(t.slip_factor));
+  out += fmt::format("[fit]\nwindow = [{}, {}]\ntraining = [{}]\n\n", kWallWindowLow, kWallWindowHigh, training_list(runs));
+  out += "# each node's run and the rms of ln(T_column/T_DEM) over the window at its dilation\n[nodes]\n";
+  for (std::size_t i = 0; i < t.R_a.size(); ++i)
+    out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f} }}\n", runs[cal.run_of_node[i]].name, t.R_a[i],
+                       cal.T_rms[i]);
+  out += "\n# (model - DEM)/DEM of each training run with the table; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
+  for (std::size_t i = 0; i < t.R_a.size(); ++i) {
+    const auto& run = runs[cal.run_of_node[i]];
+    out += fmt::format("\"{}\" = {}\n", run.name, error_line(run, solve_calibrated_wall(run, t)));
+  }
+  if (req.leave_one_out) {
+    out += "\n# each run predicted by the table without its node (interpolated between its neighbours,\n";
+    out += "# held constant beyond the ends)\n[leave_one_out]\n";
+    for (std::size_t i = 0; i < t.R_a.size(); ++i) {
+      continuum::CalibratedWallTable others;
+      for (std::size_t k = 0; k < t.R_a.size(); ++k)
+        if (k != i) {
+          others.R_a.push_back(t.R_a[k]);
+          others.dilation.push_back(t.dilation[k]);
+          others.slip_factor.push_back(t.slip_factor[k]);
+        }
+      const auto& run = runs[cal.run_of_node[i]];
+      std::string line;
+      try {
+        line = error_line(run, solve_calibrated_wall(run, others));
+      } catch (const std::exception& e) {
+        line = fmt::format("\"no solution: {}\"", e.what());
+      }
+      out += fmt::format("\"{}\" = {}\n", run.name, line);
+    }
+  }
+  write_parameter_file(req.out, out);
+  std::cout << fmt::format("measured the wall of {} runs -> {}\n", runs.size(), req.out.string());
+  for (std::size_t i = 0; i < t.R_a.size(); ++i)
+    std::cout << fmt::format("  {:16s} R_a {:.4f}  dilation {:.5f}  slip_factor {:.5f}  T rms {:.3f} in ln\n",
+                             runs[cal.run_of_node[i]].name, t.R_a[i], t.dilation[i], t.slip_factor[i], cal.T_rms[i]);
+  return 0;
+}
 }  // namespace
 
 int calibrate_command(const CalibrateRequest& req) {
   std::vector<TrainingRun> runs;
   for (const auto& d : req.runs) runs.push_back(load_training_run(d));
   if (req.model == CalibratedModel::kinetic) return write_kinetic(req, runs);
+  if (req.model == CalibratedModel::column_wall) return write_column_wall(req, runs);
   const auto cal = calibrate_nonlocal(runs);
   const auto& f = cal.fit;
 

@@ -446,8 +446,18 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
 }
 
 Case::ColumnNumerics read_column(const Section& s, double hold_up) {
-  s.only({"mesh_density", "max_nodes", "tolerance", "m_eps", "base_energy", "frictional_base_restitution"});
+  s.only({"mesh_density", "max_nodes", "tolerance", "m_eps", "base_condition", "base_energy",
+          "frictional_base_restitution"});
   Case::ColumnNumerics c;
+  if (auto b = s.string("base_condition")) {
+    if (*b == "energy_flux")
+      c.base_condition = continuum::BaseCondition::energy_flux;
+    else if (*b == "calibrated_wall")
+      c.base_condition = continuum::BaseCondition::calibrated_wall;
+    else
+      s.fail("base_condition", "must be \"calibrated_wall\" (default: the wall state measured on the DEM) or "
+                               "\"energy_flux\" (slip law and base energy flux)");
+  }
   if (auto e = s.string("base_energy")) {
     if (*e == "reconstructed_richman")
       c.base_energy = continuum::BaseEnergyModel::reconstructed_richman;
@@ -458,6 +468,11 @@ Case::ColumnNumerics read_column(const Section& s, double hold_up) {
                             "(the bumpy-base energy condition; the flat base always uses Jenkins-Louge)");
   }
   if (auto b = s.boolean("frictional_base_restitution")) c.frictional_base_restitution = *b;
+  if (c.base_condition != continuum::BaseCondition::energy_flux)
+    for (const char* key : {"base_energy", "frictional_base_restitution"})
+      if (s.has(key))
+        s.fail(key, "applies to base_condition = \"energy_flux\" only (the calibrated wall imposes the "
+                    "wall state; set base_condition = \"energy_flux\" to use it)");
   if (auto x = s.number("mesh_density")) {
     if (!(*x > 0 && *x <= 100)) s.fail("mesh_density", "must be in (0, 100]");
     c.mesh_density = *x;

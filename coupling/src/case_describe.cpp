@@ -203,6 +203,20 @@ std::string describe_case(const Case& c) {
   line(out, "column.max_nodes", fmt::format("{}", cc.column.max_nodes));
   line(out, "column.tolerance", g(cc.column.tolerance));
   line(out, "column.m_eps", g(cc.column.m_eps));
+  line(out, "column.base_condition",
+       cc.column.base_condition == continuum::BaseCondition::calibrated_wall ? "calibrated_wall" : "energy_flux",
+       "wall state measured on the DEM, or slip law + base energy flux");
+  {
+    const auto& t = continuum::calibrated_wall_table();
+    auto join = [](const std::vector<double>& v) {
+      std::string s;
+      for (double x : v) s += fmt::format("{}{:.6g}", s.empty() ? "" : ", ", x);
+      return "[" + s + "]";
+    };
+    line(out, "column.wall_R_a", join(t.R_a), "calibrated wall nodes (cases/calibration/column_wall.toml)");
+    line(out, "column.wall_dilation", join(t.dilation), "phi* - phi_w");
+    line(out, "column.wall_slip_factor", join(t.slip_factor), "u_w = factor l_s0 gammadot_w");
+  }
   line(out, "column.base_energy",
        cc.column.base_energy == continuum::BaseEnergyModel::maxwellian_bumpy ? "maxwellian_bumpy" : "reconstructed_richman",
        "bumpy base (R_a > 0)");

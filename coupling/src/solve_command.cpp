@@ -31,6 +31,7 @@ continuum::ColumnOptions column_options(const Case& c) {
   o.max_nodes = static_cast<std::size_t>(c.continuum.column.max_nodes);
   o.tolerance = c.continuum.column.tolerance;
   o.m_eps = c.continuum.column.m_eps;
+  o.base_condition = c.continuum.column.base_condition;
   o.base_energy = c.continuum.column.base_energy;
   o.frictional_base_restitution = c.continuum.column.frictional_base_restitution;
   return o;

@@ -359,6 +359,27 @@ calibrate_kinetic_reproduces_the_shipped_phi_c)
   awk -v a="$want" -v b="$got" 'BEGIN { d = a - b; if (d < 0) d = -d; exit !(d <= 1e-6) }' || fail "refit $got, shipped $want"
   awk -v a="$want" -v b="$default" 'BEGIN { exit !(a == b) }' || fail "case default $default, shipped $want"
   ;;
+calibrate_column_wall_reproduces_the_shipped_table)
+  # cases/calibration/column_wall.toml is what `basalt calibrate --model column_wall` makes of its
+  # training runs, and the column's compiled wall table (as `basalt check` prints it) is its values.
+  file=$src/cases/calibration/column_wall.toml
+  runs=$(sed -n 's/^training = \[\(.*\)\]$/\1/p' "$file" | tr -d '",')
+  [[ -n $runs ]] || fail "no training list in $file"
+  args=(); for r in $runs; do args+=("$src/cases/reference/validation/$r"); done
+  "$basalt" calibrate --model column_wall "${args[@]}" --out "$work/w.toml" >"$work/out" 2>"$work/err" ||
+    fail "exit $?: $(cat "$work/err")"
+  "$basalt" check "$src/cases/default.toml" >"$work/check" || fail "check exit $?"
+  for k in R_a dilation slip_factor; do
+    want=$(sed -n "/^\[column_wall\]/,/^\[/s/^$k = //p" "$file")
+    got=$(sed -n "/^\[column_wall\]/,/^\[/s/^$k = //p" "$work/w.toml")
+    default=$(sed -n "s/^ *column\.wall_$k  *\(\[[^]]*\]\).*/\1/p" "$work/check")
+    [[ -n $want && -n $got && -n $default ]] || fail "$k: file '$want', refit '$got', default '$default'"
+    paste <(tr -d '[] ' <<<"$want" | tr ',' '\n') <(tr -d '[] ' <<<"$got" | tr ',' '\n') |
+      awk '{ d = $1 - $2; if (d < 0) d = -d; s = $1 < 0 ? -$1 : $1; if (d > 1e-4 * s + 1e-6) bad = 1 } END { exit bad }' ||
+      fail "$k: refit $got, shipped $want"
+    [[ $want == "$default" ]] || fail "$k: compiled default $default, shipped $want"
+  done
+  ;;
 sweep_nonlocal_matches_solve)
   # A roughness sweep of the algebraic models: every row is the model it names, the same numbers
   # `basalt solve` gives for that scene (local and nonlocal differ; nonlocal is not local_basal).

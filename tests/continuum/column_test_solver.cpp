@@ -5,6 +5,8 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <set>
+#include <string>
 
 #include "basalt/continuum/column.hpp"
 #include "column_test_scenes.hpp"
@@ -14,7 +16,8 @@ using namespace basalt::continuum;
 namespace {
 using test::main_case;
 
-void expect_finite_profile(const ModelResult& r) {
+// Every profile value and every extra but the ones the model leaves undefined (NaN) is finite.
+void expect_finite_profile(const ModelResult& r, std::set<std::string> undefined = {"h_b_5pct"}) {
   const Profile& p = r.profile;
   for (std::size_t i = 0; i < p.size(); ++i) {
     for (double v : {p.z[i], p.phi[i], p.u[i], p.gammadot[i], p.T[i], p.P[i], p.tau[i], p.mu[i],
@@ -22,7 +25,7 @@ void expect_finite_profile(const ModelResult& r) {
       ASSERT_TRUE(std::isfinite(v)) << "row " << i;
   }
   for (const auto& [k, v] : r.extras) {
-    if (k != "h_b_5pct") {
+    if (!undefined.count(k)) {
       EXPECT_TRUE(std::isfinite(v)) << k;
     }
   }
@@ -263,4 +266,89 @@ TEST(ColumnSolver, BaseEnergyBudgetOnTheDemCases) {
       EXPECT_NEAR(r.extras.at("Q_base"), c.Q[v], 2e-3 * c.Q[v]) << c.R_a << " variant " << v;
     }
   }
+}
+
+// ---- the calibrated wall (docs/continuum.md, "The calibrated wall") -------------------------
+
+TEST(CalibratedWall, TableInterpolatesDilationLinearlyAndSlipGeometrically) {
+  const CalibratedWallTable t{{0.2, 0.4, 0.6}, {0.3, 0.1, 0.05}, {1.0, 0.25, 0.1}};
+  const auto at_node = calibrated_wall_state(t, 0.4);
+  EXPECT_DOUBLE_EQ(at_node.dilation, 0.1);
+  EXPECT_DOUBLE_EQ(at_node.slip_factor, 0.25);
+  const auto mid = calibrated_wall_state(t, 0.3);
+  EXPECT_NEAR(mid.dilation, 0.2, 1e-15);
+  EXPECT_NEAR(mid.slip_factor, 0.5, 1e-15);  // the geometric mean of 1 and 0.25
+  EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.0).dilation, 0.3);   // held below the first node
+  EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.9).slip_factor, 0.1);  // and above the last
+  EXPECT_THROW(calibrated_wall_state({{0.2, 0.2}, {0.1, 0.1}, {1, 1}}, 0.2), std::invalid_argument);
+  EXPECT_THROW(calibrated_wall_state({{0.2}, {0.1}, {0.0}}, 0.2), std::invalid_argument);
+  EXPECT_THROW(calibrated_wall_state({{0.2}, {0.7}, {1.0}}, 0.2), std::invalid_argument);
+  EXPECT_THROW(calibrated_wall_state({{}, {}, {}}, 0.2), std::invalid_argument);
+  // the shipped table: one node per training run, dilute smooth walls, dense rough ones
+  const auto& shipped = calibrated_wall_table();
+  ASSERT_EQ(shipped.R_a.size(), 8u);
+  EXPECT_GT(shipped.dilation.front(), 2.0 * shipped.dilation.back());
+  EXPECT_GT(shipped.slip_factor.front(), 10.0 * shipped.slip_factor.back());
+}
+
+TEST(CalibratedWall, ImposesTheWallStateAndLeavesTheInteriorIndependentOfTheSlip) {
+  ContinuumScene s = main_case();
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {0.12}, {0.2}};
+  const ModelResult a = solve_column(s, o);
+  o.wall_table.slip_factor = {0.4};
+  const ModelResult b = solve_column(s, o);
+  expect_finite_profile(a, {"h_b_5pct", "D_base"});
+  EXPECT_LT(a.extras.at("residual_norm"), 1e-10);
+  // (W1): the wall's volume fraction is phi* - dilation
+  EXPECT_NEAR(a.extras.at("phi_wall"), a.extras.at("phi_star") - 0.12, 1e-9);
+  // (W2): Navier slip on the paper's flat-base slip length times the factor
+  const double l_s0 = flat_base_slip_length(std::tan(s.theta_deg * std::numbers::pi / 180.0), s.mu_pw, {});
+  EXPECT_NEAR(a.extras.at("u_wall"), 0.2 * l_s0 * a.extras.at("gammadot_wall"), 1e-12 * a.extras.at("u_wall"));
+  // With T imposed at the wall the slip does not feed back: same T, phi, h; u shifted by the
+  // difference of the slips.
+  ASSERT_EQ(a.profile.size(), b.profile.size());
+  const double shift = b.extras.at("u_wall") - a.extras.at("u_wall");
+  EXPECT_NEAR(shift, 0.2 * l_s0 * a.extras.at("gammadot_wall"), 1e-9);
+  for (std::size_t i = 0; i < a.profile.size(); i += 7) {
+    EXPECT_NEAR(b.profile.T[i], a.profile.T[i], 1e-9 * a.profile.T[i]);
+    EXPECT_NEAR(b.profile.u[i] - a.profile.u[i], shift, 1e-9 * a.profile.u[i]);
+  }
+  EXPECT_NEAR(b.summary.h, a.summary.h, 1e-9);
+  // The base's own dissipation is not modelled; the global energy identity closes with W - Q_b.
+  EXPECT_TRUE(std::isnan(a.extras.at("D_base")));
+  EXPECT_LT(std::abs(a.extras.at("energy_residual")), 1e-4);
+  EXPECT_GT(a.extras.at("Q_base"), 0.0);  // a dilated wall feeds the interior
+}
+
+TEST(CalibratedWall, ADilatedWallHeatsAndSpeedsTheLayer) {
+  // More dilation at the wall = a hotter wall = a faster, thicker layer (monotone response, no
+  // fold: the Dirichlet wall cannot levitate).
+  ContinuumScene s = main_case();
+  s.R_a = 0.25;
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  double last_u = 0.0, last_T = 0.0;
+  for (double dil : {0.05, 0.1, 0.2, 0.3}) {
+    o.wall_table = {{0.0}, {dil}, {0.5}};
+    const ModelResult r = solve_column(s, o);
+    EXPECT_GT(r.summary.u_s, last_u) << dil;
+    EXPECT_GT(r.extras.at("T_wall"), last_T) << dil;
+    last_u = r.summary.u_s;
+    last_T = r.extras.at("T_wall");
+  }
+}
+
+TEST(CalibratedWall, RefusesCustomDissipationAndTooSteepSlip) {
+  ContinuumScene s = main_case();
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.custom_base_dissipation = [](const BaseConditions& b) { return 0.5 * b.S_b * b.u_b; };
+  EXPECT_THROW(solve_column(s, o), std::invalid_argument);
+  o.custom_base_dissipation = nullptr;
+  s.theta_deg = 28.5;  // tan(theta)/mu_pw = 1.086 > c = 1.05: the slip law has no value
+  EXPECT_THROW(solve_column(s, o), NoSteadyFlow);
 }

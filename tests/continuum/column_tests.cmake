@@ -24,4 +24,10 @@ if(BASALT_HAVE_SCIPY EQUAL 0)
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/../../bench/column_scipy.py
             --theta 25 --Ra 0.45 --M 22 --phi-c 0.591649 --basalt $<TARGET_FILE:test_column_reference>)
   set_tests_properties(ColumnScipyAgreement.CalibratedBulk PROPERTIES TIMEOUT 120 LABELS verification)
+  # the calibrated wall (BaseCondition::calibrated_wall) at the table's R_a = 0.45 node
+  add_test(NAME ColumnScipyAgreement.CalibratedWall
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/../../bench/column_scipy.py
+            --theta 25 --Ra 0.45 --M 22 --phi-c 0.591649 --wall 0.106516 0.145412
+            --basalt $<TARGET_FILE:test_column_reference>)
+  set_tests_properties(ColumnScipyAgreement.CalibratedWall PROPERTIES TIMEOUT 120 LABELS verification)
 endif()

@@ -104,7 +104,7 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
-  EXPECT_EQ(n_calibrations, 2u);  // nonlocal.toml, kinetic.toml
+  EXPECT_EQ(n_calibrations, 3u);  // nonlocal.toml, kinetic.toml, column_wall.toml
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
@@ -215,6 +215,7 @@ mesh_density = 2.0
 max_nodes = 800
 tolerance = 1e-9
 m_eps = 1e-5
+base_condition = "energy_flux"
 base_energy = "maxwellian_bumpy"
 frictional_base_restitution = true
 [output]
@@ -244,6 +245,7 @@ note = "n"
   EXPECT_FALSE(c.continuum.berzi_lambda);
   EXPECT_EQ(c.continuum.column.max_nodes, 800);
   EXPECT_DOUBLE_EQ(c.continuum.column.m_eps, 1e-5);
+  EXPECT_EQ(c.continuum.column.base_condition, basalt::continuum::BaseCondition::energy_flux);
   EXPECT_EQ(c.continuum.column.base_energy, basalt::continuum::BaseEnergyModel::maxwellian_bumpy);
   EXPECT_TRUE(c.continuum.column.frictional_base_restitution);
   EXPECT_EQ(c.output.snapshot_format, SnapshotFormat::lammps);
@@ -449,8 +451,13 @@ std::vector<Malformed> malformed_cases() {
        "wall_fluidity_rough + wall_fluidity_slip must be > 0"},
       {"MisspeltNonlocalModel", append("[continuum]\nmodels = [\"nonlocl\"]\n"), "models", "continuum.models",
        "[\"nonlocl\"]", "did you mean \"nonlocal\"?"},
-      {"UnknownBaseEnergy", append("[continuum.column]\nbase_energy = \"richman\"\n"), "base_energy",
-       "continuum.column.base_energy", "\"richman\"", "\"maxwellian_bumpy\""},
+      {"UnknownBaseEnergy", append("[continuum.column]\nbase_condition = \"energy_flux\"\nbase_energy = \"richman\"\n"),
+       "base_energy", "continuum.column.base_energy", "\"richman\"", "\"maxwellian_bumpy\""},
+      {"UnknownBaseCondition", append("[continuum.column]\nbase_condition = \"flux\"\n"), "base_condition",
+       "continuum.column.base_condition", "\"flux\"", "\"energy_flux\""},
+      {"BaseEnergyOnCalibratedWall", append("[continuum.column]\nbase_energy = \"maxwellian_bumpy\"\n"),
+       "base_energy", "continuum.column.base_energy", "\"maxwellian_bumpy\"",
+       "applies to base_condition = \"energy_flux\" only"},
       {"MEpsTooLarge", append("[continuum.column]\nm_eps = 1.0\n"), "m_eps",
        "continuum.column.m_eps", "1.0", "hold_up/100"},
       {"BinThickerThanFlow", append("[output]\nbin_over_d = 20\n"), "bin_over_d",

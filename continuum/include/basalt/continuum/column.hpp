@@ -92,6 +92,33 @@ struct BumpyWallIntegrals {
 };
 BumpyWallIntegrals bumpy_wall_integrals(double s, double psi);
 
+// How the base closes the column. The DEM's lowest ~2 d shear 1.5-2.2 times faster than kinetic
+// theory allows at their T and phi, while above them the closures hold to a few per cent on every
+// base; so the column's interior is closed either by the base's own collisions or by the wall
+// state the interior sees, measured on the DEM (docs/continuum.md, "Calibrated wall").
+enum class BaseCondition {
+  // The slip law (B1) (flat base: (B2)) and the fluctuation-energy flux Q_b = S_b u_b - D_b (B3).
+  energy_flux,
+  // (W1) phi(wall) = phi*(theta) - dilation(R_a): the wall temperature T_w = N_b / f1(phi_w);
+  // (W2) u(wall) = slip_factor(R_a) l_s0(tan(theta)/mu_pw) gammadot(wall), Navier slip with the
+  //      paper's eq. 3.5 slope dependence. Q_b is then what the interior draws; D_b = S_b u_b - Q_b.
+  calibrated_wall,
+};
+
+// The measured wall state of calibrated_wall: dilation and slip factor at roughness nodes,
+// interpolated piecewise linearly in R_a (the slip factor in its logarithm) and held constant
+// outside the nodes. Defaults: calibrated_wall_table(), the values of cases/calibration/column_wall.toml.
+struct CalibratedWallTable {
+  std::vector<double> R_a, dilation, slip_factor;
+};
+const CalibratedWallTable& calibrated_wall_table();
+struct CalibratedWallState {
+  double dilation, slip_factor;
+};
+// Throws std::invalid_argument for a table that is not strictly increasing in R_a, has fewer
+// than one node, or holds a dilation outside [0, 0.6) or a slip factor <= 0.
+CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, double R_a);
+
 // Verification only: the method of manufactured solutions adds sources to the two ODEs and
 // prescribes the end fluxes. With it set the solve is a pure numerical test.
 struct ManufacturedSource {
@@ -115,6 +142,8 @@ struct ColumnOptions {
   // collisions, effective_restitution(e_w, scene.mu_pw) (the Chialvo-Sundaresan rule the bulk
   // uses for e_eff): 0.633 at e_w = 0.8, mu_pw = 0.5. Off by default (docs/continuum.md).
   bool frictional_base_restitution = false;
+  BaseCondition base_condition = BaseCondition::energy_flux;
+  CalibratedWallTable wall_table = calibrated_wall_table();  // used by calibrated_wall
   SlipLawParameters flat_slip{};    // Navier slip length of the flat base (paper eq. 3.5)
   double h_b_factor = 3.0;          // h_b = factor * z_c (the paper's 3 z_c)
   // ---- numerics --------------------------------------------------------------------------

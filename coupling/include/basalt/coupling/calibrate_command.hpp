@@ -24,6 +24,7 @@ struct TrainingRun {
   Case scene;                    // its case.toml, with the DEM's hold-up
   std::vector<double> z_lo, z_hi, u;  // the DEM bins used (edges, in d) and their velocities
   double u_s = 0, u_mean = 0, u_b = 0;
+  std::vector<double> T_z, T;  // every bin with a positive T: its centre (d) and T (g d)
   // The bulk rows (4 d above the base to 4 d below h): phi, P/T and tau/(sqrt(T) gammadot).
   std::vector<double> bulk_phi, bulk_P_over_T, bulk_viscosity;
 };
@@ -50,7 +51,23 @@ struct KineticCalibration {
 };
 KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 
-enum class CalibratedModel { nonlocal, kinetic };
+// `--model column_wall`: the column's calibrated wall (continuum::BaseCondition::calibrated_wall),
+// one table node per run (docs/continuum.md, "Calibrated wall"). The dilation is the one whose
+// column matches the DEM's T in ln over the bins centred from kWallWindowLow to kWallWindowHigh
+// (above the DEM's wall layer, where the closures hold; golden-section search); the slip factor
+// then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
+// bin, mean difference of bin averages). Throws std::runtime_error when a run's column fails.
+inline constexpr double kWallWindowLow = 2.5, kWallWindowHigh = 6.5;
+struct ColumnWallCalibration {
+  continuum::CalibratedWallTable table;  // nodes in increasing R_a
+  std::vector<std::size_t> run_of_node;  // which training run made each node
+  std::vector<double> T_rms;             // each node's rms of ln(T_column/T_DEM) in the window
+};
+ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs);
+// The column of a run with the calibrated wall of the given table.
+continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t);
+
+enum class CalibratedModel { nonlocal, kinetic, column_wall };
 
 struct CalibrateRequest {
   CalibratedModel model = CalibratedModel::nonlocal;

@@ -1,0 +1,122 @@
+// `basalt calibrate --model column_wall`: the column's calibrated wall measured on stored DEM runs
+// (calibrate_command.hpp; the physics and the decision are in docs/continuum.md, "Calibrated wall").
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+#include "basalt/coupling/calibrate_command.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
+#include "basalt/coupling/solve_command.hpp"
+
+namespace basalt::coupling {
+namespace {
+
+continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
+                                       double dilation, double slip_factor) {
+  auto o = column_options(run.scene);
+  o.base_condition = continuum::BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {dilation}, {slip_factor}};  // one node: the same state at every R_a
+  return continuum::solve_column(scene, o);
+}
+
+// rms of ln(T_column/T_DEM) over the DEM bins centred in the matching window.
+double window_T_rms(const TrainingRun& run, const continuum::Profile& p) {
+  double s2 = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < run.T_z.size(); ++i) {
+    if (run.T_z[i] < kWallWindowLow || run.T_z[i] > kWallWindowHigh) continue;
+    s2 += std::pow(std::log(continuum::interpolate(p.z, p.T, run.T_z[i]) / run.T[i]), 2);
+    ++n;
+  }
+  if (n < 2)
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has {} temperature bins "
+                                         "centred in [{}, {}] d, at least 2 needed",
+                                         run.name, n, kWallWindowLow, kWallWindowHigh));
+  return std::sqrt(s2 / n);
+}
+
+struct WallNode {
+  double dilation, slip_factor, T_rms;
+};
+
+WallNode measure_wall(const TrainingRun& run) {
+  const auto scene = continuum_scene(run.scene);
+  auto misfit = [&](double dilation) {
+    try {
+      return window_T_rms(run, solve_with_wall(run, scene, dilation, 1.0).profile);
+    } catch (const continuum::NoSteadyFlow&) {
+      return std::numeric_limits<double>::infinity();
+    } catch (const continuum::ColumnSolveError&) {
+      return std::numeric_limits<double>::infinity();
+    }
+  };
+  // Golden section on the dilation, from a dense wall (0) to a dilute one (0.45 below phi*).
+  const double g = 0.5 * (std::sqrt(5.0) - 1.0);
+  double a = 0.0, b = 0.45, x1 = b - g * (b - a), x2 = a + g * (b - a);
+  double f1 = misfit(x1), f2 = misfit(x2);
+  while (b - a > 1e-5) {
+    if (f1 <= f2) {
+      b = x2, x2 = x1, f2 = f1, x1 = b - g * (b - a), f1 = misfit(x1);
+    } else {
+      a = x1, x1 = x2, f1 = f2, x2 = a + g * (b - a), f2 = misfit(x2);
+    }
+  }
+  const double dilation = 0.5 * (a + b);
+  const auto m = solve_with_wall(run, scene, dilation, 1.0);
+  const double T_rms = window_T_rms(run, m.profile);
+  if (!std::isfinite(T_rms))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: no column matches run {}", run.name));
+  // The slip that puts the column's interior onto the DEM's bins above the wall layer.
+  double shift = 0.0;
+  int n = 0;
+  for (std::size_t i = 0; i < run.u.size(); ++i) {
+    if (0.5 * (run.z_lo[i] + run.z_hi[i]) < kWallWindowLow) continue;
+    shift += run.u[i] - bin_average(m.profile, run.z_lo[i], run.z_hi[i]);
+    ++n;
+  }
+  if (n == 0) throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has no velocity bin "
+                                                   "above {} d", run.name, kWallWindowLow));
+  const double u_wall = m.extras.at("u_wall");  // the slip with slip_factor 1
+  const double slip_factor = (u_wall + shift / n) / u_wall;
+  if (!(slip_factor > 0.0))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} needs a wall slip of {:.4g} "
+                                         "(the column's interior alone is faster than the DEM)",
+                                         run.name, u_wall + shift / n));
+  return {dilation, slip_factor, T_rms};
+}
+
+}  // namespace
+
+continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t) {
+  auto o = column_options(run.scene);
+  o.base_condition = continuum::BaseCondition::calibrated_wall;
+  o.wall_table = t;
+  return continuum::solve_column(continuum_scene(run.scene), o);
+}
+
+ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs) {
+  if (runs.empty()) throw std::invalid_argument("calibrate: no training runs");
+  std::vector<std::pair<double, std::size_t>> by_roughness;
+  for (std::size_t r = 0; r < runs.size(); ++r)
+    by_roughness.emplace_back(continuum_scene(runs[r].scene).R_a, r);
+  std::sort(by_roughness.begin(), by_roughness.end());
+  ColumnWallCalibration c;
+  for (const auto& [R_a, r] : by_roughness) {
+    if (!c.table.R_a.empty() && !(R_a > c.table.R_a.back()))
+      throw std::runtime_error(fmt::format("calibrate --model column_wall: runs {} and {} have the same "
+                                           "roughness {}; one run per roughness",
+                                           runs[c.run_of_node.back()].name, runs[r].name, R_a));
+    const WallNode w = measure_wall(runs[r]);
+    c.table.R_a.push_back(R_a);
+    c.table.dilation.push_back(w.dilation);
+    c.table.slip_factor.push_back(w.slip_factor);
+    c.run_of_node.push_back(r);
+    c.T_rms.push_back(w.T_rms);
+  }
+  return c;
+}
+
+}  // namespace basalt::coupling
