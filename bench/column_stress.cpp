@@ -21,7 +21,7 @@ using namespace basalt::continuum;
 
 namespace {
 std::string kind_of(const std::string& what) {
-  for (const char* k : {"below the onset", "too steep", "flat-base", "runs away", "calibrated wall"})
+  for (const char* k : {"calibrated wall", "below the onset", "too steep", "flat-base", "runs away"})
     if (what.find(k) != std::string::npos) return k;
   return "other";
 }
