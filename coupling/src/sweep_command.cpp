@@ -3,10 +3,10 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
-#include <limits>
 #include <sstream>
 #include <map>
 #include <thread>
@@ -22,42 +22,19 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
 #include "basalt/coupling/solve_command.hpp"
+#include "toml_section.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
 namespace {
+
+using Table = toml_input::Section;
 
 const std::map<std::string, SweepAxisParameter> kAxisNames = {
     {"R_a", SweepAxisParameter::R_a},           {"theta_deg", SweepAxisParameter::theta_deg},
     {"hold_up_over_d", SweepAxisParameter::hold_up_over_d},
     {"H_over_d", SweepAxisParameter::H_over_d}, {"e_n", SweepAxisParameter::e_n},
     {"mu_p", SweepAxisParameter::mu_p},         {"e_n_base", SweepAxisParameter::e_n_base}};
-
-[[noreturn]] void refuse(const std::string& file, const toml::node* n, const std::string& key,
-                         const std::string& value, const std::string& problem) {
-  // A key that is missing is reported at the first line (CaseError: line 0 only without text).
-  const int line = n ? std::max(1, static_cast<int>(n->source().begin.line)) : 1;
-  throw CaseError(file, line, 0, key, value, problem);
-}
-
-std::string shown(const toml::node& n) {
-  std::ostringstream s;
-  if (auto v = n.as_string()) s << '"' << v->get() << '"';
-  else if (auto i = n.as_integer()) s << i->get();
-  else if (auto f = n.as_floating_point()) s << f->get();
-  else if (n.is_boolean()) s << (n.as_boolean()->get() ? "true" : "false");
-  else s << "(" << n.type() << ")";
-  return s.str();
-}
-
-double number(const std::string& file, const toml::node& n, const std::string& key) {
-  double v;
-  if (auto i = n.as_integer()) v = static_cast<double>(i->get());
-  else if (auto f = n.as_floating_point()) v = f->get();
-  else refuse(file, &n, key, shown(n), "must be a number");
-  if (!std::isfinite(v)) refuse(file, &n, key, shown(n), "must be a finite number");
-  return v;
-}
 
 // The range each axis may take: the case check's range of the same quantity (flow.theta_deg,
 // base.roughness, particles.restitution and friction, flow.H_over_d, continuum.hold_up_over_d).
@@ -98,27 +75,26 @@ double hold_up_of(SweepAxisParameter p, double v) {
   return std::nan("");
 }
 
-// One value of an axis: inside the quantity's range and, for a thickness solved by the column,
-// thicker than the column's free-surface cutoff (the case check's m_eps < hold_up / 100).
-void check_axis_value(const SweepSpec& s, const toml::node* n, const std::string& key,
-                      SweepAxisParameter p, double v) {
+// Why one value of an axis is refused ("" when it is allowed): it must lie inside the quantity's
+// range and, for a thickness solved by the column, above the column's free-surface cutoff (the
+// case check's m_eps < hold_up / 100).
+std::string axis_value_problem(const SweepSpec& s, SweepAxisParameter p, double v) {
   const AxisRange r = axis_range(p);
-  if (!r.contains(v)) refuse(s.source, n, key, fmt::format("{}", v), "must be in " + r.text());
+  if (!r.contains(v)) return "must be in " + r.text();
   if (p == SweepAxisParameter::R_a && s.base.base.kind == BaseKind::random) {
     const double ra_min = min_random_roughness(s.base.base.size_ratio);
     if (!(v >= ra_min * (1 - 1e-12)))
-      refuse(s.source, n, key, fmt::format("{}", v),
-             fmt::format("must be >= {:.6g} on this case's random base (size_ratio r = {}): a lower mean "
+      return fmt::format("must be >= {:.6g} on this case's random base (size_ratio r = {}): a lower mean "
                          "R_a needs a coverage above {}, the densest random base basalt generates",
-                         ra_min, s.base.base.size_ratio, dem::kRandomBaseMaxCoverage));
+                         ra_min, s.base.base.size_ratio, dem::kRandomBaseMaxCoverage);
   }
   const double M = hold_up_of(p, v);
   const bool column = std::find(s.models.begin(), s.models.end(), "column") != s.models.end();
   const double m_eps = s.base.continuum.column.m_eps;
   if (column && std::isfinite(M) && !(m_eps < 0.01 * M))
-    refuse(s.source, n, key, fmt::format("{}", v),
-           fmt::format("gives a hold-up of {:g} d, below 100 m_eps = {:g} d (the column model's "
-                       "free-surface cutoff, [continuum.column] m_eps of the case)", M, 100 * m_eps));
+    return fmt::format("gives a hold-up of {:g} d, below 100 m_eps = {:g} d (the column model's "
+                       "free-surface cutoff, [continuum.column] m_eps of the case)", M, 100 * m_eps);
+  return "";
 }
 
 std::string allowed_list(const std::map<std::string, SweepAxisParameter>& m) {
@@ -212,72 +188,58 @@ std::string slip_regime(double r) {
 
 namespace {
 
-void read_models(SweepSpec& s, const toml::node& m) {
-  const auto* arr = m.as_array();
-  if (!arr || arr->empty())
-    refuse(s.source, &m, "models", shown(m), "must be a non-empty array of model names (allowed: " +
-                                                 continuum_model_list() + ")");
+void read_models(SweepSpec& s, const Table& top) {
+  const std::string allowed = continuum_model_list();
+  const toml::array* names = top.array("models", "model names (allowed: " + allowed + ")");
+  if (!names) return;
+  if (names->empty()) top.fail("models", "must be a non-empty array of model names (allowed: " + allowed + ")");
+  const auto& known = continuum_model_names();
   s.models.clear();
-  for (const auto& e : *arr) {
+  for (const auto& e : *names) {  // each element refused at its own line
     const auto* name = e.as_string();
-    const auto& names = continuum_model_names();
-    if (!name || std::find(names.begin(), names.end(), name->get()) == names.end())
-      refuse(s.source, &e, "models", shown(e), "allowed: " + continuum_model_list());
+    if (!name || std::find(known.begin(), known.end(), name->get()) == known.end())
+      top.fail_element("models", e, "allowed: " + allowed);
     if (std::find(s.models.begin(), s.models.end(), name->get()) != s.models.end())
-      refuse(s.source, &e, "models", shown(e), "names the model twice");
+      top.fail_element("models", e, "names the model twice");
     s.models.push_back(name->get());
   }
 }
 
 // An axis of values or of start/stop/count; every value is checked (a range by its ends, which
 // bound every point between them since each allowed range is an interval).
-SweepAxis read_axis(const SweepSpec& s, const toml::node& node, const std::string& prefix) {
-  const std::string& path = s.source;
-  const auto* t = node.as_table();
-  if (!t) refuse(path, &node, prefix, shown(node), "must be a table ([[axis]])");
-  for (auto&& [k, v] : *t) {
-    const std::string key(k.str());
-    if (key != "parameter" && key != "values" && key != "start" && key != "stop" && key != "count")
-      refuse(path, &v, prefix + "." + key, shown(v), "unknown key (allowed: parameter, values, start, stop, count)");
-  }
-  const toml::node* p = t->get("parameter");
-  if (!p || !p->is_string() || !kAxisNames.count(p->as_string()->get()))
-    refuse(path, p ? p : &node, prefix + ".parameter", p ? shown(*p) : "(missing)",
-           "allowed: " + allowed_list(kAxisNames));
-  SweepAxis axis{kAxisNames.at(p->as_string()->get()), p->as_string()->get(), {}};
-  const toml::node* values = t->get("values");
-  const bool range = t->get("start") || t->get("stop") || t->get("count");
-  if (values && range)
-    refuse(path, values, prefix + ".values", shown(*values), "give values or start/stop/count, not both");
-  if (values) {
-    const auto* va = values->as_array();
-    if (!va || va->empty())
-      refuse(path, values, prefix + ".values", shown(*values), "must be a non-empty array of numbers");
-    if (va->size() > kMaxAxisPoints)
-      refuse(path, values, prefix + ".values", fmt::format("({} values)", va->size()),
-             fmt::format("at most {} values per axis", kMaxAxisPoints));
-    for (const auto& e : *va) {  // each element refused at its own line
-      axis.values.push_back(number(path, e, prefix + ".values"));
-      check_axis_value(s, &e, prefix + ".values", axis.parameter, axis.values.back());
+SweepAxis read_axis(const SweepSpec& s, const Table& a) {
+  a.only({"parameter", "values", "start", "stop", "count"});
+  const toml::node* p = a.find("parameter");
+  const std::string name = p && p->is_string() ? p->as_string()->get() : "";
+  if (!kAxisNames.count(name)) a.fail("parameter", "allowed: " + allowed_list(kAxisNames));
+  SweepAxis axis{kAxisNames.at(name), name, {}};
+  const bool range = a.has("start") || a.has("stop") || a.has("count");
+  if (a.has("values") && range) a.fail("values", "give values or start/stop/count, not both");
+  if (const toml::array* values = a.array("values", "numbers")) {
+    if (values->empty()) a.fail("values", "must be a non-empty array of numbers");
+    if (values->size() > kMaxAxisPoints)
+      a.fail_described("values", fmt::format("({} values)", values->size()),
+                       fmt::format("at most {} values per axis", kMaxAxisPoints));
+    for (const auto& e : *values) {  // each element refused at its own line
+      axis.values.push_back(a.number_element("values", e));
+      if (const std::string why = axis_value_problem(s, axis.parameter, axis.values.back()); !why.empty())
+        a.fail_element("values", e, why);
     }
     return axis;
   }
-  if (!range)
-    refuse(path, &node, prefix + ".values", "(missing)", "give values = [...] or start, stop and count");
+  if (!range) a.fail("values", "give values = [...] or start, stop and count");
   for (const char* k : {"start", "stop", "count"})
-    if (!t->get(k)) refuse(path, &node, prefix + "." + k, "(missing)", "needed with start/stop/count (or give values)");
-  const toml::node* c = t->get("count");
-  if (!c->as_integer() || c->as_integer()->get() < 1 ||
-      c->as_integer()->get() > static_cast<long long>(kMaxAxisPoints))
-    refuse(path, c, prefix + ".count", shown(*c), fmt::format("must be an integer in [1, {}]", kMaxAxisPoints));
+    if (!a.has(k)) a.fail(k, "needed with start/stop/count (or give values)");
+  const std::int64_t count = toml_input::integer_in(a, "count", 1, static_cast<std::int64_t>(kMaxAxisPoints),
+                                                    fmt::format("must be an integer in [1, {}]", kMaxAxisPoints));
   double ends[2];
   for (int e = 0; e < 2; ++e) {
     const char* k = e == 0 ? "start" : "stop";
-    ends[e] = number(path, *t->get(k), prefix + "." + k);
-    check_axis_value(s, t->get(k), prefix + "." + k, axis.parameter, ends[e]);
+    ends[e] = *a.number(k);
+    if (const std::string why = axis_value_problem(s, axis.parameter, ends[e]); !why.empty()) a.fail(k, why);
   }
   // (1 - w) start + w stop: exact at both ends, and no overflow of stop - start.
-  const auto n = static_cast<std::size_t>(c->as_integer()->get());
+  const auto n = static_cast<std::size_t>(count);
   for (std::size_t i = 0; i < n; ++i) {
     const double w = n == 1 ? 0.0 : static_cast<double>(i) / static_cast<double>(n - 1);
     axis.values.push_back((1 - w) * ends[0] + w * ends[1]);
@@ -296,49 +258,38 @@ SweepSpec parse_sweep(std::string_view text, const std::string& path) {
                     static_cast<int>(e.source().begin.column), "", "",
                     std::string("TOML syntax error: ") + std::string(e.description()));
   }
+  // Read like every basalt file (toml_section.hpp): the same messages, the same "did you mean".
+  const toml_input::Doc doc{path, toml_input::split_lines(text)};
+  const Table top(doc, &root, "", 1);
+  top.only({"case", "models", "threads", "axis"});
   SweepSpec s;
   s.source = path;
-  for (auto&& [k, v] : root) {
-    const std::string key(k.str());
-    if (key != "case" && key != "models" && key != "threads" && key != "axis")
-      refuse(path, &v, key, shown(v), "unknown key (allowed: case, models, threads, [[axis]])");
-  }
-  const toml::node* case_node = root.get("case");
-  if (!case_node || !case_node->is_string() || case_node->as_string()->get().empty())
-    refuse(path, case_node, "case", case_node ? shown(*case_node) : "(missing)",
-           "required: the path of the base case file, relative to the sweep file");
-  const fs::path case_path = fs::path(path).parent_path() / case_node->as_string()->get();
+  const toml::node* c = top.find("case");
+  const std::string case_file = c && c->is_string() ? c->as_string()->get() : "";
+  if (case_file.empty()) top.fail("case", "required: the path of the base case file, relative to the sweep file");
+  const fs::path case_path = fs::path(path).parent_path() / case_file;
   std::error_code ec;
   if (!fs::is_regular_file(case_path, ec))
-    refuse(path, case_node, "case", shown(*case_node),
-           fmt::format("{} is not a case file (no such file, or not a regular file)", case_path.string()));
+    top.fail("case", fmt::format("{} is not a case file (no such file, or not a regular file)", case_path.string()));
   s.base = load_case(case_path.string());
-  if (const toml::node* m = root.get("models")) read_models(s, *m);
-  if (const toml::node* t = root.get("threads")) {
-    const auto* i = t->as_integer();
-    if (!i || i->get() < 0 || i->get() > static_cast<long long>(kMaxSweepThreads))
-      refuse(path, t, "threads", shown(*t), fmt::format("must be an integer in [0, {}] (0: all cores)", kMaxSweepThreads));
-    s.threads = static_cast<unsigned>(i->get());
-  }
-  const toml::node* axes = root.get("axis");
-  const auto* arr = axes ? axes->as_array() : nullptr;
-  if (!arr || arr->empty())
-    refuse(path, axes, "axis", axes ? shown(*axes) : "(missing)",
-           "at least one [[axis]] table with parameter and values (or start, stop, count)");
+  read_models(s, top);
+  if (top.has("threads"))
+    s.threads = static_cast<unsigned>(toml_input::integer_in(
+        top, "threads", 0, kMaxSweepThreads, fmt::format("must be an integer in [0, {}] (0: all cores)", kMaxSweepThreads)));
+  const std::vector<Table> axes =
+      top.tables("axis", "at least one [[axis]] table with parameter and values (or start, stop, count)");
   double solves = static_cast<double>(s.models.size());
-  for (std::size_t ia = 0; ia < arr->size(); ++ia) {
-    const std::string prefix = fmt::format("axis[{}]", ia);
-    SweepAxis axis = read_axis(s, (*arr)[ia], prefix);
+  for (const Table& a : axes) {
+    SweepAxis axis = read_axis(s, a);
     for (std::size_t k = 0; k < s.axes.size(); ++k)
       if (quantity_of(s.axes[k].parameter) == quantity_of(axis.parameter))
-        refuse(path, (*arr)[ia].as_table()->get("parameter"), prefix + ".parameter", axis.name,
-               fmt::format("axis[{}] ({}) sweeps the same quantity already", k, s.axes[k].name));
+        a.fail("parameter", fmt::format("axis[{}] ({}) sweeps the same quantity already", k, s.axes[k].name));
     solves *= static_cast<double>(axis.values.size());
     if (solves > static_cast<double>(kMaxSweepSolves))
-      refuse(path, &(*arr)[ia], prefix, fmt::format("({} points)", axis.values.size()),
-             fmt::format("the sweep would solve {:.4g} points (points of every axis times {} model(s)); "
-                         "at most {} are allowed: split the sweep or use fewer points",
-                         solves, s.models.size(), kMaxSweepSolves));
+      a.fail_described("", fmt::format("({} points)", axis.values.size()),
+                       fmt::format("the sweep would solve {:.4g} points (points of every axis times {} model(s)); "
+                                   "at most {} are allowed: split the sweep or use fewer points",
+                                   solves, s.models.size(), kMaxSweepSolves));
     s.axes.push_back(std::move(axis));
   }
   return s;

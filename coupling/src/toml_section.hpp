@@ -1,11 +1,13 @@
 #pragma once
-// Reading TOML input files the way every basalt file is read (chute cases, depth-averaged scenes):
+// Reading TOML input files the way every basalt file is read (chute cases, depth-averaged scenes,
+// sweeps):
 // one table at a time through a Section, whose every typed read and every refusal forms the
 // message the same way: file, line, dotted key, the value as written, and what is allowed
 // (CaseError), with a "did you mean" for unknown keys. Internal to coupling/src.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdint>
 #include <initializer_list>
 #include <limits>
 #include <optional>
@@ -152,6 +154,19 @@ class Section {
     throw CaseError(doc_->file, line_, 0, dotted(key), "(missing)",
                     fmt::format("required: {}", what));
   }
+  // One element of the array `key`, refused at its own line with the element as written.
+  [[noreturn]] void fail_element(std::string_view key, const toml::node& element,
+                                 const std::string& problem) const {
+    const int l = line_of(element.source());
+    throw CaseError(doc_->file, l > 0 ? l : line_of_key(key), 0, dotted(key), doc_->quote(element), problem);
+  }
+  // A value described rather than quoted (an array too long to show); an empty key names this
+  // section itself, at its own line.
+  [[noreturn]] void fail_described(std::string_view key, const std::string& described,
+                                   const std::string& problem) const {
+    throw CaseError(doc_->file, key.empty() ? line_ : line_of_key(key), 0,
+                    key.empty() ? path_ : dotted(key), described, problem);
+  }
   // A value that is not in the file (a default) but is the one at fault.
   [[noreturn]] void fail_default(std::string_view key, const std::string& shown, int line,
                                  const std::string& problem) const {
@@ -178,15 +193,14 @@ class Section {
   std::optional<double> number(std::string_view key) const {
     const toml::node* n = find(key);
     if (!n) return std::nullopt;
-    double x;
-    if (auto i = n->as_integer()) {
-      x = static_cast<double>(i->get());  // an integer is a fine float
-    } else if (auto f = n->as_floating_point()) {
-      x = f->get();
-    } else {
-      fail(key, fmt::format("must be a number, got {}", type_name(*n)));
-    }
-    if (!std::isfinite(x)) fail(key, "must be a finite number");
+    double x = 0;
+    if (const std::string why = number_problem(*n, x); !why.empty()) fail(key, why);
+    return x;
+  }
+  // An element of the array `key` read as number(key) reads a value.
+  double number_element(std::string_view key, const toml::node& element) const {
+    double x = 0;
+    if (const std::string why = number_problem(element, x); !why.empty()) fail_element(key, element, why);
     return x;
   }
   std::optional<std::int64_t> integer(std::string_view key) const {
@@ -250,6 +264,18 @@ class Section {
   }
 
  private:
+  // Sets x to the finite number n holds (an integer is a fine float), else says why it cannot.
+  static std::string number_problem(const toml::node& n, double& x) {
+    if (auto i = n.as_integer()) {
+      x = static_cast<double>(i->get());
+    } else if (auto f = n.as_floating_point()) {
+      x = f->get();
+    } else {
+      return fmt::format("must be a number, got {}", type_name(n));
+    }
+    return std::isfinite(x) ? std::string() : std::string("must be a finite number");
+  }
+
   const Doc* doc_;
   const toml::table* t_;
   std::string path_;
@@ -265,6 +291,16 @@ inline double positive(const Section& s, std::string_view key, double x, std::st
 inline double non_negative(const Section& s, std::string_view key, double x, std::string_view why = "") {
   if (!(x >= 0)) s.fail(key, fmt::format("must be >= 0{}", why));
   return x;
+}
+
+// An integer in [lo, hi]; any other value, of another type too, is refused with `what`, which
+// says so.
+inline std::int64_t integer_in(const Section& s, std::string_view key, std::int64_t lo, std::int64_t hi,
+                               const std::string& what) {
+  const toml::node* n = s.find(key);
+  const auto* i = n ? n->as_integer() : nullptr;
+  if (!i || i->get() < lo || i->get() > hi) s.fail(key, what);
+  return i->get();
 }
 
 inline std::vector<std::string> split_lines(std::string_view text) {

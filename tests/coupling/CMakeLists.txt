@@ -2,6 +2,10 @@ basalt_add_test(test_coupling
   SOURCES test_case.cpp test_output.cpp test_export.cpp test_fields_compare.cpp
           test_effective_roughness.cpp
   LIBS basalt_coupling)
+# Sweep files read through toml_section.hpp: the shipped sweeps' specs, the refusals' messages.
+basalt_add_test(test_sweep_input
+  SOURCES test_sweep_input.cpp
+  LIBS basalt_coupling)
 # DEM -> coarse-graining chain against the momentum balance of a steady chute.
 basalt_add_test(test_chute_momentum
   SOURCES test_chute_momentum.cpp
