@@ -56,6 +56,13 @@ void write_parameter_file(const std::filesystem::path& path, const std::string& 
 
 double rms(const FitResult& f) { return std::sqrt(f.chi2 / static_cast<double>(f.n_points)); }
 
+// The first lines of every parameter file: what made it, where it is documented, the command.
+std::string file_header(const std::string& what, const std::string& model, const std::string& doc,
+                        const std::string& command) {
+  return fmt::format("# {}, calibrated by `basalt calibrate --model {}`\n# ({}).\n# command: {}\n", what, model, doc,
+                     command);
+}
+
 // One run's errors as the validation tables give them.
 std::string error_line(const TrainingRun& run, const continuum::ModelResult& m) {
   return fmt::format("{{ u_s = {:+.4f}, u_mean = {:+.4f}, u_b = {:+.4f}, u_b_over_u_s = {:+.4f} }}",
@@ -224,9 +231,8 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   const auto cal = calibrate_kinetic(runs);
   const auto& f = cal.fit;
   std::string out;
-  out += "# phi_c of the kinetic-theory closures, calibrated by `basalt calibrate --model kinetic`\n";
-  out += "# (docs/continuum.md, \"Calibrated bulk\").\n";
-  out += fmt::format("# command: {}\n", req.command);
+  out += file_header("phi_c of the kinetic-theory closures", "kinetic", "docs/continuum.md, \"Calibrated bulk\"",
+                     req.command);
   out += "# Fitted: ln(P/T) = ln f1(phi) and ln(tau/(sqrt(T) gammadot)) = ln f2(phi) on the bulk rows\n";
   out += "# (4 d above the base to 4 d below h) of the training runs. Its value is the default of\n";
   out += "# continuum.kinetic_phi_c (continuum::kCalibratedKineticPhiC).\n\n[kinetic]\n";
@@ -245,25 +251,19 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   return 0;
 }
 
-std::string list(const std::vector<double>& v) {
-  std::string s;
-  for (double x : v) s += fmt::format("{}{:.6g}", s.empty() ? "" : ", ", x);
-  return "[" + s + "]";
-}
-
 int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
   const auto cal = calibrate_column_wall(runs);
   const auto& t = cal.table;
   std::string out;
-  out += "# The column's calibrated wall, measured by `basalt calibrate --model column_wall`\n";
-  out += "# (docs/continuum.md, \"Calibrated wall\").\n";
-  out += fmt::format("# command: {}\n", req.command);
+  out += file_header("The column's wall state", "column_wall", "docs/continuum.md, \"The calibrated wall\"",
+                     req.command);
   out += "# One node per training run: the wall dilation phi* - phi_w whose column matches the DEM's T\n";
   out += fmt::format("# (in ln) over the bins centred in [{}, {}] d, then the slip factor that puts the column's\n",
                      kWallWindowLow, kWallWindowHigh);
   out += "# velocity on the DEM's bins from there up. The [column_wall] values are the defaults of\n";
   out += "# base_condition = \"calibrated_wall\" (continuum::calibrated_wall_table()).\n\n[column_wall]\n";
-  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\n\n", list(t.R_a), list(t.dilation), list(t.slip_factor));
+  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\n\n", toml_number_array(t.R_a),
+                     toml_number_array(t.dilation), toml_number_array(t.slip_factor));
   out += fmt::format("[fit]\nwindow = [{}, {}]\ntraining = [{}]\n\n", kWallWindowLow, kWallWindowHigh, training_list(runs));
   out += "# each node's run and the rms of ln(T_column/T_DEM) over the window at its dilation\n[nodes]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i)

@@ -10,6 +10,7 @@
 #include "basalt/continuum/closures.hpp"
 #include "basalt/continuum/scene.hpp"
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
 #include "basalt/dem/contact_law.hpp"
@@ -206,17 +207,10 @@ std::string describe_case(const Case& c) {
   line(out, "column.base_condition",
        cc.column.base_condition == continuum::BaseCondition::calibrated_wall ? "calibrated_wall" : "energy_flux",
        "wall state measured on the DEM, or slip law + base energy flux");
-  {
-    const auto& t = continuum::calibrated_wall_table();
-    auto join = [](const std::vector<double>& v) {
-      std::string s;
-      for (double x : v) s += fmt::format("{}{:.6g}", s.empty() ? "" : ", ", x);
-      return "[" + s + "]";
-    };
-    line(out, "column.wall_R_a", join(t.R_a), "calibrated wall nodes (cases/calibration/column_wall.toml)");
-    line(out, "column.wall_dilation", join(t.dilation), "phi* - phi_w");
-    line(out, "column.wall_slip_factor", join(t.slip_factor), "u_w = factor l_s0 gammadot_w");
-  }
+  const auto& wall = continuum::calibrated_wall_table();
+  line(out, "column.wall_R_a", toml_number_array(wall.R_a), "calibrated wall nodes (cases/calibration/column_wall.toml)");
+  line(out, "column.wall_dilation", toml_number_array(wall.dilation), "phi* - phi_w");
+  line(out, "column.wall_slip_factor", toml_number_array(wall.slip_factor), "u_w = factor l_s0 gammadot_w");
   line(out, "column.base_energy",
        cc.column.base_energy == continuum::BaseEnergyModel::maxwellian_bumpy ? "maxwellian_bumpy" : "reconstructed_richman",
        "bumpy base (R_a > 0)");

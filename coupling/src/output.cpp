@@ -65,6 +65,12 @@ OutputDirLock::~OutputDirLock() {
   if (fd_ >= 0) ::close(fd_);  // closing releases the lock
 }
 
+std::string toml_number_array(const std::vector<double>& v) {
+  std::string s;
+  for (double x : v) s += fmt::format("{}{:.6g}", s.empty() ? "" : ", ", x);
+  return "[" + s + "]";
+}
+
 void write_file_atomically(const fs::path& path, const std::string& text) {
   if (path.has_parent_path()) fs::create_directories(path.parent_path());
   dem::detail::write_atomically(path.string(), text, "file");

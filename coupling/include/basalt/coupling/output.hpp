@@ -33,6 +33,10 @@ std::string code_version();
 // Write `text` to `path` atomically; throws std::runtime_error naming the path on failure.
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 
+// A list of numbers as a TOML array, each to 6 significant digits: "[0, 0.15, 0.25]" (the form
+// the parameter files under cases/calibration/ and `basalt check` both print).
+std::string toml_number_array(const std::vector<double>& v);
+
 // Header lines that every output file carries.
 struct OutputHeader {
   std::string case_name, model, source;  // source: the case file or the imported dump
