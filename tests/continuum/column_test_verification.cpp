@@ -245,3 +245,45 @@ TEST(ColumnVerification, GridConvergenceAndDefaultMeshAccuracy) {
   EXPECT_LT(rel(hb(def), ref(hb)), 1e-4);
   EXPECT_LT(rel(hh(def), ref(hh)), 1e-4);
 }
+
+TEST(ColumnVerification, CalibratedWallConvergesAtSecondOrder) {
+  // The Dirichlet wall (W1) keeps the box scheme's order: on meshes refined by 2 the changes of
+  // u_s fall by about 4, and the default adaptive mesh is within 1e-4 of the
+  // Richardson-extrapolated limit.
+  ContinuumScene s = main_case();
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.max_refinements = 0;
+  o.max_nodes = 100000;
+  std::vector<ModelResult> r;
+  for (double d : {32.0, 64.0, 128.0, 256.0}) {
+    o.mesh_density = d;
+    r.push_back(solve_column(s, o));
+  }
+  auto us = [](const ModelResult& x) { return x.summary.u_s; };
+  auto ub = [](const ModelResult& x) { return x.summary.u_b; };
+  auto hh = [](const ModelResult& x) { return x.summary.h; };
+  auto order = [&](auto get, std::size_t i) {
+    return std::log2(std::abs(get(r[i]) - get(r[i + 1])) / std::abs(get(r[i + 1]) - get(r[i + 2])));
+  };
+  // u_s: second order on both pairs; u_b (interpolated at 0.5 d) and h: at least second order
+  // on the coarser pair; on the finer one their changes (< 1e-8 relative) reach the solver's
+  // tolerance and the ratio is noise.
+  for (std::size_t i : {0u, 1u}) EXPECT_NEAR(order(us, i), 2.0, 0.3) << i;
+  EXPECT_GT(order(ub, 0), 1.7);
+  EXPECT_GT(order(hh, 0), 1.7);
+  EXPECT_LT(rel(ub(r[3]), ub(r[2])), 1e-6);
+  EXPECT_LT(rel(hh(r[3]), hh(r[2])), 1e-6);
+  auto ref = [&](auto get) { return get(r[3]) + (get(r[3]) - get(r[2])) / 3.0; };
+  ColumnOptions d;
+  d.base_condition = BaseCondition::calibrated_wall;
+  const ModelResult def = solve_column(s, d);
+  std::printf("calibrated wall, default mesh: %g nodes, errors u_b %.2e u_s %.2e h %.2e; orders u_s %.2f %.2f, "
+              "u_b %.2f %.2f, h %.2f %.2f\n",
+              def.extras.at("mesh_nodes"), rel(ub(def), ref(ub)), rel(us(def), ref(us)), rel(hh(def), ref(hh)),
+              order(us, 0), order(us, 1), order(ub, 0), order(ub, 1), order(hh, 0), order(hh, 1));
+  EXPECT_LT(rel(ub(def), ref(ub)), 1e-4);
+  EXPECT_LT(rel(us(def), ref(us)), 1e-4);
+  EXPECT_LT(rel(hh(def), ref(hh)), 1e-4);
+}
