@@ -5,7 +5,7 @@
         [--dt 1e-5] [--only a,b,c,d] [--codes basalt,liggghts,lammps] [--json OUT.json]
 
 Every scenario is run with the same particles, velocities and spins in the three codes; the
-peers get the contact law that `basalt export` writes (coupling/src/export_deck.cpp):
+peers get the contact law that `basalt export` writes (coupling/src/io/export_deck.cpp):
 
 * LIGGGHTS: `pair_style gran model hertz tangential history limitForce on`,
   coefficientRestitution = the e whose closed-form damping equals basalt's (calibrated) c_n.

@@ -1,21 +1,11 @@
-add_library(basalt_coupling
-  src/case.cpp
-  src/case_describe.cpp
-  src/output.cpp
-  src/closures_report.cpp
-  src/scene_mapping.cpp
-  src/solve_command.cpp
-  src/run_command.cpp
-  src/import_fit_commands.cpp
-  src/compare_command.cpp
-  src/sweep_command.cpp
-  src/export_deck.cpp
-  src/fields_compare.cpp
-  src/shallow_case.cpp
-  src/shallow_command.cpp
-  src/shallow_closures_command.cpp
-)
-target_include_directories(basalt_coupling PUBLIC include)
+# One library in three roles (docs/contributing.md, "Layout and the dependency rule"): the input
+# and file formats (src/io/), the analysis of profiles and fields (src/analysis/) and the
+# commands (src/commands/), each listing its sources in its own .cmake.
+add_library(basalt_coupling)
+include(${CMAKE_CURRENT_SOURCE_DIR}/io.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/analysis.cmake)
+include(${CMAKE_CURRENT_SOURCE_DIR}/commands.cmake)
+target_include_directories(basalt_coupling PUBLIC include PRIVATE src)
 target_link_libraries(basalt_coupling PUBLIC basalt_continuum PRIVATE basalt_warnings
   PkgConfig::TOMLPP fmt::fmt)
 # The plotting scripts travel with the binary that runs them: copied next to the executable
@@ -44,10 +34,6 @@ add_dependencies(basalt_coupling basalt_scripts)
 install(DIRECTORY scripts/ DESTINATION share/basalt/scripts)
 target_include_directories(basalt_coupling PRIVATE ${CMAKE_BINARY_DIR}/generated)
 add_dependencies(basalt_coupling basalt_version)
-# Coarse-graining, dump readers and fits (GSL) add their sources here when present.
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
-  include(${CMAKE_CURRENT_SOURCE_DIR}/fields.cmake)
-endif()
 target_link_libraries(basalt_coupling PUBLIC basalt_dem)
 
 add_executable(basalt app/main.cpp)

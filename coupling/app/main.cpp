@@ -18,6 +18,7 @@
 #include "basalt/coupling/closures_report.hpp"
 #include "basalt/coupling/calibrate_command.hpp"
 #include "basalt/coupling/compare_command.hpp"
+#include "basalt/coupling/compare_fields_command.hpp"
 #include "basalt/coupling/export_deck.hpp"
 #include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/import_fit_commands.hpp"

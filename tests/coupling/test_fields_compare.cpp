@@ -8,6 +8,7 @@
 #include <fstream>
 #include <string>
 
+#include "basalt/coupling/compare_fields_command.hpp"
 #include "basalt/coupling/fields_compare.hpp"
 
 using namespace basalt::coupling;

@@ -10,6 +10,7 @@
 
 #include "basalt/continuum/closures.hpp"
 #include "basalt/coupling/fits.hpp"
+#include "basalt/coupling/fits_json.hpp"
 
 using namespace basalt::coupling;
 namespace ct = basalt::continuum;

@@ -9,6 +9,7 @@
 
 #include "basalt/continuum/closures.hpp"
 #include "basalt/coupling/fits.hpp"
+#include "basalt/coupling/fits_json.hpp"
 #include "basalt/coupling/profile_reader.hpp"
 
 using namespace basalt::coupling;

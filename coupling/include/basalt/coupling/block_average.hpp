@@ -85,4 +85,9 @@ class BlockAverager {
   std::size_t n_blocks_ = 0;
 };
 
+// Optional standard-error columns (DEM profiles): one vector per quantity, same length.
+struct ProfileErrors {
+  std::vector<double> phi, u, gammadot, T, P, tau, mu, I;
+};
+
 }  // namespace basalt::coupling

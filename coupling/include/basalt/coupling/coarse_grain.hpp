@@ -35,7 +35,6 @@
 
 #include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/block_average.hpp"
-#include "basalt/coupling/output.hpp"
 
 namespace basalt::coupling {
 

@@ -3,18 +3,14 @@
 // `basalt shallow`): two fields.csv files of the schema t, x_over_d, h_over_d, u_mean, flux
 // (docs/shallow.md, docs/dem.md "Scenes along the slope"), the model interpolated onto the
 // reference's bins and output times, relative L2 errors of h and u, and the front and rear.
-//
-//   basalt compare-fields REFERENCE_DIR MODEL_DIR --out DIR
-//
-// REFERENCE_DIR (the DEM) and MODEL_DIR (the depth-averaged model) each hold fields.csv; DIR
-// gets errors.csv (one row per reference output time), errors.md (the table and its summary)
-// and, for a steady chute whose reference holds fields_mean.csv, the errors of the model's last
-// output against that mean.
 #include <filesystem>
 #include <string>
 #include <vector>
 
 namespace basalt::coupling {
+
+// A dense layer's packing fraction: the hold-up of a wet DEM bin against the model's depth.
+inline constexpr double kDensePacking = 0.6;
 
 // One fields.csv: the output times and, per time, the rows of its bins in x order.
 struct FieldsSeries {
@@ -37,8 +33,5 @@ FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeri
 // width); -1 when none does.
 void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
                     double& rear);
-
-int compare_fields_command(const std::filesystem::path& reference, const std::filesystem::path& model,
-                           const std::filesystem::path& out, double wet_h_over_d);
 
 }  // namespace basalt::coupling

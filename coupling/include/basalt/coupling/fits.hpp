@@ -22,7 +22,7 @@
 
 #include "basalt/continuum/closures.hpp"
 #include "basalt/continuum/profile.hpp"
-#include "basalt/coupling/output.hpp"
+#include "basalt/coupling/block_average.hpp"
 
 namespace basalt::coupling {
 
@@ -198,17 +198,10 @@ struct LawFits {
 // Runs whose analysis throws (too thin) are reported in runs[k].message and left out.
 LawFits fit_laws(std::span<const RunProfile> runs, const LayerSelection& sel = {}, const FitOptions& o = {});
 
-// All fitted values in one JSON object (keys alpha_, muI_, phiI_linear_, phiI_cubic_,
-// slip_flat_, slip_Ra_, beta_ + add_fit_to_json's names; runs_used, runs_failed).
-JsonObject law_fits_json(const LawFits& f);
 // For the figures of `basalt fit`: one CSV text per law ("alpha", "mu_I", "phi_I_linear",
 // "phi_I_cubic", "slip_flat", "slip_roughness", "beta") with the header kind,x,y,y_err and rows
 // kind = data (the pooled points) and kind = fit (200 points of the fitted curve, when converged;
 // for slip_roughness x is R_a and the curve is drawn at the mean mu of the rough runs).
 std::vector<std::pair<std::string, std::string>> law_fits_plot_csv(const LawFits& f);
-
-// summary.json fields of a fit: <prefix><name>, <prefix><name>_err, <prefix>converged,
-// <prefix>residual_norm, <prefix>reduced_chi2, <prefix>n_points.
-void add_fit_to_json(JsonObject& j, const FitResult& r, const std::string& prefix);
 
 }  // namespace basalt::coupling

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "basalt/continuum/profile.hpp"
+#include "basalt/coupling/block_average.hpp"
 
 namespace basalt::coupling {
 
@@ -40,11 +41,6 @@ std::string toml_number_array(const std::vector<double>& v);
 // Header lines that every output file carries.
 struct OutputHeader {
   std::string case_name, model, source;  // source: the case file or the imported dump
-};
-
-// Optional standard-error columns (DEM profiles): one vector per quantity, same length.
-struct ProfileErrors {
-  std::vector<double> phi, u, gammadot, T, P, tau, mu, I;
 };
 
 std::string profile_csv(const OutputHeader& h, const continuum::Profile& p,

@@ -1,145 +1,21 @@
-#include "basalt/coupling/fields_compare.hpp"
+#include "basalt/coupling/compare_fields_command.hpp"
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
 #include <iostream>
-#include <sstream>
 #include <stdexcept>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
 #include "basalt/continuum/profile.hpp"
+#include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/output.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
 using continuum::interpolate;  // linear, constant beyond the ends
-
-namespace {
-
-// A dense layer's packing fraction: the hold-up of a wet DEM bin against the model's depth.
-constexpr double kDensePacking = 0.6;
-
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> v;
-  std::stringstream s(line);
-  for (std::string f; std::getline(s, f, ',');) v.push_back(f);
-  return v;
-}
-
-}  // namespace
-
-FieldsSeries read_fields_csv(const fs::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error("cannot read " + path.string());
-  FieldsSeries s;
-  std::string line;
-  int n = 0, ct = -1, cx = -1, ch = -1, cu = -1, cm = -1;
-  std::size_t columns = 0;
-  while (std::getline(in, line)) {
-    ++n;
-    if (line.empty() || line[0] == '#') continue;
-    const auto f = split(line);
-    if (cx < 0) {  // the header
-      for (std::size_t i = 0; i < f.size(); ++i) {
-        if (f[i] == "t") ct = static_cast<int>(i);
-        if (f[i] == "x_over_d") cx = static_cast<int>(i);
-        if (f[i] == "h_over_d") ch = static_cast<int>(i);
-        if (f[i] == "u_mean") cu = static_cast<int>(i);
-        if (f[i] == "hold_up_over_d") cm = static_cast<int>(i);
-      }
-      if (cx < 0 || ch < 0 || cu < 0)
-        throw std::runtime_error(fmt::format("{}:{}: not a fields file (need columns x_over_d, h_over_d, u_mean)",
-                                             path.string(), n));
-      columns = f.size();
-      continue;
-    }
-    if (f.size() != columns)
-      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), columns));
-    double v[5] = {0, 0, 0, 0, -1};
-    const int cols[5] = {ct, cx, ch, cu, cm};
-    for (int k = 0; k < 5; ++k) {
-      if (cols[k] < 0) continue;
-      std::size_t used = 0;
-      try {
-        v[k] = std::stod(f[static_cast<std::size_t>(cols[k])], &used);
-      } catch (const std::exception&) {
-        used = 0;
-      }
-      if (used == 0 || !std::isfinite(v[k]))
-        throw std::runtime_error(fmt::format("{}:{}: '{}' is not a finite number", path.string(), n,
-                                             f[static_cast<std::size_t>(cols[k])]));
-    }
-    if (s.t.empty() || v[0] != s.t.back()) {
-      if (!s.t.empty() && v[0] < s.t.back())
-        throw std::runtime_error(fmt::format("{}:{}: time {} after {}: rows must be in time order", path.string(),
-                                             n, v[0], s.t.back()));
-      s.t.push_back(v[0]);
-      s.x.emplace_back();
-      s.h.emplace_back();
-      s.u.emplace_back();
-      s.hold_up.emplace_back();
-    }
-    if (!s.x.back().empty() && !(v[1] > s.x.back().back()))
-      throw std::runtime_error(fmt::format("{}:{}: x = {} not after the previous bin", path.string(), n, v[1]));
-    s.x.back().push_back(v[1]);
-    s.h.back().push_back(v[2]);
-    s.u.back().push_back(v[3]);
-    s.hold_up.back().push_back(v[4]);
-  }
-  if (s.t.empty()) throw std::runtime_error(path.string() + ": no rows");
-  return s;
-}
-
-void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
-                    double& rear) {
-  front = rear = -1;
-  const double half = x.size() > 1 ? 0.5 * (x[1] - x[0]) : 0.5;
-  for (std::size_t i = 0; i < x.size(); ++i)
-    if (wet[i] > threshold) {
-      if (rear < 0) rear = x[i] - half;
-      front = x[i] + half;
-    }
-}
-
-FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h) {
-  FieldsErrors e;
-  e.t = ref.t[k];
-  // the model's two outputs around t (the last one beyond its end)
-  const auto& mt = model.t;
-  std::size_t j = static_cast<std::size_t>(std::upper_bound(mt.begin(), mt.end(), e.t) - mt.begin());
-  const std::size_t a = j == 0 ? 0 : std::min(j - 1, mt.size() - 1), b = std::min(j, mt.size() - 1);
-  const double w = (a == b) ? 0.0 : (e.t - mt[a]) / (mt[b] - mt[a]);
-  const auto& xr = ref.x[k];
-  std::vector<double> hm(xr.size()), um(xr.size());
-  for (std::size_t i = 0; i < xr.size(); ++i) {
-    hm[i] = (1 - w) * interpolate(model.x[a], model.h[a], xr[i]) + w * interpolate(model.x[b], model.h[b], xr[i]);
-    um[i] = (1 - w) * interpolate(model.x[a], model.u[a], xr[i]) + w * interpolate(model.x[b], model.u[b], xr[i]);
-  }
-  // A DEM bin is wet when it holds a dense layer wet_h deep (hold-up above kDensePacking wet_h):
-  // a bin with a few saltating grains has the depth 2 z_com of grains in flight (tens of d) but
-  // almost no hold-up, and counts as dry (depth 0).
-  const bool has_hold_up = !ref.hold_up[k].empty() && ref.hold_up[k][0] >= 0;
-  const std::vector<double>& wetness = has_hold_up ? ref.hold_up[k] : ref.h[k];
-  const double wet_at = has_hold_up ? kDensePacking * wet_h : wet_h;
-  double dh = 0, nh = 0, du = 0, nu = 0;
-  for (std::size_t i = 0; i < xr.size(); ++i) {
-    const bool wet = wetness[i] > wet_at;
-    const double hr = wet ? ref.h[k][i] : 0.0;
-    dh += (hm[i] - hr) * (hm[i] - hr);
-    nh += hr * hr;
-    if (wet) {
-      du += (um[i] - ref.u[k][i]) * (um[i] - ref.u[k][i]);
-      nu += ref.u[k][i] * ref.u[k][i];
-    }
-  }
-  e.h_l2 = nh > 0 ? std::sqrt(dh / nh) : 0;
-  e.u_l2 = nu > 0 ? std::sqrt(du / nu) : 0;
-  front_and_rear(xr, wetness, wet_at, e.front_ref, e.rear_ref);
-  front_and_rear(xr, hm, wet_h, e.front_model, e.rear_model);
-  return e;
-}
 
 namespace {
 

@@ -22,7 +22,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
 #include "basalt/coupling/solve_command.hpp"
-#include "toml_section.hpp"
+#include "io/toml_section.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;

@@ -11,6 +11,7 @@
 
 #include "basalt/coupling/coarse_grain.hpp"
 #include "basalt/coupling/fits.hpp"
+#include "basalt/coupling/fits_json.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/profile_reader.hpp"
 
