@@ -219,6 +219,19 @@ def panel_grid(n, width=3.0, height=2.5, max_cols=5, caption_lines=2, sharey=Tru
     return fig, flat[:n]
 
 
+def series_handles(names, vals, colour, ccol, style, skeys):
+    """Legend entries of a figure's series: one colour per value of the colour axis, one
+    marker and line style per combination of the style axes."""
+    handles = []
+    if colour is not None:
+        handles += [Line2D([], [], color=ccol[k], marker="o", ms=4, label=value_text(names[colour], v))
+                    for k, v in enumerate(vals[colour])]
+    if style:
+        handles += [Line2D([], [], color="k", marker=MARKERS[k % len(MARKERS)], ls=LINESTYLES[k % len(LINESTYLES)],
+                           ms=4, label=key_text([names[i] for i in style], sk)) for k, sk in enumerate(skeys)]
+    return handles
+
+
 def finish(fig, title, caption, path, legend_handles=None, legend_title=None, legend_cols=1):
     """Title, caption lines under the axes, a legend to the right, then an atomic save."""
     fig.suptitle(title, y=1 - 0.1 / fig.get_figheight(), va="top")
@@ -306,13 +319,7 @@ def figure_ub_us(model, meta, axes, values, rows, bounds, path):
             ax.set_xlabel(AXIS_LABEL.get(first, first))
         if ax.get_subplotspec().is_first_col():
             ax.set_ylabel(r"slip ratio $u_b/u_s$ (–)")
-    handles = []
-    if colour is not None:
-        handles += [Line2D([], [], color=ccol[k], marker="o", ms=4, label=value_text(names[colour], v))
-                    for k, v in enumerate(vals[colour])]
-    if style:
-        handles += [Line2D([], [], color="k", marker=MARKERS[k % len(MARKERS)], ls=LINESTYLES[k % len(LINESTYLES)],
-                           ms=4, label=key_text([names[i] for i in style], sk)) for k, sk in enumerate(skeys)]
+    handles = series_handles(names, vals, colour, ccol, style, skeys)
     if bounds:
         handles.append(Line2D([], [], color="0.4", lw=0.8, ls=(0, (4, 3)),
                               label=f"regime bounds {', '.join(f'{b:g}' for b in bounds)}"))
@@ -425,13 +432,7 @@ def figure_flow_rule(model, meta, axes, values, rows, model_hstop, paper_hstop, 
             ax.set_xlabel(r"$h/h_{stop}(\theta)$ (–)" if scaled else r"flow thickness $h/d$")
         if ax.get_subplotspec().is_first_col():
             ax.set_ylabel(r"Froude number $\bar u/\sqrt{g h}$ (–)")
-    handles = []
-    if colour is not None:
-        handles += [Line2D([], [], color=ccol[k], marker="o", ms=4, label=value_text(names[colour], v))
-                    for k, v in enumerate(vals[colour])]
-    if style:
-        handles += [Line2D([], [], color="k", marker=MARKERS[k % len(MARKERS)], ls=LINESTYLES[k % len(LINESTYLES)],
-                           ms=4, label=key_text([names[i] for i in style], sk)) for k, sk in enumerate(skeys)]
+    handles = series_handles(names, vals, colour, ccol, style, skeys)
     if scaled and beta:
         handles.append(Line2D([], [], color="0.35", lw=1.0, ls=(0, (5, 3)),
                               label=f"Pouliquen (1999),\nglass beads:\n$Fr = {beta:g}\\,h/h_{{stop}}$"))
