@@ -27,7 +27,7 @@ struct Physics {
   // BaseCondition::calibrated_wall: the wall temperature is imposed (W1) and the slip is Navier
   // with wall_slip_length (W2); the flux Q_b is the interior's.
   bool wall_dirichlet = false;
-  double phi_wall = 0, lnT_wall = 0, wall_slip_length = 0;
+  double lnT_wall = 0, wall_slip_length = 0;
 };
 
 // Builds Physics; throws NoSteadyFlow when no steady state can exist (see dense_core_phi and

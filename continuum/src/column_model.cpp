@@ -121,7 +121,7 @@ ColumnSolveError::ColumnSolveError(const std::string& what, double residual,
 
 const CalibratedWallTable& calibrated_wall_table() {
   // basalt calibrate --model column_wall on the theta = 25 deg roughness series
-  // (cases/calibration/column_wall.toml, docs/continuum.md "Calibrated wall").
+  // (cases/calibration/column_wall.toml, docs/continuum.md "The calibrated wall").
   static const CalibratedWallTable table{
       {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
       {0.309928, 0.297911, 0.21843, 0.156522, 0.106516, 0.115609, 0.112607, 0.0711445},
@@ -289,11 +289,11 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
       throw std::invalid_argument("column: custom_base_dissipation needs base_condition = energy_flux");
     const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a);
     p.wall_dirichlet = true;
-    p.phi_wall = p.phi_star - w.dilation;  // (W1)
-    if (!(p.phi_wall > 0.0))
+    const double phi_wall = p.phi_star - w.dilation;  // (W1)
+    if (!(phi_wall > 0.0))
       throw std::invalid_argument("column: calibrated wall dilation " + std::to_string(w.dilation) +
                                   " is not below phi* = " + std::to_string(p.phi_star));
-    p.lnT_wall = std::log(p.c * p.M / transport_coefficients(p.phi_wall, p.k).f1);
+    p.lnT_wall = std::log(p.c * p.M / transport_coefficients(phi_wall, p.k).f1);
     try {  // (W2) the paper's eq. 3.5 carries the slope and wall-friction dependence of the slip
       p.wall_slip_length = w.slip_factor * flat_base_slip_length(p.tan_t, p.mu_pw, opt.flat_slip);
     } catch (const std::domain_error&) {

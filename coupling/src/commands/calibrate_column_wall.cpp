@@ -1,11 +1,11 @@
 // `basalt calibrate --model column_wall`: the column's calibrated wall measured on stored DEM runs
-// (calibrate_command.hpp; the physics and the decision are in docs/continuum.md, "Calibrated wall").
+// (calibrate_command.hpp; the physics and the decision are in docs/continuum.md, "The calibrated wall").
 #include <fmt/format.h>
 
 #include <algorithm>
 #include <cmath>
-#include <numeric>
 #include <stdexcept>
+#include <utility>
 
 #include "basalt/coupling/calibrate_command.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
@@ -14,12 +14,18 @@
 namespace basalt::coupling {
 namespace {
 
-continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
-                                       double dilation, double slip_factor) {
+// The run's column with its case's options on the calibrated wall of this table.
+continuum::ModelResult solve_on_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
+                                     continuum::CalibratedWallTable table) {
   auto o = column_options(run.scene);
   o.base_condition = continuum::BaseCondition::calibrated_wall;
-  o.wall_table = {{0.0}, {dilation}, {slip_factor}};  // one node: the same state at every R_a
+  o.wall_table = std::move(table);
   return continuum::solve_column(scene, o);
+}
+
+continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
+                                       double dilation, double slip_factor) {
+  return solve_on_wall(run, scene, {{0.0}, {dilation}, {slip_factor}});  // one node: every R_a alike
 }
 
 // rms of ln(T_column/T_DEM) over the DEM bins centred in the matching window.
@@ -91,10 +97,7 @@ WallNode measure_wall(const TrainingRun& run) {
 }  // namespace
 
 continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t) {
-  auto o = column_options(run.scene);
-  o.base_condition = continuum::BaseCondition::calibrated_wall;
-  o.wall_table = t;
-  return continuum::solve_column(continuum_scene(run.scene), o);
+  return solve_on_wall(run, continuum_scene(run.scene), t);
 }
 
 ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs) {

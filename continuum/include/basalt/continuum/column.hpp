@@ -95,13 +95,14 @@ BumpyWallIntegrals bumpy_wall_integrals(double s, double psi);
 // How the base closes the column. The DEM's lowest ~2 d shear 1.5-2.2 times faster than kinetic
 // theory allows at their T and phi, while above them the closures hold to a few per cent on every
 // base; so the column's interior is closed either by the base's own collisions or by the wall
-// state the interior sees, measured on the DEM (docs/continuum.md, "Calibrated wall").
+// state the interior sees, measured on the DEM (docs/continuum.md, "The calibrated wall").
 enum class BaseCondition {
   // The slip law (B1) (flat base: (B2)) and the fluctuation-energy flux Q_b = S_b u_b - D_b (B3).
   energy_flux,
   // (W1) phi(wall) = phi*(theta) - dilation(R_a): the wall temperature T_w = N_b / f1(phi_w);
   // (W2) u(wall) = slip_factor(R_a) l_s0(tan(theta)/mu_pw) gammadot(wall), Navier slip with the
-  //      paper's eq. 3.5 slope dependence. Q_b is then what the interior draws; D_b = S_b u_b - Q_b.
+  //      paper's eq. 3.5 slope dependence. Q_b is then what the interior draws from the wall
+  //      (base and wall layer together); the base's own dissipation is not modelled (D_base NaN).
   calibrated_wall,
 };
 

@@ -52,7 +52,7 @@ struct KineticCalibration {
 KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 
 // `--model column_wall`: the column's calibrated wall (continuum::BaseCondition::calibrated_wall),
-// one table node per run (docs/continuum.md, "Calibrated wall"). The dilation is the one whose
+// one table node per run (docs/continuum.md, "The calibrated wall"). The dilation is the one whose
 // column matches the DEM's T in ln over the bins centred from kWallWindowLow to kWallWindowHigh
 // (above the DEM's wall layer, where the closures hold; golden-section search); the slip factor
 // then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
