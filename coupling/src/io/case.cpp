@@ -4,7 +4,7 @@
 // file, line, dotted key, the value as written, and what is allowed (docs/case-format.md).
 // Schema, rules and formulas: docs/case-format.md. Sections of this file:
 //   CaseError and names; "did you mean"; Doc/Section (typed reads, messages); one reader per
-//   table; parse_case/load_case.
+//   table (the [continuum] tables' in case_continuum.cpp); parse_case/load_case.
 #include <algorithm>
 #include <cctype>
 #include <cmath>
@@ -22,6 +22,7 @@
 #include <toml++/toml.h>
 
 #include "basalt/coupling/case.hpp"
+#include "case_sections.hpp"
 #include "toml_section.hpp"
 
 #include "basalt/continuum/closures.hpp"
@@ -445,122 +446,6 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   return m;
 }
 
-Case::ColumnNumerics read_column(const Section& s, double hold_up) {
-  s.only({"mesh_density", "max_nodes", "tolerance", "m_eps", "base_condition", "base_energy",
-          "frictional_base_restitution"});
-  Case::ColumnNumerics c;
-  if (auto b = s.string("base_condition")) {
-    if (*b == "energy_flux")
-      c.base_condition = continuum::BaseCondition::energy_flux;
-    else if (*b == "calibrated_wall")
-      c.base_condition = continuum::BaseCondition::calibrated_wall;
-    else
-      s.fail("base_condition", "must be \"calibrated_wall\" (default: the wall state measured on the DEM) or "
-                               "\"energy_flux\" (slip law and base energy flux)");
-  }
-  if (auto e = s.string("base_energy")) {
-    if (*e == "reconstructed_richman")
-      c.base_energy = continuum::BaseEnergyModel::reconstructed_richman;
-    else if (*e == "maxwellian_bumpy")
-      c.base_energy = continuum::BaseEnergyModel::maxwellian_bumpy;
-    else
-      s.fail("base_energy", "must be \"reconstructed_richman\" (default) or \"maxwellian_bumpy\" "
-                            "(the bumpy-base energy condition; the flat base always uses Jenkins-Louge)");
-  }
-  if (auto b = s.boolean("frictional_base_restitution")) c.frictional_base_restitution = *b;
-  if (c.base_condition != continuum::BaseCondition::energy_flux)
-    for (const char* key : {"base_energy", "frictional_base_restitution"})
-      if (s.has(key))
-        s.fail(key, "applies to base_condition = \"energy_flux\" only (the calibrated wall imposes the "
-                    "wall state; set base_condition = \"energy_flux\" to use it)");
-  if (auto x = s.number("mesh_density")) {
-    if (!(*x > 0 && *x <= 100)) s.fail("mesh_density", "must be in (0, 100]");
-    c.mesh_density = *x;
-  }
-  if (auto i = s.integer("max_nodes")) {
-    if (*i < 10 || *i > 1000000) s.fail("max_nodes", "must be an integer in [10, 1000000]");
-    c.max_nodes = static_cast<int>(*i);
-  }
-  if (auto x = s.number("tolerance")) {
-    if (!(*x > 0 && *x <= 1e-2)) s.fail("tolerance", "must be in (0, 0.01] (scaled residual norm)");
-    c.tolerance = *x;
-  }
-  if (auto x = s.number("m_eps")) {
-    if (!(*x > 0 && *x < 0.01 * hold_up))
-      s.fail("m_eps", fmt::format("must be in (0, hold_up/100) = (0, {:.6g}) (free-surface cutoff "
-                                  "in the mass coordinate)", 0.01 * hold_up));
-    c.m_eps = *x;
-  }
-  return c;
-}
-
-// [continuum.nonlocal]: the closure constants of the nonlocal model (nonlocal_model.hpp).
-continuum::NonlocalClosure read_nonlocal(const Section& s) {
-  s.only({"A", "wall_slip_factor", "critical_roughness", "wall_fluidity_rough", "wall_fluidity_slip"});
-  continuum::NonlocalClosure c;
-  if (auto x = s.number("A")) c.A = positive(s, "A", *x, "nonlocal amplitude: xi = A d / sqrt(mu - mu_s)");
-  if (auto x = s.number("wall_slip_factor"))
-    c.wall_slip_factor = non_negative(s, "wall_slip_factor", *x,
-                                      " (wall slip length over the paper's flat-base slip length l_s0)");
-  if (auto x = s.number("critical_roughness"))
-    c.critical_roughness = positive(s, "critical_roughness", *x, "R_a from which the base does not slip");
-  if (auto x = s.number("wall_fluidity_rough"))
-    c.wall_fluidity_rough = positive(s, "wall_fluidity_rough", *x, "g(0)/g_loc(0) of a base that does not slip");
-  if (auto x = s.number("wall_fluidity_slip")) c.wall_fluidity_slip = *x;
-  if (!(c.wall_fluidity_rough + c.wall_fluidity_slip > 0))
-    s.fail(s.has("wall_fluidity_slip") ? "wall_fluidity_slip" : "wall_fluidity_rough",
-           fmt::format("wall_fluidity_rough + wall_fluidity_slip must be > 0 (the flat base's wall "
-                       "fluidity ratio), got {} + {}", c.wall_fluidity_rough, c.wall_fluidity_slip));
-  return c;
-}
-
-Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
-  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "column", "nonlocal"});
-  Case::Continuum c;
-  const std::initializer_list<std::string_view> names = {"local", "local_basal", "column", "nonlocal"};
-  std::string allowed;  // "local", "local_basal", ... as to_string() spells them
-  for (auto n : names) allowed += fmt::format("{}\"{}\"", allowed.empty() ? "" : ", ", n);
-  if (const toml::array* a = s.array("models", "model names")) {
-    if (a->empty()) s.fail("models", "must name at least one of " + allowed);
-    c.models.clear();
-    for (const auto& e : *a) {
-      const auto* str = e.as_string();
-      if (!str) s.fail("models", fmt::format("must be an array of strings, found {}", type_name(e)));
-      const std::string& m = str->get();
-      std::optional<ContinuumModel> model;
-      for (auto k : {ContinuumModel::local, ContinuumModel::local_basal, ContinuumModel::column,
-                     ContinuumModel::nonlocal})
-        if (to_string(k) == m) model = k;
-      if (!model) {
-        std::string problem = fmt::format("unknown model \"{}\": allowed {}", m, allowed);
-        if (auto g = closest(m, names)) problem += fmt::format("; did you mean \"{}\"?", *g);
-        s.fail("models", problem);
-      }
-      if (std::find(c.models.begin(), c.models.end(), *model) != c.models.end())
-        s.fail("models", fmt::format("lists \"{}\" twice", m));
-      c.models.push_back(*model);
-    }
-  }
-  if (auto x = s.number("hold_up_over_d")) {
-    c.hold_up_given = true;
-    c.hold_up_over_d = positive(s, "hold_up_over_d", *x, "particle volume per base area / d");
-  } else {
-    c.hold_up_over_d = kFillPacking * flow.H_over_d;
-  }
-  if (auto x = s.number("alpha")) c.alpha = positive(s, "alpha", *x, "");
-  if (auto x = s.number("beta")) c.beta = positive(s, "beta", *x, "");
-  if (auto b = s.boolean("berzi_lambda")) c.berzi_lambda = *b;
-  if (auto x = s.number("kinetic_phi_c")) {
-    if (!(*x > 0.5 && *x < 0.64))
-      s.fail("kinetic_phi_c", "must be in (0.5, 0.64): the jamming volume fraction of the kinetic-theory "
-                              "closures lies between the dense flows' phi and random close packing (0.64)");
-    c.kinetic_phi_c = *x;
-  }
-  c.column = read_column(s.table("column", false, ""), c.hold_up_over_d);
-  c.nonlocal = read_nonlocal(s.table("nonlocal", false, ""));
-  return c;
-}
-
 Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::Dem& dem) {
   s.only({"bin_over_d", "kernel_width_over_d", "snapshot_interval", "snapshot_format",
           "snapshot_base", "plot", "fields_bin_over_d", "fields_interval"});
@@ -755,7 +640,7 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
         .fail("from_x_over_d", fmt::format("must leave at least 3 d of the box to the second stretch "
                                            "(flow.L_over_d = {})", c.flow.L_over_d));
   c.dem = read_dem(top.table("dem", false, ""), particles, c.particles);
-  c.continuum = read_continuum(top.table("continuum", false, ""), c.flow);
+  c.continuum = case_sections::read_continuum(top.table("continuum", false, ""), c.flow);
   c.output = read_output(top.table("output", false, ""), c.flow, c.dem);
   c.hstop = read_hstop(top.table("hstop", false, ""), c.flow, c.dem);
   c.series = read_series(top.table("series", false, ""));
