@@ -5,6 +5,7 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/analysis/block_average.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/analysis/coarse_grain.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/analysis/base_energy.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/analysis/least_squares.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/analysis/fits.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/analysis/fields_compare.cpp
 )
