@@ -44,6 +44,12 @@ struct ContactGeometry {
   double vt[3] = {0, 0, 0};  ///< tangential velocity of the contact points, mid-step (friction only)
 };
 
+/// The part of a relative contact velocity vr tangent to the unit normal n: vr - (vr.n) n.
+inline void tangential_part(const double vr[3], const double n[3], double vt[3]) {
+  const double vnm = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+  for (int c = 0; c < 3; ++c) vt[c] = vr[c] - vnm * n[c];
+}
+
 /// Largest overlap / (r_min x bound) of the sphere kinds; the division happens only at a new
 /// maximum.
 inline void track_sphere_overlap(double delta, double r_min, double bound, double& max_ov) {
@@ -102,8 +108,7 @@ struct FlowFlowContacts {
       const double vr[3] = {pi.vx - pj.vx - (sy * n[2] - sz * n[1]),
                             pi.vy - pj.vy - (sz * n[0] - sx * n[2]),
                             pi.vz - pj.vz - (sx * n[1] - sy * n[0])};
-      const double vnm = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-      for (int c = 0; c < 3; ++c) g.vt[c] = vr[c] - vnm * n[c];
+      tangential_part(vr, n, g.vt);
     }
     return g;
   }
@@ -153,8 +158,7 @@ struct FlowBaseContacts {
       const double vr[3] = {pi.vx - ai * (pi.wy * n[2] - pi.wz * n[1]),
                             pi.vy - ai * (pi.wz * n[0] - pi.wx * n[2]),
                             pi.vz - ai * (pi.wx * n[1] - pi.wy * n[0])};
-      const double vnm = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-      for (int c = 0; c < 3; ++c) g.vt[c] = vr[c] - vnm * n[c];
+      tangential_part(vr, n, g.vt);
     }
     return g;
   }
