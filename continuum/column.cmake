@@ -9,9 +9,12 @@ target_sources(basalt_continuum PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/column_refine.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/column_result.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/column_solver.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/src/column_sweep.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_sweep.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/column_branches.cpp)
 target_link_libraries(basalt_continuum PRIVATE
   SUNDIALS::kinsol_shared SUNDIALS::nvecserial_shared SUNDIALS::sunlinsolband_shared
   SUNDIALS::sunmatrixband_shared)
+# Branches: the bordered continuation and the stability eigenproblem (column_branches.cpp).
+target_link_libraries(basalt_continuum PRIVATE Eigen3::Eigen)
 find_package(Threads REQUIRED)
 target_link_libraries(basalt_continuum PRIVATE Threads::Threads)

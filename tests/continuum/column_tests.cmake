@@ -31,3 +31,9 @@ if(BASALT_HAVE_SCIPY EQUAL 0)
             --basalt $<TARGET_FILE:test_column_reference>)
   set_tests_properties(ColumnScipyAgreement.CalibratedWall PROPERTIES TIMEOUT 120 LABELS verification)
 endif()
+
+# Steady branches and their stability (continuum/src/column_branches.cpp).
+basalt_add_test(test_column_branches
+  SOURCES ${CMAKE_CURRENT_LIST_DIR}/column_test_branches.cpp
+  LIBS basalt_continuum)
+target_include_directories(test_column_branches PRIVATE ${CMAKE_CURRENT_LIST_DIR}/../../continuum/src)
