@@ -219,6 +219,8 @@ Simulation::Simulation(const Material& material, const BaseSpec& base, const Flo
     throw std::invalid_argument("flow.theta_deg must lie in [0, 90), got " + std::to_string(flow.theta_deg));
   if (!(flow.H_over_d > 0 && flow.L_over_d > 0 && flow.W_over_d > 0))
     throw std::invalid_argument("flow.H_over_d, L_over_d and W_over_d must be > 0");
+  if (run.steady_blocks < 1)
+    throw std::invalid_argument("run.steady_blocks must be >= 1, got " + std::to_string(run.steady_blocks));
   ChuteBase built = build_chute_base(material, base, flow, run.seed);
   roughness_ = built.roughness;
   second_roughness_ = built.second_roughness;
@@ -649,15 +651,16 @@ void Simulation::reset_detector() {
 }
 
 
-// One KE sample of the detector: keep the last `window` samples, and once the window is full
-// test the criterion. True when steady.
+// One KE sample of the detector: keep the last `window` samples (the test's span), and once the
+// span is full test the criterion. True when steady.
 bool steady_sample(ProtocolState& p, double t, double ke, std::size_t window, double steady_window,
                    double tolerance, double dt_sample) {
   p.sample_t.push_back(t);
   p.sample_ke.push_back(ke);
-  if (p.sample_t.size() > window) {
-    p.sample_t.erase(p.sample_t.begin());
-    p.sample_ke.erase(p.sample_ke.begin());
+  if (p.sample_t.size() > window) {  // (a checkpoint of a longer span may hold more than one extra)
+    const auto drop = static_cast<std::ptrdiff_t>(p.sample_t.size() - window);
+    p.sample_t.erase(p.sample_t.begin(), p.sample_t.begin() + drop);
+    p.sample_ke.erase(p.sample_ke.begin(), p.sample_ke.begin() + drop);
   }
   if (p.sample_t.size() < window) return false;
   p.steady_measure = relative_trend(p.sample_t, p.sample_ke);
@@ -726,7 +729,9 @@ SteadyReport Simulation::run_to_steady() {
   if (e.step_count() > p.next_sample_step) reset_detector();
   const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
   const double dt_sample = static_cast<double>(chunk) * e.dt();
-  const auto window = static_cast<std::size_t>(std::max(3.0, std::round(run_.steady_window / dt_sample)) + 1);
+  // The fit spans steady_blocks windows; the hold (in steady_sample) stays one window.
+  const double span = static_cast<double>(run_.steady_blocks) * run_.steady_window;
+  const auto window = static_cast<std::size_t>(std::max(3.0, std::round(span / dt_sample)) + 1);
   bool steady = false;
   while (!steady && time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk)) {
     advance(steps_until(e, p.next_sample_step), "steady", run_.t_max, nullptr, false);

@@ -200,6 +200,7 @@ t_max = 30
 seed = 42
 threads = 2
 steady_window = 1.5
+steady_blocks = 3
 steady_tolerance = 0.05
 average_time = 4
 sample_interval = 0.02
@@ -237,6 +238,7 @@ note = "n"
   EXPECT_DOUBLE_EQ(c.dem.dt, 5e-6);
   EXPECT_EQ(c.dem.seed, 42u);
   EXPECT_EQ(c.dem.threads, 2);
+  EXPECT_EQ(c.dem.steady_blocks, 3);
   EXPECT_DOUBLE_EQ(c.dem.checkpoint_interval, 0);
   ASSERT_EQ(c.continuum.models.size(), 2u);
   EXPECT_EQ(c.continuum.models[0], ContinuumModel::column);
@@ -434,7 +436,12 @@ std::vector<Malformed> malformed_cases() {
       {"DefaultDtTooLargeForStiffParticles", edit("youngs_modulus = 5.0e7", "youngs_modulus = 5.0e11"),
        "youngs_modulus", "dem.dt", "1e-05 (default)", "t_c/dt >= 10"},
       {"TMaxShorterThanProtocol", append("[dem]\nt_max = 1.0\n"), "t_max", "dem.t_max", "1.0",
-       "2 steady_window + average_time"},
+       "(steady_blocks + 1) steady_window + average_time"},
+      {"SteadyBlocksZero", append("[dem]\nsteady_blocks = 0\n"), "steady_blocks", "dem.steady_blocks",
+       "0", "[1, 100]"},
+      {"TMaxShorterThanTheSpanOfTheSteadyTest",
+       append("[dem]\nt_max = 40.0\nsteady_window = 6.0\nsteady_blocks = 5\naverage_time = 6.0\n"),
+       "t_max", "dem.t_max", "40.0", "= 42 s"},
       {"NegativeThreads", append("[dem]\nthreads = -1\n"), "threads", "dem.threads", "-1",
        "[0, 1024]"},
       {"NegativeSeed", append("[dem]\nseed = -3\n"), "seed", "dem.seed", "-3", ">= 0"},

@@ -74,6 +74,34 @@ TEST(Protocols, SteadyRuleMustHoldForAFurtherWindow) {
   EXPECT_NEAR(t_steady, t1 + W, 0.5 * dt);
 }
 
+TEST(Protocols, ALongerSpanBoundsTheDriftStillToCome) {
+  // KE = 1 - 0.5 exp(-t/tau), tau = 5 s, relaxing more slowly than the 2-s window: the trend over
+  // one window passes while the flow still has more to gain than the tolerance; a span of five
+  // windows (10 s, longer than tau) held for one window leaves at most about tol tau/span.
+  const double dt = 0.01, W = 2.0, tol = 0.03, tau = 5.0;
+  const auto ke = [&](double t) { return 1.0 - 0.5 * std::exp(-t / tau); };
+  const auto declare = [&](int blocks) {
+    const auto window = static_cast<std::size_t>(std::round(blocks * W / dt)) + 1;
+    ProtocolState p;
+    for (int k = 0; k <= 20000; ++k) {
+      const double t = k * dt;
+      if (steady_sample(p, t, ke(t), window, W, tol, dt)) return t;
+    }
+    return -1.0;
+  };
+  const double t_one = declare(1), t_five = declare(5);
+  ASSERT_GT(t_one, 0);
+  ASSERT_GT(t_five, 0);
+  const auto still_to_come = [&](double t) { return (1.0 - ke(t)) / 1.0; };  // relative to KE(inf)
+  std::printf("declared at t = %.2f s (one window) and %.2f s (five); drift still to come %.4f, %.4f\n",
+              t_one, t_five, still_to_come(t_one), still_to_come(t_five));
+  EXPECT_GT(t_five, t_one + W);  // the span must fill first: at least 5 W, then a hold of one W
+  EXPECT_GE(t_five, 6 * W - 0.5 * dt);
+  // One window: the drift left exceeds the tolerance itself; five: below tol tau/span.
+  EXPECT_GT(still_to_come(t_one), tol);
+  EXPECT_LT(still_to_come(t_five), tol * tau / (5 * W));
+}
+
 TEST(Protocols, RelativeTrendCriterion) {
   std::vector<double> t, flat, ramp;
   for (int i = 0; i <= 100; ++i) {

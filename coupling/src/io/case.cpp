@@ -368,7 +368,7 @@ void check_lattice_holds_smallest_sphere(const Section& particles_section, const
 }
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
-  s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_tolerance", "average_time",
+  s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
           "sample_interval", "checkpoint_interval", "start", "target_error", "allow_long_run"});
   Case::Dem m;
   if (auto b = s.boolean("allow_long_run")) m.allow_long_run = *b;
@@ -383,6 +383,12 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
     m.threads = static_cast<int>(*i);
   }
   if (auto x = s.number("steady_window")) m.steady_window = positive(s, "steady_window", *x, "s");
+  if (auto i = s.integer("steady_blocks")) {
+    if (*i < 1 || *i > 100)
+      s.fail("steady_blocks", "must be an integer in [1, 100] (the span of the steady-state test in "
+                              "steady_window units)");
+    m.steady_blocks = static_cast<int>(*i);
+  }
   if (auto x = s.number("steady_tolerance")) {
     if (!(*x > 0 && *x < 1))
       s.fail("steady_tolerance", "must be in (0, 1) (relative change of the windowed mean kinetic energy)");
@@ -408,11 +414,11 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   if (m.sample_interval > m.average_time)
     s.fail("sample_interval", fmt::format("must be <= dem.average_time = {} s (no sample would be "
                                           "taken)", m.average_time));
-  const double t_needed = 2.0 * m.steady_window + m.average_time;
+  const double t_needed = (m.steady_blocks + 1) * m.steady_window + m.average_time;
   if (m.t_max < t_needed) {
     const std::string problem = fmt::format(
-        "must be >= 2 steady_window + average_time = {} s (two windows to detect steady state, "
-        "then the averaging time)", t_needed);
+        "must be >= (steady_blocks + 1) steady_window + average_time = {} s (the test's span and "
+        "its hold to detect steady state, then the averaging time)", t_needed);
     if (s.has("t_max")) s.fail("t_max", problem);
     s.fail_default("t_max", fmt::format("{}", m.t_max), s.line(), problem);
   }

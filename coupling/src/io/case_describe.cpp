@@ -184,6 +184,9 @@ std::string describe_case(const Case& c) {
   line(out, "seed", fmt::format("{}", m.seed));
   line(out, "threads", fmt::format("{}", m.threads), m.threads == 0 ? "OpenMP default" : "");
   line(out, "steady_window", g(m.steady_window) + " s");
+  line(out, "steady_blocks", fmt::format("{}", m.steady_blocks),
+       fmt::format("KE trend fitted over {} s, held for {} s", g(m.steady_blocks * m.steady_window),
+                   g(m.steady_window)));
   line(out, "steady_tolerance", g(m.steady_tolerance));
   line(out, "average_time", g(m.average_time) + " s");
   line(out, "sample_interval", g(m.sample_interval) + " s");

@@ -116,6 +116,7 @@ dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out) {
   r.seed = c.dem.seed;
   r.threads = c.dem.threads > 0 ? c.dem.threads : omp_get_max_threads();  // 0: OpenMP default
   r.steady_window = c.dem.steady_window;
+  r.steady_blocks = c.dem.steady_blocks;
   r.steady_tolerance = c.dem.steady_tolerance;
   r.sample_every = std::max(1, static_cast<int>(std::lround(c.dem.sample_interval / c.dem.dt)));
   r.checkpoint_interval = c.dem.checkpoint_interval;

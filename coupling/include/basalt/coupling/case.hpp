@@ -118,6 +118,7 @@ struct Case {
     std::uint64_t seed = 1;            // fill and random-base generator
     int threads = 0;                   // OpenMP threads; 0 = OpenMP's default
     double steady_window = 2.0;        // s, window of the kinetic-energy stationarity test
+    int steady_blocks = 1;             // the test's span in windows (its hold is one window)
     double steady_tolerance = 0.02;    // relative change of windowed mean KE counted as steady
     double average_time = 10.0;        // s, averaging time after steady state
     double sample_interval = 0.01;     // s, between profile samples and series.csv rows

@@ -107,7 +107,10 @@ struct RunSpec {
   bool track_energy = true;        ///< accumulate work and dissipation channels
   // --- protocols (docs/dem.md, "Steady state")
   int sample_every = 100;          ///< steps between samples (series, observer, steady test)
-  double steady_window = 2.0;      ///< sliding window of the steady-state test [s]
+  double steady_window = 2.0;      ///< the steady-state test's hold, and its span unit [s]
+  /// The test fits KE over steady_blocks windows (its span) and must hold for one window: a
+  /// span longer than the flow's slowest relaxation time bounds the drift still to come.
+  int steady_blocks = 1;
   double steady_tolerance = 0.02;  ///< max |relative KE change over window| for "steady"
   double settle_ke_per_particle = 1e-9;  ///< fill: settled when KE / N below this [J]
   double checkpoint_interval = 0;  ///< simulated seconds between checkpoints; 0: never

@@ -102,7 +102,7 @@ struct ProtocolState {
   // steady-state detector
   double t_flow_start = 0;             ///< simulated time the flowing phase began [s]
   std::uint64_t next_sample_step = 0;  ///< step of the detector's next KE sample
-  std::vector<double> sample_t, sample_ke;  ///< the last steady_window of samples
+  std::vector<double> sample_t, sample_ke;  ///< the last span (steady_blocks windows) of samples
   double steady_measure = 0;           ///< last relative KE change over the window
   /// Time from which every test has passed (-1: the last one failed). Steady state is declared
   /// only when the criterion has held for a further steady_window (docs/dem.md).
@@ -328,9 +328,9 @@ std::size_t estimate_particle_count(const Material& m, double L, double W, doubl
 /// Relative change of y over its time span from a least-squares line: |b| (t_n - t_0) / mean(y).
 double relative_trend(std::span<const double> t, std::span<const double> y);
 /// The steady-state rule of run_to_steady, one KE sample at a time (docs/dem.md): keeps the
-/// last `window` samples in p, tests relative_trend < tolerance, and declares steady state (sets
-/// p.phase and p.steady, returns true) once the test has passed at every sample for a further
-/// steady_window seconds.
+/// last `window` samples in p (the test's span: steady_blocks windows), tests relative_trend <
+/// tolerance over them, and declares steady state (sets p.phase and p.steady, returns true) once
+/// the test has passed at every sample for a further steady_window seconds.
 bool steady_sample(ProtocolState& p, double t, double ke, std::size_t window, double steady_window,
                    double tolerance, double dt_sample);
 
