@@ -699,7 +699,7 @@ class Tracer {
     if (!tangent(xc, pc, tin, tn)) return "refinement at p = " + fmt_num(p) + ": no tangent";
     x = xc;
     t = tn;
-    return "mesh refined from " + std::to_string(N_old) + " to " + std::to_string(N_) +
+    return "mesh adapted from " + std::to_string(N_old) + " to " + std::to_string(N_) +
            " nodes at p = " + fmt_num(p) + " (interval error " + fmt_num(emax) + ")";
   }
 

@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "basalt/continuum/local_model.hpp"
+#include "basalt/coupling/branches_command.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/closures_report.hpp"
 #include "basalt/coupling/calibrate_command.hpp"
@@ -253,6 +254,19 @@ int main(int argc, char** argv) {
   shallow_closures->add_option("--froude-max", closures_req.grid.froude_max, "top of the branches")
       ->check(CLI::PositiveNumber);
 
+  coupling::BranchesRequest branches_req;
+  std::string branches_out;
+  auto* branches = app.add_subcommand(
+      "branches", "every steady branch of the column over a parameter range, with stability (docs/continuum.md)");
+  branches->add_option("case", branches_req.case_path, "case file (TOML)")->required();
+  branches->add_option("--parameter", branches_req.parameter, "the continuation parameter: theta, R_a or hold_up")
+      ->required()->check(CLI::IsMember({"theta", "R_a", "hold_up"}));
+  branches->add_option("--from", branches_req.from, "start of the range (theta in degrees, hold_up in d)")->required();
+  branches->add_option("--to", branches_req.to, "end of the range, above --from")->required();
+  branches->add_option("--seeds", branches_req.seeds, "cold solves spread over the range (default 5)")
+      ->check(CLI::Range(2, 1000));
+  branches->add_option("--out", branches_out, "output directory")->required();
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -311,6 +325,19 @@ int main(int argc, char** argv) {
       closures_req.command = "basalt";
       for (int i = 1; i < argc; ++i) closures_req.command += std::string(" ") + argv[i];
       return coupling::shallow_closures_command(closures_req);
+    }
+    if (*branches) {
+      branches_req.out = branches_out;
+      branches_req.command = "basalt";
+      for (int i = 1; i < argc; ++i) branches_req.command += std::string(" ") + argv[i];
+      try {
+        return coupling::branches_command(branches_req);
+      } catch (const std::invalid_argument& e) {  // a range outside the parameter's domain
+        const std::string what = e.what();
+        const bool range = what.rfind("column branches:", 0) == 0;
+        std::cerr << "basalt branches: " << (range ? "--from/--to: " : "") << what << "\n";
+        return kBadInput;
+      }
     }
     if (*hstop) return coupling::run_hstop_case(coupling::load_case(case_path), out, run_options(resume, quiet));
   } catch (const coupling::CaseError& e) {
