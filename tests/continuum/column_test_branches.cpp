@@ -256,3 +256,29 @@ TEST(ColumnBranches, RefusesRangesOutsideTheParameterDomain) {
   c = theta_range(24.0, 26.0, 1);
   EXPECT_NE(message(c).find("seeds must lie in [2, 1000], got 1"), std::string::npos);
 }
+
+// The hold-up moves the base of the mesh: each point's mesh ends at its own M, and the curve
+// passes through the cold solves at M = 10, 20 and 30 (their states match the branch's).
+TEST(ColumnBranches, HoldUpContinuationStretchesTheMesh) {
+  ContinuationOptions c;
+  c.parameter = BranchParameter::hold_up;
+  c.from = 10.0;
+  c.to = 30.0;
+  c.seeds = 3;
+  c.stability = false;
+  const BranchReport r = trace_branches(test::main_case(), test_options(), c);
+  EXPECT_EQ(r.curves, 1);
+  EXPECT_TRUE(r.folds.empty());
+  ASSERT_EQ(r.branches.size(), 1u);
+  const Branch& b = r.branches[0];
+  EXPECT_NEAR(b.points.front().parameter, 10.0, 1e-12);
+  EXPECT_NEAR(b.points.back().parameter, 30.0, 1e-12);
+  for (const auto& q : b.points) {
+    EXPECT_EQ(q.state.m.back(), q.parameter);
+    EXPECT_EQ(q.state.scene.hold_up, q.parameter);
+    EXPECT_LT(q.residual, 1e-8);
+  }
+  for (const auto& t : r.reached) EXPECT_EQ(t.branch, 0) << "M = " << t.parameter;
+  // a deeper layer is hotter at the base (T_wall grows with the overburden)
+  for (std::size_t i = 1; i < b.points.size(); ++i) EXPECT_GT(b.points[i].T_wall, b.points[i - 1].T_wall);
+}
