@@ -5,6 +5,7 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/closures_report.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/solve_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/run_command.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/commands/flow_start.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/import_fit_commands.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/compare_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/compare_fields_command.cpp

@@ -4,6 +4,7 @@
 target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/io/case.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/case_continuum.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/io/case_dem.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/case_describe.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/scene_mapping.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/shallow_case.cpp

@@ -9,7 +9,8 @@ foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_c
           calibrate_reproduces_the_shipped_closure calibrate_refuses_incomplete_run
           calibrate_kinetic_reproduces_the_shipped_phi_c calibrate_column_wall_reproduces_the_shipped_table
           sweep_nonlocal_matches_solve
-          run_starts_from_the_nonlocal_model run_refuses_a_second_run_into_its_directory
+          run_starts_from_the_nonlocal_model run_starts_from_a_stored_profile
+          run_refuses_a_second_run_into_its_directory
           run_refuses_a_checkpoint_of_another_case)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})

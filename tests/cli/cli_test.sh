@@ -314,7 +314,7 @@ run_continuum_start_checks_impact_speed)
   # collide faster than the time step was checked for, so the run starts from rest and says so.
   "$basalt" run "$src/tests/cli/data/tiny_column_start.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" ||
     fail "exit $?: $(tail -3 "$work/err")"
-  grep -q "continuum start: model column predicts neighbour impacts of about .* m/s .* beyond the 3 m/s the time step was checked for; starting from rest" "$work/err" ||
+  grep -q "start from model column predicts neighbour impacts of about .* m/s .* beyond the 3 m/s the time step was checked for; starting from rest" "$work/err" ||
     fail "message: $(cat "$work/err")"
   grep -q '"start": "rest"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
   ;;
@@ -410,6 +410,40 @@ run_starts_from_the_nonlocal_model)
   ! grep -q "starting from rest" "$work/err" || fail "fell back to rest: $(cat "$work/err")"
   grep -q '"start": "nonlocal"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
   [[ -f $work/o/profile.csv ]] || fail "no profile"
+  ;;
+run_starts_from_a_stored_profile)
+  # dem.start = "profile": a run of the tiny scene started from the profile of another run of it
+  # (the nonlocal start's result): run.json names the profile, and the first sample of the flow
+  # carries the stored profile's mass flux (same hold-up, so no scaling), where a start from rest
+  # carries none.
+  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
+  "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  sed -e 's|^start = "column"|start = "profile"\nstart_profile = "a/profile.csv"|' \
+    "$src/tests/cli/data/tiny_column_start.toml" >"$work/p.toml"
+  "$basalt" run "$work/p.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  ! grep -q "starting from rest" "$work/err" || fail "fell back to rest: $(cat "$work/err")"
+  grep -q '"start": "profile"' "$work/b/run.json" || fail "run.json start: $(grep start "$work/b/run.json")"
+  grep -q '"start_profile": "a/profile.csv"' "$work/b/run.json" || fail "run.json start_profile missing"
+  sed -e 's/^start = "column"/start = "rest"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/r.toml"
+  "$basalt" run "$work/r.toml" --out "$work/c" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  python3 - "$work" <<'PY' || fail "mass flux of the first sample"
+import json, sys
+w = sys.argv[1]
+def first_flux(run):  # the first sample after the fill (the series holds the fill too)
+    t0 = json.load(open(f"{run}/run.json"))["t_flow_start"]
+    rows = [l.split(",") for l in open(f"{run}/series.csv") if l[0].isdigit()]
+    return next(float(r[3]) for r in rows if float(r[0]) > t0 + 1e-9)
+# the stored profile's flux per unit width: rho_p d sqrt(g d) sum(phi u dz), dz = 1 d bins
+d, rho = 0.005, 2650.0
+rows = [l.split(",") for l in open(f"{w}/a/profile.csv") if l[0].isdigit()]
+head = [l for l in open(f"{w}/a/profile.csv") if l.startswith("z_over_d")][0].strip().split(",")
+iphi, iu = head.index("phi"), head.index("u")
+q = rho * d * (9.81 * d) ** 0.5 * sum(float(r[iphi]) * float(r[iu]) for r in rows)
+warm, rest = first_flux(f"{w}/b"), first_flux(f"{w}/c")
+print(f"profile flux {q:.4g}, first sample: profile start {warm:.4g}, rest {rest:.4g}")
+assert abs(warm / q - 1) < 0.25, (warm, q)
+assert abs(rest) < 0.1 * q, (rest, q)
+PY
   ;;
 *) fail "unknown test" ;;
 esac

@@ -24,6 +24,7 @@
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/dem/binary_io.hpp"
 #include "basalt/dem/simulation.hpp"
+#include "flow_start.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
@@ -82,77 +83,6 @@ JsonObject run_json(const Case& c, const dem::Simulation& sim, const dem::Steady
         .set("R_a_second_measured", sim.second_roughness().mean)
         .set("R_a_second_std", sim.second_roughness().stddev);
   return j;
-}
-
-// Exact hold-up of the flow particles: particle volume per base area, in units of d.
-double hold_up_of(std::span<const double> radius, double area, double d) {
-  double v = 0;
-  for (double r : radius) v += 4.0 / 3.0 * std::numbers::pi * r * r * r;
-  return v / (area * d);
-}
-
-// Continuum start (docs/dem.md): the settled pile is denser than the flow it becomes, so each
-// particle gets the continuum velocity at its own mass coordinate (volume of particles above
-// it per base area, in d) rather than at its height; fluctuations are Gaussian with the
-// model's T per component. Returns the model used, or "" when it has no steady flow here.
-std::string start_from_continuum(const Case& c, dem::Simulation& sim) {
-  const std::string model(to_string(c.dem.start));
-  const auto v = sim.view();
-  Case cc = c;
-  cc.continuum.hold_up_given = true;
-  cc.continuum.hold_up_over_d = hold_up_of(v.radius, sim.L() * sim.W(), c.particles.d);
-  SolvedModel m;
-  try {
-    m = solve_model(cc, model);
-  } catch (const continuum::NoSteadyFlow& e) {
-    std::cerr << "basalt run: continuum start: model " << model << " has no steady flow (" << e.what()
-              << "); starting from rest\n";
-    return "";
-  }
-  const auto& p = m.result.profile;
-  // The time step was checked for impacts up to max_impact_speed. Neighbours in the continuum
-  // state approach at about gammadot d plus the difference of two fluctuations, sqrt(2 T) per
-  // component; three standard deviations of that must stay within the checked range, or the
-  // first steps after the start overlap particles beyond the engine's bound (the column
-  // model's levitated base state, T = 53 g d on the default case, did exactly that).
-  const double ug0 = std::sqrt(9.81 * c.particles.d);
-  double v_impact = 0;
-  for (std::size_t i = 0; i < p.size(); ++i)
-    v_impact = std::max(v_impact, (std::abs(p.gammadot[i]) + 3.0 * std::sqrt(2.0 * std::max(p.T[i], 0.0))) * ug0);
-  const double v_max = sim.engine().run_spec().max_impact_speed;
-  if (!(v_impact <= v_max)) {
-    std::cerr << fmt::format(
-        "basalt run: continuum start: model {} predicts neighbour impacts of about {:.3g} m/s "
-        "(gammadot d + 3 sqrt(2 T), largest over z), beyond the {:.3g} m/s the time step was "
-        "checked for; starting from rest\n", model, v_impact, v_max);
-    return "";
-  }
-  // Mass coordinate of the profile, from the top: M(z) = int_z^h phi dz'.
-  std::vector<double> m_of_z(p.size(), 0.0);
-  for (std::size_t i = p.size() - 1; i-- > 0;)
-    m_of_z[i] = m_of_z[i + 1] + 0.5 * (p.z[i + 1] - p.z[i]) * (p.phi[i + 1] + p.phi[i]);
-  std::vector<double> m_rev(m_of_z.rbegin(), m_of_z.rend()), u_rev(p.u.rbegin(), p.u.rend()),
-      T_rev(p.T.rbegin(), p.T.rend());
-  // The DEM's own mass coordinate: particles sorted from the top.
-  const std::size_t n = v.z.size();
-  std::vector<std::size_t> order(n);
-  for (std::size_t i = 0; i < n; ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return v.z[a] > v.z[b]; });
-  const double area_d = sim.L() * sim.W() * c.particles.d;
-  const double ug = std::sqrt(9.81 * c.particles.d);
-  std::mt19937_64 rng(c.dem.seed * 7919 + 17);
-  std::normal_distribution<double> normal(0.0, 1.0);
-  double above = 0;
-  for (std::size_t k = 0; k < n; ++k) {
-    const std::size_t i = order[k];
-    const double vol = 4.0 / 3.0 * std::numbers::pi * std::pow(v.radius[i], 3) / area_d;
-    const double mc = above + 0.5 * vol;
-    above += vol;
-    const double u = continuum::interpolate(m_rev, u_rev, mc) * ug;
-    const double s = std::sqrt(std::max(continuum::interpolate(m_rev, T_rev, mc), 0.0)) * ug;
-    sim.engine().set_velocity(i, u + s * normal(rng), s * normal(rng), s * normal(rng));
-  }
-  return model;
 }
 
 // One line on what a resume continues: the steady state, once reached, is not detected again,
@@ -400,7 +330,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     sim.fill();
     started_from = "rest";
     if (c.dem.start != DemStart::rest && !c.flow.release.present()) {
-      const std::string used = start_from_continuum(c, sim);
+      const std::string used = start_flow(c, sim);
       if (!used.empty()) started_from = used;
     }
   }
@@ -463,8 +393,9 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const auto st = sim.stats();
   sim.save_checkpoint(checkpoint.string());
   JsonObject rj = run_json(c, sim, steady, st, wall);
-  rj.set("start", started_from)
-      .set("t_flow_start", t_flow_start)
+  rj.set("start", started_from);
+  if (started_from == "profile") rj.set("start_profile", c.dem.start_profile);  // as the case wrote it
+  rj.set("t_flow_start", t_flow_start)
       .set("time_to_steady", steady.t_steady - t_flow_start)
       .set("t_average", averaged)
       .set("target_error", c.dem.target_error)

@@ -5,6 +5,13 @@
 
 namespace basalt::coupling::case_sections {
 
+// [dem] (case_dem.cpp); particles_section is where a default time step's fault is pointed to.
+Case::Dem read_dem(const toml_input::Section& s, const toml_input::Section& particles_section,
+                   const Case::Particles& p);
+// Refuses a run the machine cannot hold or finish (particles against memory, core-time against
+// a month) before it starts (case_dem.cpp).
+void check_run_cost(const toml_input::Section& dem, const toml_input::Section& flow, const Case& c);
+
 // [continuum] with its [continuum.column] and [continuum.nonlocal] tables (case_continuum.cpp).
 Case::Continuum read_continuum(const toml_input::Section& s, const Case::Flow& flow);
 

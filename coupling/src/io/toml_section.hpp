@@ -134,6 +134,7 @@ class Section {
 
   bool present() const { return t_ != nullptr; }
   int line() const { return line_; }
+  const std::string& file() const { return doc_->file; }
   std::string dotted(std::string_view key) const {
     return path_.empty() ? std::string(key) : path_ + "." + std::string(key);
   }

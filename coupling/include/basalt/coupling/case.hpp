@@ -63,9 +63,10 @@ std::string_view to_string(RoughnessInput);
 std::string_view to_string(ContinuumModel);
 
 enum class SnapshotFormat { vtu, lammps };
-// What the DEM flow starts from after the fill: rest, or a continuum model's velocity profile
-// with its granular temperature as random fluctuations (docs/dem.md, "Continuum start").
-enum class DemStart { rest, column, local, nonlocal };
+// What the DEM flow starts from after the fill: rest, a continuum model's velocity profile, or a
+// stored profile (a steady DEM run of a neighbouring case, scaled to this hold-up), with the
+// granular temperature as random fluctuations (docs/dem.md, "Starting from a flow").
+enum class DemStart { rest, column, local, nonlocal, profile };
 std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
 
@@ -124,6 +125,8 @@ struct Case {
     double sample_interval = 0.01;     // s, between profile samples and series.csv rows
     double checkpoint_interval = 5.0;  // s of simulated time; 0 = only at the end and on signals
     DemStart start = DemStart::rest;   // initial flow after the fill
+    std::string start_profile;         // start = profile: the profile.csv, as written in the case
+    std::string start_profile_path;    // ... resolved against the case file's directory
     // > 0: stop averaging once the standard error of u and of T/(u-scale) in every bin is below
     // it (units of sqrt(g d)); average_time is then the upper bound. 0: average average_time.
     double target_error = 0.0;
