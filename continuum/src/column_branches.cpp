@@ -418,9 +418,8 @@ class Tracer {
     p_cur_ = p;
   }
 
-  // Scaled residual at (x, p); false when it cannot be evaluated (no steady flow, closures out
-  // of their domain).
-  bool residual(const std::vector<double>& x, double p, std::vector<double>& F) {
+  // set_parameter, with a scene the parameter makes invalid reported as a failed evaluation.
+  bool try_set_parameter(double p) {
     try {
       set_parameter(p);
     } catch (const std::exception& e) {
@@ -428,6 +427,13 @@ class Tracer {
       p_cur_ = kNaN;
       return false;
     }
+    return true;
+  }
+
+  // Scaled residual at (x, p); false when it cannot be evaluated (no steady flow, closures out
+  // of their domain).
+  bool residual(const std::vector<double>& x, double p, std::vector<double>& F) {
+    if (!try_set_parameter(p)) return false;
     F.resize(n_);
     std::vector<double> xx = x;
     if (col_.domain.residual(xx.data(), F.data()) != 0) {
@@ -450,13 +456,7 @@ class Tracer {
     std::vector<double> Fp, Fm;
     const double dp = 1e-6 * sp_;
     if (!residual(x, p + dp, Fp) || !residual(x, p - dp, Fm)) return false;
-    try {
-      set_parameter(p);
-    } catch (const std::exception& e) {
-      last_fail_ = e.what();
-      p_cur_ = kNaN;
-      return false;
-    }
+    if (!try_set_parameter(p)) return false;
     SUNMatrix Jm = band_.fit(n_);
     std::vector<double> xx = x;
     if (col_.domain.jacobian(xx.data(), Jm) != 0) {
