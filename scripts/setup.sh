@@ -14,6 +14,7 @@ packages=(
   libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   libcgal-dev libgmp-dev libmpfr-dev   # periodic Delaunay triangulation of base particles
+  libxsimd-dev         # the vector kernels of the DEM contact laws
   python3 python3-matplotlib python3-numpy python3-scipy   # plots, independent BVP check
   python3-dev pybind11-dev python3-pytest   # the Python module and its tests
 )

@@ -11,6 +11,7 @@
 #include <limits>
 #include <sstream>
 
+#include "basalt/dem/simd.hpp"
 #include "engine_internal.hpp"
 
 namespace basalt::dem {
@@ -103,6 +104,7 @@ Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& ru
   if (run.sample_every < 1 || run.check_every < 1)
     throw std::invalid_argument("sample_every and check_every must be >= 1");
   setup_pair_types();
+  simd_ = resolve_simd_level(run.simd);
   r_max_ = 0.5 * material.d * (1.0 + material.size_spread);
   skin_ = run.skin_over_d * material.d;
   const double cutoff = 2.0 * r_max_ + skin_;

@@ -12,7 +12,8 @@
 // passes 1 and 2 are [[gnu::always_inline]] into the block loop (pass 1 runs per particle; pass 2
 // out of line reloads its pointers from the stack, about 1 % of a step), pass 5 has a function
 // of its own per kind (contact_scatter.hpp says why), passes 3 and 4 are compiled apart and
-// shared by the three kinds (contact_law_pass.cpp says why).
+// shared by the three kinds (contact_law_pass.cpp says why), once per instruction set, and
+// called through the table of the engine's level (dem/src/simd/dispatch.cpp).
 #include <omp.h>
 
 #include <algorithm>
@@ -36,15 +37,16 @@ struct alignas(64) ThreadAccum {
   double max_approach = 0;  // largest normal approach speed -v_n over the contacts
 };
 
-/// Passes 3-5 for one kind's batch. e: the kind's energy channels (ThreadAccum::e or e + 4);
+/// Passes 3-5 for one kind's batch, the laws at the engine's level (RunSpec::simd). e: the kind's energy channels (ThreadAccum::e or e + 4);
 /// e[4] is the work of base forces on the flow, accumulated by the one-sided kinds.
 template <bool Friction, bool Energy, bool Record, class Kind>
-[[gnu::always_inline]] inline void evaluate_contacts(ContactBatch& b, std::uint32_t nc,
+[[gnu::always_inline]] inline void evaluate_contacts(const contact::LawKernels& laws,
+                                                     ContactBatch& b, std::uint32_t nc,
                                                      const PairParams& p, TangentialHistory* H,
                                                      double dt, double* e, ForceAccumulator* F,
                                                      std::vector<ContactRecord>& rec) {
-  const contact::LawSums sums =
-      contact::contact_law_passes<Friction, Energy, Energy && !Kind::two_sided>(p, b, nc, H, dt);
+  const LawSums sums = laws.fn[Friction][Energy][Energy && !Kind::two_sided](
+      p, contact::law_columns(b), nc, H, dt);
   const bool tangential = Friction && p.mu > 0.0;
   if constexpr (Energy) {
     if (tangential) {
@@ -82,6 +84,7 @@ void Engine::force_loop(bool kick) {
   }
   const PairParams pff = pair_[0], pfb = pair_[1], pw = pair_[2];
   const bool wall = flat_wall_;
+  const contact::LawKernels& laws = contact::law_kernels(simd_);
 
 #pragma omp parallel num_threads(T) if (T > 1)
   {
@@ -137,11 +140,11 @@ void Engine::force_loop(bool kick) {
       gather<Friction>(fb, P, tb.fb, nfb, a.max_approach, a.max_overlap[1]);
       gather<Friction>(wl, P, tb.wall, nwl, a.max_approach, a.max_overlap[2]);
       // passes 3-5
-      evaluate_contacts<Friction, Energy, Record, FlowFlowContacts>(tb.ff, nff, pff, sff.history,
+      evaluate_contacts<Friction, Energy, Record, FlowFlowContacts>(laws, tb.ff, nff, pff, sff.history,
                                                                     dt_hist, a.e, F, rec);
-      evaluate_contacts<Friction, Energy, Record, FlowBaseContacts>(tb.fb, nfb, pfb, sfb.history,
+      evaluate_contacts<Friction, Energy, Record, FlowBaseContacts>(laws, tb.fb, nfb, pfb, sfb.history,
                                                                     dt_hist, a.e + 4, F, rec);
-      evaluate_contacts<Friction, Energy, Record, FlatWallContacts>(tb.wall, nwl, pw, swl.history,
+      evaluate_contacts<Friction, Energy, Record, FlatWallContacts>(laws, tb.wall, nwl, pw, swl.history,
                                                                     dt_hist, a.e + 4, F, rec);
     }
     acc[t] = a;

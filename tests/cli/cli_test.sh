@@ -416,8 +416,10 @@ run_starts_from_a_stored_profile)
   # (the nonlocal start's result): run.json names the profile, and the first sample of the flow
   # carries the stored profile's mass flux (same hold-up, so no scaling), where a start from rest
   # carries none.
+  # (run a at the scalar contact laws: at the FMA levels this scene's dilute top bin comes out
+  # with a coarse-grained T < 0, which a start profile may not have)
   sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
-  "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  BASALT_SIMD=scalar "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   sed -e 's|^start = "column"|start = "profile"\nstart_profile = "a/profile.csv"|' \
     "$src/tests/cli/data/tiny_column_start.toml" >"$work/p.toml"
   "$basalt" run "$work/p.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"

@@ -12,3 +12,5 @@ basalt_add_test(test_dem_protocol_resume SOURCES test_protocol_resume.cpp LIBS b
 basalt_add_test(test_dem_tangential SOURCES test_tangential.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_checkpoint_fuzz SOURCES test_checkpoint_fuzz.cpp LIBS basalt_coupling LABEL slow)
 basalt_add_test(test_dem_slope_scenes SOURCES test_slope_scenes.cpp LIBS basalt_dem)
+basalt_add_test(test_dem_simd SOURCES test_simd.cpp LIBS basalt_dem)
+basalt_add_test(test_dem_simd_flow SOURCES test_simd_flow.cpp LIBS basalt_dem LABEL slow)

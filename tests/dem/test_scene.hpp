@@ -30,6 +30,10 @@ inline Scene lattice_scene(double R_a, double theta_deg, double H_over_d, double
   s.f.L_over_d = L_over_d;
   s.f.W_over_d = W_over_d;
   s.r.settle_ke_per_particle = 1e-8;
+  // The protocol tests' scenarios (how many h_stop stages, when a checkpoint falls) were set on
+  // the reference trajectory: the scalar contact laws. The vector levels' trajectories differ by
+  // round-off, which a flow amplifies (tests/dem/test_simd*.cpp test them).
+  s.r.simd = SimdLevel::scalar;
   return s;
 }
 

@@ -54,24 +54,41 @@ inline double hertz_peak_overlap(double m_star, double R_star, double E_star, do
   return std::pow(15.0 * m_star * v * v / (16.0 * E_star * std::sqrt(R_star)), 0.4);
 }
 
-/// Result of the normal law at one contact.
-struct NormalForce {
-  double elastic;  ///< k_n delta (>0)
-  double total;    ///< elastic - gamma_n v_n, clipped at 0 (no attraction)
-  double sqrt_Rd;  ///< sqrt(R* delta), reused by the tangential law
-  double sqrt_Sm;  ///< sqrt(S_n m*), reused for gamma_t (saves a square root per contact)
+// The laws below are written once for a value type V that is either `double` (one contact:
+// the scalar reference) or a SIMD batch of doubles (several contacts in lanes: xsimd's
+// `batch<double, Arch>`, dem/src/simd/). What V must offer: + - * /, unary -, comparisons
+// giving a mask M, and, found by argument-dependent lookup or here for double, sqrt(V),
+// select(M, V, V) (per lane: the first where the mask is set) and any(M). A law's branch is
+// written `if (any(mask)) { ...; x = select(mask, new, x); }`: for double it is the branch
+// itself (inside it the select is the new value), for a batch every lane computes both sides and
+// keeps its own. The operations and their order are those of the equations in docs/dem.md, the
+// same for every V, so that a batch gives each lane the result of the scalar law up to the
+// contraction of a * b + c into one rounding (FMA) where the instruction set has it.
+
+inline double select(bool mask, double if_set, double otherwise) { return mask ? if_set : otherwise; }
+inline bool any(bool mask) { return mask; }
+
+/// Result of the normal law at one contact (or one per lane).
+template <class V>
+struct NormalForceT {
+  V elastic;  ///< k_n delta (>0)
+  V total;    ///< elastic - gamma_n v_n, clipped at 0 (no attraction)
+  V sqrt_Rd;  ///< sqrt(R* delta), reused by the tangential law
+  V sqrt_Sm;  ///< sqrt(S_n m*), reused for gamma_t (saves a square root per contact)
 };
+using NormalForce = NormalForceT<double>;
 
 /// Hertz with viscoelastic damping (eq. N1-N3 in docs/dem.md):
 ///   k_n = (4/3) E* sqrt(R* delta), S_n = 2 E* sqrt(R* delta), gamma_n = c_n sqrt(S_n m*)
 ///   F_n = max(0, k_n delta - gamma_n v_n),  v_n = d(separation)/dt (< 0 while approaching).
-inline NormalForce hertz_normal(const PairParams& p, double delta, double v_n, double R_star,
-                                double m_star) {
-  const double s = std::sqrt(R_star * delta);
-  const double elastic = (4.0 / 3.0) * p.E_star * s * delta;
-  const double sqrt_Sm = std::sqrt(2.0 * p.E_star * s * m_star);
-  const double f = elastic - p.c_n * sqrt_Sm * v_n;
-  return {elastic, f > 0.0 ? f : 0.0, s, sqrt_Sm};
+template <class V>
+inline NormalForceT<V> hertz_normal(const PairParams& p, V delta, V v_n, V R_star, V m_star) {
+  using std::sqrt;
+  const V s = sqrt(R_star * delta);
+  const V elastic = (4.0 / 3.0) * p.E_star * s * delta;
+  const V sqrt_Sm = sqrt(2.0 * p.E_star * s * m_star);
+  const V f = elastic - p.c_n * sqrt_Sm * v_n;
+  return {elastic, select(f > 0.0, f, V(0.0)), s, sqrt_Sm};
 }
 
 /// Elastic normal energy of a Hertz contact, U = (8/15) E* sqrt(R*) delta^{5/2} = (2/5) k_n delta^2.
@@ -85,66 +102,80 @@ struct TangentialHistory {
   double k_t = 0;  ///< k_t at the last update: for the stiffness-change energy channel
 };
 
-/// Energy channels of the tangential law for one step.
-struct TangentialEnergy {
-  double damping = 0;  ///< gamma_t |v_t|^2 dt (sticking)
-  double sliding = 0;  ///< sliding steps: -F_t . v_t dt - change of spring energy
+/// Energy channels of the tangential law (one step of one contact, or running sums per lane).
+template <class V>
+struct TangentialEnergyT {
+  V damping = 0.0;  ///< gamma_t |v_t|^2 dt (sticking)
+  V sliding = 0.0;  ///< sliding steps: -F_t . v_t dt - change of spring energy
   /// (1/2) |xi|^2 dk_t: energy the spring gains (>0) or loses when k_t = 8 G* sqrt(R* delta)
   /// changes with the overlap at fixed xi. Not a work of any force: the history model is not
   /// conservative, and this channel makes the balance close (docs/dem.md, energy).
-  double stiffness = 0;
+  V stiffness = 0.0;
 };
+using TangentialEnergy = TangentialEnergyT<double>;
 
 /// Mindlin spring with history, viscous damping and Coulomb limit (eq. T1-T4 in docs/dem.md).
 /// n: unit normal (from j to i); vt: tangential relative velocity of i w.r.t. j at the contact;
-/// sqrt_Sm: sqrt(S_n m*) from hertz_normal; h: history, updated in place; f_out: force on i.
-inline void mindlin_tangential(const PairParams& p, const double n[3], const double vt[3],
-                               double sqrt_Rd, double sqrt_Sm, double f_normal, double dt,
-                               TangentialHistory& h, double f_out[3], TangentialEnergy* energy) {
-  // Keep the history in the current tangent plane: remove the normal part, keep the length
-  // (the contact rotated rigidly; shortening it would dissipate spring energy silently).
-  double* xi = h.xi;
-  const double old2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
-  if (old2 > 0.0) {
-    const double xn = xi[0] * n[0] + xi[1] * n[1] + xi[2] * n[2];
-    for (int k = 0; k < 3; ++k) xi[k] -= xn * n[k];
-    const double new2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
-    if (new2 > 0.0) {
-      const double s = std::sqrt(old2 / new2);
-      for (int k = 0; k < 3; ++k) xi[k] *= s;
-    }
+/// sqrt_Rd, sqrt_Sm: from hertz_normal; xi, k_t_last: the history (TangentialHistory), updated
+/// in place; f_out: force on i. With Energy, the step's channels are added to `energy`.
+template <bool Energy, class V>
+inline void mindlin_tangential(const PairParams& p, const V n[3], const V vt[3], V sqrt_Rd,
+                               V sqrt_Sm, V f_normal, double dt, V xi[3], V& k_t_last,
+                               V f_out[3], TangentialEnergyT<V>& energy) {
+  using std::sqrt;
+  // (T2) Keep the history in the current tangent plane: remove the normal part, keep the
+  // length (the contact rotated rigidly; shortening it would dissipate spring energy silently).
+  // A spring of zero length (a new contact) is left as it is.
+  const V old2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+  const auto stretched = old2 > 0.0;
+  if (any(stretched)) {
+    const V xn = xi[0] * n[0] + xi[1] * n[1] + xi[2] * n[2];
+    V r[3];
+    for (int k = 0; k < 3; ++k) r[k] = xi[k] - xn * n[k];
+    const V new2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+    const V s = select(new2 > 0.0, sqrt(old2 / new2), V(1.0));  // (xi along n: left as it is)
+    for (int k = 0; k < 3; ++k) xi[k] = select(stretched, r[k] * s, xi[k]);
   }
-  const double k_t = 8.0 * p.G_star * sqrt_Rd;
-  const double xi_old[3] = {xi[0], xi[1], xi[2]};
-  const double xi_old2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
-  if (energy) energy->stiffness += 0.5 * xi_old2 * (k_t - h.k_t);
-  h.k_t = k_t;
+  // (T1) k_t = 8 G* sqrt(R* delta); the spring energy changes with k_t at fixed xi
+  const V k_t = 8.0 * p.G_star * sqrt_Rd;
+  const V xi_old[3] = {xi[0], xi[1], xi[2]};
+  const V xi_old2 = xi[0] * xi[0] + xi[1] * xi[1] + xi[2] * xi[2];
+  if constexpr (Energy) energy.stiffness += 0.5 * xi_old2 * (k_t - k_t_last);
+  k_t_last = k_t;
   for (int k = 0; k < 3; ++k) xi[k] += vt[k] * dt;
-  // gamma_t = c_t sqrt(S_t m*), S_t = k_t = 8 G* sqrt(R* delta) = (4 G*/E*) S_n
-  const double gamma_t = p.c_t * p.kt_over_Sn * sqrt_Sm;
-  double ft2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    f_out[k] = -k_t * xi[k] - gamma_t * vt[k];
-    ft2 += f_out[k] * f_out[k];
-  }
-  const double limit = p.mu * f_normal;
-  if (ft2 > limit * limit) {
+  // (T3) F_t* = -k_t xi - gamma_t v_t, gamma_t = c_t sqrt(S_t m*),
+  // S_t = k_t = 8 G* sqrt(R* delta) = (4 G*/E*) S_n
+  const V gamma_t = p.c_t * p.kt_over_Sn * sqrt_Sm;
+  for (int k = 0; k < 3; ++k) f_out[k] = -k_t * xi[k] - gamma_t * vt[k];
+  const V ft2 = f_out[0] * f_out[0] + f_out[1] * f_out[1] + f_out[2] * f_out[2];
+  // (T4) Coulomb: |F_t*| > mu F_n slides
+  const V limit = p.mu * f_normal;
+  const auto sliding = ft2 > limit * limit;
+  if (any(sliding)) {
     // Sliding: scale the force to the Coulomb limit and truncate the spring so that it alone
     // carries that force (no damping while sliding).
     // Energy lost in this step = work taken from the relative motion minus the change of
     // spring energy: -F_t . v_t dt - (k_t/2)(|xi_new|^2 - |xi_old|^2). In steady sliding this
     // is mu F_n |slip|; it also counts the spring energy released when the limit drops.
-    const double scale = ft2 > 0.0 ? limit / std::sqrt(ft2) : 0.0;
-    double work_in = 0.0, xi_new2 = 0.0;
+    const V scale = select(ft2 > 0.0, limit / sqrt(ft2), V(0.0));
+    const auto stiff = k_t > 0.0;
+    V work_in = 0.0, xi_new2 = 0.0;
     for (int k = 0; k < 3; ++k) {
-      f_out[k] *= scale;
-      work_in -= f_out[k] * (xi[k] - xi_old[k]);
-      xi[k] = k_t > 0.0 ? -f_out[k] / k_t : 0.0;
-      xi_new2 += xi[k] * xi[k];
+      const V f = f_out[k] * scale;
+      work_in -= f * (xi[k] - xi_old[k]);
+      const V x = select(stiff, -f / k_t, V(0.0));
+      xi_new2 += x * x;
+      f_out[k] = select(sliding, f, f_out[k]);
+      xi[k] = select(sliding, x, xi[k]);
     }
-    if (energy) energy->sliding += work_in - 0.5 * k_t * (xi_new2 - xi_old2);
-  } else if (energy) {
-    energy->damping += gamma_t * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]) * dt;
+    if constexpr (Energy)
+      energy.sliding += select(sliding, work_in - 0.5 * k_t * (xi_new2 - xi_old2), V(0.0));
+  }
+  if constexpr (Energy) {
+    const auto sticking = !sliding;
+    if (any(sticking))
+      energy.damping +=
+          select(sticking, gamma_t * (vt[0] * vt[0] + vt[1] * vt[1] + vt[2] * vt[2]) * dt, V(0.0));
   }
 }
 

@@ -137,6 +137,9 @@ class Engine {
   const Material& material() const { return material_; }
   const RunSpec& run_spec() const { return run_; }
   const PairParams& pair_params(ContactKind k) const { return pair_[static_cast<int>(k)]; }
+  /// The instruction set the contact laws run on (RunSpec::simd resolved at construction;
+  /// simd_level_name in simd.hpp names it).
+  SimdLevel simd_level() const { return simd_; }
   /// Overlap, as a fraction of the smaller radius, at which a contact of this kind stops the
   /// run: max(RunSpec::max_overlap_fraction, kOverlapLoadMargin x the elastic Hertz overlap
   /// of a head-on impact at RunSpec::max_impact_speed, for the flow particle size that
@@ -246,6 +249,7 @@ class Engine {
   bool flat_wall_;
   double wall_z_;
   PairParams pair_[3];
+  SimdLevel simd_ = SimdLevel::scalar;  // resolved RunSpec::simd
   double overlap_bound_[3] = {0, 0, 0};  // see overlap_bound()
   void setup_overlap_bounds();
   // The worst-case impact of a flow particle of radius r in contact kind k (0 flow-flow with

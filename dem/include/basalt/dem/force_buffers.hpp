@@ -28,17 +28,22 @@ struct alignas(64) ForceAccumulator {
 struct ContactBatch {
   enum Column { nx, ny, nz, delta, ai, aj, R_star, m_star, vn, vtx, vty, vtz, fn, sqrt_Rd,
                 sqrt_Sm, ftx, fty, ftz, kColumns };
-  std::size_t cap = 0;
+  /// Lanes of the widest vector kernel of the contact laws: a column has room for its contacts
+  /// rounded up to this many, which the kernels fill with zero contacts (dem/src/simd/).
+  static constexpr std::size_t kLanes = 8;
+  std::size_t cap = 0;             ///< contacts the batch holds
+  std::size_t stride = 0;          ///< cap rounded up to kLanes: the length of a column
   std::vector<std::uint32_t> i;  ///< flow particle
   std::vector<std::uint32_t> j;  ///< partner: flow index, base index, 0 for the wall
   std::vector<std::uint32_t> k;  ///< list entry (the wall: the particle), indexes the history
-  std::vector<double> col;       // kColumns x cap
+  std::vector<double> col;       // kColumns x stride
   void reserve(std::size_t n) {
     cap = n;
+    stride = (n + kLanes - 1) / kLanes * kLanes;
     i.resize(n); j.resize(n); k.resize(n);
-    col.resize(kColumns * n);
+    col.resize(kColumns * stride);
   }
-  double* column(Column c) { return col.data() + static_cast<std::size_t>(c) * cap; }
+  double* column(Column c) { return col.data() + static_cast<std::size_t>(c) * stride; }
 };
 
 /// One thread's batches, one per contact kind.

@@ -81,6 +81,16 @@ enum class DampingModel : std::uint8_t {
   calibrated,
 };
 
+/// The instruction set of the contact laws (docs/dem.md, "Vector contact laws"): the scalar
+/// reference or one of the vector kernels, all compiled into every build and chosen at run time.
+enum class SimdLevel : std::uint8_t {
+  automatic,  ///< the environment variable BASALT_SIMD if set, else the widest this CPU runs
+  scalar,     ///< one contact at a time: the reference
+  sse2,       ///< 2 contacts per instruction (x86-64 baseline)
+  avx2,       ///< 4, with FMA
+  avx512,     ///< 8 (AVX-512F), with FMA
+};
+
 struct RunSpec {
   double dt = 1e-5;                ///< time step [s]
   double t_max = 100.0;            ///< upper bound on simulated time of a protocol [s]
@@ -91,6 +101,9 @@ struct RunSpec {
   int min_particles_per_thread = 500;
   double gravity = 9.81;           ///< |g| [m/s^2]
   DampingModel damping = DampingModel::calibrated;
+  /// Instruction set of the contact laws; a level this CPU cannot run is refused. Results are
+  /// deterministic for a given build, level and thread count; levels differ by round-off.
+  SimdLevel simd = SimdLevel::automatic;
   // --- time-step check (docs/dem.md, "Time-step check")
   double max_impact_speed = 3.0;   ///< largest expected relative impact speed [m/s]
   double min_steps_per_contact = 20.0;  ///< refuse dt when t_c(v_max)/dt is smaller
