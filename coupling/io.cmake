@@ -10,6 +10,7 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/io/shallow_case.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/output.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/lammps_dump.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/io/dump_import.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/profile_reader.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/fits_json.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/export_deck.cpp
