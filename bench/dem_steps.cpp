@@ -8,15 +8,28 @@
 //       LAMMPS/LIGGGHTS data file, base = type 2), DIR/in.liggghts and DIR/in.lammps (the
 //       `basalt export` contact law reading state.data; `-var run_steps N`) and DIR/prepare.json.
 //   basalt_dem_steps time CASE.toml --state DIR/state.bin --steps N [--threads T] [--energy 0|1]
+//                    [--simd LEVEL]
 //       Resume the state, run 50 untimed warm-up steps, time N steps; print one JSON line.
+//       LEVEL: the contact laws' instruction set (scalar|sse2|avx2|avx512|auto, default auto).
+//   basalt_dem_steps levels CASE.toml --state DIR/state.bin --steps N [--repeats R]
+//                    [--threads T] [--energy 0|1]
+//       The contact laws' levels against scalar in one process (docs/performance.md, "Vector
+//       contact laws"): R rounds, each timing N steps from the state (after 50 warm-up steps)
+//       at every level this CPU runs, scalar first, and the laws alone (passes 3 and 4) on
+//       batches of 256 synthetic contacts; one JSON line per run, then the ratios of each
+//       level's CPU time to scalar's in the same round (median, min-max).
 // particle-steps/s counts flow particles only (base particles are fixed and never integrated),
 // for basalt and for the peers alike.
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <random>
 #include <string>
 #include <vector>
 
@@ -24,6 +37,7 @@
 
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/export_deck.hpp"
+#include "basalt/dem/simd.hpp"
 #include "basalt/dem/simulation.hpp"
 
 namespace fs = std::filesystem;
@@ -42,7 +56,9 @@ double process_cpu_s() {
 int usage() {
   std::cerr << "usage: basalt_dem_steps prepare CASE.toml --out DIR [--develop SECONDS]\n"
                "       basalt_dem_steps time CASE.toml --state FILE --steps N [--threads T] "
-               "[--energy 0|1]\n";
+               "[--energy 0|1] [--simd LEVEL]\n"
+               "       basalt_dem_steps levels CASE.toml --state FILE --steps N [--repeats R] "
+               "[--threads T] [--energy 0|1]\n";
   return 2;
 }
 
@@ -50,6 +66,89 @@ void write_text(const fs::path& f, const std::string& text) {
   std::ofstream out(f);
   out << text;
   if (!out) throw std::runtime_error("cannot write " + f.string());
+}
+
+// The laws alone: `calls` evaluations of a batch of 256 synthetic contacts of a chute (d = 5 mm,
+// speeds ~0.3 m/s, about half of them sliding) with friction and energy, at a level [CPU s].
+double time_laws(dem::SimdLevel level, const dem::PairParams& p, long calls) {
+  constexpr std::uint32_t n = 256;
+  dem::ContactBatch b;
+  b.reserve(n);
+  std::vector<dem::TangentialHistory> H(n);
+  std::mt19937_64 rng(5);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), u01(0.0, 1.0);
+  using B = dem::ContactBatch;
+  for (std::uint32_t q = 0; q < n; ++q) {
+    const double nz = u(rng), nr = std::sqrt(1 - nz * nz), ph = 3.14159 * u(rng);
+    const double n3[3] = {nr * std::cos(ph), nr * std::sin(ph), nz};
+    const double t3[3] = {-std::sin(ph), std::cos(ph), 0.0};  // a tangent
+    b.column(B::nx)[q] = n3[0]; b.column(B::ny)[q] = n3[1]; b.column(B::nz)[q] = n3[2];
+    b.column(B::delta)[q] = 1e-5 * u01(rng);
+    b.column(B::R_star)[q] = 1.25e-3;
+    b.column(B::m_star)[q] = 8.7e-5;
+    b.column(B::vn)[q] = 0.2 * u(rng);
+    const double vt = 0.3 * u(rng);
+    b.column(B::vtx)[q] = vt * t3[0]; b.column(B::vty)[q] = vt * t3[1]; b.column(B::vtz)[q] = 0.0;
+    b.k[q] = (q * 37) % n;
+  }
+  const double c0 = process_cpu_s();
+  double sink = 0;
+  for (long c = 0; c < calls; ++c)
+    sink += dem::evaluate_contact_laws(level, p, b, n, H.data(), 1e-5, true, true, false).normal_damping;
+  const double cpu = process_cpu_s() - c0;
+  if (!std::isfinite(sink)) std::fprintf(stderr, "non-finite sums\n");
+  return cpu;
+}
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+// `basalt_dem_steps levels`: every level this CPU runs against scalar, alternated in rounds.
+int time_levels(const coupling::DemSpecs& spec, const std::string& state, long steps, int repeats) {
+  const std::vector<dem::SimdLevel> levels = dem::supported_simd_levels();
+  std::map<std::string, std::vector<double>> step_ratio, law_ratio;
+  const long law_calls = 20000;
+  for (int r = 0; r < repeats; ++r) {
+    double step_scalar = 0, law_scalar = 0;
+    for (const dem::SimdLevel level : levels) {
+      coupling::DemSpecs s = spec;
+      s.run.simd = level;
+      dem::Simulation sim(s.material, s.base, s.flow, s.run);
+      sim.resume(state);
+      sim.engine().run_steps(50);
+      const double c0 = process_cpu_s();
+      sim.engine().run_steps(static_cast<std::uint64_t>(steps));
+      const double cpu = process_cpu_s() - c0;
+      const double laws = time_laws(level, sim.engine().pair_params(dem::ContactKind::flow_flow), law_calls);
+      const char* name = dem::simd_level_name(level);
+      if (level == dem::SimdLevel::scalar) {
+        step_scalar = cpu;
+        law_scalar = laws;
+      }
+      step_ratio[name].push_back(cpu / step_scalar);
+      law_ratio[name].push_back(laws / law_scalar);
+      std::printf("{\"round\": %d, \"simd\": \"%s\", \"n_flow\": %zu, \"steps\": %ld, "
+                  "\"cpu_s\": %.6f, \"particle_steps_per_cpu_s\": %.6g, \"laws_cpu_s\": %.6f, "
+                  "\"laws_contacts_per_cpu_s\": %.6g, \"ke_end\": %.9g}\n",
+                  r, name, sim.n_flow(), steps, cpu,
+                  static_cast<double>(sim.n_flow()) * static_cast<double>(steps) / cpu, laws,
+                  256.0 * static_cast<double>(law_calls) / laws, sim.engine().kinetic_energy());
+      std::fflush(stdout);
+    }
+  }
+  std::printf("# CPU time / scalar's in the same round, median (min-max) over %d rounds\n", repeats);
+  std::printf("# level   whole step              laws alone (passes 3-4)\n");
+  for (const dem::SimdLevel level : levels) {
+    const auto& a = step_ratio[dem::simd_level_name(level)];
+    const auto& l = law_ratio[dem::simd_level_name(level)];
+    std::printf("# %-7s %.3f (%.3f-%.3f)   %.3f (%.3f-%.3f)\n", dem::simd_level_name(level),
+                median(a), *std::min_element(a.begin(), a.end()), *std::max_element(a.begin(), a.end()),
+                median(l), *std::min_element(l.begin(), l.end()), *std::max_element(l.begin(), l.end()));
+  }
+  return 0;
 }
 
 }  // namespace
@@ -62,6 +161,8 @@ int main(int argc, char** argv) {
   long steps = 2000;
   int threads = 1;
   bool energy = true;
+  int repeats = 5;
+  dem::SimdLevel simd = dem::SimdLevel::automatic;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
     if (k == "--out") out = v;
@@ -70,7 +171,12 @@ int main(int argc, char** argv) {
     else if (k == "--steps") steps = std::atol(v.c_str());
     else if (k == "--threads") threads = std::atoi(v.c_str());
     else if (k == "--energy") energy = std::atoi(v.c_str()) != 0;
-    else return usage();
+    else if (k == "--repeats") repeats = std::atoi(v.c_str());
+    else if (k == "--simd") {
+      const auto l = dem::parse_simd_level(v);
+      if (!l) return usage();
+      simd = *l;
+    } else return usage();
   }
   try {
     const coupling::Case c = coupling::load_case(case_path);
@@ -118,6 +224,7 @@ int main(int argc, char** argv) {
       if (state.empty()) return usage();
       s.run.threads = threads;
       s.run.track_energy = energy;
+      s.run.simd = simd;
       dem::Simulation sim(s.material, s.base, s.flow, s.run);
       sim.resume(state);
       sim.engine().run_steps(50);  // warm-up: lists and caches for this thread count
@@ -133,15 +240,21 @@ int main(int argc, char** argv) {
       double ke_t = 0;  // translational, as the peers' `compute ke`
       for (std::size_t i = 0; i < e.size(); ++i)
         ke_t += 0.5 * e.mass()[i] * (e.vx()[i] * e.vx()[i] + e.vy()[i] * e.vy()[i] + e.vz()[i] * e.vz()[i]);
-      std::printf("{\"engine\": \"basalt\", \"threads\": %d, \"energy\": %d, \"n_flow\": %zu, "
+      std::printf("{\"engine\": \"basalt\", \"simd\": \"%s\", \"threads\": %d, \"energy\": %d, \"n_flow\": %zu, "
                   "\"n_base\": %zu, \"steps\": %ld, \"wall_s\": %.6f, \"cpu_s\": %.6f, "
                   "\"particle_steps_per_s\": %.6g, \"particle_steps_per_cpu_s\": %.6g, "
                   "\"rebuilds\": %llu, \"contacts\": %zu, \"t_end\": %.6f, \"ke_translational_end\": %.6g, "
                   "\"gravity_work\": %.17g, \"dissipation\": %.17g}\n",
-                  threads, energy ? 1 : 0, sim.n_flow(), sim.n_base(), steps, wall, cpu, ps / wall, ps / cpu,
+                  dem::simd_level_name(e.simd_level()), threads, energy ? 1 : 0, sim.n_flow(), sim.n_base(), steps, wall, cpu, ps / wall, ps / cpu,
                   static_cast<unsigned long long>(p1.rebuilds - p0.rebuilds),
                   e.contact_count(), e.time(), ke_t, e.energy().gravity_work, e.energy().dissipation());
       return 0;
+    }
+    if (mode == "levels") {
+      if (state.empty()) return usage();
+      s.run.threads = threads;
+      s.run.track_energy = energy;
+      return time_levels(s, state, steps, repeats);
     }
     return usage();
   } catch (const std::exception& ex) {
