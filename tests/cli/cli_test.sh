@@ -291,6 +291,9 @@ hstop_resumes_where_it_stopped)
   sed -e 's/^t_max = .*/t_max = 4.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
       "$src/tests/cli/data/tiny_run.toml" >"$work/h.toml"
   printf '\n[hstop]\nhold_time = 0.05\nstep_deg = 4.0\n' >>"$work/h.toml"
+  # (at the scalar contact laws: on this scene the stop comes close to t_max, which another
+  # realisation of the flow, such as an FMA level's, may pass)
+  export BASALT_SIMD=scalar
   "$basalt" hstop "$work/h.toml" --out "$work/o" --quiet >"$work/out1" 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   grep -q "found = true" "$work/out1" || fail "not found: $(cat "$work/out1")"
   [[ -f $work/o/checkpoint.bin ]] || fail "no interval checkpoint"
@@ -308,6 +311,7 @@ hstop_resumes_where_it_stopped)
   "$basalt" check "$work/bad.toml" 2>"$work/err"; rc=$?
   [[ $rc == 2 ]] || fail "bad step_deg: exit $rc"
   grep -q "bad.toml:.*hstop.step_deg = 30.*must be in (0, flow.theta_deg = 24)" "$work/err" || fail "message: $(cat "$work/err")"
+  unset BASALT_SIMD
   ;;
 run_continuum_start_checks_impact_speed)
   # dem.start = "column" on a scene the column model levitates: the predicted state would
