@@ -14,4 +14,5 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/io/profile_reader.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/fits_json.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/io/export_deck.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/io/deck_scripts.cpp
 )

@@ -423,7 +423,7 @@ run_starts_from_a_stored_profile)
   # (run a at the scalar contact laws: at the FMA levels this scene's dilute top bin comes out
   # with a coarse-grained T < 0, which a start profile may not have)
   sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
-  BASALT_SIMD=scalar "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   sed -e 's|^start = "column"|start = "profile"\nstart_profile = "a/profile.csv"|' \
     "$src/tests/cli/data/tiny_column_start.toml" >"$work/p.toml"
   "$basalt" run "$work/p.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"

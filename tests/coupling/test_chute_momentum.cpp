@@ -33,6 +33,11 @@ TEST(ChuteMomentumBalance, SteadyFlowOnARoughBaseCarriesItsWeight) {
   r.steady_window = 1.0;
   r.steady_tolerance = 0.3;
   r.seed = 3;
+  // The balance is checked on one realisation of this small box over 1.5 s, whose noise is
+  // about as large as the tolerance (bulk tau/P over seeds 3-6: 0.474-0.496 with the scalar laws,
+  // 0.477-0.493 with avx512, tan theta = 0.488): the realisation is the scalar contact laws' (the
+  // vector levels follow other trajectories from round-off on; tests/dem/test_simd*.cpp test them).
+  r.simd = dem::SimdLevel::scalar;
   dem::Simulation sim(m, b, f, r);
   sim.fill();
   const auto steady = sim.run_to_steady();

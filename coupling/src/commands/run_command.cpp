@@ -23,6 +23,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/dem/binary_io.hpp"
+#include "basalt/dem/simd.hpp"
 #include "basalt/dem/simulation.hpp"
 #include "flow_start.hpp"
 
@@ -70,6 +71,7 @@ JsonObject run_json(const Case& c, const dem::Simulation& sim, const dem::Steady
       .set("particle_steps_per_s", st.particle_steps_per_s)
       .set("wall_time_s", wall)
       .set("threads", static_cast<long long>(st.threads))
+      .set("simd", std::string(dem::simd_level_name(sim.engine().simd_level())))  // contact laws' level
       .set("neighbour_rebuilds", static_cast<long long>(st.rebuilds))
       .set("max_approach_speed", st.max_approach_speed)
       .set("impact_speed_exceeded", st.impact_speed_exceeded)

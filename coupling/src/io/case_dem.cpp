@@ -31,10 +31,12 @@ void check_start_profile(const Section& s, const std::string& path) {
   const auto& p = t.profile;
   if (p.size() < 2)
     s.fail("start_profile", fmt::format("{} has {} rows; a profile of the layer needs at least 2", path, p.size()));
+  // T may be slightly negative in a dilute top bin of a coarse-grained DEM profile (the kernel
+  // estimate of a variance); the start takes it as 0.
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!(std::isfinite(p.z[i]) && std::isfinite(p.u[i]) && std::isfinite(p.T[i]) && std::isfinite(p.phi[i]) &&
-          p.phi[i] >= 0 && p.T[i] >= 0) || (i > 0 && !(p.z[i] > p.z[i - 1])))
-      s.fail("start_profile", fmt::format("{}: row {} (z/d = {}) needs finite u, T >= 0, phi >= 0 and z "
+          p.phi[i] >= 0) || (i > 0 && !(p.z[i] > p.z[i - 1])))
+      s.fail("start_profile", fmt::format("{}: row {} (z/d = {}) needs finite u and T, phi >= 0 and z "
                                           "increasing", path, i + 1, p.z[i]));
   }
 }
@@ -85,8 +87,8 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
     if (m.start != DemStart::profile)
       s.fail("start_profile", "is read only with start = \"profile\"");
     m.start_profile = *f;
-    const fs::path p = fs::path(*f).is_absolute() ? fs::path(*f) : fs::path(s.file()).parent_path() / *f;
-    m.start_profile_path = p.lexically_normal().string();
+    const fs::path file = fs::path(*f).is_absolute() ? fs::path(*f) : fs::path(s.file()).parent_path() / *f;
+    m.start_profile_path = file.lexically_normal().string();
     check_start_profile(s, m.start_profile_path);
   } else if (m.start == DemStart::profile) {
     s.fail_missing("start_profile", "the profile.csv to start from (start = \"profile\"; relative to the case file)");

@@ -216,18 +216,22 @@ std::vector<fs::path> script_dirs() {
 
 }  // namespace
 
+fs::path find_script(const std::string& script_name, std::string* looked) {
+  std::string tried;
+  for (const auto& dir : script_dirs()) {
+    tried += (tried.empty() ? "" : ", ") + (dir / script_name).string();
+    if (fs::exists(dir / script_name)) return dir / script_name;
+  }
+  if (looked) *looked = tried;
+  return {};
+}
+
 bool run_plot_script(const std::string& script_name, const std::vector<std::string>& args,
                      std::string* why_not) {
   const char* env_python = std::getenv("BASALT_PYTHON");
   const std::string python = env_python ? env_python : BASALT_PLOT_PYTHON;
-  std::string script, looked;
-  for (const auto& dir : script_dirs()) {
-    looked += (looked.empty() ? "" : ", ") + (dir / script_name).string();
-    if (fs::exists(dir / script_name)) {
-      script = (dir / script_name).string();
-      break;
-    }
-  }
+  std::string looked;
+  const std::string script = find_script(script_name, &looked).string();
   if (script.empty()) {
     if (why_not) *why_not = "plotting script not found (looked for " + looked + "; BASALT_SCRIPT_DIR sets the folder)";
     return false;

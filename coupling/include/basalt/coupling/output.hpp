@@ -61,6 +61,11 @@ class JsonObject {
 JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, double theta_deg,
                         double R_a, double H_over_d, double wall_time_s);
 
+// The file coupling/scripts/<script_name> as this binary finds it: in BASALT_SCRIPT_DIR, else
+// scripts/ beside the executable (or the Python module), else the installed share/basalt/scripts.
+// Empty when it is in none of them; `looked` (if given) then lists the places tried.
+std::filesystem::path find_script(const std::string& script_name, std::string* looked = nullptr);
+
 // Runs coupling/scripts/<script_name> with Debian's /usr/bin/python3 (BASALT_PYTHON and
 // BASALT_SCRIPT_DIR override both). Returns false, with the reason, when Python, matplotlib or
 // the script is missing or the script fails.
