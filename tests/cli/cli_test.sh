@@ -451,6 +451,16 @@ assert abs(warm / q - 1) < 0.25, (warm, q)
 assert abs(rest) < 0.1 * q, (rest, q)
 PY
   ;;
+export_writes_the_lammps_deck)
+  # Without LAMMPS installed: the deck is written, with the contact converter the binary finds
+  # beside itself (the script of coupling/scripts/, executable, valid Python).
+  "$basalt" export "$src/cases/default.toml" --engine lammps --out "$work/deck" >/dev/null 2>"$work/err" ||
+    fail "exit $?: $(tail -3 "$work/err")"
+  for f in in.basalt base.data README.md contacts_to_basalt.py; do [[ -s $work/deck/$f ]] || fail "no $f"; done
+  cmp -s "$work/deck/contacts_to_basalt.py" "$src/coupling/scripts/contacts_to_basalt.py" || fail "converter differs"
+  [[ -x $work/deck/contacts_to_basalt.py ]] || fail "converter not executable"
+  python3 -m py_compile "$work/deck/contacts_to_basalt.py" || fail "converter does not compile"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"
