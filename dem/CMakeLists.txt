@@ -13,6 +13,9 @@ add_library(basalt_dem STATIC
   src/checkpoint.cpp
   src/output.cpp
   src/simulation.cpp
+  src/protocol_state.cpp
+  src/steady_state.cpp
+  src/hstop.cpp
 )
 target_include_directories(basalt_dem PUBLIC include)
 target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX basalt_geometry PRIVATE basalt_warnings

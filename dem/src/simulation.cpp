@@ -12,14 +12,17 @@
 #include <stdexcept>
 
 #include "basalt/dem/binary_io.hpp"
+#include "simulation_internal.hpp"
 
 namespace basalt::dem {
 
-namespace {
-double wall_now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-}  // namespace
+using detail::decode_protocol;
+using detail::encode_protocol;
+using detail::check_protocol;
+using detail::steps_until;
+using detail::time_left_or_sample_owed;
+using detail::wall_now;
+
 
 const char* to_string(FlowState s) {
   switch (s) {
@@ -43,173 +46,9 @@ const char* to_string(ProtocolPhase p) {
   return "?";
 }
 
-namespace {
-
-// The protocol state as stored in the checkpoint's extension, tagged and versioned on its
-// own so that it can change without touching the engine's format.
-constexpr char kProtocolTag[4] = {'P', 'R', 'O', 'T'};
-// Version 2 added the h_stop state, 3 the scene tag, 4 the averaging window and its
-// observer's state; versions 1 to 3 are still read.
-constexpr std::uint32_t kProtocolVersion = 4;
-
-std::string encode_protocol(const ProtocolState& p) {
-  detail::Writer w;
-  w.buf.append(kProtocolTag, sizeof(kProtocolTag));
-  w.pod(kProtocolVersion);
-  w.pod(p.phase);
-  w.pod(p.settle_t_end); w.pod(p.settle_t_min); w.pod(p.settle_ke_stop); w.pod(p.settle_next_check);
-  w.pod(p.settle_theta_deg);
-  w.pod(p.t_flow_start); w.pod(p.next_sample_step);
-  w.vec(p.sample_t); w.vec(p.sample_ke);
-  w.pod(p.steady_measure);
-  w.pod(p.below_since);
-  w.pod(p.steady.reached); w.pod(p.steady.t_steady); w.pod(p.steady.relative_change); w.pod(p.steady.ke_mean);
-  w.pod(static_cast<std::uint64_t>(p.snapshots.size()));
-  for (const auto& s : p.snapshots) {
-    w.pod(s.step);
-    w.pod(s.t);
-    w.str(s.file);
-  }
-  w.pod(static_cast<std::uint64_t>(p.hstop_stages.size()));
-  for (const auto& st : p.hstop_stages) {
-    w.pod(st.theta_deg); w.pod(st.state); w.pod(st.ke_start); w.pod(st.ke_end); w.pod(st.relative_change);
-  }
-  w.pod(p.hstop_ke_start);
-  w.pod(p.hstop_theta_deg);
-  w.pod(p.hstop_done);
-  w.str(p.scene_tag);
-  w.pod(p.average_start_step);
-  w.pod(p.average_last_sample_step);
-  w.str(p.observer_state);
-  w.pod(p.release_ke_max);
-  return std::move(w.buf);
-}
-
-// What the protocols index with or loop over, checked against the loaded engine.
-void check_protocol(const ProtocolState& p, const Engine& e, const std::string& path) {
-  const auto refuse = [&](const std::string& what) {
-    throw std::runtime_error("checkpoint " + path + " is corrupted: the protocol state's " + what);
-  };
-  const std::uint64_t step = e.step_count();
-  const auto finite = [](std::initializer_list<double> v) {
-    for (double x : v)
-      if (!std::isfinite(x)) return false;
-    return true;
-  };
-  if (!finite({p.settle_t_end, p.settle_t_min, p.settle_ke_stop, p.t_flow_start, p.steady_measure, p.below_since,
-               p.steady.t_steady, p.steady.relative_change, p.steady.ke_mean, p.hstop_ke_start}))
-    refuse("times or energies (not finite)");
-  for (double th : {p.settle_theta_deg, p.hstop_theta_deg})
-    if (!(th >= 0 && th < 90)) refuse("slope " + std::to_string(th) + " deg");
-  for (std::size_t k = 0; k < p.sample_t.size(); ++k)
-    if (!finite({p.sample_t[k], p.sample_ke[k]})) refuse("kinetic-energy samples (not finite)");
-  // sample and check steps lie ahead of the state, at most one sampling interval (a sample
-  // owed by a checkpoint written inside its step is due now)
-  const auto ahead = [&](std::uint64_t s) { return s <= step + 1000000000ULL; };
-  if (!ahead(p.next_sample_step) || !ahead(p.settle_next_check)) refuse("next sample step");
-  if (p.phase == ProtocolPhase::averaging &&
-      !(p.average_start_step <= p.average_last_sample_step && p.average_last_sample_step <= step))
-    refuse("averaging window (start " + std::to_string(p.average_start_step) + ", last sample " +
-           std::to_string(p.average_last_sample_step) + ", state at step " + std::to_string(step) + ")");
-}
-
-ProtocolState decode_protocol(const std::string& bytes, const std::string& path) {
-  detail::Reader r;
-  r.buf = bytes;
-  r.path = path;
-  r.need(sizeof(kProtocolTag));
-  if (std::memcmp(bytes.data(), kProtocolTag, sizeof(kProtocolTag)) != 0)
-    throw std::runtime_error("checkpoint " + path + ": the protocol state is not basalt's");
-  r.pos = sizeof(kProtocolTag);
-  const auto version = r.pod<std::uint32_t>();
-  if (version < 1 || version > kProtocolVersion)
-    throw std::runtime_error("checkpoint " + path + " has protocol state version " +
-                             std::to_string(version) + "; this basalt reads versions 1 to " +
-                             std::to_string(kProtocolVersion));
-  ProtocolState p;
-  p.phase = r.pod<ProtocolPhase>();
-  const ProtocolPhase last = version >= 4 ? ProtocolPhase::averaging
-                             : version >= 2 ? ProtocolPhase::hstop
-                                            : ProtocolPhase::steady;
-  if (p.phase > last)
-    throw std::runtime_error("checkpoint " + path + ": unknown protocol phase");
-  p.settle_t_end = r.pod<double>(); p.settle_t_min = r.pod<double>();
-  p.settle_ke_stop = r.pod<double>(); p.settle_next_check = r.pod<std::uint64_t>();
-  p.settle_theta_deg = r.pod<double>();
-  p.t_flow_start = r.pod<double>(); p.next_sample_step = r.pod<std::uint64_t>();
-  r.vec(p.sample_t); r.vec(p.sample_ke);
-  p.steady_measure = r.pod<double>();
-  p.below_since = r.pod<double>();
-  p.steady.reached = r.pod<bool>(); p.steady.t_steady = r.pod<double>();
-  p.steady.relative_change = r.pod<double>(); p.steady.ke_mean = r.pod<double>();
-  const auto n = r.pod<std::uint64_t>();
-  for (std::uint64_t k = 0; k < n; ++k) {
-    SnapshotEntry e;
-    e.step = r.pod<std::uint64_t>();
-    e.t = r.pod<double>();
-    e.file = r.str();
-    p.snapshots.push_back(std::move(e));
-  }
-  if (version >= 2) {
-    const auto ns = r.pod<std::uint64_t>();
-    for (std::uint64_t k = 0; k < ns; ++k) {
-      HstopStage st;
-      st.theta_deg = r.pod<double>();
-      st.state = r.pod<FlowState>();
-      if (st.state > FlowState::stopped)
-        throw std::runtime_error("checkpoint " + path + ": unknown h_stop stage state");
-      st.ke_start = r.pod<double>(); st.ke_end = r.pod<double>(); st.relative_change = r.pod<double>();
-      p.hstop_stages.push_back(st);
-    }
-    p.hstop_ke_start = r.pod<double>();
-    p.hstop_theta_deg = r.pod<double>();
-    p.hstop_done = r.pod<bool>();
-  }
-  if (version >= 3) p.scene_tag = r.str();
-  if (version >= 4) {
-    p.average_start_step = r.pod<std::uint64_t>();
-    p.average_last_sample_step = r.pod<std::uint64_t>();
-    p.observer_state = r.str();
-    p.release_ke_max = r.pod<double>();
-  }
-  if (!r.at_end() || p.sample_t.size() != p.sample_ke.size())
-    throw std::runtime_error("checkpoint " + path + ": the protocol state is malformed");
-  return p;
-}
-
-// Steps from now to `target` (0 when it is now: a sample owed by a resumed checkpoint).
-std::uint64_t steps_until(const Engine& e, std::uint64_t target) {
-  return target > e.step_count() ? target - e.step_count() : 0;
-}
-
-// Whether a sampling loop goes on: time is left before t_end, or the sample due at step
-// `next` lies inside the current chunk (a checkpoint written inside that chunk resumes it and
-// takes its sample whatever the time, as the uninterrupted run did).
-bool time_left_or_sample_owed(const Engine& e, double t_end, std::uint64_t next, std::uint64_t chunk) {
-  return e.time() < t_end || e.step_count() + chunk > next;
-}
-
-}  // namespace
-
 std::size_t estimate_particle_count(const Material& m, double L, double W, double H, double phi) {
   const double v_mean = geometry::mean_particle_volume(m.d, m.size_spread);
   return static_cast<std::size_t>(std::lround(phi * L * W * H / v_mean));
-}
-
-double relative_trend(std::span<const double> t, std::span<const double> y) {
-  const std::size_t n = t.size();
-  if (n < 3) return 1e300;
-  double mt = 0, my = 0;
-  for (std::size_t i = 0; i < n; ++i) { mt += t[i]; my += y[i]; }
-  mt /= static_cast<double>(n);
-  my /= static_cast<double>(n);
-  double sty = 0, stt = 0;
-  for (std::size_t i = 0; i < n; ++i) {
-    sty += (t[i] - mt) * (y[i] - my);
-    stt += (t[i] - mt) * (t[i] - mt);
-  }
-  if (stt <= 0 || my == 0) return 1e300;
-  return std::abs(sty / stt) * (t[n - 1] - t[0]) / std::abs(my);
 }
 
 Simulation::Simulation(const Material& material, const BaseSpec& base, const FlowSpec& flow,
@@ -634,115 +473,6 @@ ReleaseReport Simulation::run_release(double t_end, double ke_stop_per_particle)
   return rep;
 }
 
-void Simulation::begin_flowing() {
-  proto_.phase = ProtocolPhase::flowing;
-  proto_.t_flow_start = engine_->time();
-  reset_detector();
-}
-
-void Simulation::reset_detector() {
-  ProtocolState& p = proto_;
-  p.next_sample_step = engine_->step_count() + static_cast<std::uint64_t>(run_.sample_every);
-  p.sample_t.clear();
-  p.sample_ke.clear();
-  p.steady_measure = 0;
-  p.below_since = -1;
-  p.steady = SteadyReport{};
-}
-
-
-// One KE sample of the detector: keep the last `window` samples (the test's span), and once the
-// span is full test the criterion. True when steady.
-bool steady_sample(ProtocolState& p, double t, double ke, std::size_t window, double steady_window,
-                   double tolerance, double dt_sample) {
-  p.sample_t.push_back(t);
-  p.sample_ke.push_back(ke);
-  if (p.sample_t.size() > window) {  // (a checkpoint of a longer span may hold more than one extra)
-    const auto drop = static_cast<std::ptrdiff_t>(p.sample_t.size() - window);
-    p.sample_t.erase(p.sample_t.begin(), p.sample_t.begin() + drop);
-    p.sample_ke.erase(p.sample_ke.begin(), p.sample_ke.begin() + drop);
-  }
-  if (p.sample_t.size() < window) return false;
-  p.steady_measure = relative_trend(p.sample_t, p.sample_ke);
-  if (p.steady_measure >= tolerance) {
-    p.below_since = -1;
-    return false;
-  }
-  // One window that passes is not enough: the test is repeated at every sample, and a slowly
-  // accelerating flow (time scale of seconds) passes it now and then by chance when its
-  // fluctuations flatten the fitted line for a moment (the default case did so at t = 7.8 s and
-  // then gained 7 % in mass flux). The criterion must hold at every sample for a further window.
-  if (p.below_since < 0) p.below_since = t;
-  if (t - p.below_since < steady_window - 0.5 * dt_sample) return false;
-  p.phase = ProtocolPhase::steady;
-  p.steady.reached = true;
-  p.steady.t_steady = t;
-  p.steady.relative_change = p.steady_measure;
-  double m = 0;
-  for (double k : p.sample_ke) m += k;
-  p.steady.ke_mean = m / static_cast<double>(window);
-  return true;
-}
-
-bool Simulation::take_steady_sample(std::size_t window) {
-  const Engine& e = *engine_;
-  proto_.next_sample_step += static_cast<std::uint64_t>(run_.sample_every);
-  const bool steady = steady_sample(proto_, e.time(), e.kinetic_energy(), window, run_.steady_window,
-                                    run_.steady_tolerance, static_cast<double>(run_.sample_every) * e.dt());
-  if (proto_.steady_measure > 0 && std::isfinite(proto_.steady_measure)) {
-    measure_history_.emplace_back(e.time(), std::log(proto_.steady_measure));
-    const double oldest = e.time() - run_.steady_window;
-    std::size_t drop = 0;
-    while (drop < measure_history_.size() && measure_history_[drop].first < oldest) ++drop;
-    measure_history_.erase(measure_history_.begin(), measure_history_.begin() + static_cast<std::ptrdiff_t>(drop));
-  }
-  return steady;
-}
-
-double Simulation::expected_steady_time() const {
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  const double hold = run_.steady_window;
-  if (proto_.below_since >= 0) return proto_.below_since + hold;
-  if (measure_history_.size() < 8) return nan;
-  // least-squares slope of ln(measure) against t over the last window
-  double st = 0, sy = 0, stt = 0, sty = 0;
-  for (const auto& [t, y] : measure_history_) { st += t; sy += y; stt += t * t; sty += t * y; }
-  const double n = static_cast<double>(measure_history_.size());
-  const double den = n * stt - st * st;
-  if (!(den > 0)) return nan;
-  const double slope = (n * sty - st * sy) / den;
-  if (!(slope < 0)) return nan;  // not decaying: no estimate
-  const auto& [t_now, y_now] = measure_history_.back();
-  return t_now + (std::log(run_.steady_tolerance) - y_now) / slope + hold;
-}
-
-SteadyReport Simulation::run_to_steady() {
-  Engine& e = *engine_;
-  ProtocolState& p = proto_;
-  if (p.phase == ProtocolPhase::settling)
-    throw std::logic_error("run_to_steady: the fill is still settling (call fill() to finish it)");
-  // e.g. resumed after steady state
-  if (p.phase == ProtocolPhase::steady || p.phase == ProtocolPhase::averaging) return p.steady;
-  if (p.phase == ProtocolPhase::none) begin_flowing();
-  // Another protocol advanced the flow since the detector's last sample (say average() or
-  // run_hstop() in between): its window would span a gap, so it starts afresh from here.
-  if (e.step_count() > p.next_sample_step) reset_detector();
-  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
-  const double dt_sample = static_cast<double>(chunk) * e.dt();
-  // The fit spans steady_blocks windows; the hold (in steady_sample) stays one window.
-  const double span = static_cast<double>(run_.steady_blocks) * run_.steady_window;
-  const auto window = static_cast<std::size_t>(std::max(3.0, std::round(span / dt_sample)) + 1);
-  bool steady = false;
-  while (!steady && time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk)) {
-    advance(steps_until(e, p.next_sample_step), "steady", run_.t_max, nullptr, false);
-    steady = take_steady_sample(window);
-  }
-  SteadyReport rep = p.steady;
-  if (!rep.reached) rep.relative_change = p.steady_measure;
-  report_progress("steady", run_.t_max, true);
-  return rep;
-}
-
 void Simulation::average(double window, const Observer& obs, bool with_contacts) {
   const auto steps = static_cast<std::uint64_t>(std::llround(window / engine_->dt()));
   advance(steps, "average", engine_->time() + window, &obs, with_contacts);
@@ -780,70 +510,6 @@ void Simulation::average_until(std::uint64_t steps, const Observer& obs, bool wi
   if (now > p.average_last_sample_step && now % every == 0 && now <= end) sample(view());
   if (end > now) advance(end - now, "average", e.time() + static_cast<double>(end - now) * e.dt(), &sample, with_contacts);
   report_progress("average", e.time(), true);
-}
-
-HstopResult Simulation::run_hstop(const HstopSpec& spec) {
-  Engine& e = *engine_;
-  ProtocolState& p = proto_;
-  const auto chunk = static_cast<std::uint64_t>(run_.sample_every);
-  const auto hold_chunks = static_cast<std::size_t>(std::max(3.0, std::round(spec.hold_time / (static_cast<double>(chunk) * e.dt()))));
-  const double n = static_cast<double>(std::max<std::size_t>(1, e.size()));
-  const double ke_unit = e.total_mass() / n * run_.gravity * material_.d * n;  // N m g d
-  // A stage's state lives in proto_ (sample_t / sample_ke, next_sample_step), so that a
-  // checkpoint written during a hold resumes it.
-  const auto begin_stage = [&] {
-    p.sample_t.clear();
-    p.sample_ke.clear();
-    p.hstop_ke_start = e.kinetic_energy();
-    p.hstop_theta_deg = theta_deg_;
-    p.next_sample_step = e.step_count() + chunk;
-  };
-  if (p.phase != ProtocolPhase::hstop) {
-    p.phase = ProtocolPhase::hstop;
-    p.hstop_stages.clear();
-    p.hstop_done = false;
-    begin_stage();
-  }
-  while (!p.hstop_done && time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk) &&
-         theta_deg_ > 0) {
-    while (p.sample_t.size() < hold_chunks &&
-           time_left_or_sample_owed(e, run_.t_max, p.next_sample_step, chunk)) {
-      advance(steps_until(e, p.next_sample_step), "hstop", run_.t_max, nullptr, false);
-      p.sample_t.push_back(e.time());
-      p.sample_ke.push_back(e.kinetic_energy());
-      p.next_sample_step += chunk;
-    }
-    HstopStage st;
-    st.theta_deg = theta_deg_;
-    st.ke_start = p.hstop_ke_start;
-    st.ke_end = e.kinetic_energy();
-    // Trend over the second half of the hold (the first half relaxes from the previous angle).
-    const auto& ts = p.sample_t;
-    const auto& ke = p.sample_ke;
-    const std::size_t h = ts.size() / 2;
-    st.relative_change = relative_trend(std::span<const double>(ts.data() + h, ts.size() - h),
-                                        std::span<const double>(ke.data() + h, ke.size() - h));
-    const double slope_sign = (ke.back() - ke[h]);
-    if (st.ke_end < spec.ke_negligible * ke_unit) st.state = FlowState::stopped;
-    else if (st.relative_change < spec.trend_tolerance) st.state = FlowState::steady;
-    else st.state = slope_sign > 0 ? FlowState::accelerating : FlowState::decelerating;
-    p.hstop_stages.push_back(st);
-    if (st.state == FlowState::stopped) {
-      p.hstop_done = true;
-      break;
-    }
-    set_theta_deg(theta_deg_ - spec.step_deg);
-    begin_stage();
-  }
-  HstopResult res;
-  res.stages = p.hstop_stages;
-  if (p.hstop_done) {
-    res.found = true;
-    res.theta_stop_deg = p.hstop_stages.back().theta_deg;
-    res.h_stop = 2.0 * e.z_center_of_mass();
-    res.h_stop_over_d = res.h_stop / material_.d;
-  }
-  return res;
 }
 
 }  // namespace basalt::dem
