@@ -200,6 +200,7 @@ t_max = 30
 seed = 42
 threads = 2
 steady_window = 1.5
+simd = "scalar"
 steady_blocks = 3
 steady_tolerance = 0.05
 average_time = 4
@@ -239,6 +240,7 @@ note = "n"
   EXPECT_EQ(c.dem.seed, 42u);
   EXPECT_EQ(c.dem.threads, 2);
   EXPECT_EQ(c.dem.steady_blocks, 3);
+  EXPECT_EQ(c.dem.simd, basalt::dem::SimdLevel::scalar);
   EXPECT_DOUBLE_EQ(c.dem.checkpoint_interval, 0);
   ASSERT_EQ(c.continuum.models.size(), 2u);
   EXPECT_EQ(c.continuum.models[0], ContinuumModel::column);
@@ -443,6 +445,8 @@ std::vector<Malformed> malformed_cases() {
        "(missing)", "the profile.csv to start from"},
       {"ProfileStartFromAMissingFile", append("[dem]\nstart = \"profile\"\nstart_profile = \"no/such.csv\"\n"),
        "start_profile", "dem.start_profile", "\"no/such.csv\"", "no such file"},
+      {"UnknownSimdLevel", append("[dem]\nsimd = \"avx1024\"\n"), "simd", "dem.simd", "\"avx1024\"",
+       "the contact laws' vector level"},
       {"SteadyBlocksZero", append("[dem]\nsteady_blocks = 0\n"), "steady_blocks", "dem.steady_blocks",
        "0", "[1, 100]"},
       {"TMaxShorterThanTheSpanOfTheSteadyTest",

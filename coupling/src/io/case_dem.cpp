@@ -8,6 +8,7 @@
 
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/profile_reader.hpp"
+#include "basalt/dem/simd.hpp"
 #include "case_sections.hpp"
 #include "toml_section.hpp"
 
@@ -44,7 +45,7 @@ void check_start_profile(const Section& s, const std::string& path) {
 }  // namespace
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
-  s.only({"dt", "t_max", "seed", "threads", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
+  s.only({"dt", "t_max", "seed", "threads", "simd", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
           "sample_interval", "checkpoint_interval", "start", "start_profile", "target_error", "allow_long_run"});
   Case::Dem m;
   if (auto b = s.boolean("allow_long_run")) m.allow_long_run = *b;
@@ -57,6 +58,17 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   if (auto i = s.integer("threads")) {
     if (*i < 0 || *i > 1024) s.fail("threads", "must be an integer in [0, 1024] (0 = OpenMP default)");
     m.threads = static_cast<int>(*i);
+  }
+  if (auto f = s.string("simd")) {
+    const auto level = dem::parse_simd_level(*f);
+    std::string runs;
+    for (dem::SimdLevel l : dem::supported_simd_levels()) runs += std::string(runs.empty() ? "" : ", ") + dem::simd_level_name(l);
+    if (!level)
+      s.fail("simd", "must be \"auto\", \"scalar\", \"sse2\", \"avx2\" or \"avx512\" (the contact laws' vector "
+                     "level; this machine runs " + runs + ")");
+    if (*level != dem::SimdLevel::automatic && !dem::simd_level_supported(*level))
+      s.fail("simd", "is not run by this machine or build (it runs " + runs + ")");
+    m.simd = *level;
   }
   if (auto x = s.number("steady_window")) m.steady_window = positive(s, "steady_window", *x, "s");
   if (auto i = s.integer("steady_blocks")) {

@@ -14,6 +14,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/dem/base.hpp"
 #include "basalt/dem/contact_law.hpp"
+#include "basalt/dem/simd.hpp"
 
 namespace basalt::coupling {
 
@@ -183,6 +184,7 @@ std::string describe_case(const Case& c) {
   line(out, "t_max", g(m.t_max) + " s", fmt::format("{} steps at most", g(m.t_max / m.dt)));
   line(out, "seed", fmt::format("{}", m.seed));
   line(out, "threads", fmt::format("{}", m.threads), m.threads == 0 ? "OpenMP default" : "");
+  line(out, "simd", dem::simd_level_name(m.simd), dem::simd_report(m.simd));
   line(out, "steady_window", g(m.steady_window) + " s");
   line(out, "steady_blocks", fmt::format("{}", m.steady_blocks),
        fmt::format("KE trend fitted over {} s, held for {} s", g(m.steady_blocks * m.steady_window),

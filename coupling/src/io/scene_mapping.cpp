@@ -115,6 +115,7 @@ dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out) {
   r.t_max = c.dem.t_max;
   r.seed = c.dem.seed;
   r.threads = c.dem.threads > 0 ? c.dem.threads : omp_get_max_threads();  // 0: OpenMP default
+  r.simd = c.dem.simd;
   r.steady_window = c.dem.steady_window;
   r.steady_blocks = c.dem.steady_blocks;
   r.steady_tolerance = c.dem.steady_tolerance;

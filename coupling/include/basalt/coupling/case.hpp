@@ -25,6 +25,7 @@
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
+#include "basalt/dem/params.hpp"
 #include "basalt/geometry/base_geometry.hpp"
 
 namespace basalt::coupling {
@@ -118,6 +119,7 @@ struct Case {
     double t_max = 60;                 // s, upper bound on simulated time (fill + run + average)
     std::uint64_t seed = 1;            // fill and random-base generator
     int threads = 0;                   // OpenMP threads; 0 = OpenMP's default
+    dem::SimdLevel simd = dem::SimdLevel::automatic;  // the contact laws' vector level
     double steady_window = 2.0;        // s, window of the kinetic-energy stationarity test
     int steady_blocks = 1;             // the test's span in windows (its hold is one window)
     double steady_tolerance = 0.02;    // relative change of windowed mean KE counted as steady
