@@ -45,12 +45,12 @@ continuum::Profile scaled_to_hold_up(const continuum::Profile& p, double M_s, do
     q.z[i] = p.z[i] * r;  // at fixed phi(fraction of mass), heights scale with the hold-up
     q.u[i] = slip * slip_scale + (p.u[i] - slip) * shear_scale;
     q.T[i] = p.T[i] * r;
-    q.gammadot[i] = p.gammadot[i] * std::sqrt(r) ;
+    q.gammadot[i] = p.gammadot[i] * std::sqrt(r);
   }
   return q;
 }
 
-// Seats the profile on the particles; "" with a warning when its impacts are too fast.
+// Seats the profile on the particles; false, with a warning, when its impacts are too fast.
 bool seat_profile(const Case& c, dem::Simulation& sim, const continuum::Profile& p, const std::string& what) {
   // The time step was checked for impacts up to max_impact_speed. Neighbours in the start state
   // approach at about gammadot d plus the difference of two fluctuations, sqrt(2 T) per
