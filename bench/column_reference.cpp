@@ -1,9 +1,10 @@
 // Prints basalt's column solution summary as JSON, for the independent scipy implementation
 // (bench/column_scipy.py) and the work-precision script (bench/column_work_precision.py).
-//   column_reference [--phi-c X] [--wall DILATION SLIP_FACTOR] THETA R_A M
+//   column_reference [--phi-c X] [--wall DILATION SLIP_FACTOR [--wall-layer OMEGA MASS]] THETA R_A M
 //                    [mesh_density refine_tolerance max_refinements repeats]
 // (--phi-c: the kinetic closures' jamming fraction; default the library's, the paper's 0.58;
-//  --wall: the calibrated wall with one node of these values instead of the base energy flux)
+//  --wall: the calibrated wall with one node of these values instead of the base energy flux;
+//  --wall-layer: its wall layer (W3), viscosity factor and mass)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,12 @@ int main(int argc, char** argv) {
   if (argc > 3 && std::string(argv[1]) == "--wall") {  // a calibrated wall of one node
     o.base_condition = BaseCondition::calibrated_wall;
     o.wall_table = {{0.0}, {std::atof(argv[2])}, {std::atof(argv[3])}};
+    argv += 3;
+    argc -= 3;
+  }
+  if (argc > 3 && std::string(argv[1]) == "--wall-layer") {  // (W3) on that wall
+    o.wall_table.wall_layer_viscosity = std::atof(argv[2]);
+    o.wall_table.wall_layer_mass = std::atof(argv[3]);
     argv += 3;
     argc -= 3;
   }

@@ -92,7 +92,7 @@ class Kinetics:
 
 
 class Column:
-    def __init__(self, theta=25.0, Ra=0.45, M=22.0, e_w=0.8, m_eps=1e-6, kin=None, wall=None):
+    def __init__(self, theta=25.0, Ra=0.45, M=22.0, e_w=0.8, m_eps=1e-6, kin=None, wall=None, layer=None):
         self.k = kin or Kinetics()
         th = math.radians(theta)
         self.c, self.s, self.t = math.cos(th), math.sin(th), math.tan(th)
@@ -102,6 +102,8 @@ class Column:
         self.phi_star = self.k.dense_phi(self.t)
         # calibrated wall (docs/continuum.md): (dilation, slip factor) or None for the energy flux
         self.wall = wall
+        # the wall layer (W3): factor omega on f2 over the first x_w of mass, a logistic edge 0.1 wide
+        self.layer = layer
         if wall is not None:
             f1w = self.k.coefficients(np.array([self.phi_star - wall[0]]))[3][0]
             self.lnT_wall = math.log(self.c * M / f1w)
@@ -112,8 +114,12 @@ class Column:
         T = np.exp(np.clip(lnT, -40.0, 40.0))
         phi = self.k.phi_of_p(self.c * m / T)
         g0, J, X, f1, f2, f3, f4 = self.k.coefficients(phi)
-        gamma = self.s * m / (f2 * np.sqrt(T))
-        L = np.sqrt(f2 / f3) * X ** 1.5 * gamma / np.sqrt(T)
+        omega = 1.0
+        if self.layer is not None:
+            om, x_w = self.layer
+            omega = 1 - (1 - om) / (1 + np.exp((self.M - m - x_w) / 0.1))
+        gamma = self.s * m / (omega * f2 * np.sqrt(T))
+        L = np.sqrt(f2 / f3) * X ** 1.5 * gamma / np.sqrt(T)  # the closure's f2, the actual shear
         Gamma = f3 * T ** 1.5 / L
         return T, phi, gamma, Gamma, f4, g0, J
 
@@ -225,9 +231,10 @@ class Column:
                 "nodes": int(xi.size)}
 
 
-def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None, wall=None):
+def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None, wall=None, layer=None):
     head = [binary] + (["--phi-c", repr(phi_c)] if phi_c is not None else [])
     head += ["--wall", repr(wall[0]), repr(wall[1])] if wall is not None else []
+    head += ["--wall-layer", repr(layer[0]), repr(layer[1])] if layer is not None else []
     out = subprocess.run([*head, str(theta), str(Ra), str(M), *map(str, extra)],
                          capture_output=True, text=True, check=True).stdout
     return json.loads(out)
@@ -244,8 +251,15 @@ def main():
                     help="jamming fraction of the closures (0.58: the paper; the case files' default is calibrated)")
     ap.add_argument("--wall", type=float, nargs=2, metavar=("DILATION", "SLIP_FACTOR"), default=None,
                     help="the calibrated wall with these values instead of the base energy flux")
+    ap.add_argument("--wall-layer", type=float, nargs=2, metavar=("OMEGA", "MASS"), default=None,
+                    help="with --wall: its wall layer (W3), the factor on f2 and the layer's mass")
+    ap.add_argument("--basalt-mesh", nargs=3, metavar=("DENSITY", "REFINE_TOL", "MAX_REFINEMENTS"), default=(),
+                    help="mesh of the basalt side (column_reference's optional arguments); default its own")
     args = ap.parse_args()
-    col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c), wall=args.wall)
+    if args.wall_layer is not None and args.wall is None:
+        ap.error("--wall-layer needs --wall")
+    col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c), wall=args.wall,
+                 layer=args.wall_layer)
     t0 = time.perf_counter()
     sol = col.solve(tol=args.tol)
     wall = time.perf_counter() - t0
@@ -253,7 +267,8 @@ def main():
     s["wall_time_s"] = wall
     print(json.dumps({"scipy": s}, indent=1))
     if args.basalt:
-        b = run_basalt(args.basalt, args.theta, args.Ra, args.M, phi_c=args.phi_c, wall=args.wall)
+        b = run_basalt(args.basalt, args.theta, args.Ra, args.M, extra=args.basalt_mesh, phi_c=args.phi_c,
+                       wall=args.wall, layer=args.wall_layer)
         worst = 0.0
         for key in ("u_wall", "T_wall", "phi_wall", "u_s", "u_b", "h", "h_b", "Q_base"):
             d = abs(s[key] - b[key]) / abs(b[key])

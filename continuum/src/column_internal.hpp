@@ -28,7 +28,15 @@ struct Physics {
   // with wall_slip_length (W2); the flux Q_b is the interior's.
   bool wall_dirichlet = false;
   double lnT_wall = 0, wall_slip_length = 0;
+  // (W3) the wall layer's factor on f2 (CalibratedWallTable::wall_layer_*); 1 = none.
+  double wall_omega = 1, wall_mass = 0.8;
 };
+
+// (W3) omega(M - m): the wall layer's factor on the viscosity coefficient f2 at mass coordinate m.
+inline double wall_layer_factor(const Physics& p, double m) {
+  if (p.wall_omega == 1.0) return 1.0;
+  return 1.0 - (1.0 - p.wall_omega) / (1.0 + std::exp((p.M - m - p.wall_mass) / kWallLayerWidth));
+}
 
 // Builds Physics; throws NoSteadyFlow when no steady state can exist (see dense_core_phi and
 // the flat-base slip law), std::invalid_argument for impossible input.

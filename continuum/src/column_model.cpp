@@ -124,8 +124,10 @@ const CalibratedWallTable& calibrated_wall_table() {
   // (cases/calibration/column_wall.toml, docs/continuum.md "The calibrated wall").
   static const CalibratedWallTable table{
       {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
-      {0.309928, 0.297911, 0.21843, 0.156522, 0.106516, 0.115609, 0.112607, 0.0711445},
-      {1.65639, 0.969182, 0.546152, 0.299292, 0.145412, 0.11188, 0.101226, 0.069188}};
+      {0.200551, 0.190111, 0.125281, 0.0885746, 0.0563974, 0.0625256, 0.0604867, 0.0328433},
+      {1.31568, 0.744196, 0.418163, 0.207938, 0.0695543, 0.0378671, 0.0277858, 0},
+      0.622575,   // wall_layer_viscosity (W3), measured on the slipping runs' two lowest bins
+      0.774726};  // wall_layer_mass (d)
   return table;
 }
 
@@ -137,19 +139,25 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0 && !(t.R_a[i] > t.R_a[i - 1]))
       throw std::invalid_argument("calibrated wall table: R_a must increase strictly");
-    if (!(t.dilation[i] >= 0.0 && t.dilation[i] < 0.6) || !(t.slip_factor[i] > 0.0))
+    if (!(t.dilation[i] >= 0.0 && t.dilation[i] < 0.6) || !(t.slip_factor[i] >= 0.0))
       throw std::invalid_argument("calibrated wall table: node " + std::to_string(i) +
-                                  " needs dilation in [0, 0.6) and slip_factor > 0");
+                                  " needs dilation in [0, 0.6) and slip_factor >= 0");
   }
+  if (!(t.wall_layer_viscosity > 0.0 && t.wall_layer_viscosity <= 1.0) || !(t.wall_layer_mass > 0.0))
+    throw std::invalid_argument("calibrated wall table: wall_layer_viscosity must be in (0, 1] and "
+                                "wall_layer_mass > 0");
   if (!(R_a >= 0.0)) throw std::invalid_argument("calibrated wall: R_a must be >= 0");
   if (R_a <= t.R_a.front()) return {t.dilation.front(), t.slip_factor.front()};
   if (R_a >= t.R_a.back()) return {t.dilation.back(), t.slip_factor.back()};
   const auto it = std::upper_bound(t.R_a.begin(), t.R_a.end(), R_a);
   const std::size_t i = static_cast<std::size_t>(it - t.R_a.begin());
   const double w = (R_a - t.R_a[i - 1]) / (t.R_a[i] - t.R_a[i - 1]);
-  // The slip factor spans 1.5 decades over the series: interpolate its logarithm.
-  return {(1.0 - w) * t.dilation[i - 1] + w * t.dilation[i],
-          std::exp((1.0 - w) * std::log(t.slip_factor[i - 1]) + w * std::log(t.slip_factor[i]))};
+  const double dilation = (1.0 - w) * t.dilation[i - 1] + w * t.dilation[i];
+  const double a = t.slip_factor[i - 1], b = t.slip_factor[i];
+  // The slip factor spans 1.5 decades over the series: interpolate its logarithm, except towards
+  // a node that does not slip.
+  if (a == 0.0 || b == 0.0) return {dilation, (1.0 - w) * a + w * b};
+  return {dilation, std::exp((1.0 - w) * std::log(a) + w * std::log(b))};
 }
 
 namespace column {
@@ -289,6 +297,8 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
       throw std::invalid_argument("column: custom_base_dissipation needs base_condition = energy_flux");
     const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a);
     p.wall_dirichlet = true;
+    p.wall_omega = opt.wall_table.wall_layer_viscosity;  // (W3)
+    p.wall_mass = opt.wall_table.wall_layer_mass;  // a flow thinner than the layer is all layer
     const double phi_wall = p.phi_star - w.dilation;  // (W1)
     if (!(phi_wall > 0.0))
       throw std::invalid_argument("column: calibrated wall dilation " + std::to_string(w.dilation) +
@@ -314,8 +324,11 @@ static void fields_at(const Physics& p, double m, double phi, double T, NodeFiel
   const TransportCoefficients tc = transport_coefficients(phi, p.k);
   const double sqT = std::sqrt(T);
   const double f4 = tc.f4 * p.cond_scale;
-  // (A2) shear rate from S = sin(theta) m = f2 sqrt(T) gamma.
-  const double gamma = p.s * m / (tc.f2 * sqT);
+  // (A2) shear rate from S = sin(theta) m = omega f2 sqrt(T) gamma (omega: the wall layer's
+  // factor, 1 above it). The correlation length keeps the closure's f2: it measures the
+  // collisional structure at the actual shear rate, not the stress.
+  const double f2_eff = tc.f2 * wall_layer_factor(p, m);
+  const double gamma = p.s * m / (f2_eff * sqT);
   // (A3) correlation length L/d = sqrt(f2/f3) X^{3/2} gamma / sqrt(T); (A4) Gamma = f3 T^1.5/L.
   double L = std::sqrt(tc.f2 / tc.f3) * tc.X * std::sqrt(tc.X) * gamma / sqT;
   double dlnG = 2.5;  // Gamma ~ T^{5/2} at fixed phi (L ~ gamma/sqrt T ~ 1/T)
@@ -328,7 +341,7 @@ static void fields_at(const Physics& p, double m, double phi, double T, NodeFiel
   out.FQ = -(production - Gamma) / phi;      // (E2) dQ/dm = -(S u' - Gamma)/phi
   out.gamma = gamma;
   out.Gamma = Gamma;
-  out.f2 = tc.f2;
+  out.f2 = f2_eff;
   if (dlnGamma_dlnT) *dlnGamma_dlnT = dlnG;
 }
 
@@ -370,7 +383,7 @@ bool evaluate_node_derivatives(const Physics& p, double m, double lnT, double& z
 BaseState evaluate_base(const Physics& p, double T_b, double phi_b) {
   BaseState b{};
   const double sqT = std::sqrt(T_b);
-  const double f2 = transport_coefficients(phi_b, p.k).f2;
+  const double f2 = transport_coefficients(phi_b, p.k).f2 * wall_layer_factor(p, p.M);
   b.gamma_b = p.s * p.M / (f2 * sqT);
   if (p.wall_dirichlet) {
     b.u_b = p.wall_slip_length * b.gamma_b;  // (W2)

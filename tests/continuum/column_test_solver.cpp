@@ -281,9 +281,18 @@ TEST(CalibratedWall, TableInterpolatesDilationLinearlyAndSlipGeometrically) {
   EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.0).dilation, 0.3);   // held below the first node
   EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.9).slip_factor, 0.1);  // and above the last
   EXPECT_THROW(calibrated_wall_state({{0.2, 0.2}, {0.1, 0.1}, {1, 1}}, 0.2), std::invalid_argument);
-  EXPECT_THROW(calibrated_wall_state({{0.2}, {0.1}, {0.0}}, 0.2), std::invalid_argument);
+  EXPECT_DOUBLE_EQ(calibrated_wall_state({{0.2}, {0.1}, {0.0}}, 0.2).slip_factor, 0.0);  // no slip
   EXPECT_THROW(calibrated_wall_state({{0.2}, {0.7}, {1.0}}, 0.2), std::invalid_argument);
   EXPECT_THROW(calibrated_wall_state({{}, {}, {}}, 0.2), std::invalid_argument);
+  // towards a node that does not slip the factor falls linearly (its logarithm has no end)
+  EXPECT_NEAR(calibrated_wall_state({{0.2, 0.4}, {0.1, 0.1}, {0.3, 0.0}}, 0.35).slip_factor, 0.075, 1e-15);
+  EXPECT_THROW(calibrated_wall_state({{0.2}, {0.1}, {-0.1}}, 0.2), std::invalid_argument);
+  CalibratedWallTable bad_layer{{0.2}, {0.1}, {1.0}};
+  bad_layer.wall_layer_viscosity = 1.2;
+  EXPECT_THROW(calibrated_wall_state(bad_layer, 0.2), std::invalid_argument);
+  bad_layer.wall_layer_viscosity = 0.6;
+  bad_layer.wall_layer_mass = 0.0;
+  EXPECT_THROW(calibrated_wall_state(bad_layer, 0.2), std::invalid_argument);
   // the shipped table: one node per training run, dilute smooth walls, dense rough ones
   const auto& shipped = calibrated_wall_table();
   ASSERT_EQ(shipped.R_a.size(), 8u);
@@ -321,6 +330,41 @@ TEST(CalibratedWall, ImposesTheWallStateAndLeavesTheInteriorIndependentOfTheSlip
   EXPECT_TRUE(std::isnan(a.extras.at("D_base")));
   EXPECT_LT(std::abs(a.extras.at("energy_residual")), 1e-4);
   EXPECT_GT(a.extras.at("Q_base"), 0.0);  // a dilated wall feeds the interior
+}
+
+TEST(CalibratedWall, TheWallLayerShearsFasterByItsViscosityFactor) {
+  // (W3): f2 carries omega over the layer. With T and phi imposed at the wall the wall's shear
+  // rate is that of the same state divided by omega(0) exactly; the layer's extra shear work
+  // feeds the interior, which then draws less from the wall, and the energy identity still closes.
+  ContinuumScene s = main_case();
+  s.R_a = 0.25;
+  s.hold_up = 12.0;
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {0.125}, {0.4}};
+  const ModelResult bare = solve_column(s, o);
+  o.wall_table.wall_layer_viscosity = 0.6;
+  o.wall_table.wall_layer_mass = 0.8;
+  const ModelResult layer = solve_column(s, o);
+  expect_finite_profile(layer, {"h_b_5pct", "D_base"});
+  EXPECT_LT(layer.extras.at("residual_norm"), 1e-10);
+  EXPECT_NEAR(layer.extras.at("T_wall"), bare.extras.at("T_wall"), 1e-12 * bare.extras.at("T_wall"));
+  EXPECT_NEAR(layer.extras.at("phi_wall"), bare.extras.at("phi_wall"), 1e-12);
+  const double omega0 = 1.0 - 0.4 / (1.0 + std::exp(-0.8 / kWallLayerWidth));
+  EXPECT_NEAR(layer.extras.at("gammadot_wall") * omega0, bare.extras.at("gammadot_wall"),
+              1e-10 * bare.extras.at("gammadot_wall"));
+  EXPECT_GT(layer.summary.u_s - layer.extras.at("u_wall"), bare.summary.u_s - bare.extras.at("u_wall"));
+  EXPECT_LT(layer.extras.at("Q_base"), bare.extras.at("Q_base"));
+  EXPECT_LT(std::abs(layer.extras.at("energy_residual")), 1e-4);
+  EXPECT_LT(std::abs(layer.extras.at("energy_residual_discrete")), 1e-8);
+  // Far above the layer the closures hold: there omega is 1 to round-off, so the local relation
+  // gamma = S/(f2 sqrt T) of the bare closure holds at the profile's T and phi (to the precision
+  // of its phi near the pole, 1e-6; a factor 0.6 would be off by 67 %).
+  const auto& p = layer.profile;
+  const std::size_t i = p.size() / 2;
+  const auto tc = transport_coefficients(p.phi[i], KineticConstants::from(s.kinetic));
+  EXPECT_NEAR(p.gammadot[i], p.tau[i] / (tc.f2 * std::sqrt(p.T[i])), 1e-5 * p.gammadot[i]);
 }
 
 TEST(CalibratedWall, ADilatedWallHeatsAndSpeedsTheLayer) {

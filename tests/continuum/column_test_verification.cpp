@@ -247,7 +247,8 @@ TEST(ColumnVerification, GridConvergenceAndDefaultMeshAccuracy) {
 }
 
 TEST(ColumnVerification, CalibratedWallConvergesAtSecondOrder) {
-  // The Dirichlet wall (W1) keeps the box scheme's order: on meshes refined by 2 the changes of
+  // The Dirichlet wall (W1) and the wall layer (W3) of the shipped table keep the box scheme's
+  // order: on meshes refined by 2 the changes of
   // u_s fall by about 4, and the default adaptive mesh is within 1e-4 of the
   // Richardson-extrapolated limit.
   ContinuumScene s = main_case();
@@ -267,11 +268,14 @@ TEST(ColumnVerification, CalibratedWallConvergesAtSecondOrder) {
   auto order = [&](auto get, std::size_t i) {
     return std::log2(std::abs(get(r[i]) - get(r[i + 1])) / std::abs(get(r[i + 1]) - get(r[i + 2])));
   };
-  // u_s: second order on both pairs; u_b (interpolated at 0.5 d) and h: at least second order
-  // on the coarser pair; on the finer one their changes (< 1e-8 relative) reach the solver's
-  // tolerance and the ratio is noise.
+  // u_s: second order on both pairs; h: at least second order on the coarser pair (on the finer
+  // one its change, < 1e-8 relative, reaches the solver's tolerance and the ratio is noise);
+  // u_b, interpolated at z = 0.5 d inside the wall layer (W3), where the point's place in its
+  // cell moves with the mesh: its pairwise ratios scatter about 2 (1.5-2.8), so its order is
+  // taken over two doublings.
   for (std::size_t i : {0u, 1u}) EXPECT_NEAR(order(us, i), 2.0, 0.3) << i;
-  EXPECT_GT(order(ub, 0), 1.7);
+  const double ub_order = 0.5 * std::log2(std::abs(ub(r[0]) - ub(r[1])) / std::abs(ub(r[2]) - ub(r[3])));
+  EXPECT_GT(ub_order, 1.7);
   EXPECT_GT(order(hh, 0), 1.7);
   EXPECT_LT(rel(ub(r[3]), ub(r[2])), 1e-6);
   EXPECT_LT(rel(hh(r[3]), hh(r[2])), 1e-6);
@@ -280,9 +284,9 @@ TEST(ColumnVerification, CalibratedWallConvergesAtSecondOrder) {
   d.base_condition = BaseCondition::calibrated_wall;
   const ModelResult def = solve_column(s, d);
   std::printf("calibrated wall, default mesh: %g nodes, errors u_b %.2e u_s %.2e h %.2e; orders u_s %.2f %.2f, "
-              "u_b %.2f %.2f, h %.2f %.2f\n",
+              "u_b %.2f %.2f (%.2f over two doublings), h %.2f %.2f\n",
               def.extras.at("mesh_nodes"), rel(ub(def), ref(ub)), rel(us(def), ref(us)), rel(hh(def), ref(hh)),
-              order(us, 0), order(us, 1), order(ub, 0), order(ub, 1), order(hh, 0), order(hh, 1));
+              order(us, 0), order(us, 1), order(ub, 0), order(ub, 1), ub_order, order(hh, 0), order(hh, 1));
   EXPECT_LT(rel(ub(def), ref(ub)), 1e-4);
   EXPECT_LT(rel(us(def), ref(us)), 1e-4);
   EXPECT_LT(rel(hh(def), ref(hh)), 1e-4);

@@ -23,9 +23,14 @@ continuum::ModelResult solve_on_wall(const TrainingRun& run, const continuum::Co
   return continuum::solve_column(scene, o);
 }
 
+// One node (every R_a alike) on the given wall layer.
 continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
-                                       double dilation, double slip_factor) {
-  return solve_on_wall(run, scene, {{0.0}, {dilation}, {slip_factor}});  // one node: every R_a alike
+                                       const continuum::CalibratedWallTable& layer, double dilation,
+                                       double slip_factor) {
+  continuum::CalibratedWallTable t{{0.0}, {dilation}, {slip_factor}};
+  t.wall_layer_viscosity = layer.wall_layer_viscosity;
+  t.wall_layer_mass = layer.wall_layer_mass;
+  return solve_on_wall(run, scene, std::move(t));
 }
 
 // rms of ln(T_column/T_DEM) over the DEM bins centred in the matching window.
@@ -45,14 +50,14 @@ double window_T_rms(const TrainingRun& run, const continuum::Profile& p) {
 }
 
 struct WallNode {
-  double dilation, slip_factor, T_rms;
+  double dilation, slip_factor, T_rms, slip_needed;
 };
 
-WallNode measure_wall(const TrainingRun& run) {
+WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTable& layer) {
   const auto scene = continuum_scene(run.scene);
   auto misfit = [&](double dilation) {
     try {
-      return window_T_rms(run, solve_with_wall(run, scene, dilation, 1.0).profile);
+      return window_T_rms(run, solve_with_wall(run, scene, layer, dilation, 1.0).profile);
     } catch (const continuum::NoSteadyFlow&) {
       return std::numeric_limits<double>::infinity();
     } catch (const continuum::ColumnSolveError&) {
@@ -71,7 +76,7 @@ WallNode measure_wall(const TrainingRun& run) {
     }
   }
   const double dilation = 0.5 * (a + b);
-  const auto m = solve_with_wall(run, scene, dilation, 1.0);
+  const auto m = solve_with_wall(run, scene, layer, dilation, 1.0);
   const double T_rms = window_T_rms(run, m.profile);
   if (!std::isfinite(T_rms))
     throw std::runtime_error(fmt::format("calibrate --model column_wall: no column matches run {}", run.name));
@@ -86,12 +91,33 @@ WallNode measure_wall(const TrainingRun& run) {
   if (n == 0) throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has no velocity bin "
                                                    "above {} d", run.name, kWallWindowLow));
   const double u_wall = m.extras.at("u_wall");  // the slip with slip_factor 1
-  const double slip_factor = (u_wall + shift / n) / u_wall;
-  if (!(slip_factor > 0.0))
-    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} needs a wall slip of {:.4g} "
-                                         "(the column's interior alone is faster than the DEM)",
-                                         run.name, u_wall + shift / n));
-  return {dilation, slip_factor, T_rms};
+  const double slip_needed = (u_wall + shift / n) / u_wall;
+  if (!std::isfinite(slip_needed))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} gives no finite slip", run.name));
+  // An interior faster than the DEM's with no slip at all: the wall does not slip.
+  return {dilation, std::max(slip_needed, 0.0), T_rms, slip_needed};
+}
+
+// (W3) measured on the runs whose base slips (calibrate_command.hpp).
+void measure_wall_layer(const std::vector<TrainingRun>& runs, ColumnWallCalibration& c) {
+  double sum = 0.0, sum2 = 0.0, mass = 0.0;
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const auto& run = runs[r];
+    if (!(run.u_b >= kWallLayerSlipping * run.u_s)) continue;
+    if (!std::isfinite(run.wall_layer_shear_ratio))
+      throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} slips but its two lowest bins "
+                                           "lack a positive P, T, tau or shear rate (the wall layer)", run.name));
+    c.layer_runs.push_back(r);
+    sum += run.wall_layer_shear_ratio;
+    sum2 += run.wall_layer_shear_ratio * run.wall_layer_shear_ratio;
+    mass += run.wall_layer_mass;
+  }
+  const double n = static_cast<double>(c.layer_runs.size());
+  if (n == 0) return;  // no base slips: no wall layer to measure (omega = 1)
+  const double mean = sum / n;
+  c.table.wall_layer_viscosity = std::min(mean, 1.0);
+  c.table.wall_layer_mass = mass / n;
+  c.wall_layer_viscosity_sd = n > 1 ? std::sqrt(std::max(0.0, (sum2 - n * mean * mean) / (n - 1))) : 0.0;
 }
 
 }  // namespace
@@ -107,17 +133,19 @@ ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs
     by_roughness.emplace_back(continuum_scene(runs[r].scene).R_a, r);
   std::sort(by_roughness.begin(), by_roughness.end());
   ColumnWallCalibration c;
+  measure_wall_layer(runs, c);
   for (const auto& [R_a, r] : by_roughness) {
     if (!c.table.R_a.empty() && !(R_a > c.table.R_a.back()))
       throw std::runtime_error(fmt::format("calibrate --model column_wall: runs {} and {} have the same "
                                            "roughness {}; one run per roughness",
                                            runs[c.run_of_node.back()].name, runs[r].name, R_a));
-    const WallNode w = measure_wall(runs[r]);
+    const WallNode w = measure_wall(runs[r], c.table);
     c.table.R_a.push_back(R_a);
     c.table.dilation.push_back(w.dilation);
     c.table.slip_factor.push_back(w.slip_factor);
     c.run_of_node.push_back(r);
     c.T_rms.push_back(w.T_rms);
+    c.slip_needed.push_back(w.slip_needed);
   }
   return c;
 }

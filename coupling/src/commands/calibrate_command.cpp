@@ -114,6 +114,23 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
       r.T_z.push_back(p.z[i]);
       r.T.push_back(p.T[i]);
     }
+  if (p.size() >= 2) {
+    const auto k = continuum::KineticConstants::from(continuum_scene(r.scene).kinetic);
+    double allowed = 0.0, measured = 0.0, mass = 0.0;
+    bool ok = true;
+    for (std::size_t i = 0; i < 2; ++i) {
+      const double P = p.P[i], T = p.T[i], tau = p.tau[i], g = p.gammadot[i];
+      if (!(P > 0 && T > 0 && tau > 0 && g > 0 && p.phi[i] > 0)) { ok = false; break; }
+      const double phi = continuum::kt_phi_of_pressure_ratio(P / T, k);
+      allowed += tau / (continuum::transport_coefficients(phi, k).f2 * std::sqrt(T));
+      measured += g;
+      mass += p.phi[i] * w;
+    }
+    if (ok) {
+      r.wall_layer_shear_ratio = allowed / measured;
+      r.wall_layer_mass = mass;
+    }
+  }
   const double h = get_or_nan(numbers, "h_over_d");
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!(p.z[i] >= 4.0 && p.z[i] <= h - 4.0)) continue;  // false for a NaN h: no bulk rows
@@ -261,14 +278,28 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   out += fmt::format("# (in ln) over the bins centred in [{}, {}] d, then the slip factor that puts the column's\n",
                      kWallWindowLow, kWallWindowHigh);
   out += "# velocity on the DEM's bins from there up. The [column_wall] values are the defaults of\n";
-  out += "# base_condition = \"calibrated_wall\" (continuum::calibrated_wall_table()).\n\n[column_wall]\n";
-  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\n\n", toml_number_array(t.R_a),
-                     toml_number_array(t.dilation), toml_number_array(t.slip_factor));
+  out += "# base_condition = \"calibrated_wall\" (continuum::calibrated_wall_table()). The wall layer (W3) is\n";
+  out += fmt::format("# measured first, on the runs whose base slips (DEM u_b >= {} u_s), from their two lowest bins.\n\n",
+                     kWallLayerSlipping);
+  out += "[column_wall]\n";
+  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\nwall_layer_viscosity = {:.6g}\nwall_layer_mass = {:.6g}\n\n",
+                     toml_number_array(t.R_a), toml_number_array(t.dilation), toml_number_array(t.slip_factor),
+                     t.wall_layer_viscosity, t.wall_layer_mass);
+  out += "# each run's two lowest bins: the shear kinetic theory allows at their P, T and tau over the DEM's,\n";
+  out += "# and their mass (d); `measures` marks the runs that set the wall layer (their mean)\n[wall_layer]\n";
+  out += fmt::format("viscosity_sd = {:.3g}\n", cal.wall_layer_viscosity_sd);
+  for (std::size_t r = 0; r < runs.size(); ++r) {
+    const bool used = std::find(cal.layer_runs.begin(), cal.layer_runs.end(), r) != cal.layer_runs.end();
+    out += fmt::format("\"{}\" = {{ shear_ratio = {:.4f}, mass = {:.4f}, measures = {} }}\n", runs[r].name,
+                       runs[r].wall_layer_shear_ratio, runs[r].wall_layer_mass, used ? "true" : "false");
+  }
+  out += "\n";
   out += fmt::format("[fit]\nwindow = [{}, {}]\ntraining = [{}]\n\n", kWallWindowLow, kWallWindowHigh, training_list(runs));
-  out += "# each node's run and the rms of ln(T_column/T_DEM) over the window at its dilation\n[nodes]\n";
+  out += "# each node's run, the rms of ln(T_column/T_DEM) over the window at its dilation, and the slip factor\n"
+         "# it asked for (negative: the interior alone is faster than the DEM; the node then does not slip)\n[nodes]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
-    out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f} }}\n", runs[cal.run_of_node[i]].name, t.R_a[i],
-                       cal.T_rms[i]);
+    out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f}, slip_needed = {:.4g} }}\n",
+                       runs[cal.run_of_node[i]].name, t.R_a[i], cal.T_rms[i], cal.slip_needed[i]);
   out += "\n# (model - DEM)/DEM of each training run with the table; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i) {
     const auto& run = runs[cal.run_of_node[i]];
@@ -279,6 +310,8 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
     out += "# held constant beyond the ends)\n[leave_one_out]\n";
     for (std::size_t i = 0; i < t.R_a.size(); ++i) {
       continuum::CalibratedWallTable others;
+      others.wall_layer_viscosity = t.wall_layer_viscosity;
+      others.wall_layer_mass = t.wall_layer_mass;
       for (std::size_t k = 0; k < t.R_a.size(); ++k)
         if (k != i) {
           others.R_a.push_back(t.R_a[k]);
@@ -296,7 +329,10 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
     }
   }
   write_parameter_file(req.out, out);
-  std::cout << fmt::format("measured the wall of {} runs -> {}\n", runs.size(), req.out.string());
+  std::cout << fmt::format("measured the wall of {} runs -> {}\n  wall layer: viscosity factor {:.4f} +- {:.3f} "
+                           "over {:.3f} d of mass ({} slipping runs)\n",
+                           runs.size(), req.out.string(), t.wall_layer_viscosity, cal.wall_layer_viscosity_sd,
+                           t.wall_layer_mass, cal.layer_runs.size());
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
     std::cout << fmt::format("  {:16s} R_a {:.4f}  dilation {:.5f}  slip_factor {:.5f}  T rms {:.3f} in ln\n",
                              runs[cal.run_of_node[i]].name, t.R_a[i], t.dilation[i], t.slip_factor[i], cal.T_rms[i]);

@@ -217,6 +217,8 @@ std::string describe_case(const Case& c) {
   line(out, "column.wall_R_a", toml_number_array(wall.R_a), "calibrated wall nodes (cases/calibration/column_wall.toml)");
   line(out, "column.wall_dilation", toml_number_array(wall.dilation), "phi* - phi_w");
   line(out, "column.wall_slip_factor", toml_number_array(wall.slip_factor), "u_w = factor l_s0 gammadot_w");
+  line(out, "column.wall_layer_viscosity", g(wall.wall_layer_viscosity), "factor on f2 in the wall layer (W3)");
+  line(out, "column.wall_layer_mass", g(wall.wall_layer_mass), "mass of the wall layer (d)");
   line(out, "column.base_energy",
        cc.column.base_energy == continuum::BaseEnergyModel::maxwellian_bumpy ? "maxwellian_bumpy" : "reconstructed_richman",
        "bumpy base (R_a > 0)");

@@ -107,17 +107,27 @@ enum class BaseCondition {
 };
 
 // The measured wall state of calibrated_wall: dilation and slip factor at roughness nodes,
-// interpolated piecewise linearly in R_a (the slip factor in its logarithm) and held constant
-// outside the nodes. Defaults: calibrated_wall_table(), the values of cases/calibration/column_wall.toml.
+// interpolated piecewise linearly in R_a (the slip factor in its logarithm, linearly where a node
+// does not slip) and held constant outside the nodes; and the wall layer, in which the DEM's
+// grains shear faster than kinetic theory allows at their P and T (docs/continuum.md, "The wall
+// layer"): over the first wall_layer_mass of mass above the base (units of d) f2 carries the
+// factor wall_layer_viscosity, as (W3) omega(x) = 1 - (1 - omega)/(1 + exp((x - x_w)/w)), x the
+// mass below the point, w = kWallLayerWidth. Defaults: calibrated_wall_table(), the values of
+// cases/calibration/column_wall.toml; a table built without them has no wall layer (omega = 1).
 struct CalibratedWallTable {
   std::vector<double> R_a, dilation, slip_factor;
+  double wall_layer_viscosity = 1.0, wall_layer_mass = 0.8;
 };
+// The logistic edge of the wall layer, in units of d of mass: a smooth step for Newton, narrow
+// against the layer (its mass 0.6-1 d).
+inline constexpr double kWallLayerWidth = 0.1;
 const CalibratedWallTable& calibrated_wall_table();
 struct CalibratedWallState {
   double dilation, slip_factor;
 };
 // Throws std::invalid_argument for a table that is not strictly increasing in R_a, has fewer
-// than one node, or holds a dilation outside [0, 0.6) or a slip factor <= 0.
+// than one node, or holds a dilation outside [0, 0.6), a slip factor < 0, a wall-layer viscosity
+// outside (0, 1] or a wall-layer mass <= 0.
 CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, double R_a);
 
 // Verification only: the method of manufactured solutions adds sources to the two ODEs and

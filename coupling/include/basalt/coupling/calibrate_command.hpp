@@ -10,6 +10,7 @@
 #pragma once
 
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,12 @@ struct TrainingRun {
   std::vector<double> T_z, T;  // every bin with a positive T: its centre (d) and T (g d)
   // The bulk rows (4 d above the base to 4 d below h): phi, P/T and tau/(sqrt(T) gammadot).
   std::vector<double> bulk_phi, bulk_P_over_T, bulk_viscosity;
+  // The wall layer, the DEM's two lowest bins: the shear kinetic theory allows at their P, T and
+  // tau, tau/(f2(phi) sqrt T) with f1(phi) T = P (the column's phi at that state), summed over
+  // the two bins and divided by the DEM's summed shear rate (1 where the closures hold); and the
+  // two bins' mass phi dz (units of d). NaN when a bin lacks a positive P, T, tau or shear rate.
+  double wall_layer_shear_ratio = std::numeric_limits<double>::quiet_NaN();
+  double wall_layer_mass = std::numeric_limits<double>::quiet_NaN();
 };
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
@@ -58,10 +65,19 @@ KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 // then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
 // bin, mean difference of bin averages). Throws std::runtime_error when a run's column fails.
 inline constexpr double kWallWindowLow = 2.5, kWallWindowHigh = 6.5;
+// The wall layer (W3) is measured first, from the training runs whose base slips (DEM
+// u_b >= kWallLayerSlipping u_s): its viscosity factor is their mean wall_layer_shear_ratio, its
+// mass their mean wall_layer_mass. On a base that does not slip the lowest bins are a cold layer
+// held in the bumps' pockets, not a sheared wall layer (docs/continuum.md), and do not measure
+// it. A node whose interior is already faster than the DEM gets the slip factor 0 (no slip).
+inline constexpr double kWallLayerSlipping = 0.1;
 struct ColumnWallCalibration {
-  continuum::CalibratedWallTable table;  // nodes in increasing R_a
+  continuum::CalibratedWallTable table;  // nodes in increasing R_a, and the wall layer
   std::vector<std::size_t> run_of_node;  // which training run made each node
   std::vector<double> T_rms;             // each node's rms of ln(T_column/T_DEM) in the window
+  std::vector<double> slip_needed;       // the slip factor each node asked for (< 0: none fits)
+  std::vector<std::size_t> layer_runs;   // the runs that measured the wall layer
+  double wall_layer_viscosity_sd = 0;    // their standard deviation about the mean
 };
 ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs);
 // The column of a run with the calibrated wall of the given table.
