@@ -206,8 +206,9 @@ int main(int argc, char** argv) {
   std::string calibrate_model = "nonlocal";
   calibrate->add_option("--model", calibrate_model,
                         "nonlocal (the fluidity model's base closure, default), kinetic (phi_c of the "
-                        "kinetic-theory closures) or column_wall (the column's calibrated wall)")
-      ->check(CLI::IsMember({"nonlocal", "kinetic", "column_wall"}));
+                        "kinetic-theory closures), column_wall (the column's calibrated wall) or pouliquen "
+                        "(the basal friction of steady uniform runs, per roughness)")
+      ->check(CLI::IsMember({"nonlocal", "kinetic", "column_wall", "pouliquen"}));
 
   std::string reuse;
   auto* compare = app.add_subcommand("compare", "DEM and every continuum model side by side");
@@ -304,6 +305,7 @@ int main(int argc, char** argv) {
       req.leave_one_out = leave_one_out;
       req.model = calibrate_model == "kinetic"       ? coupling::CalibratedModel::kinetic
                   : calibrate_model == "column_wall" ? coupling::CalibratedModel::column_wall
+                  : calibrate_model == "pouliquen"   ? coupling::CalibratedModel::pouliquen
                                                      : coupling::CalibratedModel::nonlocal;
       req.command = "basalt calibrate";
       if (calibrate_model != "nonlocal") req.command += " --model " + calibrate_model;

@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <numbers>
 #include <span>
 #include <stdexcept>
 
@@ -131,6 +132,13 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
       r.wall_layer_mass = mass;
     }
   }
+  double mass = 0.0, moment = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i)
+    if (p.phi[i] > 0.0) {  // false for NaN
+      mass += p.phi[i] * w;
+      moment += p.phi[i] * w * p.z[i];
+    }
+  if (mass > 0.0) r.h_mass = 2.0 * moment / mass;
   const double h = get_or_nan(numbers, "h_over_d");
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (!(p.z[i] >= 4.0 && p.z[i] <= h - 4.0)) continue;  // false for a NaN h: no bulk rows
@@ -268,6 +276,48 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   return 0;
 }
 
+int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
+  const auto cal = calibrate_pouliquen(runs);
+  const continuum::HstopParameters paper{};
+  std::string out;
+  out += file_header("The basal friction of steady uniform DEM flows", "pouliquen",
+                     "docs/shallow.md, \"Closures measured from the DEM\"", req.command);
+  out += "# Each run is one point of the basal friction: mu_b = tan(theta) at its depth h = 2 z_com and\n";
+  out += "# Fr = u_mean/sqrt(h cos theta). Per roughness the Pouliquen-Forterre dynamic branch\n";
+  out += "# mu = tan th1 + (tan th2 - tan th1)/(beta h/(A Fr) + 1) is fitted in mu, theta1 and beta free,\n";
+  out += fmt::format("# A = {} and theta2 = {} deg the paper's h_stop fit. Each [[stretch]] can be pasted into a\n",
+                     paper.A, paper.theta2_deg);
+  out += "# `basalt shallow` case's [[base.stretches]] (with law = \"pouliquen\"; theta3 = theta1, no hysteresis).\n";
+  out += "# Errors: standard errors sqrt(diag C), C = (J^T J)^-1 chi^2/(n - p).\n\n";
+  for (const auto& b : cal.bases) {
+    out += fmt::format("[[stretch]]\nR_a = {:.6g}\ntheta1_deg = {:.6g}\ntheta3_deg = {:.6g}\nbeta = {:.6g}\n", b.R_a,
+                       b.fit.value("theta1_deg"), b.fit.value("theta1_deg"), b.fit.value("beta"));
+    out += fmt::format("# theta1_deg +- {:.2g}, beta +- {:.2g}, correlation {:+.3f}, rms of mu {:.3g}\n",
+                       b.fit.error("theta1_deg"), b.fit.error("beta"),
+                       b.fit.covariance[1] / std::sqrt(b.fit.covariance[0] * b.fit.covariance[3]),
+                       std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+    out += "# run: theta (deg), h = 2 z_com (d), u_mean, Fr, the fitted law's slope at (h, Fr) minus theta (deg)\n";
+    for (std::size_t k = 0; k < b.runs.size(); ++k) {
+      const auto& run = runs[b.runs[k]];
+      const double th = run.scene.flow.theta_deg;
+      const double fr = run.u_mean / std::sqrt(run.h_mass * std::cos(th * std::numbers::pi / 180.0));
+      out += fmt::format("#   {}: {:.4g}, {:.4g}, {:.4g}, {:.4g}, {:+.3f}\n", run.name, th, run.h_mass, run.u_mean, fr,
+                         b.theta_residual_deg[k]);
+    }
+    out += "\n";
+  }
+  out += fmt::format("[fit]\nA = {}\ntheta2_deg = {}\ntraining = [{}]\n", paper.A, paper.theta2_deg,
+                     training_list(runs));
+  write_parameter_file(req.out, out);
+  std::cout << fmt::format("measured the basal friction of {} runs on {} roughness(es) -> {}\n", runs.size(),
+                           cal.bases.size(), req.out.string());
+  for (const auto& b : cal.bases)
+    std::cout << fmt::format("  R_a {:.4f}: theta1 {:.3f} +- {:.2g} deg, beta {:.4f} +- {:.2g} ({} runs)\n", b.R_a,
+                             b.fit.value("theta1_deg"), b.fit.error("theta1_deg"), b.fit.value("beta"),
+                             b.fit.error("beta"), b.runs.size());
+  return 0;
+}
+
 int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
   const auto cal = calibrate_column_wall(runs);
   const auto& t = cal.table;
@@ -345,6 +395,7 @@ int calibrate_command(const CalibrateRequest& req) {
   for (const auto& d : req.runs) runs.push_back(load_training_run(d));
   if (req.model == CalibratedModel::kinetic) return write_kinetic(req, runs);
   if (req.model == CalibratedModel::column_wall) return write_column_wall(req, runs);
+  if (req.model == CalibratedModel::pouliquen) return write_pouliquen(req, runs);
   const auto cal = calibrate_nonlocal(runs);
   const auto& f = cal.fit;
 

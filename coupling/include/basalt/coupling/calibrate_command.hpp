@@ -34,6 +34,9 @@ struct TrainingRun {
   // two bins' mass phi dz (units of d). NaN when a bin lacks a positive P, T, tau or shear rate.
   double wall_layer_shear_ratio = std::numeric_limits<double>::quiet_NaN();
   double wall_layer_mass = std::numeric_limits<double>::quiet_NaN();
+  // The depth of a layer of uniform density with the run's mass centre, 2 z_com (units of d):
+  // the depth-averaged model's h, as the DEM's fields.csv measures it (docs/shallow.md).
+  double h_mass = std::numeric_limits<double>::quiet_NaN();
 };
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
@@ -83,7 +86,24 @@ ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs
 // The column of a run with the calibrated wall of the given table.
 continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t);
 
-enum class CalibratedModel { nonlocal, kinetic, column_wall };
+// `--model pouliquen`: the basal friction of steady uniform DEM flows, measured. A steady
+// uniform layer has mu_b = tan(theta) at its own depth h = 2 z_com and Froude number
+// Fr = u_mean/sqrt(h cos theta); per roughness (runs grouped by their effective R_a) the
+// Pouliquen-Forterre dynamic branch (continuum::shallow::PouliquenForterreFriction, docs/shallow.md)
+// is fitted to those points in mu: theta1 and beta free, A and theta2 the paper's h_stop fit.
+// A roughness needs at least three runs (two parameters and one degree of freedom).
+struct PouliquenCalibration {
+  struct Base {
+    double R_a = 0;
+    std::vector<std::size_t> runs;
+    FitResult fit;                           // theta1_deg, beta
+    std::vector<double> theta_residual_deg;  // per run: the law's slope at its (h, Fr) minus its theta
+  };
+  std::vector<Base> bases;  // in increasing R_a
+};
+PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs);
+
+enum class CalibratedModel { nonlocal, kinetic, column_wall, pouliquen };
 
 struct CalibrateRequest {
   CalibratedModel model = CalibratedModel::nonlocal;
