@@ -3,7 +3,9 @@ add_library(basalt_continuum
   src/local_model.cpp
   src/nonlocal_model.cpp
   src/profile.cpp
-  src/shallow_closure.cpp
+  src/shallow_closure_tabulation.cpp
+  src/shallow_closure_file.cpp
+  src/shallow_closure_interpolant.cpp
   src/shallow_friction.cpp
   src/shallow_solver.cpp
 )
