@@ -411,10 +411,14 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   write_file_atomically(out / "run.json", rj.str());
   if (c.dem.target_error > 0) write_file_atomically(out / "error_vs_time.csv", win.error_log);
   if (!steady.reached) {
+    // The criterion is a trend below the tolerance held for a further steady_window: a last
+    // trend below it means the hold had not ended yet.
+    const bool below = steady.relative_change < c.dem.steady_tolerance;
     std::cerr << fmt::format(
-        "basalt run: steady state not reached within t_max = {} s (last relative KE change "
-        "{:.3g} > {}); no profile written. Raise dem.t_max or resume with --resume.\n",
-        c.dem.t_max, steady.relative_change, c.dem.steady_tolerance);
+        "basalt run: steady state not reached within t_max = {} s (last relative KE trend {:.3g}, {} the "
+        "tolerance {}{}); no profile written. Raise dem.t_max and resume with --resume.\n",
+        c.dem.t_max, steady.relative_change, below ? "below" : "above", c.dem.steady_tolerance,
+        below ? fmt::format(", but not yet held for {} s", c.dem.steady_window) : std::string());
     return 1;
   }
   const auto cg = profiles.result();
