@@ -8,6 +8,7 @@ add_library(basalt_dem STATIC
   src/neighbour_list.cpp
   src/force_loop.cpp
   src/contact_law_pass.cpp
+  src/contact_select.cpp
   src/simd/dispatch.cpp
   src/integration.cpp
   src/checkpoint.cpp
@@ -22,8 +23,8 @@ target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX basalt_geometry PRIVA
   basalt_xsimd)
 target_compile_features(basalt_dem PUBLIC cxx_std_20)
 
-# The contact laws' vector kernels (docs/dem.md, "Vector contact laws"): one source compiled
-# once per instruction set with that set's flags, whatever BASALT_NATIVE says; the engine picks
+# The vector kernels of the contact laws and the distance test (docs/dem.md, "Vector contact
+# laws"): their sources compiled once per instruction set with that set's flags, whatever BASALT_NATIVE says; the engine picks
 # one at run time (src/simd/dispatch.cpp). xsimd is header only (Debian: libxsimd-dev); its
 # headers are taken from its CMake config, not its target, whose link interface names the
 # optional xtl library (Debian's 8.1 config), which basalt does not use.
@@ -38,9 +39,20 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   # avx512fintrin.h, through xsimd's inlined calls.)
   set(BASALT_SIMD_FLAGS_AVX512 -mavx512f -mavx2 -mfma -Wno-uninitialized -Wno-maybe-uninitialized)
 endif()
+# The distance test (pass 1 of the force loop, src/contact_select.hpp) is compiled the same way
+# for SSE2 and AVX2 (AVX-512 runs AVX2's: src/simd/select_kernels.cpp says why), and at every
+# level, scalar included, without contraction of a * b + c into an FMA, so that each level rounds
+# |d|^2 as the scalar test does and selects the same contacts (the laws keep the contraction).
+set(BASALT_SELECT_LEVELS SSE2 AVX2)
+set(BASALT_NO_CONTRACTION $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
+set_source_files_properties(src/contact_select.cpp src/simd/select_kernels.cpp
+  PROPERTIES COMPILE_OPTIONS "${BASALT_NO_CONTRACTION}")
 foreach(level IN LISTS BASALT_SIMD_LEVELS)
   string(TOLOWER ${level} lower)
   add_library(basalt_dem_simd_${lower} OBJECT src/simd/law_kernels.cpp)
+  if(level IN_LIST BASALT_SELECT_LEVELS)
+    target_sources(basalt_dem_simd_${lower} PRIVATE src/simd/select_kernels.cpp)
+  endif()
   target_include_directories(basalt_dem_simd_${lower} PRIVATE include)
   target_compile_definitions(basalt_dem_simd_${lower} PRIVATE BASALT_SIMD_${level})
   target_compile_options(basalt_dem_simd_${lower} PRIVATE ${BASALT_SIMD_FLAGS_${level}})

@@ -1,7 +1,7 @@
 #pragma once
-// Passes 1 and 2 of the force loop, written once for every contact kind (contact_kinds.hpp):
-// the selection of the touching candidates and the gathering of their geometry into the batch
-// columns that the contact laws read.
+// Pass 2 of the force loop, written once for every contact kind (contact_kinds.hpp): the
+// gathering of the touching contacts' geometry into the batch columns that the contact laws
+// read. Pass 1, which selects them: contact_select.hpp.
 #include <algorithm>
 #include <cstdint>
 
@@ -10,48 +10,6 @@
 #include "contact_kinds.hpp"
 
 namespace basalt::dem::contact {
-
-/// Per list entry of one kind: whether it touched at the last evaluation, and its history.
-struct ContactState {
-  std::uint8_t* touched;
-  TangentialHistory* history;
-};
-
-/// Where pass 1 writes one kind's candidates: the batch's particle and entry columns, fixed for
-/// a force evaluation (held in locals across the particles of a block).
-struct Selection {
-  std::uint32_t* i;
-  std::uint32_t* k;
-  std::uint32_t cap;
-  explicit Selection(ContactBatch& b)
-      : i(b.i.data()), k(b.k.data()), cap(static_cast<std::uint32_t>(b.cap)) {}
-  /// Whether the candidates fit behind the `n` already selected.
-  bool fits(std::uint32_t n, Candidates c) const { return n + c.count() <= cap; }
-};
-
-/// Pass 1 for particle i: every candidate is written behind the `n` already selected and the
-/// count advances over those that touch, without a branch on the outcome (about a third of the
-/// flow-flow entries touch). A contact that opened loses its history. Returns the new count.
-template <bool Friction, class Kind>
-[[gnu::always_inline]] inline std::uint32_t select_touching(const Kind& kind, Candidates range,
-                                                            std::uint32_t i, Centre c,
-                                                            std::uint32_t* __restrict CI,
-                                                            std::uint32_t* __restrict CK,
-                                                            std::uint32_t n, ContactState state) {
-  for (std::uint32_t k = range.begin; k < range.end; ++k) {
-    const bool touch = kind.touches(c, k);
-    CI[n] = i;
-    CK[n] = k;
-    n += touch ? 1u : 0u;
-    if constexpr (Friction) {
-      // rare: one predictable branch, and the flag byte instead of the 32-byte record
-      const unsigned was = state.touched[k];
-      state.touched[k] = touch;
-      if (was > static_cast<unsigned>(touch)) state.history[k] = TangentialHistory{};
-    }
-  }
-  return n;
-}
 
 /// Pass 2: the geometry and relative velocity of the `nc` selected contacts into the batch
 /// columns, and the largest approach speed and overlap / (r_min x bound) seen.

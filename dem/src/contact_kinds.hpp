@@ -5,8 +5,16 @@
 // once over these policies. A policy is a handful of pointers and constants, built by each
 // thread as locals of its own: stores through the batch and history arrays then cannot force
 // reloads of them.
+//
+// The distance test (touches) is written for one list entry and, as a template on a batch
+// type V (dem/src/simd/lanes.hpp), for the entries k, k + 1, ..., one per lane, with the same
+// operations in the same order (lanes_touch). The vector translation units
+// (dem/src/simd/select_kernels.cpp) compile only the templates on V of this header and the
+// [[gnu::always_inline]] helpers, which leave no out-of-line symbol that another level's code
+// could be linked to (contact_law_pass.hpp says why that matters).
 #include <algorithm>
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 
 #include "basalt/dem/engine.hpp"
@@ -14,24 +22,32 @@
 
 namespace basalt::dem::contact {
 
+/// How the passes load, store and transpose a batch type (contact_law_pass.hpp; xsimd batches:
+/// dem/src/simd/lanes.hpp, where the distance test's Row is).
+template <class V>
+struct Lanes;
+
 /// The list entries of one flow particle's candidates: [begin, end).
 struct Candidates {
   std::uint32_t begin, end;
-  std::uint32_t count() const { return end - begin; }
+  [[gnu::always_inline]] std::uint32_t count() const { return end - begin; }
 };
 
 /// The centre and radius of the flow particle whose candidates are tested.
 struct Centre {
   double x, y, z, r;
 };
-inline Centre centre_of(const PackedParticle& p) { return {p.x, p.y, p.z, p.r}; }
+[[gnu::always_inline]] inline Centre centre_of(const PackedParticle& p) { return {p.x, p.y, p.z, p.r}; }
 
 /// Vector from the partner's centre to i's (through the entry's periodic image) and the sum of
-/// the radii.
-struct Separation {
-  double dx, dy, dz, rs;
-  bool touching() const { return dx * dx + dy * dy + dz * dz < rs * rs; }
+/// the radii; for a batch, one entry per lane.
+template <class V>
+struct SeparationT {
+  V dx, dy, dz, rs;
+  /// The spheres overlap: |x_i - x_j + s|^2 < (r_i + r_j)^2 (s the image shift); per lane, a mask.
+  [[gnu::always_inline]] auto touching() const { return dx * dx + dy * dy + dz * dz < rs * rs; }
 };
+using Separation = SeparationT<double>;
 
 /// What the laws and the scatter need of one touching contact (docs/dem.md, section 2).
 struct ContactGeometry {
@@ -57,10 +73,46 @@ inline void track_sphere_overlap(double delta, double r_min, double bound, doubl
   if (delta > max_ov * rmin) max_ov = delta / rmin;
 }
 
-/// Periodic image shifts by image code (Engine::ff_img_): code (sx + 1) + 3 (sy + 1).
+/// Periodic image shifts by image code (Engine::ff_img_): code (sx + 1) + 3 (sy + 1); also as
+/// rows (sx L, sy W, 0, 0) for lanes_touch.
 struct ImageShifts {
   double x[9], y[9];
+  alignas(32) double row[9][4];
 };
+/// The shifts (sx L, sy W) of a periodic box L x W.
+inline ImageShifts image_shifts(double L, double W) {
+  ImageShifts s;
+  for (int c = 0; c < 9; ++c) {
+    s.x[c] = (c % 3 - 1) * L;
+    s.y[c] = (c / 3 - 1) * W;
+    s.row[c][0] = s.x[c];
+    s.row[c][1] = s.y[c];
+    s.row[c][2] = s.row[c][3] = 0.0;
+  }
+  return s;
+}
+
+/// The distance test of the entries k, k + 1, ... of a sphere kind's list, one per lane of a
+/// batch V, row by row (dem/src/simd/lanes.hpp: Lanes<V>::Row): centre - partner + shift =
+/// (x_i, y_i, z_i, -r_i) - (x_j, y_j, z_j, r_j) + (s_x, s_y, 0, 0) = (dx, dy, dz, -(r_i + r_j)),
+/// the operations of the scalar separation in its order (adding 0 and the sign change no
+/// square), then transposed into lanes. partner(e): the row of entry e's partner.
+template <class V, class Kind, class Partner>
+[[gnu::always_inline]] inline auto lanes_touch(const Kind& kind, std::uint32_t k, Partner partner) {
+  using L = Lanes<V>;
+  static_assert(offsetof(PackedParticle, r) == 3 * sizeof(double), "x, y, z, r: a row");
+  typename L::Row t[L::width];
+  for (std::uint32_t l = 0; l < L::width; ++l) {
+    const std::uint32_t e = k + l;
+    const typename L::Row centre = L::negate_last(L::row(&kind.P[kind.owner[e]].x));
+    t[l] = (centre - partner(e)) + L::row(kind.shift->row[kind.image[e]]);
+  }
+  SeparationT<V> s;
+  V minus_rs;
+  L::columns(t, s.dx, s.dy, s.dz, minus_rs);
+  s.rs = -minus_rs;
+  return s.touching();
+}
 
 /// Flow-flow: the half list (each pair once, reaction on j).
 struct FlowFlowContacts {
@@ -72,15 +124,24 @@ struct FlowFlowContacts {
   const std::uint8_t* image;
   const ImageShifts* shift;
   double overlap_bound;
+  const std::uint32_t* owner;  // the flow particle of each entry
 
-  Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  [[gnu::always_inline]] Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  [[gnu::always_inline]] std::uint32_t owner_of(std::uint32_t k) const { return owner[k]; }
   std::uint32_t partner(std::uint32_t k) const { return partner_of[k]; }
-  Separation separation(const Centre& c, std::uint32_t k) const {
+  [[gnu::always_inline]] Separation separation(const Centre& c, std::uint32_t k) const {
     const PackedParticle& pj = P[partner_of[k]];
     const unsigned img = image[k];
     return {c.x - pj.x + shift->x[img], c.y - pj.y + shift->y[img], c.z - pj.z, c.r + pj.r};
   }
-  bool touches(const Centre& c, std::uint32_t k) const { return separation(c, k).touching(); }
+  [[gnu::always_inline]] bool touches(const Centre& c, std::uint32_t k) const {
+    return separation(c, k).touching();
+  }
+  /// Entries k, k + 1, ..., one per lane of V.
+  template <class V>
+  [[gnu::always_inline]] auto touches(std::uint32_t k) const {
+    return lanes_touch<V>(*this, k, [&](std::uint32_t e) { return Lanes<V>::row(&P[partner_of[e]].x); });
+  }
 
   template <bool Friction>
   ContactGeometry geometry(const PackedParticle& pi, std::uint32_t k) const {
@@ -128,15 +189,28 @@ struct FlowBaseContacts {
   const double *bx, *by, *bz;
   double Rb;
   double overlap_bound;
+  const PackedParticle* P;     // the flow particles
+  const std::uint32_t* owner;  // the flow particle of each entry
 
-  Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  [[gnu::always_inline]] Candidates candidates(std::uint32_t i) const { return {start[i], start[i + 1]}; }
+  [[gnu::always_inline]] std::uint32_t owner_of(std::uint32_t k) const { return owner[k]; }
   std::uint32_t partner(std::uint32_t k) const { return partner_of[k]; }
-  Separation separation(const Centre& c, std::uint32_t k) const {
+  [[gnu::always_inline]] Separation separation(const Centre& c, std::uint32_t k) const {
     const std::uint32_t b = partner_of[k];
     const unsigned img = image[k];
     return {c.x - bx[b] + shift->x[img], c.y - by[b] + shift->y[img], c.z - bz[b], c.r + Rb};
   }
-  bool touches(const Centre& c, std::uint32_t k) const { return separation(c, k).touching(); }
+  [[gnu::always_inline]] bool touches(const Centre& c, std::uint32_t k) const {
+    return separation(c, k).touching();
+  }
+  /// Entries k, k + 1, ..., one per lane of V.
+  template <class V>
+  [[gnu::always_inline]] auto touches(std::uint32_t k) const {
+    return lanes_touch<V>(*this, k, [&](std::uint32_t e) {
+      const std::uint32_t b = partner_of[e];
+      return Lanes<V>::row(bx[b], by[b], bz[b], Rb);
+    });
+  }
 
   template <bool Friction>
   ContactGeometry geometry(const PackedParticle& pi, std::uint32_t k) const {
@@ -173,11 +247,26 @@ struct FlatWallContacts {
   static constexpr bool two_sided = false;
   double wall_z;
   double overlap_bound;
+  const PackedParticle* P;  // the flow particles
 
-  Candidates candidates(std::uint32_t i) const { return {i, i + 1}; }
+  [[gnu::always_inline]] Candidates candidates(std::uint32_t i) const { return {i, i + 1}; }
+  [[gnu::always_inline]] std::uint32_t owner_of(std::uint32_t k) const { return k; }
   std::uint32_t partner(std::uint32_t) const { return 0; }
-  static double overlap(double r, double height) { return r - height; }
-  bool touches(const Centre& c, std::uint32_t) const { return overlap(c.r, c.z - wall_z) > 0.0; }
+  template <class V>
+  [[gnu::always_inline]] static V overlap(V r, V height) { return r - height; }
+  [[gnu::always_inline]] bool touches(const Centre& c, std::uint32_t) const {
+    return overlap(c.r, c.z - wall_z) > 0.0;
+  }
+  /// The candidates of particles k, k + 1, ..., one per lane of V.
+  template <class V>
+  [[gnu::always_inline]] auto touches(std::uint32_t k) const {
+    using L = Lanes<V>;
+    typename L::Row p[L::width];
+    for (std::uint32_t l = 0; l < L::width; ++l) p[l] = L::row(&P[k + l].x);
+    V x, y, z, r;
+    L::columns(p, x, y, z, r);
+    return overlap(r, z - V(wall_z)) > V(0.0);
+  }
 
   template <bool Friction>
   ContactGeometry geometry(const PackedParticle& pi, std::uint32_t) const {

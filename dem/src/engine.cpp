@@ -105,6 +105,7 @@ Engine::Engine(const Material& material, const BaseSpec& base, const RunSpec& ru
     throw std::invalid_argument("sample_every and check_every must be >= 1");
   setup_pair_types();
   simd_ = resolve_simd_level(run.simd);
+  select_simd_ = simd_;
   r_max_ = 0.5 * material.d * (1.0 + material.size_spread);
   skin_ = run.skin_over_d * material.d;
   const double cutoff = 2.0 * r_max_ + skin_;

@@ -1,6 +1,6 @@
 // The force loop (docs/dem.md, sections 2 and 3): the contacts of a block of particles go
 // through five passes over structure-of-arrays batches, one batch per contact kind:
-//   1. select the touching candidates of the lists   (contact_gather.hpp)
+//   1. select the touching candidates of the lists   (contact_select.hpp)
 //   2. gather their geometry and relative velocity   (contact_gather.hpp over contact_kinds.hpp)
 //   3. the normal law, 4. the tangential law         (contact_law_pass.hpp, .cpp)
 //   5. scatter forces and torques onto the particles (contact_scatter.hpp)
@@ -9,21 +9,25 @@
 // iterations, so the processor overlaps the square roots and divisions of several contacts,
 // where one long loop body per contact would wait for each in turn. How the passes are compiled
 // moves a step by several per cent with GCC 12, so it is fixed, not left to its heuristics:
-// passes 1 and 2 are [[gnu::always_inline]] into the block loop (pass 1 runs per particle; pass 2
-// out of line reloads its pointers from the stack, about 1 % of a step), pass 5 has a function
-// of its own per kind (contact_scatter.hpp says why), passes 3 and 4 are compiled apart and
-// shared by the three kinds (contact_law_pass.cpp says why), once per instruction set, and
-// called through the table of the engine's level (dem/src/simd/dispatch.cpp).
+// pass 1 over a whole block is compiled apart, once per instruction set (contact_select.hpp says
+// why), pass 2 is [[gnu::always_inline]] into the block loop (out of line it reloads its
+// pointers from the stack, about 1 % of a step), pass 5 has a function of its own per kind
+// (contact_scatter.hpp says why), passes 3 and 4 are compiled apart and shared by the three
+// kinds (contact_law_pass.cpp says why), once per instruction set; passes 1, 3 and 4 are called
+// through the tables of the engine's levels (dem/src/simd/dispatch.cpp).
 #include <omp.h>
 
 #include <algorithm>
+#include <array>
 #include <sstream>
+#include <stdexcept>
 
 #include "basalt/dem/engine.hpp"
 #include "contact_gather.hpp"
 #include "contact_kinds.hpp"
 #include "contact_law_pass.hpp"
 #include "contact_scatter.hpp"
+#include "contact_select.hpp"
 
 namespace basalt::dem {
 
@@ -77,14 +81,11 @@ void Engine::force_loop(bool kick) {
   ThreadAccum acc[64];
   // Locals, not members: stores through the double* accumulators could alias members, which
   // would force reloads in the inner loops.
-  ImageShifts shift;
-  for (int c = 0; c < 9; ++c) {
-    shift.x[c] = (c % 3 - 1) * L_;
-    shift.y[c] = (c / 3 - 1) * W_;
-  }
+  const ImageShifts shift = image_shifts(L_, W_);
   const PairParams pff = pair_[0], pfb = pair_[1], pw = pair_[2];
   const bool wall = flat_wall_;
   const contact::LawKernels& laws = contact::law_kernels(simd_);
+  const SelectFn select = select_kernels(select_simd_).fn[Friction];
 
 #pragma omp parallel num_threads(T) if (T > 1)
   {
@@ -111,30 +112,24 @@ void Engine::force_loop(bool kick) {
     if constexpr (Record) rec.clear();
     const PackedParticle* P = jdata_.data();
     const FlowFlowContacts ff{P, ff_start_.data(), ff_j_.data(), ff_img_.data(), &shift,
-                              overlap_bound_[0]};
+                              overlap_bound_[0], ff_owner_.data()};
     const FlowBaseContacts fb{fb_start_.data(), fb_j_.data(), fb_img_.data(), &shift,
                               base_.x.data(), base_.y.data(), base_.z.data(),
-                              base_.x.empty() ? 0.0 : base_.radius, overlap_bound_[1]};
-    const FlatWallContacts wl{wall_z_, overlap_bound_[2]};
+                              base_.x.empty() ? 0.0 : base_.radius, overlap_bound_[1], P,
+                              fb_owner_.data()};
+    const FlatWallContacts wl{wall_z_, overlap_bound_[2], P};
     const ContactState sff{ff_touch_.data(), Friction ? ff_hist_.data() : nullptr};
     const ContactState sfb{fb_touch_.data(), Friction ? fb_hist_.data() : nullptr};
     const ContactState swl{wall_touch_.data(), Friction ? wall_hist_.data() : nullptr};
     ContactBatches& tb = touch_[static_cast<std::size_t>(t)];
-    const Selection off(tb.ff), ofb(tb.fb), owl(tb.wall);
+    const SelectionPass pass1{P, ff, fb, wl, wall, selection_of(tb.ff), selection_of(tb.fb),
+                              selection_of(tb.wall), sff, sfb, swl};
     const std::uint32_t i_end = thread_begin_[static_cast<std::size_t>(t) + 1];
     for (std::uint32_t i = thread_begin_[static_cast<std::size_t>(t)]; i < i_end;) {
-      // pass 1 over a block of particles: as many as the batches hold (a particle's
-      // candidates go into one block whole; the wall's one slot is kept free also in a scene
-      // without a wall)
-      std::uint32_t nff = 0, nfb = 0, nwl = 0;
-      for (; i < i_end; ++i) {
-        const Candidates cff = ff.candidates(i), cfb = fb.candidates(i), cwl = wl.candidates(i);
-        if (!off.fits(nff, cff) || !ofb.fits(nfb, cfb) || !owl.fits(nwl, cwl)) break;
-        const Centre c = centre_of(P[i]);
-        nff = select_touching<Friction>(ff, cff, i, c, off.i, off.k, nff, sff);
-        nfb = select_touching<Friction>(fb, cfb, i, c, ofb.i, ofb.k, nfb, sfb);
-        if (wall) nwl = select_touching<Friction>(wl, cwl, i, c, owl.i, owl.k, nwl, swl);
-      }
+      // pass 1 over a block of particles: as many as the batches hold
+      SelectedCounts n;
+      i = select(pass1, i, i_end, n);
+      const std::uint32_t nff = n.ff, nfb = n.fb, nwl = n.wall;
       // pass 2
       gather<Friction>(ff, P, tb.ff, nff, a.max_approach, a.max_overlap[0]);
       gather<Friction>(fb, P, tb.fb, nfb, a.max_approach, a.max_overlap[1]);
@@ -193,6 +188,7 @@ void Engine::fail_overlap(int k, double max_overlap) {
 
 void Engine::compute_forces(bool kick) {
   if (!images_valid_ || ff_img_.size() != ff_j_.size() || fb_img_.size() != fb_j_.size() ||
+      ff_owner_.size() != ff_j_.size() || fb_owner_.size() != fb_j_.size() ||
       wall_touch_.size() != size())
     assign_images();
   const bool fr = any_friction_, en = run_.track_energy && forces_valid_, rc = record_contacts_;
@@ -210,15 +206,12 @@ void Engine::compute_forces(bool kick) {
 void Engine::size_touch_buffers() {
   // Blocks of particles are cut so that a block's list entries fit; one particle's list must
   // fit whole, hence at least the longest list.
-  constexpr std::size_t kBlock = 256;
-  std::size_t mff = 0, mfb = 0;
-  for (std::size_t i = 0; i + 1 < ff_start_.size(); ++i) mff = std::max<std::size_t>(mff, ff_start_[i + 1] - ff_start_[i]);
-  for (std::size_t i = 0; i + 1 < fb_start_.size(); ++i) mfb = std::max<std::size_t>(mfb, fb_start_[i + 1] - fb_start_[i]);
+  const std::array<std::uint32_t, 3> cap = contact::block_capacities(ff_start_, fb_start_);
   touch_.resize(static_cast<std::size_t>(std::max(run_.threads, threads_eff_)));
   for (auto& b : touch_) {
-    if (b.ff.cap < std::max(kBlock, mff)) b.ff.reserve(std::max(kBlock, mff));
-    if (b.fb.cap < std::max(kBlock / 4, mfb)) b.fb.reserve(std::max(kBlock / 4, mfb));
-    if (b.wall.cap < kBlock / 4) b.wall.reserve(kBlock / 4);
+    if (b.ff.cap < cap[0]) b.ff.reserve(cap[0]);
+    if (b.fb.cap < cap[1]) b.fb.reserve(cap[1]);
+    if (b.wall.cap < cap[2]) b.wall.reserve(cap[2]);
   }
 }
 
@@ -234,6 +227,29 @@ void Engine::refresh_jdata() {
   for (std::size_t i = 0; i < N; ++i)
     jdata_[i] = PackedParticle{x_[i], y_[i], z_[i], radius_[i], vx_[i], vy_[i], vz_[i], mass_[i],
                                vx_[i], vy_[i], vz_[i], 0.0, wx_[i], wy_[i], wz_[i], 0.0};
+}
+
+DistanceTestInput Engine::distance_test_input() const {
+  if (!lists_valid_ || !images_valid_ || jdata_.size() != size() || ff_img_.size() != ff_j_.size() ||
+      fb_img_.size() != fb_j_.size() || ff_start_.size() != size() + 1 || fb_start_.size() != size() + 1)
+    throw std::logic_error("distance_test_input: no lists yet (step the engine first)");
+  DistanceTestInput in;
+  in.particles = jdata_;
+  in.ff_start = ff_start_;
+  in.ff_partner = ff_j_;
+  in.ff_image = ff_img_;
+  in.fb_start = fb_start_;
+  in.fb_partner = fb_j_;
+  in.fb_image = fb_img_;
+  in.base_x = base_.x;
+  in.base_y = base_.y;
+  in.base_z = base_.z;
+  in.base_radius = base_.x.empty() ? 0.0 : base_.radius;
+  in.flat_wall = flat_wall_;
+  in.wall_z = wall_z_;
+  in.L = L_;
+  in.W = W_;
+  return in;
 }
 
 }  // namespace basalt::dem

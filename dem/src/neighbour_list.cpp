@@ -349,7 +349,13 @@ void Engine::assign_images() {
   for (std::size_t k = 0; k < fb_hist_.size() && k < fb_touch_.size(); ++k) fb_touch_[k] = fb_hist_[k].k_t != 0.0;
   for (std::size_t i = 0; i < wall_hist_.size() && i < wall_touch_.size(); ++i) wall_touch_[i] = wall_hist_[i].k_t != 0.0;
   images_valid_ = true;
+  ff_owner_.resize(ff_j_.size());
+  fb_owner_.resize(fb_j_.size());
   if (ff_start_.size() != N + 1 || fb_start_.size() != N + 1) return;
+  for (std::uint32_t i = 0; i < N; ++i) {
+    std::fill(ff_owner_.begin() + ff_start_[i], ff_owner_.begin() + ff_start_[i + 1], i);
+    std::fill(fb_owner_.begin() + fb_start_[i], fb_owner_.begin() + fb_start_[i + 1], i);
+  }
   const double hL = 0.5 * L_, hW = 0.5 * W_;
   auto code = [&](double ex, double ey) {
     const int sx = ex > hL ? -1 : (ex < -hL ? 1 : 0), sy = ey > hW ? -1 : (ey < -hW ? 1 : 0);

@@ -15,12 +15,11 @@
 #include <vector>
 
 #include "basalt/dem/simd.hpp"
+#include "simd_levels.hpp"
 
 using namespace basalt::dem;
 
 namespace {
-
-constexpr SimdLevel kVectorLevels[] = {SimdLevel::sse2, SimdLevel::avx2, SimdLevel::avx512};
 
 // One contact's inputs (the batch columns the laws read) and its history before the step.
 struct ContactIn {
@@ -270,7 +269,7 @@ TEST(SimdLevels, NamesParseAndTheReportNamesTheLevel) {
   EXPECT_TRUE(simd_level_supported(SimdLevel::scalar));
   std::printf("%s\n", simd_report().c_str());
   EXPECT_EQ(resolve_simd_level(SimdLevel::scalar), SimdLevel::scalar);
-  for (SimdLevel l : kVectorLevels)
+  for (SimdLevel l : test::kVectorLevels)
     if (!simd_level_supported(l)) {
       EXPECT_THROW(resolve_simd_level(l), std::invalid_argument) << simd_level_name(l);
     }
@@ -298,15 +297,7 @@ TEST(SimdLevels, AutomaticTakesTheWidestOrTheEnvironmentsChoice) {
   if (saved) ::setenv("BASALT_SIMD", keep.c_str(), 1); else ::unsetenv("BASALT_SIMD");
 }
 
-class SimdAgainstScalar : public ::testing::TestWithParam<SimdLevel> {
- protected:
-  void SetUp() override {
-    if (!simd_level_compiled(GetParam()))
-      GTEST_SKIP() << simd_level_name(GetParam()) << " is not in this build";
-    if (!simd_level_supported(GetParam()))
-      GTEST_SKIP() << "this CPU does not run " << simd_level_name(GetParam());
-  }
-};
+class SimdAgainstScalar : public test::VectorLevelTest {};
 
 // Contact by contact, each alone (energy channels per contact), flow-flow and flow-base pairs.
 TEST_P(SimdAgainstScalar, EveryContactToRoundOff) {
@@ -385,8 +376,7 @@ TEST_P(SimdAgainstScalar, BatchesOfAnyLength) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Levels, SimdAgainstScalar, ::testing::ValuesIn(kVectorLevels),
-                         [](const ::testing::TestParamInfo<SimdLevel>& level) { return std::string(simd_level_name(level.param)); });
+INSTANTIATE_TEST_SUITE_P(Levels, SimdAgainstScalar, ::testing::ValuesIn(test::kVectorLevels), test::level_name);
 
 // SSE2 has no FMA: its lanes do the scalar law's operations in the same order, so each contact's
 // result is the scalar one bitwise (where the build itself does not contract, -march=native).

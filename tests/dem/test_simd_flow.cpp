@@ -13,13 +13,10 @@
 
 #include "basalt/dem/simd.hpp"
 #include "basalt/dem/simulation.hpp"
+#include "simd_levels.hpp"
 #include "test_scene.hpp"
 
 using namespace basalt::dem;
-
-namespace {
-constexpr SimdLevel kVectorLevels[] = {SimdLevel::sse2, SimdLevel::avx2, SimdLevel::avx512};
-}  // namespace
 
 namespace {
 
@@ -149,7 +146,7 @@ TEST(SimdFlow, KineticEnergyAndMassFluxWithinRunToRunNoise) {
     EXPECT_GT(sd[c], 0.0) << "the perturbed runs did not diverge: no noise to compare with";
   }
   int ran = 0;
-  for (SimdLevel level : kVectorLevels) {
+  for (SimdLevel level : test::kVectorLevels) {
     if (!simd_level_supported(level)) {
       std::printf("%s: skipped (this CPU or build lacks it)\n", simd_level_name(level));
       continue;

@@ -1,11 +1,15 @@
-// Choice of the contact laws' instruction set at run time (docs/dem.md, "Vector contact laws").
+// Choice of the instruction set of the contact laws and the distance test at run time
+// (docs/dem.md, "Vector contact laws").
 // Compiled with the build's ordinary flags: nothing here may use an instruction the CPU lacks.
 #include <cstdlib>
 #include <stdexcept>
+#include <string>
+#include <type_traits>
 
 #include <xsimd/xsimd.hpp>
 
 #include "../contact_law_pass.hpp"
+#include "../contact_select.hpp"
 #include "basalt/dem/simd.hpp"
 
 namespace basalt::dem {
@@ -121,22 +125,44 @@ std::string simd_report(SimdLevel requested) {
 
 namespace contact {
 
-const LawKernels& law_kernels(SimdLevel level) {
+#if defined(BASALT_HAVE_SIMD_AVX512) && !defined(BASALT_HAVE_SIMD_AVX2)
+#error "the avx512 level runs AVX2's distance test: build both"
+#endif
+
+namespace {
+// f(level's tag) for a level in this build, else std::invalid_argument naming `what`.
+template <class F>
+decltype(auto) at_level(SimdLevel level, const char* what, F f) {
   switch (level) {
 #if defined(BASALT_HAVE_SIMD_SSE2)
-    case SimdLevel::sse2: return level_kernels<SimdLevel::sse2>();
+    case SimdLevel::sse2: return f(std::integral_constant<SimdLevel, SimdLevel::sse2>());
 #endif
 #if defined(BASALT_HAVE_SIMD_AVX2)
-    case SimdLevel::avx2: return level_kernels<SimdLevel::avx2>();
+    case SimdLevel::avx2: return f(std::integral_constant<SimdLevel, SimdLevel::avx2>());
 #endif
 #if defined(BASALT_HAVE_SIMD_AVX512)
-    case SimdLevel::avx512: return level_kernels<SimdLevel::avx512>();
+    case SimdLevel::avx512: return f(std::integral_constant<SimdLevel, SimdLevel::avx512>());
 #endif
-    case SimdLevel::scalar: return level_kernels<SimdLevel::scalar>();
+    case SimdLevel::scalar: return f(std::integral_constant<SimdLevel, SimdLevel::scalar>());
     default: break;
   }
-  throw std::invalid_argument(std::string("contact laws: level ") + simd_level_name(level) +
+  throw std::invalid_argument(std::string(what) + ": level " + simd_level_name(level) +
                               " is not in this build");
+}
+}  // namespace
+
+const LawKernels& law_kernels(SimdLevel level) {
+  return at_level(level, "contact laws", [](auto l) -> const LawKernels& {
+    return level_kernels<decltype(l)::value>();
+  });
+}
+
+// (AVX-512 runs AVX2's: select_kernels.cpp says why; a CPU that runs avx512 runs avx2, cpu_runs)
+const SelectKernels& select_kernels(SimdLevel level) {
+  return at_level(level, "distance test", [](auto l) -> const SelectKernels& {
+    constexpr SimdLevel L = decltype(l)::value == SimdLevel::avx512 ? SimdLevel::avx2 : decltype(l)::value;
+    return level_select_kernels<L>();
+  });
 }
 
 }  // namespace contact

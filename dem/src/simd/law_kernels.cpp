@@ -7,23 +7,11 @@
 #include <xsimd/xsimd.hpp>
 
 #include "lanes.hpp"
+#include "level.hpp"
 
 namespace basalt::dem::contact {
 
 namespace {
-#if defined(BASALT_SIMD_SSE2)
-constexpr SimdLevel kLevel = SimdLevel::sse2;
-using Arch = xsimd::sse2;
-#elif defined(BASALT_SIMD_AVX2)
-constexpr SimdLevel kLevel = SimdLevel::avx2;
-using Arch = xsimd::fma3<xsimd::avx2>;
-#elif defined(BASALT_SIMD_AVX512)
-constexpr SimdLevel kLevel = SimdLevel::avx512;
-using Arch = xsimd::avx512f;
-#else
-#error "law_kernels.cpp: define BASALT_SIMD_SSE2, BASALT_SIMD_AVX2 or BASALT_SIMD_AVX512"
-#endif
-static_assert(Arch::supported(), "law_kernels.cpp: compiled without the level's -m flags");
 using Batch = xsimd::batch<double, Arch>;
 static_assert(Lanes<Batch>::width <= ContactBatch::kLanes,
               "ContactBatch's columns leave no room for this width");

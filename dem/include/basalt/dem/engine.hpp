@@ -14,6 +14,7 @@
 #include "basalt/dem/contact_law.hpp"
 #include "basalt/dem/force_buffers.hpp"
 #include "basalt/dem/params.hpp"
+#include "basalt/dem/simd.hpp"
 
 namespace basalt::dem {
 
@@ -140,6 +141,18 @@ class Engine {
   /// The instruction set the contact laws run on (RunSpec::simd resolved at construction;
   /// simd_level_name in simd.hpp names it).
   SimdLevel simd_level() const { return simd_; }
+  /// The instruction set of the force loop's distance test (pass 1): the laws' (simd_level()),
+  /// unless set_distance_test_level changed it.
+  SimdLevel distance_test_level() const { return select_simd_; }
+  /// For tests and benchmarks: the distance test alone at another level (resolved as
+  /// RunSpec::simd is; std::invalid_argument for one this process cannot run). Every level
+  /// selects the same contacts in the same order (docs/dem.md, "Vector contact laws"), so the
+  /// trajectory is the same bitwise. Not stored in checkpoints.
+  void set_distance_test_level(SimdLevel level) { select_simd_ = resolve_simd_level(level); }
+  /// For tests and benchmarks: views of the particles and lists the next force evaluation's
+  /// distance test reads (valid until the engine is stepped or edited; DistanceTest in simd.hpp
+  /// runs the test on them). Throws std::logic_error before the first step.
+  DistanceTestInput distance_test_input() const;
   /// Overlap, as a fraction of the smaller radius, at which a contact of this kind stops the
   /// run: max(RunSpec::max_overlap_fraction, kOverlapLoadMargin x the elastic Hertz overlap
   /// of a head-on impact at RunSpec::max_impact_speed, for the flow particle size that
@@ -250,6 +263,7 @@ class Engine {
   double wall_z_;
   PairParams pair_[3];
   SimdLevel simd_ = SimdLevel::scalar;  // resolved RunSpec::simd
+  SimdLevel select_simd_ = SimdLevel::scalar;  // the distance test's: simd_ unless set apart
   double overlap_bound_[3] = {0, 0, 0};  // see overlap_bound()
   void setup_overlap_bounds();
   // The worst-case impact of a flow particle of radius r in contact kind k (0 flow-flow with
@@ -298,6 +312,9 @@ class Engine {
   /// there): code (sx + 1) + 3 (sy + 1), separation = x_i - x_j + sx L (y: sy W). Derived from
   /// the reference positions, so a checkpoint needs nothing more.
   std::vector<std::uint8_t> ff_img_, fb_img_;
+  /// The flow particle of each list entry (the distance test's vector levels run over entries),
+  /// derived from the lists with the images.
+  std::vector<std::uint32_t> ff_owner_, fb_owner_;
   /// Whether each list entry (and each particle's wall contact) touched at the last force
   /// evaluation, i.e. carries a history; derived from the history records like ff_img_.
   std::vector<std::uint8_t> ff_touch_, fb_touch_, wall_touch_;

@@ -37,11 +37,15 @@ struct ContactBatch {
   std::vector<std::uint32_t> j;  ///< partner: flow index, base index, 0 for the wall
   std::vector<std::uint32_t> k;  ///< list entry (the wall: the particle), indexes the history
   std::vector<double> col;       // kColumns x stride
+  /// The distance test's outcome (0 or 1) of each candidate of a group, before the touching ones
+  /// are written to i and k (the vector levels, dem/src/contact_select.hpp).
+  std::vector<std::uint64_t> touch;
   void reserve(std::size_t n) {
     cap = n;
     stride = (n + kLanes - 1) / kLanes * kLanes;
     i.resize(n); j.resize(n); k.resize(n);
     col.resize(kColumns * stride);
+    touch.resize(stride);
   }
   double* column(Column c) { return col.data() + static_cast<std::size_t>(c) * stride; }
 };
