@@ -13,14 +13,18 @@
 //       LEVEL: the contact laws' instruction set (scalar|sse2|avx2|avx512|auto, default auto).
 //   basalt_dem_steps levels CASE.toml --state DIR/state.bin --steps N [--repeats R]
 //                    [--threads T] [--energy 0|1]
-//       The contact laws' levels against scalar in one process (docs/performance.md, "Vector
-//       contact laws"): R rounds, each timing N steps from the state (after 50 warm-up steps)
-//       at every level this CPU runs, scalar first, and the laws alone (passes 3 and 4) on
-//       batches of 256 synthetic contacts; one JSON line per run, then the ratios of each
-//       level's CPU time to scalar's in the same round (median, min-max).
+//       The levels (contact laws and distance test) against scalar in one process
+//       (docs/performance.md, "Vector contact laws"): R rounds, the levels in alternate order
+//       (scalar first, then last), each timing at every level this CPU runs N steps from the
+//       state (after 50 warm-up steps), N steps with the distance test alone at scalar, the
+//       distance test alone (pass 1 with friction, on the lists of the state after 50 steps,
+//       the force loop's blocks) and the laws alone (passes 3 and 4) on batches of 256
+//       synthetic contacts; one JSON line per run, then the ratios of each level's CPU time to
+//       scalar's in the same round (median, min-max).
 // particle-steps/s counts flow particles only (base particles are fixed and never integrated),
 // for basalt and for the peers alike.
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -106,47 +110,115 @@ double median(std::vector<double> v) {
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
 
+// The distance test alone: `calls` runs of pass 1 with friction over the lists `in` (the force
+// loop's blocks, touching contacts counted, not kept) at a level [CPU s]. The flags start as one
+// untimed run leaves them, as the engine's are from step to step; `touching`: the contacts found.
+double time_distance_test(dem::SimdLevel level, const dem::DistanceTestInput& in, long calls,
+                          std::size_t& touching) {
+  dem::DistanceTestState st;
+  const std::size_t n[3] = {in.ff_partner.size(), in.fb_partner.size(), in.particles.size()};
+  for (int c = 0; c < 3; ++c) {
+    st.touched[c].assign(n[c], 0);
+    st.history[c].assign(n[c], dem::TangentialHistory{});
+  }
+  dem::DistanceTestOutput out;
+  const dem::DistanceTest test(in, dem::distance_test_capacities(in));
+  test.run(level, &st, false, out);
+  const double c0 = process_cpu_s();
+  for (long c = 0; c < calls; ++c) test.run(level, &st, false, out);
+  const double cpu = process_cpu_s() - c0;
+  touching = out.touching[0] + out.touching[1] + out.touching[2];
+  return cpu;
+}
+
+struct Ratios {
+  std::vector<double> step, step_scalar_test, test, laws;
+};
+void print_ratio(const std::vector<double>& v) {
+  if (v.empty()) {
+    std::printf("   %-21s", "-");
+    return;
+  }
+  char b[64];
+  std::snprintf(b, sizeof b, "%.3f (%.3f-%.3f)", median(v), *std::min_element(v.begin(), v.end()),
+                *std::max_element(v.begin(), v.end()));
+  std::printf("   %-21s", b);
+}
+
 // `basalt_dem_steps levels`: every level this CPU runs against scalar, alternated in rounds.
 int time_levels(const coupling::DemSpecs& spec, const std::string& state, long steps, int repeats) {
   const std::vector<dem::SimdLevel> levels = dem::supported_simd_levels();
-  std::map<std::string, std::vector<double>> step_ratio, law_ratio;
-  const long law_calls = 20000;
+  std::map<std::string, Ratios> ratio;
+  const long law_calls = 20000, test_calls = 3000;
+  // whole steps from the state at a level, the distance test at `test` [CPU s]; ke: at the end
+  auto time_steps = [&](dem::SimdLevel level, dem::SimdLevel test, double& ke) {
+    coupling::DemSpecs s = spec;
+    s.run.simd = level;
+    dem::Simulation sim(s.material, s.base, s.flow, s.run);
+    sim.engine().set_distance_test_level(test);
+    sim.resume(state);
+    sim.engine().run_steps(50);
+    const double c0 = process_cpu_s();
+    sim.engine().run_steps(static_cast<std::uint64_t>(steps));
+    const double cpu = process_cpu_s() - c0;
+    ke = sim.engine().kinetic_energy();
+    return cpu;
+  };
   for (int r = 0; r < repeats; ++r) {
-    double step_scalar = 0, law_scalar = 0;
-    for (const dem::SimdLevel level : levels) {
-      coupling::DemSpecs s = spec;
-      s.run.simd = level;
-      dem::Simulation sim(s.material, s.base, s.flow, s.run);
-      sim.resume(state);
-      sim.engine().run_steps(50);
-      const double c0 = process_cpu_s();
-      sim.engine().run_steps(static_cast<std::uint64_t>(steps));
-      const double cpu = process_cpu_s() - c0;
-      const double laws = time_laws(level, sim.engine().pair_params(dem::ContactKind::flow_flow), law_calls);
+    // the distance test's lists: the state after 50 steps (the same for every level)
+    coupling::DemSpecs s = spec;
+    s.run.simd = dem::SimdLevel::scalar;
+    dem::Simulation lists(s.material, s.base, s.flow, s.run);
+    lists.resume(state);
+    lists.engine().run_steps(50);
+    const dem::DistanceTestInput in = lists.engine().distance_test_input();
+    std::vector<dem::SimdLevel> order = levels;
+    if (r % 2) std::reverse(order.begin(), order.end());
+    std::map<std::string, std::array<double, 4>> cpu;  // step, step with the scalar test, test, laws
+    for (const dem::SimdLevel level : order) {
       const char* name = dem::simd_level_name(level);
-      if (level == dem::SimdLevel::scalar) {
-        step_scalar = cpu;
-        law_scalar = laws;
-      }
-      step_ratio[name].push_back(cpu / step_scalar);
-      law_ratio[name].push_back(laws / law_scalar);
+      double ke = 0, ke_scalar_test = 0;
+      std::size_t touching = 0;
+      std::array<double, 4>& c = cpu[name];
+      c[0] = time_steps(level, level, ke);
+      c[1] = level == dem::SimdLevel::scalar ? c[0] : time_steps(level, dem::SimdLevel::scalar, ke_scalar_test);
+      c[2] = time_distance_test(level, in, test_calls, touching);
+      c[3] = time_laws(level, lists.engine().pair_params(dem::ContactKind::flow_flow), law_calls);
       std::printf("{\"round\": %d, \"simd\": \"%s\", \"n_flow\": %zu, \"steps\": %ld, "
-                  "\"cpu_s\": %.6f, \"particle_steps_per_cpu_s\": %.6g, \"laws_cpu_s\": %.6f, "
-                  "\"laws_contacts_per_cpu_s\": %.6g, \"ke_end\": %.9g}\n",
-                  r, name, sim.n_flow(), steps, cpu,
-                  static_cast<double>(sim.n_flow()) * static_cast<double>(steps) / cpu, laws,
-                  256.0 * static_cast<double>(law_calls) / laws, sim.engine().kinetic_energy());
+                  "\"cpu_s\": %.6f, \"particle_steps_per_cpu_s\": %.6g, "
+                  "\"cpu_s_scalar_distance_test\": %.6f, \"distance_test_cpu_s\": %.6f, "
+                  "\"distance_test_entries_per_cpu_s\": %.6g, \"touching\": %zu, "
+                  "\"laws_cpu_s\": %.6f, \"laws_contacts_per_cpu_s\": %.6g, \"ke_end\": %.9g, "
+                  "\"ke_end_scalar_distance_test\": %.9g}\n",
+                  r, name, lists.n_flow(), steps, c[0],
+                  static_cast<double>(lists.n_flow()) * static_cast<double>(steps) / c[0], c[1], c[2],
+                  static_cast<double>(in.ff_partner.size() + in.fb_partner.size()) *
+                      static_cast<double>(test_calls) / c[2],
+                  touching, c[3], 256.0 * static_cast<double>(law_calls) / c[3], ke,
+                  level == dem::SimdLevel::scalar ? ke : ke_scalar_test);
       std::fflush(stdout);
+    }
+    const std::array<double, 4>& sc = cpu[dem::simd_level_name(dem::SimdLevel::scalar)];
+    for (const dem::SimdLevel level : levels) {
+      const std::array<double, 4>& c = cpu[dem::simd_level_name(level)];
+      Ratios& q = ratio[dem::simd_level_name(level)];
+      q.step.push_back(c[0] / sc[0]);
+      if (level != dem::SimdLevel::scalar) q.step_scalar_test.push_back(c[1] / sc[0]);
+      q.test.push_back(c[2] / sc[2]);
+      q.laws.push_back(c[3] / sc[3]);
     }
   }
   std::printf("# CPU time / scalar's in the same round, median (min-max) over %d rounds\n", repeats);
-  std::printf("# level   whole step              laws alone (passes 3-4)\n");
+  std::printf("# level   %-21s   %-21s   %-21s   %-21s\n", "whole step",
+              "step, scalar dist test", "distance test alone", "laws alone (3-4)");
   for (const dem::SimdLevel level : levels) {
-    const auto& a = step_ratio[dem::simd_level_name(level)];
-    const auto& l = law_ratio[dem::simd_level_name(level)];
-    std::printf("# %-7s %.3f (%.3f-%.3f)   %.3f (%.3f-%.3f)\n", dem::simd_level_name(level),
-                median(a), *std::min_element(a.begin(), a.end()), *std::max_element(a.begin(), a.end()),
-                median(l), *std::min_element(l.begin(), l.end()), *std::max_element(l.begin(), l.end()));
+    const Ratios& q = ratio[dem::simd_level_name(level)];
+    std::printf("# %-7s", dem::simd_level_name(level));
+    print_ratio(q.step);
+    print_ratio(q.step_scalar_test);
+    print_ratio(q.test);
+    print_ratio(q.laws);
+    std::printf("\n");
   }
   return 0;
 }
