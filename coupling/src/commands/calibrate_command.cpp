@@ -116,7 +116,7 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
       r.T.push_back(p.T[i]);
     }
   if (p.size() >= 2) {
-    const auto k = continuum::KineticConstants::from(continuum_scene(r.scene).kinetic);
+    const auto k = continuum::KineticConstants::from(kinetic_parameters(r.scene));  // no base built
     double allowed = 0.0, measured = 0.0, mass = 0.0;
     bool ok = true;
     for (std::size_t i = 0; i < 2; ++i) {

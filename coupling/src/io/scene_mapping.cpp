@@ -21,6 +21,15 @@ dem::RoughnessStats base_roughness(const Case& c) {
   return dem::build_chute_base(dem_material(c), dem_base(c), dem_flow(c), c.dem.seed).roughness;
 }
 
+continuum::KineticParameters kinetic_parameters(const Case& c) {
+  continuum::KineticParameters k;
+  k.e_n = c.particles.restitution;
+  k.mu_p = c.particles.friction;
+  k.berzi_lambda = c.continuum.berzi_lambda;
+  k.phi_c = c.continuum.kinetic_phi_c;
+  return k;
+}
+
 continuum::ContinuumScene continuum_scene(const Case& c) {
   continuum::ContinuumScene s;
   s.theta_deg = c.flow.theta_deg;
@@ -31,10 +40,7 @@ continuum::ContinuumScene continuum_scene(const Case& c) {
   s.R_a = continuum::effective_roughness(ra.mean, ra.stddev);
   s.mu_pw = c.base.wall_friction;
   s.e_n_base = c.base.restitution;
-  s.kinetic.e_n = c.particles.restitution;
-  s.kinetic.mu_p = c.particles.friction;
-  s.kinetic.berzi_lambda = c.continuum.berzi_lambda;
-  s.kinetic.phi_c = c.continuum.kinetic_phi_c;
+  s.kinetic = kinetic_parameters(c);
   return s;
 }
 

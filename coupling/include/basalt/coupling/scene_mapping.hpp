@@ -17,6 +17,8 @@
 namespace basalt::coupling {
 
 continuum::ContinuumScene continuum_scene(const Case& c);
+// The case's kinetic-theory parameters (e_n, mu_p, phi_c, the Lambda switch) alone: no base is built.
+continuum::KineticParameters kinetic_parameters(const Case& c);
 // The statistics of the base's R_a^i: exact for a lattice and the flat plane; a random base is
 // built as the DEM of the case builds it (its box and seed) and measured.
 dem::RoughnessStats base_roughness(const Case& c);
