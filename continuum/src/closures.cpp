@@ -118,17 +118,6 @@ double kt_pressure(double phi, double T, const KineticConstants& k) {
   return transport_coefficients(phi, k).f1 * T;
 }
 
-double kt_phi_of_pressure_ratio(double P_over_T, const KineticConstants& k) {
-  if (!(P_over_T > 0.0) || !std::isfinite(P_over_T))
-    throw std::domain_error("kt_phi_of_pressure_ratio: P/T must be positive and finite");
-  double lo = 0.0, hi = k.phi_c;  // f1(0) = 0, f1 -> infinity at phi_c
-  for (int it = 0; it < 200 && hi - lo > 1e-14; ++it) {
-    const double mid = 0.5 * (lo + hi);
-    (transport_coefficients(mid, k).f1 < P_over_T ? lo : hi) = mid;
-  }
-  return 0.5 * (lo + hi);
-}
-
 double kt_shear_stress(double phi, double T, double gammadot, const KineticConstants& k) {
   return transport_coefficients(phi, k).f2 * std::sqrt(T) * gammadot;
 }

@@ -27,9 +27,10 @@ continuum::ModelResult solve_on_wall(const TrainingRun& run, const continuum::Co
 continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
                                        const continuum::CalibratedWallTable& layer, double dilation,
                                        double slip_factor) {
-  continuum::CalibratedWallTable t{{0.0}, {dilation}, {slip_factor}};
-  t.wall_layer_viscosity = layer.wall_layer_viscosity;
-  t.wall_layer_mass = layer.wall_layer_mass;
+  continuum::CalibratedWallTable t = layer;
+  t.R_a = {0.0};
+  t.dilation = {dilation};
+  t.slip_factor = {slip_factor};
   return solve_on_wall(run, scene, std::move(t));
 }
 

@@ -9,6 +9,7 @@
 #include <span>
 #include <stdexcept>
 
+#include "basalt/continuum/column.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/profile_reader.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
@@ -122,7 +123,8 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
     for (std::size_t i = 0; i < 2; ++i) {
       const double P = p.P[i], T = p.T[i], tau = p.tau[i], g = p.gammadot[i];
       if (!(P > 0 && T > 0 && tau > 0 && g > 0 && p.phi[i] > 0)) { ok = false; break; }
-      const double phi = continuum::kt_phi_of_pressure_ratio(P / T, k);
+      const double zeta = continuum::column::solve_phi(P / T, k);  // f1(phi) = P/T, phi in logit
+      const double phi = k.phi_c / (1.0 + std::exp(-zeta));
       allowed += tau / (continuum::transport_coefficients(phi, k).f2 * std::sqrt(T));
       measured += g;
       mass += p.phi[i] * w;
@@ -359,9 +361,10 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
     out += "\n# each run predicted by the table without its node (interpolated between its neighbours,\n";
     out += "# held constant beyond the ends)\n[leave_one_out]\n";
     for (std::size_t i = 0; i < t.R_a.size(); ++i) {
-      continuum::CalibratedWallTable others;
-      others.wall_layer_viscosity = t.wall_layer_viscosity;
-      others.wall_layer_mass = t.wall_layer_mass;
+      continuum::CalibratedWallTable others = t;  // the same wall layer, the other nodes
+      others.R_a.clear();
+      others.dilation.clear();
+      others.slip_factor.clear();
       for (std::size_t k = 0; k < t.R_a.size(); ++k)
         if (k != i) {
           others.R_a.push_back(t.R_a[k]);

@@ -80,9 +80,6 @@ double correlation_length(double phi, double gammadot, double T, const KineticCo
 // Kinetic-theory stresses in units of rho_p g d given T (g d) and gammadot (sqrt(g/d)).
 double kt_pressure(double phi, double T, const KineticConstants& k);
 double kt_shear_stress(double phi, double T, double gammadot, const KineticConstants& k);
-// The volume fraction at which the equation of state holds a given P/T: f1(phi) = P/T, phi in
-// (0, phi_c) (f1 rises monotonically to the pole). Throws std::domain_error for P/T <= 0.
-double kt_phi_of_pressure_ratio(double P_over_T, const KineticConstants& k);
 // Collisional dissipation rate Gamma in units of rho_p (g d)^(3/2) / d.
 double kt_dissipation(double phi, double T, double gammadot, const KineticConstants& k);
 
