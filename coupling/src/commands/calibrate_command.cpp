@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
-#include <numbers>
 #include <span>
 #include <stdexcept>
 
@@ -301,10 +300,8 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
     out += "# run: theta (deg), h = 2 z_com (d), u_mean, Fr, the fitted law's slope at (h, Fr) minus theta (deg)\n";
     for (std::size_t k = 0; k < b.runs.size(); ++k) {
       const auto& run = runs[b.runs[k]];
-      const double th = run.scene.flow.theta_deg;
-      const double fr = run.u_mean / std::sqrt(run.h_mass * std::cos(th * std::numbers::pi / 180.0));
-      out += fmt::format("#   {}: {:.4g}, {:.4g}, {:.4g}, {:.4g}, {:+.3f}\n", run.name, th, run.h_mass, run.u_mean, fr,
-                         b.theta_residual_deg[k]);
+      out += fmt::format("#   {}: {:.4g}, {:.4g}, {:.4g}, {:.4g}, {:+.3f}\n", run.name, run.scene.flow.theta_deg,
+                         run.h_mass, run.u_mean, b.froude[k], b.theta_residual_deg[k]);
     }
     out += "\n";
   }

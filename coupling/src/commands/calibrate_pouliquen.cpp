@@ -77,8 +77,10 @@ PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs) {
                              {{ParameterBound::below, theta_min}, {ParameterBound::above, 0.0}});
     base.fit.require_converged();
     const auto law = law_with(base.fit.values);
-    for (const auto& pt : pts)
+    for (const auto& pt : pts) {
+      base.froude.push_back(pt.froude);
       base.theta_residual_deg.push_back(std::atan(law.mu_dynamic(pt.h, pt.froude)) / deg - pt.theta_deg);
+    }
   }
   return c;
 }

@@ -97,6 +97,7 @@ struct PouliquenCalibration {
     double R_a = 0;
     std::vector<std::size_t> runs;
     FitResult fit;                           // theta1_deg, beta
+    std::vector<double> froude;              // per run: u_mean/sqrt(h cos theta), h = 2 z_com
     std::vector<double> theta_residual_deg;  // per run: the law's slope at its (h, Fr) minus its theta
   };
   std::vector<Base> bases;  // in increasing R_a
