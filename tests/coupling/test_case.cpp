@@ -749,7 +749,7 @@ TEST(Table1SameHDifferentD, Row_Ra0_45_r2_eps0_743_d10mm) { same_h_row(0.45, 2, 
 TEST(Table1En, Row_Ra0_05_r5_eps0_162) { en_row(0.05, 5, 0.162); }
 TEST(Table1En, Row_Ra0_15_r2_eps0_006) { en_row(0.15, 2, 0.006); }
 // The row prints R_a = 0.25, r = 2, eps = 0.006; eq. 2.1 gives 0.15 for that eps. The files keep
-// the stated intent R_a = 0.25, i.e. eps = 0.299 (docs/case-format.md, "Decisions").
+// the stated intent R_a = 0.25, i.e. eps = 0.299 (docs/case-format.md, "The paper's cases").
 TEST(Table1En, Row_Ra0_25_r2_eps0_006_printed_is_inconsistent_files_use_0_299) {
   EXPECT_NEAR(lattice_roughness(0.006, 2), 0.15, 0.005);
   EXPECT_GT(std::abs(lattice_roughness(0.006, 2) - 0.25), 0.09);

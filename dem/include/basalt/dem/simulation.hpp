@@ -255,7 +255,7 @@ class Simulation {
   /// continue_existing: a resumed run keeps the file's rows up to the current time and
   /// appends (nothing of the interrupted run's series is lost).
   void open_series(const std::string& path, const std::string& comment, bool continue_existing = false);
-  /// fields.csv (kFieldsColumns; docs/dem.md, "Fields along the slope"): the depth-averaged
+  /// fields.csv (kFieldsColumns; docs/dem.md, "Scenes along the slope"): the depth-averaged
   /// fields in n_bins bins of x, every `every_steps` steps (a multiple of the sampling interval)
   /// once the flow has started, t counted from its start in sqrt(d/g). continue_existing: as for
   /// the series.
