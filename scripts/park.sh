@@ -27,6 +27,10 @@ park_one() {  # KIND NAME RUN_DIR REVISION_FILE
     running=$((running + 1))
     return 0
   fi
+  if [ ! -f "$revision" ]; then  # e.g. a warm-start benchmark's run dir: not a campaign run
+    echo "$dir: no $revision (not a run of campaign.sh or slope_run.sh), not parked"
+    return 0
+  fi
   dest=cases/in_progress/$kind/$name.tar.xz
   mkdir -p "$(dirname "$dest")"
   tmp=$(mktemp -d)
