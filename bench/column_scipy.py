@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Independent implementation of basalt's steady EKT column model with scipy's solve_bvp.
 
-Same equations as docs/continuum.md (mass coordinate m, m = 0 at the free surface and m = M at
+Same equations as docs/column-equations.md (mass coordinate m, m = 0 at the free surface and m = M at
 the base), written from the formulas, not from the C++ code, and discretised differently:
 solve_bvp's 4th-order collocation with its own adaptive mesh, in the variable xi = ln m, with
 u, z and the centre-of-mass integral carried as extra ODE components instead of quadratures.
@@ -100,7 +100,7 @@ class Column:
         self.sin2 = 0.75 * Ra
         self.cos_psi = math.sqrt(1 - self.sin2)
         self.phi_star = self.k.dense_phi(self.t)
-        # calibrated wall (docs/continuum.md): (dilation, slip factor) or None for the energy flux
+        # calibrated wall (docs/column-calibrated-wall.md): (dilation, slip factor) or None for the energy flux
         self.wall = wall
         # the wall layer (W3): factor omega on f2 over the first x_w of mass, a logistic edge 0.1 wide
         self.layer = layer

@@ -1,5 +1,5 @@
 // Pseudo-arclength (Keller) continuation of the steady column F(x, p) = 0 in one parameter p on
-// a frozen mesh (docs/continuum.md, "Branches and their stability"). One tracer per curve:
+// a frozen mesh (docs/column-branches.md, "Branches and their stability"). One tracer per curve:
 //   column_arclength.cpp     the bordered system in scaled variables: the state and parameter
 //                            installed, the residual, the augmented matrix [J~ F~_p; row], the
 //                            tangent and the Newton corrector (Eigen SparseLU);

@@ -1,4 +1,4 @@
-// What the branch report says of the traced curves (docs/continuum.md, "Branches and their
+// What the branch report says of the traced curves (docs/column-branches.md, "Branches and their
 // stability"): each point's levitation flag, the curves split at their folds into branches,
 // and the branch a cold solve reached.
 #pragma once

@@ -1,6 +1,6 @@
 // Steady branches of the column: pseudo-arclength continuation through folds on a frozen mesh,
 // the linear stability of every point and which branch the cold solve reaches
-// (docs/continuum.md, "Branches and their stability"). The driver; its parts:
+// (docs/column-branches.md, "Branches and their stability"). The driver; its parts:
 //   column_branch_parameter.cpp  the continuation parameter and the range a trace accepts
 //   column_arclength.cpp         the bordered Newton of the continuation (column_arclength.hpp)
 //   column_branch_trace.cpp      one half of a curve: steps, folds, re-meshing

@@ -1,4 +1,4 @@
-// The box-scheme discretisation of the column equations on one mesh (docs/continuum.md,
+// The box-scheme discretisation of the column equations on one mesh (docs/column-numerics.md,
 // "Discretisation"): residual rows and analytic band Jacobian in the interleaved unknowns
 // x = [ln T_0, Q_0, ln T_1, Q_1, ...], nodes from the top cutoff (j = 0) to the base.
 // The constitutive physics is column_model.cpp's; this owns the mesh, the per-node work

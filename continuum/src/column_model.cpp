@@ -1,5 +1,5 @@
 // The physics of the column model: node-local constitutive evaluation, base conditions, the
-// dense-core target and the initial mesh. Equations are numbered as in docs/continuum.md.
+// dense-core target and the initial mesh. Equations are numbered as in docs/column-equations.md.
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -39,7 +39,7 @@ struct GaussLegendre {
 }  // namespace
 
 BumpyWallIntegrals bumpy_wall_integrals(double s, double psi) {
-  // Maxwellian bumpy wall (column.hpp; derivation in docs/continuum.md): integrals over the
+  // Maxwellian bumpy wall (column.hpp; derivation in docs/column-base-energy.md): integrals over the
   // cap a in [0, psi], azimuth b in [0, 2 pi) of the struck faces' half-range moments j2, j3
   // at t = -s sin(a) cos(b), weight w = 1/(pi sin^2 psi). The integrand is even in b, so
   // b runs over [0, pi] and counts twice. 16 x 32 Gauss-Legendre nodes: relative error
@@ -121,7 +121,7 @@ ColumnSolveError::ColumnSolveError(const std::string& what, double residual,
 
 const CalibratedWallTable& calibrated_wall_table() {
   // basalt calibrate --model column_wall on the theta = 25 deg roughness series
-  // (cases/calibration/column_wall.toml, docs/continuum.md "The calibrated wall").
+  // (cases/calibration/column_wall.toml, docs/column-calibrated-wall.md "The calibrated wall").
   static const CalibratedWallTable table{
       {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
       {0.200551, 0.190111, 0.125281, 0.0885746, 0.0563974, 0.0625256, 0.0604867, 0.0328433},

@@ -1,5 +1,5 @@
 // The ModelResult of a converged column: profile from the base up, summary, basal-layer
-// thickness, energy balances and solver statistics (docs/continuum.md, "Output").
+// thickness, energy balances and solver statistics (docs/column-numerics.md, "Output").
 #pragma once
 
 #include "column_problem.hpp"

@@ -2,7 +2,7 @@
 // column_problem (the state being solved, its starting guesses), column_domain (box scheme,
 // residual and Jacobian), column_kinsol (SUNDIALS), column_newton (one Newton stage under the
 // budgets), column_strategies (homotopy, pseudo-transient, continuation), column_refine
-// (adaptive mesh) and column_result (outputs). See docs/continuum.md, section "Numerics".
+// (adaptive mesh) and column_result (outputs). See docs/column-numerics.md, "Numerics".
 #include <chrono>
 #include <sstream>
 

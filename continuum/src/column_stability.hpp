@@ -1,4 +1,4 @@
-// The linear stability of a steady column state (docs/continuum.md, "Branches and their
+// The linear stability of a steady column state (docs/column-branches.md, "Branches and their
 // stability"), and a stored state loaded into a problem to be evaluated there.
 #pragma once
 

@@ -1,5 +1,5 @@
 // The ways to a converged state when a plain Newton solve from the guess is not enough
-// (docs/continuum.md, "Getting there"). Each returns true with the converged state of the
+// (docs/column-numerics.md, "Getting there"). Each returns true with the converged state of the
 // problem's scene in place, false when it gave up; the pseudo-transient throws NoSteadyFlow
 // on a basal runaway.
 #pragma once

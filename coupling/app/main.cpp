@@ -258,7 +258,8 @@ int main(int argc, char** argv) {
   coupling::BranchesRequest branches_req;
   std::string branches_out;
   auto* branches = app.add_subcommand(
-      "branches", "every steady branch of the column over a parameter range, with stability (docs/continuum.md)");
+      "branches",
+      "every steady branch of the column over a parameter range, with stability (docs/column-branches.md)");
   branches->add_option("case", branches_req.case_path, "case file (TOML)")->required();
   branches->add_option("--parameter", branches_req.parameter, "the continuation parameter: theta, R_a or hold_up")
       ->required()->check(CLI::IsMember({"theta", "R_a", "hold_up"}));

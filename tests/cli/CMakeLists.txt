@@ -29,7 +29,7 @@ foreach(t shallow_writes_fields_front_and_summary shallow_spacetime_figure shall
            ${CMAKE_SOURCE_DIR} ${t})
   set_tests_properties(cli.${t} PROPERTIES SKIP_RETURN_CODE 77 LABELS cli)
 endforeach()
-# `basalt branches` (docs/continuum.md, "Branches and their stability").
+# `basalt branches` (docs/column-branches.md, "Branches and their stability").
 foreach(t branches_writes_the_folds_and_the_reached_branch branches_refuses_bad_input)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/branches_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})

@@ -7,7 +7,7 @@ trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL($name): $*" >&2; exit 1; }
 
 # The energy-flux column on a rough lattice (R_a = 0.75, M = 22, the paper's phi_c): a fold pair
-# near theta = 27 deg (docs/continuum.md, "Branches and their stability").
+# near theta = 27 deg (docs/column-branches.md, "Branches and their stability").
 sed -e 's/^spacing = .*/roughness = 0.75/' \
     -e 's/^models = .*/models = ["column"]\nhold_up_over_d = 22.0\nkinetic_phi_c = 0.58/' \
     "$src/cases/default.toml" >"$work/rough.toml"

@@ -1,4 +1,4 @@
-// Steady branches of the column (docs/continuum.md, "Branches and their stability"): the
+// Steady branches of the column (docs/column-branches.md, "Branches and their stability"): the
 // continuation through the folds of the energy-flux column, the stability of each branch, the
 // eigenvalue against the time-dependent column, and the calibrated wall's single branch.
 #include <gtest/gtest.h>

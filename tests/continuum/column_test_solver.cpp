@@ -67,7 +67,7 @@ TEST(ColumnSolver, SlipDecreasesTowardVeryRoughBase) {
     previous = ratio;
   }
   // Richman's slip ratio u_b/sqrt(T_b) stays finite (about 1.4) even at R_a = 0.85, so slip
-  // is small against the surface velocity but not zero (see docs/continuum.md)
+  // is small against the surface velocity but not zero (see docs/column-results.md)
   EXPECT_LT(previous, 0.08);
 }
 
@@ -268,7 +268,7 @@ TEST(ColumnSolver, BaseEnergyBudgetOnTheDemCases) {
   }
 }
 
-// ---- the calibrated wall (docs/continuum.md, "The calibrated wall") -------------------------
+// ---- the calibrated wall (docs/column-calibrated-wall.md, "The calibrated wall") --------------
 
 TEST(CalibratedWall, TableInterpolatesDilationLinearlyAndSlipGeometrically) {
   const CalibratedWallTable t{{0.2, 0.4, 0.6}, {0.3, 0.1, 0.05}, {1.0, 0.25, 0.1}};

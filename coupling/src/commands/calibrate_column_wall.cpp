@@ -1,5 +1,5 @@
 // `basalt calibrate --model column_wall`: the column's calibrated wall measured on stored DEM runs
-// (calibrate_command.hpp; the physics and the decision are in docs/continuum.md, "The calibrated wall").
+// (calibrate_command.hpp; the physics and the decision are in docs/column-calibrated-wall.md, "The calibrated wall").
 #include <fmt/format.h>
 
 #include <algorithm>

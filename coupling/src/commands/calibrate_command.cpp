@@ -257,8 +257,8 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   const auto cal = calibrate_kinetic(runs);
   const auto& f = cal.fit;
   std::string out;
-  out += file_header("phi_c of the kinetic-theory closures", "kinetic", "docs/continuum.md, \"Calibrated bulk\"",
-                     req.command);
+  out += file_header("phi_c of the kinetic-theory closures", "kinetic",
+                     "docs/column-equations.md, \"Calibrated bulk\"", req.command);
   out += "# Fitted: ln(P/T) = ln f1(phi) and ln(tau/(sqrt(T) gammadot)) = ln f2(phi) on the bulk rows\n";
   out += "# (4 d above the base to 4 d below h) of the training runs. Its value is the default of\n";
   out += "# continuum.kinetic_phi_c (continuum::kCalibratedKineticPhiC).\n\n[kinetic]\n";
@@ -321,8 +321,8 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   const auto cal = calibrate_column_wall(runs);
   const auto& t = cal.table;
   std::string out;
-  out += file_header("The column's wall state", "column_wall", "docs/continuum.md, \"The calibrated wall\"",
-                     req.command);
+  out += file_header("The column's wall state", "column_wall",
+                     "docs/column-calibrated-wall.md, \"The calibrated wall\"", req.command);
   out += "# One node per training run: the wall dilation phi* - phi_w whose column matches the DEM's T\n";
   out += fmt::format("# (in ln) over the bins centred in [{}, {}] d, then the slip factor that puts the column's\n",
                      kWallWindowLow, kWallWindowHigh);

@@ -20,7 +20,7 @@ struct KineticParameters {
 
 // phi_c fitted to the bulk equation of state and viscosity of basalt's DEM, P/T = f1(phi) and
 // tau/(sqrt(T) gammadot) = f2(phi), on the theta = 25 deg roughness series by `basalt calibrate
-// --model kinetic` (cases/calibration/kinetic.toml, docs/continuum.md "Calibrated bulk"). The
+// --model kinetic` (cases/calibration/kinetic.toml, docs/column-equations.md "Calibrated bulk"). The
 // case files use it by default (continuum.kinetic_phi_c); KineticParameters keeps the paper's
 // 0.58, so that the closures' tests and `basalt closures` reproduce the paper's curves.
 inline constexpr double kCalibratedKineticPhiC = 0.591649;

@@ -65,7 +65,7 @@ enum class BaseEnergyModel {
   jenkins_louge_flat,
   // Bumpy wall of fixed smooth spheres struck by a Maxwellian gas that slips over it (the
   // collision model behind Jenkins & Richman 1986 / Richman 1988, at the Maxwellian order;
-  // derived in docs/continuum.md, "Base energy condition"):
+  // derived in docs/column-base-energy.md, "Base energy condition"):
   //   D_b = (1 - e_w)/2 * N_b sqrt(T_b) * impact(s, psi) / normal(s, psi),  s = u_b/sqrt(T_b)
   // (bumpy_wall_integrals). At s = 0 it is reconstructed_richman exactly; the slip adds the
   // energy lost in the impacts of the slipping grains on the faces of the bumps.
@@ -95,7 +95,7 @@ BumpyWallIntegrals bumpy_wall_integrals(double s, double psi);
 // How the base closes the column. The DEM's lowest ~2 d shear 1.5-2.2 times faster than kinetic
 // theory allows at their T and phi, while above them the closures hold to a few per cent on every
 // base; so the column's interior is closed either by the base's own collisions or by the wall
-// state the interior sees, measured on the DEM (docs/continuum.md, "The calibrated wall").
+// state the interior sees, measured on the DEM (docs/column-calibrated-wall.md, "The calibrated wall").
 enum class BaseCondition {
   // The slip law (B1) (flat base: (B2)) and the fluctuation-energy flux Q_b = S_b u_b - D_b (B3).
   energy_flux,
@@ -109,7 +109,7 @@ enum class BaseCondition {
 // The measured wall state of calibrated_wall: dilation and slip factor at roughness nodes,
 // interpolated piecewise linearly in R_a (the slip factor in its logarithm, linearly where a node
 // does not slip) and held constant outside the nodes; and the wall layer, in which the DEM's
-// grains shear faster than kinetic theory allows at their P and T (docs/continuum.md, "The wall
+// grains shear faster than kinetic theory allows at their P and T (docs/column-calibrated-wall.md, "The wall
 // layer"): over the first wall_layer_mass of mass above the base (units of d) f2 carries the
 // factor wall_layer_viscosity, as (W3) omega(x) = 1 - (1 - omega)/(1 + exp((x - x_w)/w)), x the
 // mass below the point, w = kWallLayerWidth. Defaults: calibrated_wall_table(), the values of
@@ -151,7 +151,7 @@ struct ColumnOptions {
   double e_w = std::numeric_limits<double>::quiet_NaN();  // NaN: use scene.e_n_base
   // On a bumpy base (R_a > 0) replace e_w by the effective restitution of frictional
   // collisions, effective_restitution(e_w, scene.mu_pw) (the Chialvo-Sundaresan rule the bulk
-  // uses for e_eff): 0.633 at e_w = 0.8, mu_pw = 0.5. Off by default (docs/continuum.md).
+  // uses for e_eff): 0.633 at e_w = 0.8, mu_pw = 0.5. Off by default (docs/column-base-energy.md).
   bool frictional_base_restitution = false;
   BaseCondition base_condition = BaseCondition::energy_flux;
   CalibratedWallTable wall_table = calibrated_wall_table();  // used by calibrated_wall

@@ -1,4 +1,4 @@
-// Steady branches of the column and their linear stability (docs/continuum.md, "Branches and
+// Steady branches of the column and their linear stability (docs/column-branches.md, "Branches and
 // their stability").
 //
 // API (what callers use)
@@ -32,7 +32,8 @@ std::string to_string(BranchParameter p);  // "theta_deg", "R_a", "hold_up"
 double parameter_value(const ContinuumScene& s, BranchParameter p);
 ContinuumScene with_parameter(ContinuumScene s, BranchParameter p, double value);
 
-// The heat capacity of the time-dependent column per unit mass (docs/continuum.md).
+// The heat capacity of the time-dependent column per unit mass (docs/column-equations.md,
+// "The time-dependent column").
 enum class StabilityCapacity {
   // (3/2 + f1^2/(phi^2 f1')) dT/dt: the fluctuation energy plus the work of the dilatation
   // against the overburden, phi following T along the pressure relation (A1) at fixed m.

@@ -1,7 +1,7 @@
 // `basalt branches CASE.toml --parameter theta|R_a|hold_up --from A --to B --out DIR`: every
 // steady branch of the case's column over a parameter range, with the linear stability of each
 // point, the levitation flag and the branch the cold solve (what `basalt solve` does) reaches
-// (docs/continuum.md, "Branches and their stability"; outputs in docs/user-guide.md).
+// (docs/column-branches.md, "Branches and their stability"; outputs in docs/user-guide.md).
 //
 // Writes DIR/branches.csv (one row per point of every branch) and DIR/summary.json (folds,
 // branches, what the cold start reaches at each seed, notes), both atomically.

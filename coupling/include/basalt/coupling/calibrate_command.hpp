@@ -62,7 +62,7 @@ struct KineticCalibration {
 KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 
 // `--model column_wall`: the column's calibrated wall (continuum::BaseCondition::calibrated_wall),
-// one table node per run (docs/continuum.md, "The calibrated wall"). The dilation is the one whose
+// one table node per run (docs/column-calibrated-wall.md, "The calibrated wall"). The dilation is the one whose
 // column matches the DEM's T in ln over the bins centred from kWallWindowLow to kWallWindowHigh
 // (above the DEM's wall layer, where the closures hold; golden-section search); the slip factor
 // then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
@@ -71,7 +71,7 @@ inline constexpr double kWallWindowLow = 2.5, kWallWindowHigh = 6.5;
 // The wall layer (W3) is measured first, from the training runs whose base slips (DEM
 // u_b >= kWallLayerSlipping u_s): its viscosity factor is their mean wall_layer_shear_ratio, its
 // mass their mean wall_layer_mass. On a base that does not slip the lowest bins are a cold layer
-// held in the bumps' pockets, not a sheared wall layer (docs/continuum.md), and do not measure
+// held in the bumps' pockets, not a sheared wall layer (docs/column-calibrated-wall.md), and do not measure
 // it. A node whose interior is already faster than the DEM gets the slip factor 0 (no slip).
 inline constexpr double kWallLayerSlipping = 0.1;
 struct ColumnWallCalibration {

@@ -140,9 +140,9 @@ struct Case {
     int max_nodes = 6000;       // upper bound on mesh nodes after refinement
     double tolerance = 1e-10;   // scaled residual max-norm at convergence
     double m_eps = 1e-6;        // free-surface cutoff in the mass coordinate (units of d)
-    // how the base closes the column (docs/continuum.md, "The calibrated wall")
+    // how the base closes the column (docs/column-calibrated-wall.md, "The calibrated wall")
     continuum::BaseCondition base_condition = continuum::BaseCondition::calibrated_wall;
-    // the bumpy-base energy condition of energy_flux (docs/continuum.md, "The base energy condition")
+    // the bumpy-base energy condition of energy_flux (docs/column-base-energy.md, "The base energy condition")
     continuum::BaseEnergyModel base_energy = continuum::BaseEnergyModel::reconstructed_richman;
     bool frictional_base_restitution = false;  // e_w -> effective restitution with mu_pw
   };
