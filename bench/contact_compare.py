@@ -12,7 +12,7 @@ peers get the contact law that `basalt export` writes (coupling/src/io/export_de
 * LAMMPS: `pair_style granular hertz/material E e_tsuji nu tangential mindlin NULL x_gt mu
   damping tsuji limit_damping`, alpha_tsuji = c_n sqrt(3/2), x_gt = (c_t/c_n) sqrt(4G*/E*).
 
-Scenarios (docs/dem.md, "Contact law against LIGGGHTS and LAMMPS"):
+Scenarios (docs/dem-peers.md, "Contact law against LIGGGHTS and LAMMPS"):
 
 (a) oblique impacts, sphere-sphere (ff), sphere on a fixed base sphere (fb) and on the flat wall,
     |v| = 0.5 m/s, no initial spin, impact angles from near-normal to grazing. Outcome:
@@ -28,7 +28,7 @@ Scenarios (docs/dem.md, "Contact law against LIGGGHTS and LAMMPS"):
     m_t = (2/7) m, and decays with the tangential damping: log decrement -> c_t.
 (d) head-on normal impacts (ff, fb, wall) at 0.05, 0.5, 2 m/s: e_n.
 
-Measured numbers and what they mean: docs/dem.md, "Contact law against LIGGGHTS and LAMMPS".
+Measured numbers and what they mean: docs/dem-peers.md, "Contact law against LIGGGHTS and LAMMPS".
 One run of everything takes about 1.5 min (dt = 1e-5 s) on one core.
 """
 import argparse

@@ -1,5 +1,5 @@
 // One contact in basalt's DEM engine, for bench/contact_compare.py (basalt against LIGGGHTS and
-// LAMMPS on single-contact scenarios; docs/dem.md, "Contact law against LIGGGHTS and LAMMPS").
+// LAMMPS on single-contact scenarios; docs/dem-peers.md, "Contact law against LIGGGHTS and LAMMPS").
 //
 //   basalt_contact_driver KEY=VALUE ...
 //

@@ -1,4 +1,5 @@
-// Slope-drop driver for the h_stop cross-check against LIGGGHTS (docs/dem.md section 8):
+// Slope-drop driver for the h_stop cross-check against LIGGGHTS
+// (docs/dem-protocols.md, "h_stop against the paper's master curve"):
 //
 //   basalt_slope_hold CASE.toml --theta DEG --t1 S1 --t2 S2 --out DIR [--dump-every S]
 //                    [--from CHECKPOINT]

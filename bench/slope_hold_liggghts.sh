@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# h_stop cross-check (docs/dem.md section 8): the same slope drop in basalt and in LIGGGHTS.
+# h_stop cross-check (docs/dem-protocols.md, "h_stop against the paper's master curve"):
+# the same slope drop in basalt and in LIGGGHTS.
 #   bench/slope_hold_liggghts.sh BUILD_DIR CASE.toml THETA T1 T2 OUT_DIR
 # Both engines fill the case's scene, flow T1 s at the case's slope, then T2 s at THETA (deg).
 # LIGGGHTS runs the deck of `basalt export` (same contact law, parameters, base and fill rule,

@@ -23,7 +23,7 @@ target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX basalt_geometry PRIVA
   basalt_xsimd)
 target_compile_features(basalt_dem PUBLIC cxx_std_20)
 
-# The vector kernels of the contact laws and the distance test (docs/dem.md, "Vector contact
+# The vector kernels of the contact laws and the distance test (docs/dem-force-loop.md, "Vector contact
 # laws"): their sources compiled once per instruction set with that set's flags, whatever BASALT_NATIVE says; the engine picks
 # one at run time (src/simd/dispatch.cpp). xsimd is header only (Debian: libxsimd-dev); its
 # headers are taken from its CMake config, not its target, whose link interface names the

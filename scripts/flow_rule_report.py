@@ -139,10 +139,10 @@ def write_report(out, fig_path, runs, hstop_runs, hstop_not_found, at_scene, hs_
     dem_h = ", ".join(f"`cases/reference/hstop/{r['name']}/hstop.json`" for r in hstop_runs)
     L.append(f"- **DEM, h_stop**: every stored h_stop run with `found = true`: {dem_h}. "
              + spread_text(hstop_runs)
-             + " h_stop is 2 z_com, the thickness of a uniform layer (docs/dem.md §8)."
+             + " h_stop is 2 z_com, the thickness of a uniform layer (docs/dem-protocols.md, \"h_stop\")."
              + (f" Runs without a stop found: {', '.join(hstop_not_found)}." if hstop_not_found else "")
              + " On the same base with ±10 % sizes the layer crystallises and was still flowing at 19.7° "
-             "with h ≈ 5.5 d, far below the paper's curve; that run has no hstop.json and is not plotted (docs/dem.md §8).")
+             "with h ≈ 5.5 d, far below the paper's curve; that run has no hstop.json and is not plotted (docs/dem-protocols.md, \"h_stop against the paper's master curve\").")
     L.append(f"- **The paper's h_stop law** (eq. 2.2) as the code implements it: h_stop/d = A (tan θ2 − tan θ)/(tan θ − tan θ1) "
              f"with A = {hp['A']:g}, θ1 = {hp['theta1_deg']:g}°, θ2 = {hp['theta2_deg']:g}° "
              "(`HstopParameters` in `continuum/include/basalt/continuum/closures.hpp`, `hstop_over_d` in "

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # A DEM scene along the slope (cases/slope/*.toml: the finite release, the roughness-step chute;
-# docs/dem.md "Scenes along the slope"), run resumably and stored with its provenance:
+# docs/dem-protocols.md "Scenes along the slope"), run resumably and stored with its provenance:
 #
 #   bash scripts/slope_run.sh [--work DIR] CASE.toml     # default DIR: out/slope
 #

@@ -1,6 +1,7 @@
 #pragma once
-// Contact geometry, one policy per contact kind (docs/dem.md, "Contact laws" and "Integration
-// and neighbour search"): where a flow particle's candidates are, whether one touches, and the
+// Contact geometry, one policy per contact kind (docs/dem-contact-laws.md, "Contact laws", and
+// docs/dem-force-loop.md, "Integration and neighbour search"): where a flow particle's
+// candidates are, whether one touches, and the
 // geometry and relative velocity the laws need. The passes of contact_gather.hpp are written
 // once over these policies. A policy is a handful of pointers and constants, built by each
 // thread as locals of its own: stores through the batch and history arrays then cannot force
@@ -49,7 +50,7 @@ struct SeparationT {
 };
 using Separation = SeparationT<double>;
 
-/// What the laws and the scatter need of one touching contact (docs/dem.md, section 2).
+/// What the laws and the scatter need of one touching contact (docs/dem-contact-laws.md, "Contact laws").
 struct ContactGeometry {
   double n[3] = {0, 0, 0};   ///< unit normal, from the partner to i
   double delta = 0;          ///< overlap

@@ -9,7 +9,7 @@ namespace basalt::dem {
 
 namespace {
 
-// Right-hand side of the dimensionless collision ODE (docs/dem.md eq. N4):
+// Right-hand side of the dimensionless collision ODE (docs/dem-contact-laws.md eq. N4):
 // x'' = -f(x, x'), f = x^{3/2} + a x^{1/4} x' (clipped at 0 when clip).
 inline double accel(double x, double v, double a, bool clip) {
   const double xp = x > 0.0 ? x : 0.0;

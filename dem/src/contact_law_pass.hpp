@@ -1,5 +1,5 @@
 #pragma once
-// Passes 3 and 4 of the force loop: the contact laws of contact_law.hpp (docs/dem.md N1-N3,
+// Passes 3 and 4 of the force loop: the contact laws of contact_law.hpp (docs/dem-contact-laws.md N1-N3,
 // T1-T4) applied to every contact of a batch, column by column, written once for a value type V
 // (contact_law.hpp says what V is): `double`, one contact per iteration (the scalar reference,
 // instantiated in contact_law_pass.cpp), or an xsimd batch, one contact per lane (instantiated

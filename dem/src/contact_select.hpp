@@ -1,5 +1,5 @@
 #pragma once
-// Pass 1 of the force loop (docs/dem.md, "Vector contact laws"): the distance test of every
+// Pass 1 of the force loop (docs/dem-force-loop.md, "Vector contact laws"): the distance test of every
 // candidate in a block of particles' lists, which writes the touching ones to the batches. The
 // scalar level (contact_select.cpp) tests particle by particle, entry by entry; a vector level
 // (an xsimd batch V, compiled per instruction set in dem/src/simd/select_kernels.cpp, where the

@@ -1,4 +1,4 @@
-// The force loop (docs/dem.md, sections 2 and 3): the contacts of a block of particles go
+// The force loop (docs/dem-contact-laws.md and docs/dem-force-loop.md): the contacts of a block of particles go
 // through five passes over structure-of-arrays batches, one batch per contact kind:
 //   1. select the touching candidates of the lists   (contact_select.hpp)
 //   2. gather their geometry and relative velocity   (contact_gather.hpp over contact_kinds.hpp)

@@ -1,4 +1,4 @@
-// The h_stop protocol (paper section 2.3; docs/dem.md, "h_stop"): hold, classify the trend,
+// The h_stop protocol (paper section 2.3; docs/dem-protocols.md, "h_stop"): hold, classify the trend,
 // lower the slope, until the layer stops.
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Velocity Verlet (docs/dem.md, "Integration and neighbour search"): the first half kick and
+// Velocity Verlet (docs/dem-force-loop.md, "Integration and neighbour search"): the first half kick and
 // the drift of a step, and, fused into the reduction of the force loop's per-thread
 // accumulators, the second half kick.
 #include <omp.h>

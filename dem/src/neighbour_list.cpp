@@ -1,4 +1,4 @@
-// Neighbour lists (docs/dem.md, "Integration and neighbour search"): the half Verlet list of
+// Neighbour lists (docs/dem-force-loop.md, "Integration and neighbour search"): the half Verlet list of
 // flow-flow pairs and the flow-base candidates of every particle, with the tangential history
 // of each entry carried over from the previous lists, their periodic image codes and touch
 // flags, and the criterion that says when they must be rebuilt.

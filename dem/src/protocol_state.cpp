@@ -1,4 +1,4 @@
-// The Simulation's protocol state in the checkpoint's extension (docs/dem.md, "Checkpoints").
+// The Simulation's protocol state in the checkpoint's extension (docs/dem-robustness.md, "Checkpoints").
 #include <cmath>
 #include <cstring>
 #include <initializer_list>

@@ -1,4 +1,4 @@
-// The steady-state detector of Simulation::run_to_steady (docs/dem.md, "steady state"): the KE
+// The steady-state detector of Simulation::run_to_steady (docs/dem-protocols.md, "steady state"): the KE
 // trend over the test's span, held for a window, one sample at a time.
 #include <algorithm>
 #include <cmath>

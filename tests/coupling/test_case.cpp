@@ -156,7 +156,7 @@ TEST(CaseFiles, DefaultIsThePaperSceneAtHOverD10) {
   // the spread. At most 90 s keeps a flow that never settles within about 25 min on 2 cores.
   EXPECT_GE(c.dem.t_max, 60);
   EXPECT_LE(c.dem.t_max, 90);
-  EXPECT_GE(c.dem.steady_window, 2.0);  // docs/dem.md: shorter windows pass accelerating flows
+  EXPECT_GE(c.dem.steady_window, 2.0);  // docs/dem-protocols.md: shorter windows pass accelerating flows
   const CaseDerived dv = derive(c);
   // 0.6 * 20 * 10 * 10 / ((pi/6)(1 + 0.01)) = 2269.1
   EXPECT_NEAR(dv.n_flow_estimate, 1200.0 / (std::numbers::pi / 6 * 1.01), 1e-9);

@@ -1,5 +1,5 @@
 #pragma once
-// The vector levels the SIMD tests run (docs/dem.md, "Vector contact laws"), and a fixture for a
+// The vector levels the SIMD tests run (docs/dem-force-loop.md, "Vector contact laws"), and a fixture for a
 // test per level that reports a level this build or CPU lacks as skipped.
 #include <gtest/gtest.h>
 

@@ -34,7 +34,7 @@ TEST(BinaryCollision, CalibratedDampingHitsTargetRestitution) {
 
 TEST(BinaryCollision, ClosedFormDampingIsReportedAgainstTarget) {
   // The LIGGGHTS closed form with the attractive force clipped: documented deviation
-  // (docs/dem.md, restitution table). Only sanity bounds are asserted here.
+  // (docs/dem-contact-laws.md, restitution tables). Only sanity bounds are asserted here.
   const double dt = dt_100_steps();
   for (double e : kTargets) {
     const auto r = binary_collision(e, 0.3, dt, DampingModel::closed_form);
@@ -71,7 +71,7 @@ TEST(BinaryCollision, ElasticContactDurationMatchesHertz) {
 }
 
 TEST(BinaryCollision, RestitutionVersusStepsPerContact) {
-  // How coarse may dt be? The table goes to docs/dem.md (time-step check). Asserted: the error
+  // How coarse may dt be? The table goes to docs/dem-contact-laws.md (time-step check). Asserted: the error
   // falls with dt, and the default e_n = 0.8 is within 0.5% at the default 20 steps per contact.
   const Material m = test_material();
   const double R = 0.5 * m.d, mass = m.density * 4.0 / 3.0 * M_PI * R * R * R;

@@ -63,7 +63,8 @@ TEST(EnergyBalance, FrictionlessChute) {
   EXPECT_LT(std::abs(e2), 0.6 * std::abs(e1)) << "the balance error must fall with dt";
 }
 TEST(EnergyBalance, FrictionalChuteClosesToFirstOrderInDt) {
-  // The tangential spring is advanced explicitly: its energy closes to O(dt) (docs/dem.md).
+  // The tangential spring is advanced explicitly: its energy closes to O(dt)
+  // (docs/dem-robustness.md, "Energy bookkeeping").
   const double e1 = check_balance(0.5, 5e-6, 0.02);
   const double e2 = check_balance(0.5, 2.5e-6, 0.01);
   EXPECT_LT(std::abs(e2), 0.6 * std::abs(e1)) << "the balance error must fall with dt";

@@ -217,7 +217,7 @@ TEST(Protocols, RunToSteadyReportsTheCriterion) {
   // ~430 particles: after the ramp (KE x 10 in 3 s) the KE still swings by +-10 % over seconds
   // (measured: 0.0131-0.0180 J between t = 3 and 8 s), so a 2 % test is never held for a
   // window. 20 % over 1 s still refuses the ramp (a factor 2 per second) and is what a box this
-  // small resolves; the 2 % tolerance is for scenes of thousands (docs/dem.md).
+  // small resolves; the 2 % tolerance is for scenes of thousands (docs/dem-protocols.md).
   s.r.steady_window = 1.0;
   s.r.steady_tolerance = 0.2;
   Simulation sim(s.m, s.b, s.f, s.r);

@@ -1,4 +1,4 @@
-// The vector contact laws (docs/dem.md, "Vector contact laws") against the scalar reference:
+// The vector contact laws (docs/dem-force-loop.md, "Vector contact laws") against the scalar reference:
 // every level this CPU runs, contact by contact (forces, torques, the updated history, the
 // energy channels) on contacts that stick and slide, of flow-flow and flow-base pairs, with zero
 // overlap, a new (zero) history, a history along the normal and a separating contact whose

@@ -1,4 +1,4 @@
-// The vector contact laws in a flow (docs/dem.md, "Vector contact laws"): KE and mass flux after
+// The vector contact laws in a flow (docs/dem-force-loop.md, "Vector contact laws"): KE and mass flux after
 // a short run from one state at every level this CPU runs, against the run-to-run noise of the
 // scalar level. Levels this CPU or build lacks are reported as skipped.
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// The vector distance test (pass 1 of the force loop; docs/dem.md, "Vector contact laws")
+// The vector distance test (pass 1 of the force loop; docs/dem-force-loop.md, "Vector contact laws")
 // against the scalar one: at every vector level this CPU runs, the same touching contacts in the
 // same order, the same blocks, touch flags and cleared histories, on a synthetic set of lists
 // (random, near-touching, exactly touching and one-ulp borderline pairs, every image code, lists

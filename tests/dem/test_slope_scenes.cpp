@@ -1,4 +1,4 @@
-// The chute scenes along the slope (docs/dem.md, "Scenes along the slope"): the depth-averaged
+// The chute scenes along the slope (docs/dem-protocols.md, "Scenes along the slope"): the depth-averaged
 // fields of a bin, a base of two lattice stretches, and the finite release (the block settled
 // on its own and placed in registry, the outflow, the stop, the resume).
 #include <unistd.h>

@@ -1,4 +1,4 @@
-// Tangential contact law (docs/dem.md T1-T4 and "Contact law against LIGGGHTS and LAMMPS"):
+// Tangential contact law (docs/dem-contact-laws.md T1-T4 and docs/dem-peers.md):
 // oblique impacts on the flat wall against rigid-body theory, the Coulomb bound in every step,
 // and the tangential spring and damping of a resting sphere against the linear oscillator.
 #include <gtest/gtest.h>
@@ -94,7 +94,7 @@ TEST(TangentialContact, GrossSlidingImpactMatchesRigidBodyTheory) {
 }
 
 TEST(TangentialContact, ForceNeverExceedsTheCoulombLimit) {
-  // |F_t| <= mu F_n in every step of impacts from near-normal to grazing (docs/dem.md T4: the
+  // |F_t| <= mu F_n in every step of impacts from near-normal to grazing (docs/dem-contact-laws.md T4: the
   // damping is part of the Coulomb test). LIGGGHTS 3.8 tests the spring alone and adds the
   // damping on top: there the ratio reaches 1.2-5 in these impacts (bench/contact_compare.py).
   const double e = 0.8, mu = 0.5, dt = 1e-5;

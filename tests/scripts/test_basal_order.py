@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Tests of scripts/basal_order.py, the layer-order analysis behind docs/dem.md section 8: the
+"""Tests of scripts/basal_order.py, the layer-order analysis behind
+docs/dem-protocols.md, "h_stop against the paper's master curve": the
 hexatic order is 1 on a perfect triangular layer and small on a random one, a rotated crystal
 keeps its local order, the layers are found between the minima of n(z), and the flux is
 sum(m u)/(L W).

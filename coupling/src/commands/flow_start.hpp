@@ -1,4 +1,4 @@
-// The flow a DEM run starts from after its fill (docs/dem.md, "Starting from a flow"): a continuum
+// The flow a DEM run starts from after its fill (docs/dem-protocols.md, "Starting from a flow"): a continuum
 // model's steady profile, or a stored profile (a steady DEM run of a neighbouring case) scaled to
 // this run's hold-up. Internal to coupling/src/commands.
 #pragma once

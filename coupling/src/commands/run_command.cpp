@@ -318,7 +318,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     sim.open_fields((out / "fields.csv").string(),
                     fmt::format("case: {}\nmodel: dem\nsource: {}\ncode: basalt {}\nunits: t in sqrt(d/g) from the "
                                 "start of the flow, x and h in d, u in sqrt(g d); h = 2 z_com of the bin, "
-                                "hold_up = particle volume per base area / d (docs/dem.md)",
+                                "hold_up = particle volume per base area / d (docs/dem-protocols.md)",
                                 c.name, c.source, code_version()),
                     field_bins, every * sample_steps, /*continue_existing=*/resumed);
   }

@@ -261,7 +261,7 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
   o << "## Differences that remain\n\n";
   o << "- The particles are inserted by the peer's own random generator: same count, size "
        "distribution and insertion column, not the same positions.\n";
-  o << "- basalt's normal damping prefactor is calibrated for the clipped model (docs/dem.md); the "
+  o << "- basalt's normal damping prefactor is calibrated for the clipped model (docs/dem-contact-laws.md); the "
        "deck reproduces that prefactor exactly, and clipping.";
   if (lig)
     o << " LIGGGHTS uses the same beta for the tangential damping, so its tangential damping "
@@ -269,7 +269,7 @@ std::string deck_readme(const DeckParameters& p, PeerEngine engine) {
       << g(p.flow_flow.c_t) << " flow-flow).\n";
   else
     o << " Tangential damping is matched through x_gamma,t.\n";
-  o << "- The Coulomb limit is applied differently (docs/dem.md, \"Contact law against LIGGGHTS "
+  o << "- The Coulomb limit is applied differently (docs/dem-peers.md, \"Contact law against LIGGGHTS "
        "and LAMMPS\"). basalt caps spring + damping at mu F_n and, when sliding, sets the "
        "spring to carry that force alone.";
   if (lig)

@@ -1,5 +1,5 @@
 // Choice of the instruction set of the contact laws and the distance test at run time
-// (docs/dem.md, "Vector contact laws").
+// (docs/dem-force-loop.md, "Vector contact laws").
 // Compiled with the build's ordinary flags: nothing here may use an instruction the CPU lacks.
 #include <cstdlib>
 #include <stdexcept>

@@ -66,7 +66,7 @@ std::string_view to_string(ContinuumModel);
 enum class SnapshotFormat { vtu, lammps };
 // What the DEM flow starts from after the fill: rest, a continuum model's velocity profile, or a
 // stored profile (a steady DEM run of a neighbouring case, scaled to this hold-up), with the
-// granular temperature as random fluctuations (docs/dem.md, "Starting from a flow").
+// granular temperature as random fluctuations (docs/dem-protocols.md, "Starting from a flow").
 enum class DemStart { rest, column, local, nonlocal, profile };
 std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
@@ -105,7 +105,7 @@ struct Case {
     double H_over_d = 0;    // initial (fill) thickness H/d > 0 (required)
     double L_over_d = 20;   // periodic length, >= 3
     double W_over_d = 10;   // periodic width, >= 3
-    struct Release {  // [flow.release]: a finite release (docs/dem.md, "Finite release")
+    struct Release {  // [flow.release]: a finite release (docs/dem-protocols.md, "Finite release")
       double from_x_over_d = 0, to_x_over_d = 0;  // the block; to > from when present
       double outflow_from_over_d = 0;             // particles reaching it are removed
       double t_end = 0;                           // s after the release

@@ -1,7 +1,7 @@
 #pragma once
 // Depth-averaged fields side by side (issue: the DEM's scenes along the slope against
 // `basalt shallow`): two fields.csv files of the schema t, x_over_d, h_over_d, u_mean, flux
-// (docs/shallow.md, docs/dem.md "Scenes along the slope"), the model interpolated onto the
+// (docs/shallow.md, docs/dem-protocols.md "Scenes along the slope"), the model interpolated onto the
 // reference's bins and output times, relative L2 errors of h and u, and the front and rear.
 #include <filesystem>
 #include <string>

@@ -1,5 +1,5 @@
 #pragma once
-// Contact laws (docs/dem.md, "Contact laws"). One small function per law; all inline because
+// Contact laws (docs/dem-contact-laws.md, "Contact laws"). One small function per law; all inline because
 // they sit in the innermost loop. No state: history lives in TangentialHistory records owned
 // by the neighbour lists.
 #include <cmath>
@@ -40,7 +40,7 @@ inline double closed_form_damping_prefactor(double e) {
 double calibrated_damping_prefactor(double e);
 
 /// Restitution of the clipped (clip=true) or unclipped model for a prefactor c, from the
-/// dimensionless ODE above. Used by the calibration and documented in docs/dem.md.
+/// dimensionless ODE above. Used by the calibration and documented in docs/dem-contact-laws.md.
 double restitution_for_prefactor(double c, bool clip);
 
 /// Hertz contact duration of an elastic collision, t_c = 2.868 (m*^2/(R* E*^2 v))^{1/5}.
@@ -61,7 +61,7 @@ inline double hertz_peak_overlap(double m_star, double R_star, double E_star, do
 // select(M, V, V) (per lane: the first where the mask is set) and any(M). A law's branch is
 // written `if (any(mask)) { ...; x = select(mask, new, x); }`: for double it is the branch
 // itself (inside it the select is the new value), for a batch every lane computes both sides and
-// keeps its own. The operations and their order are those of the equations in docs/dem.md, the
+// keeps its own. The operations and their order are those of the equations in docs/dem-contact-laws.md, the
 // same for every V, so that a batch gives each lane the result of the scalar law up to the
 // contraction of a * b + c into one rounding (FMA) where the instruction set has it.
 
@@ -78,7 +78,7 @@ struct NormalForceT {
 };
 using NormalForce = NormalForceT<double>;
 
-/// Hertz with viscoelastic damping (eq. N1-N3 in docs/dem.md):
+/// Hertz with viscoelastic damping (eq. N1-N3 in docs/dem-contact-laws.md):
 ///   k_n = (4/3) E* sqrt(R* delta), S_n = 2 E* sqrt(R* delta), gamma_n = c_n sqrt(S_n m*)
 ///   F_n = max(0, k_n delta - gamma_n v_n),  v_n = d(separation)/dt (< 0 while approaching).
 template <class V>
@@ -109,12 +109,12 @@ struct TangentialEnergyT {
   V sliding = 0.0;  ///< sliding steps: -F_t . v_t dt - change of spring energy
   /// (1/2) |xi|^2 dk_t: energy the spring gains (>0) or loses when k_t = 8 G* sqrt(R* delta)
   /// changes with the overlap at fixed xi. Not a work of any force: the history model is not
-  /// conservative, and this channel makes the balance close (docs/dem.md, energy).
+  /// conservative, and this channel makes the balance close (docs/dem-robustness.md, "Energy bookkeeping").
   V stiffness = 0.0;
 };
 using TangentialEnergy = TangentialEnergyT<double>;
 
-/// Mindlin spring with history, viscous damping and Coulomb limit (eq. T1-T4 in docs/dem.md).
+/// Mindlin spring with history, viscous damping and Coulomb limit (eq. T1-T4 in docs/dem-contact-laws.md).
 /// n: unit normal (from j to i); vt: tangential relative velocity of i w.r.t. j at the contact;
 /// sqrt_Rd, sqrt_Sm: from hertz_normal; xi, k_t_last: the history (TangentialHistory), updated
 /// in place; f_out: force on i. With Energy, the step's channels are added to `energy`.

@@ -86,7 +86,7 @@ class Engine {
   /// base.wall_friction; under base spheres it is the floor they stand on (z = wall_z, the
   /// spheres' bottom), of the base spheres' material (their restitution and friction), which
   /// holds the flow particles that pass the gaps of a random base. Throws std::invalid_argument
-  /// for bad parameters, including a time step that cannot resolve a collision (docs/dem.md,
+  /// for bad parameters, including a time step that cannot resolve a collision (docs/dem-contact-laws.md,
   /// "Time-step check").
   Engine(const Material& material, const BaseSpec& base, const RunSpec& run, double L, double W,
          BaseLayer base_layer, bool flat_wall, double wall_z = 0.0);
@@ -146,7 +146,7 @@ class Engine {
   SimdLevel distance_test_level() const { return select_simd_; }
   /// For tests and benchmarks: the distance test alone at another level (resolved as
   /// RunSpec::simd is; std::invalid_argument for one this process cannot run). Every level
-  /// selects the same contacts in the same order (docs/dem.md, "Vector contact laws"), so the
+  /// selects the same contacts in the same order (docs/dem-force-loop.md, "Vector contact laws"), so the
   /// trajectory is the same bitwise. Not stored in checkpoints.
   void set_distance_test_level(SimdLevel level) { select_simd_ = resolve_simd_level(level); }
   /// For tests and benchmarks: views of the particles and lists the next force evaluation's
@@ -295,7 +295,7 @@ class Engine {
   std::vector<std::uint32_t> ff_start_, ff_j_, fb_start_, fb_j_;
   std::vector<TangentialHistory> ff_hist_, fb_hist_;
   std::vector<double> x_ref_, y_ref_, z_ref_;
-  /// Rebuild criterion (docs/dem.md, "Neighbour search"): particles are grouped in horizontal
+  /// Rebuild criterion (docs/dem-force-loop.md, "Neighbour search"): particles are grouped in horizontal
   /// layers of height 2 r_max + skin by their height at the last rebuild (derived from z_ref_,
   /// so a checkpoint needs nothing more); per layer, the bounding box of the displacements
   /// since the rebuild is kept each step (threads x layers x {min dx, dy, dz, -max dx, dy, dz}).

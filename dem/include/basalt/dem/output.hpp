@@ -39,7 +39,7 @@ class SeriesWriter {
   std::ofstream out_;
 };
 
-/// Depth-averaged fields along the slope (docs/dem.md, "Scenes along the slope"): the flow
+/// Depth-averaged fields along the slope (docs/dem-protocols.md, "Scenes along the slope"): the flow
 /// particles' sums in n_bins equal bins of x over [0, L) (positions folded into the box), four
 /// per bin in this order: volume, mass, x-momentum, mass times height. `out` is resized to
 /// 4 n_bins.

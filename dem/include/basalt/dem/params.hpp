@@ -64,7 +64,7 @@ struct FlowSpec {
   double L_over_d = 20.0;
   double W_over_d = 10.0;
   /// A finite release (release_to_over_d > release_from_over_d >= 0): fill() settles a block
-  /// of height H over [release_from, release_to) of x only (docs/dem.md, "Finite release"),
+  /// of height H over [release_from, release_to) of x only (docs/dem-protocols.md, "Finite release"),
   /// and run_release() lets it go; particles reaching x >= outflow_from_over_d are removed.
   double release_from_over_d = 0.0, release_to_over_d = 0.0;
   double outflow_from_over_d = 0.0;
@@ -81,7 +81,7 @@ enum class DampingModel : std::uint8_t {
   calibrated,
 };
 
-/// The instruction set of the contact laws (docs/dem.md, "Vector contact laws"): the scalar
+/// The instruction set of the contact laws (docs/dem-force-loop.md, "Vector contact laws"): the scalar
 /// reference or one of the vector kernels, all compiled into every build and chosen at run time.
 enum class SimdLevel : std::uint8_t {
   automatic,  ///< the environment variable BASALT_SIMD if set, else the widest this CPU runs
@@ -104,7 +104,7 @@ struct RunSpec {
   /// Instruction set of the contact laws; a level this CPU cannot run is refused. Results are
   /// deterministic for a given build, level and thread count; levels differ by round-off.
   SimdLevel simd = SimdLevel::automatic;
-  // --- time-step check (docs/dem.md, "Time-step check")
+  // --- time-step check (docs/dem-contact-laws.md, "Time-step check")
   double max_impact_speed = 3.0;   ///< largest expected relative impact speed [m/s]
   double min_steps_per_contact = 20.0;  ///< refuse dt when t_c(v_max)/dt is smaller
   // --- neighbour search
@@ -113,12 +113,12 @@ struct RunSpec {
   // --- robustness
   /// Stop when overlap / min(radius) of a contact exceeds the larger of this and
   /// kOverlapLoadMargin x the elastic Hertz overlap of a head-on impact at max_impact_speed
-  /// for that pair type (Engine::overlap_bound; docs/dem.md, "Robustness").
+  /// for that pair type (Engine::overlap_bound; docs/dem-robustness.md, "Robustness").
   double max_overlap_fraction = 0.2;
   int check_every = 100;           ///< steps between NaN / lost-particle checks
   // --- bookkeeping
   bool track_energy = true;        ///< accumulate work and dissipation channels
-  // --- protocols (docs/dem.md, "Steady state")
+  // --- protocols (docs/dem-protocols.md, "Steady state")
   int sample_every = 100;          ///< steps between samples (series, observer, steady test)
   double steady_window = 2.0;      ///< the steady-state test's hold, and its span unit [s]
   /// The test fits KE over steady_blocks windows (its span) and must hold for one window: a

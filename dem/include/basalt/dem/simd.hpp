@@ -1,5 +1,5 @@
 #pragma once
-// The instruction set of the contact laws and the force loop's distance test (docs/dem.md,
+// The instruction set of the contact laws and the force loop's distance test (docs/dem-force-loop.md,
 // "Vector contact laws"). The laws of contact_law.hpp and the distance test are compiled once per
 // level (scalar, SSE2, AVX2 with FMA, AVX-512F with FMA) into every build; an Engine runs the
 // level that RunSpec::simd names, or, when that is `automatic`, the one the environment variable

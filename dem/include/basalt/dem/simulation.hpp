@@ -7,7 +7,7 @@
 //   sim.open_series("out/series.csv", "case default"); // optional: one row per sampling step
 //   install_signal_handlers();                         // SIGINT/SIGTERM -> checkpoint + stop
 //   sim.fill();                                        // insert, settle, cut at H, tilt
-//   SteadyReport s = sim.run_to_steady();              // KE criterion (docs/dem.md)
+//   SteadyReport s = sim.run_to_steady();              // KE criterion (docs/dem-protocols.md)
 //   sim.average(2.0, [](const SampleView& v) {...}, /*with_contacts=*/true);
 //   sim.write_snapshot("out/dump.lammpstrj");
 //   RunStats st = sim.stats();                         // steps, n_flow, n_base, particle-steps/s
@@ -89,7 +89,7 @@ struct HstopStage {
 enum class ProtocolPhase : std::uint8_t { none, settling, flowing, steady, hstop, averaging };
 const char* to_string(ProtocolPhase p);
 
-/// The protocol's state, stored in every checkpoint (docs/dem.md, "Checkpoints") so that a
+/// The protocol's state, stored in every checkpoint (docs/dem-robustness.md, "Checkpoints") so that a
 /// resumed run continues the protocol where the checkpoint left it. Sample and check times
 /// are step numbers, so that a checkpoint written inside a step on which a sample was due
 /// (interval and signal checkpoints are) still takes that sample after the resume.
@@ -105,7 +105,7 @@ struct ProtocolState {
   std::vector<double> sample_t, sample_ke;  ///< the last span (steady_blocks windows) of samples
   double steady_measure = 0;           ///< last relative KE change over the window
   /// Time from which every test has passed (-1: the last one failed). Steady state is declared
-  /// only when the criterion has held for a further steady_window (docs/dem.md).
+  /// only when the criterion has held for a further steady_window (docs/dem-protocols.md).
   double below_since = -1;
   SteadyReport steady;                 ///< reached once phase == steady
   // snapshots written so far (for the .pvd collection)
@@ -214,7 +214,7 @@ class Simulation {
   /// checkpoint written while settling, continues the settling instead; refused (logic_error)
   /// once the box is filled.
   void fill();
-  /// Run until the steady-state criterion holds (or t_max): docs/dem.md, "Steady state".
+  /// Run until the steady-state criterion holds (or t_max): docs/dem-protocols.md, "Steady state".
   /// Continues a detection in progress (after resume); once steady, returns the stored report
   /// without stepping (a resumed run does not detect steady state again).
   SteadyReport run_to_steady();
@@ -255,7 +255,7 @@ class Simulation {
   /// continue_existing: a resumed run keeps the file's rows up to the current time and
   /// appends (nothing of the interrupted run's series is lost).
   void open_series(const std::string& path, const std::string& comment, bool continue_existing = false);
-  /// fields.csv (kFieldsColumns; docs/dem.md, "Scenes along the slope"): the depth-averaged
+  /// fields.csv (kFieldsColumns; docs/dem-protocols.md, "Scenes along the slope"): the depth-averaged
   /// fields in n_bins bins of x, every `every_steps` steps (a multiple of the sampling interval)
   /// once the flow has started, t counted from its start in sqrt(d/g). continue_existing: as for
   /// the series.
@@ -327,7 +327,7 @@ std::size_t estimate_particle_count(const Material& m, double L, double W, doubl
 
 /// Relative change of y over its time span from a least-squares line: |b| (t_n - t_0) / mean(y).
 double relative_trend(std::span<const double> t, std::span<const double> y);
-/// The steady-state rule of run_to_steady, one KE sample at a time (docs/dem.md): keeps the
+/// The steady-state rule of run_to_steady, one KE sample at a time (docs/dem-protocols.md): keeps the
 /// last `window` samples in p (the test's span: steady_blocks windows), tests relative_trend <
 /// tolerance over them, and declares steady state (sets p.phase and p.steady, returns true) once
 /// the test has passed at every sample for a further steady_window seconds.
