@@ -23,7 +23,7 @@ spec.loader.exec_module(ps)
 
 AXES = ["R_a", "theta_deg", "hold_up_over_d"]
 HEADER = ("R_a,theta_deg,hold_up_over_d,model,status,h_over_d,u_b,u_s,u_b_over_u_s,l_s,u_b_over_sqrt_T_b,"
-          "h_b_over_d,u_mean,hold_up_over_d,R_a_effective,regime,newton_iterations,wall_time_s,message")
+          "h_b_over_d,u_mean,R_a_effective,regime,newton_iterations,wall_time_s,message")
 
 
 def row(ra, th, m, status="converged", h="", u="", ratio="", regime=""):
@@ -38,7 +38,7 @@ def table_text(rows):
         ra, th, m = r["axes"]
         msg = '"no steady flow: test"' if r["status"] != "converged" else ""
         lines.append(f"{ra:g},{th:g},{m:g},local,{r['status']},{r['h_over_d']},1,2,{r['u_b_over_u_s']},1,1,1,"
-                     f"{r['u_mean']},{m:g},{ra:g},{r['regime']},3,0.01,{msg}")
+                     f"{r['u_mean']},{ra:g},{r['regime']},3,0.01,{msg}")
     return "\n".join(lines) + "\n"
 
 

@@ -389,9 +389,15 @@ std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTall
   // table.csv
   std::string csv = fmt::format("# sweep: {}\n# case: {}\n# code: basalt {}\n# units: velocities in sqrt(g d), lengths in d\n",
                                 s.source, s.base.name, code_version());
+  // The hold-up is written once: as its axis where it is swept, else as a result column (an
+  // H_over_d axis sets it through the column's phi).
+  const bool hold_up_swept = std::any_of(s.axes.begin(), s.axes.end(), [](const SweepAxis& a) {
+    return a.parameter == SweepAxisParameter::hold_up_over_d;
+  });
+  const auto hold_up_cell = [&](const std::string& cell) { return hold_up_swept ? std::string() : cell + ","; };
   for (const auto& a : s.axes) csv += a.name + ",";
-  csv += "model,status,h_over_d,u_b,u_s,u_b_over_u_s,l_s,u_b_over_sqrt_T_b,h_b_over_d,u_mean,"
-         "hold_up_over_d,R_a_effective,regime,newton_iterations,wall_time_s,message\n";
+  csv += "model,status,h_over_d,u_b,u_s,u_b_over_u_s,l_s,u_b_over_sqrt_T_b,h_b_over_d,u_mean," +
+         hold_up_cell("hold_up_over_d") + "R_a_effective,regime,newton_iterations,wall_time_s,message\n";
   SweepTally t;
   for (const auto& r : rows) {
     for (double v : r.params) csv += fmt::format("{:.10g},", v);
@@ -410,13 +416,14 @@ std::string sweep_table_csv(const SweepSpec& s, const SweepRows& rows, SweepTall
       };
       t.slowest_s = std::max(t.slowest_s, get("wall_time_s"));
       auto f = [](double x) { return std::isfinite(x) ? fmt::format("{:.8g}", x) : std::string(); };
-      csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{},{},{},{},{},\n", r.model, status, f(sm.h),
+      csv += fmt::format("{},{},{},{},{},{},{},{},{},{},{}{},{},{},{},\n", r.model, status, f(sm.h),
                          f(sm.u_b), f(sm.u_s), f(sm.u_b_over_u_s), f(sm.l_s), f(sm.u_b_over_sqrt_T_b),
-                         f(p.result.h_b), f(sm.u_mean), f(p.scene.hold_up), f(p.scene.R_a),
+                         f(p.result.h_b), f(sm.u_mean), hold_up_cell(f(p.scene.hold_up)), f(p.scene.R_a),
                          slip_regime(sm.u_b_over_u_s),
                          f(get("newton_iterations")), f(get("wall_time_s")));
     } else {
-      csv += fmt::format("{},{},,,,,,,,,{:.8g},{:.8g},,,,{}\n", r.model, status, p.scene.hold_up, p.scene.R_a,
+      csv += fmt::format("{},{},,,,,,,,,{}{:.8g},,,,{}\n", r.model, status,
+                         hold_up_cell(fmt::format("{:.8g}", p.scene.hold_up)), p.scene.R_a,
                          csv_escape(p.message));
     }
   }
