@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The column model under each base energy condition against every stored campaign DEM run
-# (docs/validation.md, "Across the campaign"):
+# (docs/validation-base-energy.md, "Across the campaign"):
 #   bash scripts/base_energy_variants.sh [BUILD_DIR] [OUT_DIR]
 # For each case in cases/reference/validation/ and each of base_energy = reconstructed_richman,
 # maxwellian_bumpy with frictional_base_restitution off and on, runs `basalt compare --reuse` on

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The validation campaign (docs/validation.md): `basalt compare` on every case in
+# The validation campaign (docs/validation-campaign.md): `basalt compare` on every case in
 # cases/validation/, run by WORKERS processes at once (one DEM thread each, as the cases ask).
 # Each DEM run works in WORK/<case>/dem and checkpoints there every simulated second, so a
 # campaign that is stopped (end of a working stretch, SIGTERM) is started again with the same

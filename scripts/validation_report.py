@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Tables and figures of the validation campaign (docs/validation.md) from its stored results.
+"""Tables and figures of the validation campaign (docs/validation-campaign.md) from its stored results.
 
     /usr/bin/python3 scripts/validation_report.py [--data cases/reference/validation]
                                                   [--figures docs/figures] [--out FILE.md]
@@ -358,7 +358,7 @@ def main():
         text = ("# Validation campaign: generated tables\n\n"
                 f"Written by `/usr/bin/python3 scripts/validation_report.py --data {a.data} --figures {a.figures} "
                 f"--out {a.out}` from the stored cases ({len(cases)}); do not edit by hand. The discussion is in "
-                "[validation.md](validation.md).\n\n" + text)
+                "[validation-campaign.md](validation-campaign.md).\n\n" + text)
         Path(a.out).write_text(text)
     else:
         sys.stdout.write(text)

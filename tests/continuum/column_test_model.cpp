@@ -299,8 +299,9 @@ TEST(ColumnModel, FrictionalBaseRestitutionUsesTheBulkRule) {
 }
 
 TEST(ColumnModel, BaseDissipationAtTheDemBaseStates) {
-  // Each D_b formula at the DEM's measured base state (docs/validation.md, "Base energy
-  // condition against the DEM"): T_b, u_b at z = 0.5 d and N_b = P_base of the DEM summaries.
+  // Each D_b formula at the DEM's measured base state (docs/validation-base-energy.md,
+  // "Base energy condition against the DEM"): T_b, u_b at z = 0.5 d and N_b = P_base of the
+  // DEM summaries.
   // Default case (R_a = 0.25, theta = 25): D_base(DEM) = 4.917; rough case (R_a = 0.75,
   // theta = 24): D_base(DEM) = 0.383. The numbers of the table, to 1e-4.
   struct Row { double T, u, N, R_a; double rec, rec_f, max, max_f; };

@@ -246,7 +246,7 @@ TEST(ColumnSolver, MaxwellianBumpyBaseConvergesOnMainCase) {
 
 TEST(ColumnSolver, BaseEnergyBudgetOnTheDemCases) {
   // The column's base energy budget on the two DEM cases with each bumpy condition (the
-  // table of docs/validation.md, "Base energy condition against the DEM"): converged, and
+  // table of docs/validation-base-energy.md, "Base energy condition against the DEM"): converged, and
   // Q_b = S_b u_b - D_b as tabulated (to 2e-3 relative). DEM: default case Q_base = 8.24,
   // D_base = 4.92; rough case Q_base = 0.21, D_base = 0.383.
   struct Case { double theta, R_a, M; double Q[4]; };

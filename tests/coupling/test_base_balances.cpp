@@ -187,8 +187,8 @@ TEST(BaseBalances, LatticeSlipBase) {
   expect_accelerating(b);
 }
 
-// Mean R_a 0.3: a random base slips like a lattice of R_a = mean + sigma (docs/validation.md),
-// and accelerates here like the slip lattice.
+// Mean R_a 0.3: a random base slips like a lattice of R_a = mean + sigma
+// (docs/validation-campaign-models.md), and accelerates here like the slip lattice.
 TEST(BaseBalances, RandomBase) {
   const Balance b = measure({random_base(0.3)});
   expect_normal_balance(b);

@@ -5,9 +5,9 @@
 // starting state). This test continues the same state in basalt for a short window,
 // coarse-grains it and compares layer quantities with the fixture within the combined
 // statistical errors. Provenance and the numbers behind the bounds: tests/data/crossval/README.md
-// and docs/validation.md ("Cross-validation fixture").
+// and docs/validation-peers.md ("Cross-validation fixture").
 //
-// Power check (not in CI; docs/validation.md): BASALT_CROSSVAL_CASE and BASALT_CROSSVAL_STATE
+// Power check (not in CI; docs/validation-peers.md): BASALT_CROSSVAL_CASE and BASALT_CROSSVAL_STATE
 // name another case file and starting state (e.g. mu_p = 0.4), and the test must fail.
 #include <gtest/gtest.h>
 
@@ -66,7 +66,7 @@ TEST(CrossvalLiggghts, SameStateGivesTheSameLayerAsLiggghts) {
 
   // Quantities compared: the layer's mass flux, the slip velocity u_b and the temperature T_b
   // of the basal row (z = 0.5 d), phi in the bulk (z = 3.5 d), and two ratios in which the
-  // layer's slow speed-ups and slow-downs cancel (docs/validation.md): the slip ratio
+  // layer's slow speed-ups and slow-downs cancel (docs/validation-peers.md): the slip ratio
   // u_b / u_layer and u_b / sqrt(T_b) (the paper's). The ratios' own errors are not computed
   // here (NaN); their window SDs come from the long records as for the others.
   struct Quantity {
@@ -116,7 +116,7 @@ TEST(CrossvalLiggghts, SameStateGivesTheSameLayerAsLiggghts) {
     z_max = std::max(z_max, std::abs(z));
     // |z| < 4 for each of six correlated quantities: under the null hypothesis (same dynamics)
     // a false alarm has a probability below ~0.5 % per quantity even with window SDs 25 % too
-    // small (the scatter of their estimate from 7 windows); docs/validation.md gives the power
+    // small (the scatter of their estimate from 7 windows); docs/validation-peers.md gives the power
     // (mu_p 0.5 -> 0.4, e_n 0.8 -> 0.6).
     EXPECT_LT(std::abs(z), 4.0) << x.name << ": basalt " << x.basalt << ", LIGGGHTS " << x.liggghts;
   }

@@ -1,6 +1,6 @@
 #!/usr/bin/python3
 """Tests of scripts/validation_report.py: the slip-law fit recovers known parameters, the alpha
-fit and the regime rule do what docs/validation.md says, the paper's law is the paper's, and the
+fit and the regime rule do what docs/validation-campaign.md says, the paper's law is the paper's, and the
 report on the stored campaign data quotes the stored summaries.
 
     /usr/bin/python3 tests/scripts/test_validation_report.py SOURCE_DIR
