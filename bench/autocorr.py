@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Integrated autocorrelation times of per-sample series (docs/coarse-graining.md).
+"""Integrated autocorrelation times of per-sample series (docs/coarse-graining-errors.md).
 
     bench/autocorr.py SERIES.csv [--dt 0.01] [--columns a,b,...] [--skip N]
 

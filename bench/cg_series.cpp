@@ -1,5 +1,5 @@
 // Per-sample coarse-grained series, for measuring integrated autocorrelation times
-// (docs/coarse-graining.md, "Standard errors"; bench/autocorr.py analyses the output).
+// (docs/coarse-graining-errors.md, "Standard errors"; bench/autocorr.py analyses the output).
 //
 //   basalt_cg_series state CASE.toml --state FILE --time SECONDS --out SERIES.csv [--rows N]
 //       Resume basalt's checkpoint FILE (e.g. basalt_dem_steps prepare's state.bin) and run for

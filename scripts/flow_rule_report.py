@@ -150,7 +150,7 @@ def write_report(out, fig_path, runs, hstop_runs, hstop_not_found, at_scene, hs_
     if beta is not None:
         L.append(f"- **Pouliquen's flow rule** Fr = β h/h_stop(θ) with β = {beta:g}, the glass-bead value the shallow "
                  "model's friction law uses (`PouliquenForterreFriction` in `continuum/include/basalt/continuum/shallow_friction.hpp`, "
-                 "docs/shallow.md); a reference, not fitted to basalt's DEM. The repository gives no offset γ of the form "
+                 "docs/shallow-closures.md); a reference, not fitted to basalt's DEM. The repository gives no offset γ of the form "
                  "Fr = β h/h_stop − γ (the `gamma` there is the exponent of the law's intermediate branch), so the line has none.")
     nth = len(SWEEP_THETAS)
     L.append(f"- **Models**: `basalt.sweep` of `hold_up_over_d` over {len(SWEEP_HOLD_UPS)} values from "

@@ -1,4 +1,4 @@
-// The closure table as a file (shallow_closure.hpp; docs/shallow.md, "Closures from the
+// The closure table as a file (shallow_closure.hpp; docs/shallow-closures.md, "Closures from the
 // column"): written as CSV with its provenance, and read back with every line checked.
 #include "basalt/continuum/shallow_closure.hpp"
 

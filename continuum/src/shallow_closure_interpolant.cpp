@@ -1,4 +1,4 @@
-// The closure table interpolated C^1 in (log h, s) (shallow_closure.hpp; docs/shallow.md,
+// The closure table interpolated C^1 in (log h, s) (shallow_closure.hpp; docs/shallow-closures.md,
 // "Closures from the column"), and the basal friction read from it (shallow_friction.hpp).
 #include "basalt/continuum/shallow_closure.hpp"
 

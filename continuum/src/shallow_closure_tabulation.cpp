@@ -1,6 +1,6 @@
 // Closures of the depth-averaged solver tabulated from a steady column model: the depth
 // averages of a profile and the sampling of each steady branch (shallow_closure.hpp;
-// definitions, grid and accuracy in docs/shallow.md, "Closures from the column").
+// definitions, grid and accuracy in docs/shallow-closures.md, "Closures from the column").
 #include "basalt/continuum/shallow_closure.hpp"
 
 #include <cmath>

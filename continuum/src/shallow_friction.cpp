@@ -1,4 +1,4 @@
-// The Pouliquen-Forterre (2002) basal friction law (docs/shallow.md, "Closures").
+// The Pouliquen-Forterre (2002) basal friction law (docs/shallow-closures.md, "Closures").
 #include "basalt/continuum/shallow_friction.hpp"
 
 #include <cmath>

@@ -1,4 +1,4 @@
-// The depth-averaged solver (shallow.hpp; equations and numerics in docs/shallow.md).
+// The depth-averaged solver (shallow.hpp; equations in docs/shallow.md, numerics in docs/shallow-numerics.md).
 #include <algorithm>
 #include <cmath>
 #include <limits>

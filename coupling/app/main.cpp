@@ -242,7 +242,7 @@ int main(int argc, char** argv) {
   coupling::ShallowClosuresRequest closures_req;
   std::string closures_out;
   auto* shallow_closures = app.add_subcommand(
-      "shallow-closures", "tabulate the depth-averaged closures from a column model (docs/shallow.md)");
+      "shallow-closures", "tabulate the depth-averaged closures from a column model (docs/shallow-closures.md)");
   shallow_closures->add_option("case", closures_req.case_path, "chute case file: material and model constants")
       ->required();
   shallow_closures->add_option("--out", closures_out, "the table file to write (CSV)")->required();

@@ -1,11 +1,11 @@
 basalt_add_test(test_continuum
   SOURCES test_closures.cpp test_local_model.cpp test_nonlocal_model.cpp
   LIBS basalt_continuum)
-# The depth-averaged solver's verification (docs/shallow.md, "Verification").
+# The depth-averaged solver's verification (docs/shallow-numerics.md, "Verification").
 basalt_add_test(test_shallow
   SOURCES test_shallow_friction.cpp test_shallow_verification.cpp
   LIBS basalt_continuum)
-# Closures tabulated from the nonlocal column model (docs/shallow.md, "Closures from the column");
+# Closures tabulated from the nonlocal column model (docs/shallow-closures.md, "Closures from the column");
 # the case-file tests read law = "table" through the coupling layer.
 basalt_add_test(test_shallow_closures
   SOURCES test_shallow_closures.cpp

@@ -1,5 +1,5 @@
 // Closures of the depth-averaged solver tabulated from the nonlocal column model
-// (shallow_closure.hpp; docs/shallow.md, "Closures from the column"). Each test prints the
+// (shallow_closure.hpp; docs/shallow-closures.md, "Closures from the column"). Each test prints the
 // `measured:` numbers the docs quote.
 #include <gtest/gtest.h>
 
@@ -212,7 +212,7 @@ TEST(ShallowClosures, OffNodeSteadyFlowsMatchTheModel) {
   std::printf("measured: %zu off-node points; u_mean worst relative error %.2e, u_b %.2e of u_mean, alpha %.2e, "
               "mu_b(h, u_mean) against tan(theta) %.2e; u_mean worst at R_a %.2f, h %.3f, theta %.4f\n", points, worst_u,
               worst_ub, worst_alpha, worst_mu, where_R_a, where.h, where.theta);
-  // The accuracy docs/shallow.md states for the shipped grid (15 depths, 25 nodes per branch):
+  // The accuracy docs/shallow-closures.md states for the shipped grid (15 depths, 25 nodes per branch):
   // the largest errors are at the ends of the branches (the slowest flows of the deepest layers,
   // the fastest of the thinnest), between the nodes.
   EXPECT_LT(worst_u, 1e-2);
@@ -243,7 +243,7 @@ TEST(ShallowClosures, InterpolantIsContinuousWithContinuousSlopesAcrossNodes) {
 
 // The table's h_stop(theta) is the inverse of its theta_stop(h), and both closures share it:
 // it is the paper's h_stop curve that Pouliquen-Forterre's law is built on. The flow rules
-// differ; the ratio Fr_table/Fr_PF is printed for docs/shallow.md.
+// differ; the ratio Fr_table/Fr_PF is printed for docs/shallow-closures.md.
 TEST(ShallowClosures, FlowRuleAgainstPouliquenForterre) {
   const auto t = shipped();
   const bs::PouliquenForterreFriction pf;

@@ -1,4 +1,4 @@
-// Verification of the depth-averaged solver (docs/shallow.md, "Verification"): order on a smooth
+// Verification of the depth-averaged solver (docs/shallow-numerics.md, "Verification"): order on a smooth
 // solution, lake at rest, mass conservation, frictionless dam breaks against their exact
 // solutions, and the Coulomb block. Each test prints its measured numbers ("measured:").
 #include <gtest/gtest.h>

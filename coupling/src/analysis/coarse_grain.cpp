@@ -518,7 +518,7 @@ continuum::ModelResult dem_model_result(const CoarseGrainedProfile& cg, double h
     r.extras["phi_b_err"] = cg.errors.phi.front();
   }
   // Integrated autocorrelation times (samples) behind the errors: the flux, the basal row and
-  // the longest of u, T, phi over the rows with phi >= 0.1 (docs/coarse-graining.md).
+  // the longest of u, T, phi over the rows with phi >= 0.1 (docs/coarse-graining-errors.md).
   r.extras["tau_int_mass_flux"] = cg.tau_mass_flux;
   r.extras["error_block_samples_mass_flux"] = static_cast<double>(cg.block_mass_flux);
   r.extras["errors_converged_mass_flux"] = cg.mass_flux_converged ? 1.0 : 0.0;

@@ -282,7 +282,7 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
   const continuum::HstopParameters paper{};
   std::string out;
   out += file_header("The basal friction of steady uniform DEM flows", "pouliquen",
-                     "docs/shallow.md, \"Closures measured from the DEM\"", req.command);
+                     "docs/shallow-closures.md, \"Closures measured from the DEM\"", req.command);
   out += "# Each run is one point of the basal friction: mu_b = tan(theta) at its depth h = 2 z_com and\n";
   out += "# Fr = u_mean/sqrt(h cos theta). Per roughness the Pouliquen-Forterre dynamic branch\n";
   out += "# mu = tan th1 + (tan th2 - tan th1)/(beta h/(A Fr) + 1) is fitted in mu, theta1 and beta free,\n";

@@ -1,5 +1,5 @@
 // `basalt calibrate --model pouliquen`: the basal friction of steady uniform DEM flows, measured
-// and fitted with the Pouliquen-Forterre law per roughness (calibrate_command.hpp; docs/shallow.md,
+// and fitted with the Pouliquen-Forterre law per roughness (calibrate_command.hpp; docs/shallow-closures.md,
 // "Closures measured from the DEM").
 #include <fmt/format.h>
 

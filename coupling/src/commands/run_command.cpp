@@ -112,7 +112,7 @@ double largest_error(const std::vector<double>& err, const std::vector<double>& 
 
 // The averaging window's accumulators, everything a resumed window needs to go on as an
 // uninterrupted one would: the profile (coarse-graining sums and block averages), the base
-// energy budget, the base force per slab (the slip work, docs/coarse-graining.md, "Base energy
+// energy budget, the base force per slab (the slip work, docs/coarse-graining-base-energy.md, "Base energy
 // balance": the power of the base forces against the mean flow, -sum F_x u(z_i); per sample
 // the base contacts' F_x is summed per slab of the flow particle, the time-averaged profile
 // supplies u(z) at the end), the ledger at the last sample, the hold-up, and the target-error
@@ -454,7 +454,7 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   const double Q_base = W_slip - be.D_base;
   const double Q_base_err = std::hypot(W_slip_err, be.D_base_err);
   // The base carries the layer: its normal traction balances the weight per area, M cos theta,
-  // always; its shear the drive M sin theta once the flow is steady (docs/coarse-graining.md).
+  // always; its shear the drive M sin theta once the flow is steady (docs/coarse-graining-fields.md).
   const double th = c.flow.theta_deg * std::numbers::pi / 180.0;
   summary.set("P_base_over_weight", cg.P_base / (hold_up * std::cos(th)))
       .set("P_base_over_weight_err", cg.P_base_err / (hold_up * std::cos(th)))

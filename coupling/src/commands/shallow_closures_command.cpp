@@ -1,5 +1,5 @@
 // `basalt shallow-closures CASE --out FILE`: the closures of the depth-averaged solver tabulated
-// from a steady column model of the case's material (shallow_closure.hpp; docs/shallow.md,
+// from a steady column model of the case's material (shallow_closure.hpp; docs/shallow-closures.md,
 // "Closures from the column").
 #include <algorithm>
 #include <chrono>
@@ -63,7 +63,7 @@ int shallow_closures_command(const ShallowClosuresRequest& r) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   std::vector<std::pair<std::string, std::string>> head = {
-      {"basalt", "closure table of the depth-averaged solver (docs/shallow.md, \"Closures from the column\")"},
+      {"basalt", "closure table of the depth-averaged solver (docs/shallow-closures.md, \"Closures from the column\")"},
       {"format", "1"},
       {"model", r.model},
       {"case", c.source},

@@ -1,5 +1,5 @@
 // The import of a set of LAMMPS / LIGGGHTS dumps into a time-averaged profile (`basalt import`;
-// docs/coarse-graining.md): flow and base particles told apart, frames coarse-grained, checks.
+// docs/coarse-graining-dumps.md): flow and base particles told apart, frames coarse-grained, checks.
 #include "basalt/coupling/lammps_dump.hpp"
 
 #include <algorithm>

@@ -82,7 +82,7 @@ shallow::BasalFriction read_friction(const std::string& law, const Table& defaul
   return f;
 }
 
-// law = "table": the closure table file, read once per case (docs/shallow.md, "Closures from
+// law = "table": the closure table file, read once per case (docs/shallow-closures.md, "Closures from
 // the column"); its path is relative to the case file.
 void read_closure_table(ShallowCase& c, const Table& friction) {
   for (auto key : {"mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta", "gamma"})

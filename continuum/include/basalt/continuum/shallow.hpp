@@ -10,7 +10,7 @@
 // momentum shape factor, K the normal-stress (earth-pressure) factor, mu_b the basal closure of
 // the cell's base stretch (shallow_friction.hpp).
 //
-// Numerics (docs/shallow.md, "Numerics"): finite volumes on a uniform mesh of cells on [0, L];
+// Numerics (docs/shallow-numerics.md, "Numerics"): finite volumes on a uniform mesh of cells on [0, L];
 // MUSCL reconstruction (monotonized-central limiter) of h, u and h + b; hydrostatic
 // reconstruction (Audusse et al. 2004) for the bed, which keeps a lake at rest at rest and
 // h >= 0; the HLL flux; SSP-RK2 (Heun) under a CFL condition; the Coulomb friction as a

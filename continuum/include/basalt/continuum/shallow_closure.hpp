@@ -1,4 +1,4 @@
-// Closures of the depth-averaged solver tabulated from a steady column model (docs/shallow.md,
+// Closures of the depth-averaged solver tabulated from a steady column model (docs/shallow-closures.md,
 // "Closures from the column"): for each base roughness R_a and depth h, the branch of steady
 // uniform flows of the model, sampled along the slope theta from the edge where the branch
 // starts (theta_stop(h, R_a)) to its top; at each point the depth-averaged speed u_mean, the
@@ -125,7 +125,7 @@ struct SteadyFlow {
 // in both). Outside the tabulated depths, a query is answered at the nearest tabulated depth.
 class ClosureInterpolant {
  public:
-  // Throws std::invalid_argument on a table that is not a grid (docs/shallow.md).
+  // Throws std::invalid_argument on a table that is not a grid (docs/shallow-closures.md).
   explicit ClosureInterpolant(ClosureTable table);
   const ClosureTable& table() const { return table_; }
   std::size_t blocks() const { return blocks_.size(); }

@@ -5,7 +5,7 @@
 // with one function `mu(h, froude)`; BasalFriction holds one of them, so a cell's closure is
 // chosen by data (the base stretch it sits on), not by a virtual call. A closure tabulated from
 // the column or nonlocal models (mu_b(h, u, theta, R_a) with slip) becomes one more alternative
-// of the variant. Equations and sources: docs/shallow.md, "Closures".
+// of the variant. Equations and sources: docs/shallow-closures.md, "Closures".
 #pragma once
 
 #include <cstddef>
@@ -44,7 +44,7 @@ struct PouliquenForterreFriction {
 
 class ClosureInterpolant;  // shallow_closure.hpp
 
-// The basal friction tabulated from a steady column model (shallow_closure.hpp, docs/shallow.md
+// The basal friction tabulated from a steady column model (shallow_closure.hpp, docs/shallow-closures.md
 // "Closures from the column"): mu_b(h, u) = tan(theta) of the model's steady uniform flow of
 // depth h and speed u on the stretch's base R_a, with the table's fall-backs below the slowest
 // and above the fastest steady flow; between two tabulated roughnesses, linear in R_a. The

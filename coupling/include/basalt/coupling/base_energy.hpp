@@ -6,7 +6,7 @@
 // t the summed sample durations, A the base area; reported in units of rho_p (g d)^(3/2).
 // Q_base is the "energy flux into the flow at the base". What the DEM must pass as
 // `work` for Q_base to be the fluctuation-energy flux of kinetic theory is discussed in
-// docs/coarse-graining.md, "Base energy balance".
+// docs/coarse-graining-base-energy.md, "Base energy balance".
 #pragma once
 
 #include <cstddef>

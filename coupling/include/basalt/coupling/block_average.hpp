@@ -20,7 +20,7 @@
 //        tau(B) at short blocks sees mostly the fast part and (i) alone stops too early.
 // If no level satisfies both, the largest such level is used and `plateau` is false for that
 // output: the run is too short for its correlation time and the error is a lower bound.
-// See docs/coarse-graining.md, "Standard errors".
+// See docs/coarse-graining-errors.md, "Standard errors".
 #pragma once
 
 #include <cstddef>

@@ -89,7 +89,7 @@ continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const conti
 // `--model pouliquen`: the basal friction of steady uniform DEM flows, measured. A steady
 // uniform layer has mu_b = tan(theta) at its own depth h = 2 z_com and Froude number
 // Fr = u_mean/sqrt(h cos theta); per roughness (runs grouped by their effective R_a) the
-// Pouliquen-Forterre dynamic branch (continuum::shallow::PouliquenForterreFriction, docs/shallow.md)
+// Pouliquen-Forterre dynamic branch (continuum::shallow::PouliquenForterreFriction, docs/shallow-closures.md)
 // is fitted to those points in mu: theta1 and beta free, A and theta2 the paper's h_stop fit.
 // A roughness needs at least three runs (two parameters and one degree of freedom).
 struct PouliquenCalibration {

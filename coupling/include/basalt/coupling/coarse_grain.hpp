@@ -24,7 +24,7 @@
 // branch in slab p (fraction of its length) or the line integral of the Gaussian along it.
 // P = sigma_zz, tau = -sigma_xz (> 0 when the base resists down-slope flow), mu = tau/P,
 // gammadot = du_x/dz (central differences, one-sided at the ends), I = gammadot d/sqrt(P/rho_p).
-// See docs/coarse-graining.md for the derivations and the reasons for each choice.
+// See docs/coarse-graining-fields.md for the derivations and the reasons for each choice.
 #pragma once
 
 #include <array>

@@ -1,5 +1,5 @@
 // Readers of LAMMPS / LIGGGHTS text dumps and the import of a set of dumps into a time-averaged
-// profile (what `basalt import` calls). Formats and column conventions: docs/coarse-graining.md,
+// profile (what `basalt import` calls). Formats and column conventions: docs/coarse-graining-dumps.md,
 // "Reading LAMMPS and LIGGGHTS dumps".
 //
 //  * particles: `dump custom` with the columns id type, a position (x y z, xu yu zu or the

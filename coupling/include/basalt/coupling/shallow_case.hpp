@@ -14,7 +14,7 @@
 //       OUT/summary.json and OUT/spacetime.png; returns the exit status.
 //   int shallow_closures_command(const ShallowClosuresRequest&);
 //       `basalt shallow-closures`: tabulates the closures of a column model over a grid of
-//       (R_a, h, theta) and writes the table file (docs/shallow.md, "Closures from the column").
+//       (R_a, h, theta) and writes the table file (docs/shallow-closures.md, "Closures from the column").
 #pragma once
 
 #include <filesystem>
