@@ -180,7 +180,7 @@ TEST(FieldsBlockAverage, ReportedErrorMatchesTheExactErrorOfCorrelatedSeries) {
       EXPECT_NEAR(c.mean_tau, tau, 0.15 * tau);  // the blocking estimate of tau_int
     else
       EXPECT_GT(c.mean_tau, 0.9 * tau);  // stored blocks of several samples: an upper bound
-    // The old outcome: fixed blocks of 32 samples fail the same tolerance by far.
+    // Against fixed blocks of 32 samples, which underestimate the error by far on the same series.
     EXPECT_LT(c.rms_ratio_fixed, 0.9) << "tau_int = " << tau;
   }
 }
