@@ -74,6 +74,20 @@ inline void track_sphere_overlap(double delta, double r_min, double bound, doubl
   if (delta > max_ov * rmin) max_ov = delta / rmin;
 }
 
+/// The sphere-sphere part of a contact's geometry: unit normal from the partner to i, overlap
+/// and the levers from each centre to the contact point (the middle of the overlap), for radii
+/// Ri, Rj at separation s.
+[[gnu::always_inline]] inline ContactGeometry sphere_pair_geometry(const Separation& s, double Ri, double Rj) {
+  const double r = std::sqrt(s.dx * s.dx + s.dy * s.dy + s.dz * s.dz), inv_r = 1.0 / r;
+  ContactGeometry g;
+  g.n[0] = s.dx * inv_r; g.n[1] = s.dy * inv_r; g.n[2] = s.dz * inv_r;
+  g.delta = s.rs - r;
+  g.ai = Ri - 0.5 * g.delta;
+  g.aj = Rj - 0.5 * g.delta;
+  g.r_min = std::min(Ri, Rj);
+  return g;
+}
+
 /// Periodic image shifts by image code (Engine::ff_img_): code (sx + 1) + 3 (sy + 1); also as
 /// rows (sx L, sy W, 0, 0) for lanes_touch.
 struct ImageShifts {
@@ -149,17 +163,11 @@ struct FlowFlowContacts {
     const PackedParticle& pj = P[partner_of[k]];
     const Separation s = separation(centre_of(pi), k);
     const double Ri = pi.r, Rj = pj.r, mi = pi.m, mj = pj.m, rs = s.rs;
-    const double r = std::sqrt(s.dx * s.dx + s.dy * s.dy + s.dz * s.dz), inv_r = 1.0 / r;
-    ContactGeometry g;
-    g.n[0] = s.dx * inv_r; g.n[1] = s.dy * inv_r; g.n[2] = s.dz * inv_r;
+    ContactGeometry g = sphere_pair_geometry(s, Ri, Rj);
     const double* n = g.n;
-    g.delta = rs - r;
-    g.ai = Ri - 0.5 * g.delta;
-    g.aj = Rj - 0.5 * g.delta;
     // R* = Ri Rj / (Ri + Rj) and m* = mi mj / (mi + mj) with one division
     const double inv_den = 1.0 / (rs * (mi + mj));
     g.vn = (pi.pvx - pj.pvx) * n[0] + (pi.pvy - pj.pvy) * n[1] + (pi.pvz - pj.pvz) * n[2];
-    g.r_min = std::min(Ri, Rj);
     g.R_star = Ri * Rj * (mi + mj) * inv_den;
     g.m_star = mi * mj * rs * inv_den;
     if constexpr (Friction) {
@@ -217,15 +225,9 @@ struct FlowBaseContacts {
   ContactGeometry geometry(const PackedParticle& pi, std::uint32_t k) const {
     const Separation s = separation(centre_of(pi), k);
     const double Ri = pi.r, rs = s.rs;
-    const double r = std::sqrt(s.dx * s.dx + s.dy * s.dy + s.dz * s.dz), inv_r = 1.0 / r;
-    ContactGeometry g;
-    g.n[0] = s.dx * inv_r; g.n[1] = s.dy * inv_r; g.n[2] = s.dz * inv_r;
+    ContactGeometry g = sphere_pair_geometry(s, Ri, Rb);
     const double* n = g.n;
-    g.delta = rs - r;
-    g.ai = Ri - 0.5 * g.delta;
-    g.aj = Rb - 0.5 * g.delta;
     g.vn = pi.pvx * n[0] + pi.pvy * n[1] + pi.pvz * n[2];
-    g.r_min = std::min(Ri, Rb);
     g.R_star = Ri * Rb / rs;
     g.m_star = pi.m;
     if constexpr (Friction) {
