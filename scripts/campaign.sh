@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # The validation campaign (docs/validation-campaign.md): `basalt compare` on every case in
-# cases/validation/, run by WORKERS processes at once (one DEM thread each, as the cases ask).
+# cases/validation/ (or the cases named, e.g. cases/sensitivity/*.toml), run by WORKERS
+# processes at once (one DEM thread each, as the cases ask).
 # Each DEM run works in WORK/<case>/dem and checkpoints there every simulated second, so a
 # campaign that is stopped (end of a working stretch, SIGTERM) is started again with the same
 # command and every run resumes where it stopped; a case whose reference is already stored is
 # skipped. A finished case's outputs (profiles, summaries, series, error tables, figures; no
-# checkpoints, no particle data) are copied into cases/reference/validation/<case>/ with a
-# provenance file (code version, case, seed, machine, wall time). A run parked in the
+# checkpoints, no particle data) are copied into cases/reference/<kind>/<case>/ (kind: the
+# case file's folder) with a provenance file by scripts/store_run.sh. A run parked in the
 # repository by scripts/park.sh is unpacked first (scripts/unpark.sh).
 #
 #   bash scripts/campaign.sh [--workers N] [--work DIR] [CASE.toml ...]
@@ -39,47 +40,22 @@ fi
 export OMP_WAIT_POLICY=${OMP_WAIT_POLICY:-PASSIVE}
 
 run_one() {
-  local case=$1 name dest dir
+  local case=$1 name kind dest dir
   name=$(basename "$case" .toml)
-  dest=$root/cases/reference/validation/$name
+  kind=$(basename "$(dirname "$case")")  # validation, sensitivity, ...
+  dest=$root/cases/reference/$kind/$name
   dir=$work/$name
   if [ -f "$dest/PROVENANCE.md" ]; then echo "[$name] stored already, skipped"; return 0; fi
   [ -f "$work/STOP" ] && return 0  # the campaign is being stopped: start nothing new
   mkdir -p "$dir"
-  bash "$root/scripts/unpark.sh" validation "$name" "$dir"
+  bash "$root/scripts/unpark.sh" "$kind" "$name" "$dir"
   echo "[$name] started $(date -u +%FT%TZ)"
   local rc=0
   echo "== $(date -u +%FT%TZ) $(tail -1 "$work/bin/REVISION")" >>"$dir/log.txt"
   nice -n 5 "$bin" compare "$case" --out "$dir" --resume --quiet >>"$dir/log.txt" 2>&1 || rc=$?
   [ -f "$work/STOP" ] && { echo "[$name] stopped, resumes on the next start"; return 0; }
   if [ $rc -ne 0 ]; then echo "[$name] basalt compare exited $rc (see $dir/log.txt)"; return 0; fi
-  mkdir -p "$dest.tmp"
-  cp "$dir"/errors.csv "$dir"/errors.md "$dir"/compare.png "$dest.tmp"/ 2>/dev/null || true
-  for m in dem local local_basal column nonlocal; do
-    [ -d "$dir/$m" ] || continue
-    mkdir -p "$dest.tmp/$m"
-    for f in profile.csv summary.json series.csv run.json profile.png; do
-      [ -f "$dir/$m/$f" ] && cp "$dir/$m/$f" "$dest.tmp/$m/"
-    done
-  done
-  cp "$case" "$dest.tmp/case.toml"
-  {
-    echo "# $name"
-    echo
-    echo "- case: cases/validation/$name.toml (copied here as case.toml)"
-    echo "- command: basalt compare cases/validation/$name.toml --out DIR --resume (scripts/campaign.sh)"
-    echo "- code: the git trees the executable was built from, one line per binary (out/campaign/bin/REVISION):"
-    [ -f "$dir/REVISION.earlier" ] && sed 's/^/  - earlier stretch: /' "$dir/REVISION.earlier"
-    sed 's/^/  - /' "$work/bin/REVISION"
-    echo "- seed: $(sed -n 's/^seed *= *\([0-9]*\).*/\1/p' "$case"), threads: 1"
-    echo "- machine: $(nproc) cores, $(sed -n 's/^model name\s*: //p' /proc/cpuinfo | head -1)"
-    echo "- finished: $(date -u +%FT%TZ)"
-    echo "- DEM wall time (s, this process; a resumed run counts only its last stretch):" \
-      "$(sed -n 's/.*"wall_time_s": *\([0-9.e+-]*\).*/\1/p' "$dir/dem/run.json" | head -1)"
-  } >"$dest.tmp/PROVENANCE.md"
-  rm -rf "$dest" && mv "$dest.tmp" "$dest"
-  rm -f "$root/cases/in_progress/validation/$name.tar.xz"
-  echo "[$name] stored in cases/reference/validation/$name $(date -u +%FT%TZ)"
+  bash "$root/scripts/store_run.sh" "$case" "$dir" "$work/bin/REVISION"
 }
 export -f run_one
 export root work bin

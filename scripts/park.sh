@@ -45,7 +45,10 @@ park_one() {  # KIND NAME RUN_DIR REVISION_FILE
 shopt -s nullglob
 for ck in out/*/*/dem/checkpoint.bin; do  # campaign.sh: WORK/<case>/dem/
   dir=${ck%/dem/checkpoint.bin}
-  park_one validation "$(basename "$dir")" "$dir" "$(dirname "$dir")/bin/REVISION"
+  name=$(basename "$dir")
+  kind=validation  # the folder of its case file: validation, sensitivity, ...
+  for k in cases/*/; do [ -f "$k$name.toml" ] && kind=$(basename "$k"); done
+  park_one "$kind" "$name" "$dir" "$(dirname "$dir")/bin/REVISION"
 done
 for ck in out/*/*/checkpoint.bin; do  # slope_run.sh: WORK/<name>/
   dir=${ck%/checkpoint.bin}
