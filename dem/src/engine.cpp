@@ -362,70 +362,51 @@ double Engine::mass_flux() const {
   return p / (L_ * W_);
 }
 
-std::size_t Engine::contact_count() const {
-  if (!lists_valid_) return 0;
-  std::size_t n = 0;
+template <class F>
+void Engine::for_each_touching_contact(F&& f) const {
+  if (!lists_valid_) return;
   const double hL = 0.5 * L_, hW = 0.5 * W_;
+  // i - j through the nearest periodic image, and whether the spheres of radii Ri, Rj overlap
+  const auto overlap = [&](std::size_t i, double xj, double yj, double zj, double Ri, double Rj,
+                           double& delta, double& R_star) {
+    double dx = x_[i] - xj, dy = y_[i] - yj;
+    const double dz = z_[i] - zj;
+    if (dx > hL) dx -= L_; else if (dx < -hL) dx += L_;
+    if (dy > hW) dy -= W_; else if (dy < -hW) dy += W_;
+    const double rs = Ri + Rj, r2 = dx * dx + dy * dy + dz * dz;
+    if (!(r2 < rs * rs)) return false;
+    delta = rs - std::sqrt(r2);
+    R_star = Ri * Rj / rs;
+    return true;
+  };
+  double delta = 0, R_star = 0;
   for (std::size_t i = 0; i < size(); ++i) {
+    const double Ri = radius_[i];
     for (std::uint32_t k = ff_start_[i]; k < ff_start_[i + 1]; ++k) {
       const std::uint32_t j = ff_j_[k];
-      double dx = x_[i] - x_[j], dy = y_[i] - y_[j];
-      const double dz = z_[i] - z_[j];
-      if (dx > hL) dx -= L_; else if (dx < -hL) dx += L_;
-      if (dy > hW) dy -= W_; else if (dy < -hW) dy += W_;
-      const double rs = radius_[i] + radius_[j];
-      if (dx * dx + dy * dy + dz * dz < rs * rs) ++n;
+      if (overlap(i, x_[j], y_[j], z_[j], Ri, radius_[j], delta, R_star)) f(0, delta, R_star, ff_hist_[k]);
     }
     for (std::uint32_t k = fb_start_[i]; k < fb_start_[i + 1]; ++k) {
       const std::uint32_t b = fb_j_[k];
-      double dx = x_[i] - base_.x[b], dy = y_[i] - base_.y[b];
-      const double dz = z_[i] - base_.z[b];
-      if (dx > hL) dx -= L_; else if (dx < -hL) dx += L_;
-      if (dy > hW) dy -= W_; else if (dy < -hW) dy += W_;
-      const double rs = radius_[i] + base_.radius;
-      if (dx * dx + dy * dy + dz * dz < rs * rs) ++n;
+      if (overlap(i, base_.x[b], base_.y[b], base_.z[b], Ri, base_.radius, delta, R_star))
+        f(1, delta, R_star, fb_hist_[k]);
     }
-    if (flat_wall_ && z_[i] - wall_z_ < radius_[i]) ++n;
+    if (flat_wall_ && z_[i] - wall_z_ < Ri) f(2, Ri - (z_[i] - wall_z_), Ri, wall_hist_[i]);
   }
+}
+
+std::size_t Engine::contact_count() const {
+  std::size_t n = 0;
+  for_each_touching_contact([&](int, double, double, const auto&) { ++n; });
   return n;
 }
 
 ElasticEnergy Engine::elastic_energy() const {
   ElasticEnergy e;
-  if (!lists_valid_) return e;
-  const double hL = 0.5 * L_, hW = 0.5 * W_;
-  for (std::size_t i = 0; i < size(); ++i) {
-    const double Ri = radius_[i];
-    for (std::uint32_t k = ff_start_[i]; k < ff_start_[i + 1]; ++k) {
-      const std::uint32_t j = ff_j_[k];
-      double dx = x_[i] - x_[j], dy = y_[i] - y_[j];
-      const double dz = z_[i] - z_[j];
-      if (dx > hL) dx -= L_; else if (dx < -hL) dx += L_;
-      if (dy > hW) dy -= W_; else if (dy < -hW) dy += W_;
-      const double rs = Ri + radius_[j], r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (r >= rs) continue;
-      const double Rs = Ri * radius_[j] / rs, delta = rs - r;
-      e.normal += hertz_elastic_energy(pair_[0], delta, Rs);
-      if (any_friction_) e.tangential += tangential_elastic_energy(pair_[0], std::sqrt(Rs * delta), ff_hist_[k]);
-    }
-    for (std::uint32_t k = fb_start_[i]; k < fb_start_[i + 1]; ++k) {
-      const std::uint32_t b = fb_j_[k];
-      double dx = x_[i] - base_.x[b], dy = y_[i] - base_.y[b];
-      const double dz = z_[i] - base_.z[b];
-      if (dx > hL) dx -= L_; else if (dx < -hL) dx += L_;
-      if (dy > hW) dy -= W_; else if (dy < -hW) dy += W_;
-      const double rs = Ri + base_.radius, r = std::sqrt(dx * dx + dy * dy + dz * dz);
-      if (r >= rs) continue;
-      const double Rs = Ri * base_.radius / rs, delta = rs - r;
-      e.normal += hertz_elastic_energy(pair_[1], delta, Rs);
-      if (any_friction_) e.tangential += tangential_elastic_energy(pair_[1], std::sqrt(Rs * delta), fb_hist_[k]);
-    }
-    if (flat_wall_ && z_[i] - wall_z_ < Ri) {
-      const double delta = Ri - (z_[i] - wall_z_);
-      e.normal += hertz_elastic_energy(pair_[2], delta, Ri);
-      if (any_friction_) e.tangential += tangential_elastic_energy(pair_[2], std::sqrt(Ri * delta), wall_hist_[i]);
-    }
-  }
+  for_each_touching_contact([&](int type, double delta, double R_star, const auto& hist) {
+    e.normal += hertz_elastic_energy(pair_[type], delta, R_star);
+    if (any_friction_) e.tangential += tangential_elastic_energy(pair_[type], std::sqrt(R_star * delta), hist);
+  });
   return e;
 }
 

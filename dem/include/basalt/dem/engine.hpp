@@ -224,6 +224,11 @@ class Engine {
   std::uint32_t loaded_checkpoint_version() const { return checkpoint_version_; }
 
  private:
+  // The diagnostics' loop over the touching contacts of the current lists (engine.cpp), written
+  // once: f(pair type, overlap, R*, tangential history) per touching flow-flow, flow-base and
+  // flat-wall contact, separations by the minimum image of the periodic box.
+  template <class F>
+  void for_each_touching_contact(F&& f) const;
   void setup_pair_types();
   void check_time_step() const;
   void rebuild_lists();
