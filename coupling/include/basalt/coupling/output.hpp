@@ -66,8 +66,9 @@ JsonObject summary_json(const OutputHeader& h, const continuum::ModelResult& r, 
 // Empty when it is in none of them; `looked` (if given) then lists the places tried.
 std::filesystem::path find_script(const std::string& script_name, std::string* looked = nullptr);
 
-// Runs coupling/scripts/<script_name> with Debian's /usr/bin/python3 (BASALT_PYTHON and
-// BASALT_SCRIPT_DIR override both). Returns false, with the reason, when Python, matplotlib or
+// Runs coupling/scripts/<script_name> with the Python found at configure time (CMake's
+// BASALT_PLOT_PYTHON: Python_EXECUTABLE, else /usr/bin/python3, else python3 on PATH; BASALT_PYTHON
+// and BASALT_SCRIPT_DIR override interpreter and script at run time). Returns false, with the reason, when Python, matplotlib or
 // the script is missing or the script fails.
 bool run_plot_script(const std::string& script_name, const std::vector<std::string>& args,
                      std::string* why_not = nullptr);
