@@ -15,7 +15,9 @@ add_test(NAME scripts.check_references
 # every link between the pages and every citation of a page or section in the sources resolves
 add_test(NAME docs.references
          COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/scripts/check_docs.py ${CMAKE_SOURCE_DIR})
-set_tests_properties(docs.references PROPERTIES LABELS "unit;scripts")
+add_test(NAME scripts.check_docs
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_check_docs.py ${CMAKE_SOURCE_DIR})
+set_tests_properties(docs.references scripts.check_docs PROPERTIES LABELS "unit;scripts")
 set_tests_properties(scripts.validation_report scripts.basal_order scripts.plot_sweep scripts.flow_rule_report
                      scripts.check_references PROPERTIES LABELS scripts)
 # its stored-run tests need the compiled module (skipped without it)
