@@ -53,7 +53,7 @@ double contact_number(const coupling::Case& c, double u_w) {
 
 }  // namespace
 
-int main(int argc, char** argv) {
+int main(int argc, char** argv) try {
   if (argc < 5) {
     std::fprintf(stderr, "usage: %s FROM TO STEP RUN_DIR[:CASE.toml] ...\n", argv[0]);
     return 2;
@@ -92,4 +92,7 @@ int main(int argc, char** argv) {
     }
   }
   return 0;
+} catch (const std::exception& e) {
+  std::fprintf(stderr, "basalt_wall_dilation_scan: %s\n", e.what());
+  return 1;
 }
