@@ -158,7 +158,7 @@ run_writes_snapshots)
   # A tiny DEM run with output.snapshot_interval = 0.05 s (5000 steps): one VTU per 5000 steps
   # from t = 0, each a ParaView-readable unstructured grid, all listed in snapshots.pvd.
   [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   [[ -z $(find "$work/o/snapshots" -name '*.tmp*') ]] || fail "temporary files left"
   /usr/bin/python3 - "$work/o" <<'PY' || fail "snapshots"
 import json, os, sys, xml.etree.ElementTree as ET
@@ -198,26 +198,26 @@ PY
 run_refuses_a_second_run_into_its_directory)
   # Two runs into one output directory would overwrite each other's checkpoint: the second is
   # refused, naming the first's pid, and the first completes untouched.
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err1" &
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err1" &
   first=$!
   for _ in $(seq 100); do [[ -s "$work/o/.basalt.lock" ]] && break; sleep 0.05; done
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err2"; rc=$?
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err2"; rc=$?
   wait $first || fail "first run exit $?: $(cat "$work/err1")"
   [[ $rc == 1 ]] || fail "second run exit $rc, want 1"
   grep -q "is being written by another basalt process (pid $first)" "$work/err2" || fail "message: $(cat "$work/err2")"
   [[ -f "$work/o/profile.csv" ]] || fail "the first run's profile is missing"
   # once the first has ended, the directory is free again (the lock dies with its process)
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err3" || fail "resume exit $?: $(cat "$work/err3")"
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err3" || fail "resume exit $?: $(cat "$work/err3")"
   ;;
 run_refuses_a_checkpoint_of_another_case)
   # A checkpoint carries its scene: resuming it under another slope (or material, base, box, dt,
   # seed) is refused naming what differs; t_max may change on a resume.
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
-  sed 's/^theta_deg = .*/theta_deg = 23.0/' "$src/tests/cli/data/tiny_run.toml" >"$work/other.toml"
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  sed 's/^theta_deg = .*/theta_deg = 23.0/' "$src/tests/data/cli/tiny_run.toml" >"$work/other.toml"
   "$basalt" run "$work/other.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err"; rc=$?
   [[ $rc == 1 ]] || fail "exit $rc, want 1"
   grep -q "belongs to another scene (checkpoint theta_deg=24 against theta_deg=23)" "$work/err" || fail "message: $(cat "$work/err")"
-  sed 's/^t_max = .*/t_max = 3.0/' "$src/tests/cli/data/tiny_run.toml" >"$work/longer.toml"
+  sed 's/^t_max = .*/t_max = 3.0/' "$src/tests/data/cli/tiny_run.toml" >"$work/longer.toml"
   grep -q "^t_max = 3.0" "$work/longer.toml" || fail "the test case has no t_max line to change"
   "$basalt" run "$work/longer.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "a longer t_max was refused: $(cat "$work/err")"
   ;;
@@ -227,11 +227,11 @@ run_resume_keeps_steady_state)
   # the first run. Resumed with a longer average_time, the window goes on to the new length
   # and gives bitwise the profile of an uninterrupted run with that average_time (one thread).
   [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   cp "$work/o/run.json" "$work/first.json"
   cp "$work/o/series.csv" "$work/first_series.csv"
   cp "$work/o/profile.csv" "$work/first_profile.csv"
-  "$basalt" run "$src/tests/cli/data/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "resume exit $?: $(cat "$work/err")"
+  "$basalt" run "$src/tests/data/cli/tiny_run.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "resume exit $?: $(cat "$work/err")"
   grep -q "in phase averaging; steady state and the averaging window are kept (0.1 s of average_time = 0.1 s averaged)" "$work/err" || fail "message: $(cat "$work/err")"
   cmp "$work/first_series.csv" "$work/o/series.csv" || fail "the series changed on resuming a finished run"
   cmp "$work/first_profile.csv" "$work/o/profile.csv" || fail "the profile changed on resuming a finished run"
@@ -246,7 +246,7 @@ assert b["steps"] == a["steps"] and b["t_average"] == a["t_average"] == b["avera
 files = [d.get("file") for d in ET.parse(sys.argv[3]).getroot().iter("DataSet")]
 assert files == ["snap_%09d.vtu" % (5000 * k) for k in range(b["steps"] // 5000 + 1)], files
 PY
-  sed 's/^average_time = .*/average_time = 0.25/' "$src/tests/cli/data/tiny_run.toml" >"$work/longer.toml"
+  sed 's/^average_time = .*/average_time = 0.25/' "$src/tests/data/cli/tiny_run.toml" >"$work/longer.toml"
   grep -q "^average_time = 0.25" "$work/longer.toml" || fail "the test case has no average_time line to change"
   "$basalt" run "$work/longer.toml" --out "$work/o" --quiet --resume >/dev/null 2>"$work/err" || fail "longer resume exit $?: $(cat "$work/err")"
   "$basalt" run "$work/longer.toml" --out "$work/l" --quiet >/dev/null 2>"$work/err" || fail "longer run exit $?: $(cat "$work/err")"
@@ -261,7 +261,7 @@ run_stops_at_target_error)
   # just above the first chunk's errors must stop after that chunk.
   [[ -x /usr/bin/python3 ]] || { echo "skipped: no /usr/bin/python3"; exit 77; }
   sed -e 's/^average_time = .*/average_time = 1.0/' -e 's/^t_max = .*/t_max = 2.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
-      -e 's/^threads = 1/threads = 1\ntarget_error = 1.0e-9/' "$src/tests/cli/data/tiny_run.toml" >"$work/a.toml"
+      -e 's/^threads = 1/threads = 1\ntarget_error = 1.0e-9/' "$src/tests/data/cli/tiny_run.toml" >"$work/a.toml"
   "$basalt" run "$work/a.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(cat "$work/err")"
   target=$(/usr/bin/python3 - "$work/a" <<'PY'
 import csv, json, sys
@@ -289,7 +289,7 @@ hstop_resumes_where_it_stopped)
   # bitwise (one thread), so the stage table and the result are the same bytes. A checkpoint of
   # h_stop is refused by basalt run, and a bad [hstop] key by the case check.
   sed -e 's/^t_max = .*/t_max = 4.0/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
-      "$src/tests/cli/data/tiny_run.toml" >"$work/h.toml"
+      "$src/tests/data/cli/tiny_run.toml" >"$work/h.toml"
   printf '\n[hstop]\nhold_time = 0.05\nstep_deg = 4.0\n' >>"$work/h.toml"
   # (at the scalar contact laws: on this scene the stop comes close to t_max, which another
   # realisation of the flow, such as an FMA level's, may pass)
@@ -316,7 +316,7 @@ hstop_resumes_where_it_stopped)
 run_continuum_start_checks_impact_speed)
   # dem.start = "column" on a scene the column model levitates: the predicted state would
   # collide faster than the time step was checked for, so the run starts from rest and says so.
-  "$basalt" run "$src/tests/cli/data/tiny_column_start.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" ||
+  "$basalt" run "$src/tests/data/cli/tiny_column_start.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" ||
     fail "exit $?: $(tail -3 "$work/err")"
   grep -q "start from model column predicts neighbour impacts of about .* m/s .* beyond the 3 m/s the time step was checked for; starting from rest" "$work/err" ||
     fail "message: $(cat "$work/err")"
@@ -409,7 +409,7 @@ PY
 run_starts_from_the_nonlocal_model)
   # dem.start = "nonlocal" on the tiny scene: the run starts from the nonlocal model's profile
   # (its impacts are within the checked speed), says so in run.json, and reaches its end.
-  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
+  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/data/cli/tiny_column_start.toml" >"$work/n.toml"
   "$basalt" run "$work/n.toml" --out "$work/o" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   ! grep -q "starting from rest" "$work/err" || fail "fell back to rest: $(cat "$work/err")"
   grep -q '"start": "nonlocal"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
@@ -422,15 +422,15 @@ run_starts_from_a_stored_profile)
   # carries none.
   # (run a at the scalar contact laws: at the FMA levels this scene's dilute top bin comes out
   # with a coarse-grained T < 0, which a start profile may not have)
-  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/n.toml"
+  sed -e 's/^start = "column"/start = "nonlocal"/' "$src/tests/data/cli/tiny_column_start.toml" >"$work/n.toml"
   "$basalt" run "$work/n.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   sed -e 's|^start = "column"|start = "profile"\nstart_profile = "a/profile.csv"|' \
-    "$src/tests/cli/data/tiny_column_start.toml" >"$work/p.toml"
+    "$src/tests/data/cli/tiny_column_start.toml" >"$work/p.toml"
   "$basalt" run "$work/p.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   ! grep -q "starting from rest" "$work/err" || fail "fell back to rest: $(cat "$work/err")"
   grep -q '"start": "profile"' "$work/b/run.json" || fail "run.json start: $(grep start "$work/b/run.json")"
   grep -q '"start_profile": "a/profile.csv"' "$work/b/run.json" || fail "run.json start_profile missing"
-  sed -e 's/^start = "column"/start = "rest"/' "$src/tests/cli/data/tiny_column_start.toml" >"$work/r.toml"
+  sed -e 's/^start = "column"/start = "rest"/' "$src/tests/data/cli/tiny_column_start.toml" >"$work/r.toml"
   "$basalt" run "$work/r.toml" --out "$work/c" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
   python3 - "$work" <<'PY' || fail "mass flux of the first sample"
 import json, sys

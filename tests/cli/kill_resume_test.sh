@@ -21,7 +21,7 @@ fail() { echo "FAIL(kill_resume): $*" >&2; exit 1; }
 
 sed -e 's/^average_time = .*/average_time = 0.3/' -e 's/^checkpoint_interval = .*/checkpoint_interval = 0.002/' \
     -e 's/^plot = false/plot = false\nfields_bin_over_d = 2.0\nfields_interval = 0.01/' \
-    "$src/tests/cli/data/tiny_run.toml" >"$work/k.toml"
+    "$src/tests/data/cli/tiny_run.toml" >"$work/k.toml"
 grep -q "^average_time = 0.3" "$work/k.toml" && grep -q "^checkpoint_interval = 0.002" "$work/k.toml" ||
   fail "the test case has no average_time or checkpoint_interval line to change"
 grep -q "^fields_bin_over_d = 2.0" "$work/k.toml" || fail "the test case has no plot line to add the fields after"

@@ -15,7 +15,7 @@ using namespace basalt::coupling;
 namespace fs = std::filesystem;
 
 namespace {
-const fs::path data = fs::path(BASALT_SOURCE_DIR) / "tests/coupling/data";
+const fs::path data = fs::path(BASALT_SOURCE_DIR) / "tests/data/coupling";
 
 fs::path write_temp(const std::string& name, const std::string& text) {
   const fs::path dir = fs::path(BASALT_BINARY_DIR) / "fields_dump_tests";

@@ -1,7 +1,7 @@
 // Fuzzing the other inputs a user hands basalt: LAMMPS/LIGGGHTS dumps read by `basalt import`
 // and sweep files read by `basalt sweep` (test_case_fuzz.cpp does case files).
 //
-//  * dumps: a shipped fixture (tests/coupling/data/fields_chute*.dump, atoms and contacts) and a
+//  * dumps: a shipped fixture (tests/data/coupling/fields_chute*.dump, atoms and contacts) and a
 //    generated chute dump of three frames, truncated at many byte positions, with bytes
 //    overwritten, lines deleted or duplicated, header items (timestep, atom count, box bounds)
 //    and every column of an atom or contact line set to hostile values, header columns dropped,
@@ -185,7 +185,7 @@ struct DumpCorpus {
 };
 
 std::vector<DumpCorpus> dump_corpora() {
-  const fs::path data = fs::path(BASALT_SOURCE_DIR) / "tests/coupling/data";
+  const fs::path data = fs::path(BASALT_SOURCE_DIR) / "tests/data/coupling";
   DumpCorpus shipped{"chute", read(data / "fields_chute.dump"), read(data / "fields_chute_contacts.dump"), {}};
   shipped.settings.flow_types = {1};
   shipped.settings.base_types = {2};

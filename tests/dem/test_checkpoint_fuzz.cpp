@@ -168,7 +168,7 @@ TEST(CheckpointFuzz, ResumeOfAFinishedRunRefusesOrWritesFiniteOutputs) {
   const std::string dir = tmp("run"), work = tmp("run_variant");
   fs::remove_all(dir);
   fs::remove_all(work);
-  const std::string tiny = std::string(BASALT_SOURCE_DIR) + "/tests/cli/data/tiny_run.toml";
+  const std::string tiny = std::string(BASALT_SOURCE_DIR) + "/tests/data/cli/tiny_run.toml";
   RunOptions o;
   o.progress = false;
   {
