@@ -14,15 +14,13 @@
 //   basalt_wall_dilation_scan FROM TO STEP RUN[:CASE] ... > scan.csv
 #include <cmath>
 #include <cstdio>
-#include <fstream>
-#include <iterator>
 #include <numbers>
-#include <regex>
 #include <stdexcept>
 #include <string>
 
 #include "basalt/continuum/column.hpp"
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/profile_reader.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/dem/contact_law.hpp"
@@ -31,21 +29,16 @@ using namespace basalt;
 
 namespace {
 
-double summary_number(const std::string& json, const std::string& key, const std::string& file) {
-  std::smatch m;
-  if (!std::regex_search(json, m, std::regex("\"" + key + "\": *([-0-9.eE+]+)")))
-    throw std::runtime_error(file + ": no number \"" + key + "\"");
-  return std::stod(m[1]);
-}
-
 // Flow sphere (diameter d) on a fixed base sphere (d_b): m* = m, R* = R R_b/(R + R_b).
+// E* is the engine's mixing of the pair (dem::mix_pair; the damping model does not enter it).
 double contact_number(const coupling::Case& c, double u_w) {
   const auto& p = c.particles;
   const coupling::CaseDerived g = coupling::derive(c);
   if (!(g.d_b > 0)) return 0.0;  // flat base: no bumps to pass
   const double m = p.density * std::numbers::pi / 6.0 * p.d * p.d * p.d;
   const double R = 0.5 * p.d, R_b = 0.5 * g.d_b;
-  const double E_star = p.youngs_modulus / (2.0 * (1.0 - p.poisson_ratio * p.poisson_ratio));
+  const double E_star = dem::mix_pair(coupling::dem_material(c), c.base.restitution, c.base.wall_friction,
+                                      dem::DampingModel::closed_form).E_star;
   const double v = std::max(u_w, 1e-9) * std::sqrt(9.81 * p.d);  // u_w in sqrt(g d)
   const double t_c = dem::hertz_contact_time(m, R * R_b / (R + R_b), E_star, v);
   return t_c * v / ((1.0 + g.spacing) * g.d_b);
@@ -68,10 +61,11 @@ int main(int argc, char** argv) try {
     const coupling::Case c = coupling::load_case(case_file, {});
     continuum::ContinuumScene scene = coupling::continuum_scene(c);
     const std::string summary_file = dir + "/dem/summary.json";
-    std::ifstream in(summary_file);
-    const std::string json((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    scene.hold_up = summary_number(json, "hold_up", summary_file);
-    const double dem_u_mean = summary_number(json, "u_mean", summary_file);
+    const auto dem = coupling::read_summary_numbers(summary_file);
+    scene.hold_up = coupling::get_or_nan(dem, "hold_up");
+    const double dem_u_mean = coupling::get_or_nan(dem, "u_mean");
+    if (!(scene.hold_up > 0) || !std::isfinite(dem_u_mean))
+      throw std::runtime_error(summary_file + ": no DEM run (hold_up and u_mean needed)");
     const continuum::ColumnOptions base_options = coupling::column_options(c);
     const double slip = continuum::calibrated_wall_state(base_options.wall_table, scene.R_a).slip_factor;
     for (double delta = from; delta <= to + 1e-9; delta += step) {
