@@ -3,6 +3,7 @@
 
 #include <cmath>
 #include <functional>
+#include <limits>
 
 #include "basalt/continuum/column.hpp"
 
@@ -28,6 +29,8 @@ struct Physics {
   // with wall_slip_length (W2); the flux Q_b is the interior's.
   bool wall_dirichlet = false;
   double lnT_wall = 0, wall_slip_length = 0;
+  double wall_dilation = std::numeric_limits<double>::quiet_NaN();  // (W1), after the softness term
+  double wall_softness = std::numeric_limits<double>::quiet_NaN();  // kappa at the base (NaN: not known)
   // (W3) the wall layer's factor on f2 (CalibratedWallTable::wall_layer_*); 1 = none.
   double wall_omega = 1, wall_mass = 0.8;
 };

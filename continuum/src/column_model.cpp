@@ -120,18 +120,51 @@ ColumnSolveError::ColumnSolveError(const std::string& what, double residual,
       last_converged_(std::move(last_converged)) {}
 
 const CalibratedWallTable& calibrated_wall_table() {
-  // basalt calibrate --model column_wall on the theta = 25 deg roughness series
+  // basalt calibrate --model column_wall on the theta = 25 deg roughness series, with --softness
   // (cases/calibration/column_wall.toml, docs/column-calibrated-wall.md "The calibrated wall").
   static const CalibratedWallTable table{
       {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
       {0.200551, 0.190111, 0.125281, 0.0885746, 0.0563974, 0.0625256, 0.0604867, 0.0328433},
       {1.31568, 0.744196, 0.418163, 0.207938, 0.0695543, 0.0378671, 0.0277858, 0},
-      0.622575,   // wall_layer_viscosity (W3), measured on the slipping runs' two lowest bins
-      0.774726};  // wall_layer_mass (d)
+      0.622575,  // wall_layer_viscosity (W3), measured on the slipping runs' two lowest bins
+      0.774726,  // wall_layer_mass (d)
+      // the softness slope d(dilation)/d(kappa), from runs of two nodes' cases at E = 5e8 and 5e6 Pa
+      {0.249985, 0.550123},
+      {43.4718, -1.09643},
+      0.00130457};  // reference_softness: the node runs' mean kappa (E = 5e7 Pa, H = 20 d)
   return table;
 }
 
-CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R_a) {
+namespace {
+// Piecewise linear in x through the nodes (xs increasing), held constant outside them.
+double piecewise_linear_held(const std::vector<double>& xs, const std::vector<double>& ys, double x) {
+  if (x <= xs.front()) return ys.front();
+  if (x >= xs.back()) return ys.back();
+  const std::size_t i = static_cast<std::size_t>(std::upper_bound(xs.begin(), xs.end(), x) - xs.begin());
+  const double w = (x - xs[i - 1]) / (xs[i] - xs[i - 1]);
+  return (1.0 - w) * ys[i - 1] + w * ys[i];
+}
+
+// The softness term of (W1): dilation_per_softness(R_a) (kappa - reference); 0 without nodes or kappa.
+double softness_dilation(const CalibratedWallTable& t, double R_a, double softness) {
+  const std::size_t n = t.softness_R_a.size();
+  if (t.dilation_per_softness.size() != n)
+    throw std::invalid_argument("calibrated wall table: softness_R_a and dilation_per_softness need the same "
+                                "number of nodes");
+  if (n == 0) return 0.0;
+  for (std::size_t i = 1; i < n; ++i)
+    if (!(t.softness_R_a[i] > t.softness_R_a[i - 1]))
+      throw std::invalid_argument("calibrated wall table: softness_R_a must increase strictly");
+  if (!(t.reference_softness > 0.0 && std::isfinite(t.reference_softness)))
+    throw std::invalid_argument("calibrated wall table: softness nodes need a finite reference_softness > 0");
+  if (std::isnan(softness)) return 0.0;  // not known: the softness of the calibration runs
+  if (!(softness >= 0.0 && std::isfinite(softness)))
+    throw std::invalid_argument("calibrated wall: the softness (P_w/E*)^(2/3) must be finite and >= 0");
+  return piecewise_linear_held(t.softness_R_a, t.dilation_per_softness, R_a) * (softness - t.reference_softness);
+}
+}  // namespace
+
+CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R_a, double softness) {
   const std::size_t n = t.R_a.size();
   if (n == 0 || t.dilation.size() != n || t.slip_factor.size() != n)
     throw std::invalid_argument("calibrated wall table: R_a, dilation and slip_factor need the same "
@@ -147,12 +180,13 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
     throw std::invalid_argument("calibrated wall table: wall_layer_viscosity must be in (0, 1] and "
                                 "wall_layer_mass > 0");
   if (!(R_a >= 0.0)) throw std::invalid_argument("calibrated wall: R_a must be >= 0");
-  if (R_a <= t.R_a.front()) return {t.dilation.front(), t.slip_factor.front()};
-  if (R_a >= t.R_a.back()) return {t.dilation.back(), t.slip_factor.back()};
+  const double dilation =
+      std::max(0.0, piecewise_linear_held(t.R_a, t.dilation, R_a) + softness_dilation(t, R_a, softness));
+  if (R_a <= t.R_a.front()) return {dilation, t.slip_factor.front()};
+  if (R_a >= t.R_a.back()) return {dilation, t.slip_factor.back()};
   const auto it = std::upper_bound(t.R_a.begin(), t.R_a.end(), R_a);
   const std::size_t i = static_cast<std::size_t>(it - t.R_a.begin());
   const double w = (R_a - t.R_a[i - 1]) / (t.R_a[i] - t.R_a[i - 1]);
-  const double dilation = (1.0 - w) * t.dilation[i - 1] + w * t.dilation[i];
   const double a = t.slip_factor[i - 1], b = t.slip_factor[i];
   // The slip factor spans 1.5 decades over the series: interpolate its logarithm, except towards
   // a node that does not slip.
@@ -295,7 +329,9 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
   if (opt.base_condition == BaseCondition::calibrated_wall && !opt.manufactured) {
     if (p.custom)
       throw std::invalid_argument("column: custom_base_dissipation needs base_condition = energy_flux");
-    const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a);
+    p.wall_softness = contact_softness(p.c * p.M, scene.stiffness);  // at the base's pressure
+    const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a, p.wall_softness);
+    p.wall_dilation = w.dilation;
     p.wall_dirichlet = true;
     p.wall_omega = opt.wall_table.wall_layer_viscosity;  // (W3)
     p.wall_mass = opt.wall_table.wall_layer_mass;  // a flow thinner than the layer is all layer

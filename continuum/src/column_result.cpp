@@ -106,6 +106,10 @@ ModelResult assemble_result(ColumnProblem& col) {
   e["T_wall"] = Tn[N - 1];
   e["phi_wall"] = phi[N - 1];
   e["u_wall"] = base.u_b;
+  if (ph.wall_dirichlet) {  // the calibrated wall (W1): its dilation and the softness that moved it
+    e["wall_dilation"] = ph.wall_dilation;
+    if (std::isfinite(ph.wall_softness)) e["wall_softness"] = ph.wall_softness;  // NaN: stiffness not known
+  }
   e["gammadot_wall"] = gam[N - 1];
   e["Q_base"] = u[2 * N - 1];
   e["slip_work"] = base.work;

@@ -203,6 +203,11 @@ int main(int argc, char** argv) {
       ->required()->check(CLI::ExistingDirectory);
   calibrate->add_option("--out", out, "the parameter file to write (TOML)")->required();
   calibrate->add_flag("--leave-one-out", leave_one_out, "also predict each run from a fit to the others");
+  std::vector<std::string> softness_runs;
+  calibrate->add_option("--softness", softness_runs,
+                        "with --model column_wall: runs of a node's case with other particles' stiffness, which "
+                        "measure how the wall's dilation follows the grains' softness")
+      ->check(CLI::ExistingDirectory);
   std::string calibrate_model = "nonlocal";
   calibrate->add_option("--model", calibrate_model,
                         "nonlocal (the fluidity model's base closure, default), kinetic (phi_c of the "
@@ -311,6 +316,15 @@ int main(int argc, char** argv) {
       req.command = "basalt calibrate";
       if (calibrate_model != "nonlocal") req.command += " --model " + calibrate_model;
       for (const auto& r : calibrate_runs) req.command += " " + r;
+      req.softness_runs.assign(softness_runs.begin(), softness_runs.end());
+      if (!softness_runs.empty()) {
+        if (req.model != coupling::CalibratedModel::column_wall) {
+          std::cerr << "basalt calibrate: --softness is for --model column_wall only\n";
+          return 2;
+        }
+        req.command += " --softness";
+        for (const auto& r : softness_runs) req.command += " " + r;
+      }
       req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
       return coupling::calibrate_command(req);
     }

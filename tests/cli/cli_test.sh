@@ -370,13 +370,20 @@ calibrate_column_wall_reproduces_the_shipped_table)
   runs=$(sed -n 's/^training = \[\(.*\)\]$/\1/p' "$file" | tr -d '",')
   [[ -n $runs ]] || fail "no training list in $file"
   args=(); for r in $runs; do args+=("$src/cases/reference/validation/$r"); done
+  # the softness slope's runs: the nodes' cases with other particles, in cases/reference/sensitivity/
+  soft=$(sed -n 's/^softness = \[\(.*\)\]$/\1/p' "$file" | tr -d '",')
+  [[ -n $soft ]] || fail "no softness list in $file"
+  args+=(--softness); for r in $soft; do args+=("$src/cases/reference/sensitivity/$r"); done
   "$basalt" calibrate --model column_wall "${args[@]}" --out "$work/w.toml" >"$work/out" 2>"$work/err" ||
     fail "exit $?: $(cat "$work/err")"
   "$basalt" check "$src/cases/default.toml" >"$work/check" || fail "check exit $?"
-  for k in R_a dilation slip_factor; do
-    want=$(sed -n "/^\[column_wall\]/,/^\[/s/^$k = //p" "$file")
-    got=$(sed -n "/^\[column_wall\]/,/^\[/s/^$k = //p" "$work/w.toml")
-    default=$(sed -n "s/^ *column\.wall_$k  *\(\[[^]]*\]\).*/\1/p" "$work/check")
+  for k in R_a dilation slip_factor softness:softness_R_a softness:dilation_per_softness softness:reference_softness; do
+    section=column_wall key=$k name=$k
+    [[ $k == softness:* ]] && { section=softness; key=${k#softness:}; name=${key}; }
+    [[ $k == softness:softness_R_a ]] && key=R_a
+    want=$(sed -n "/^\[$section\]/,/^\[/s/^$key = //p" "$file")
+    got=$(sed -n "/^\[$section\]/,/^\[/s/^$key = //p" "$work/w.toml")
+    default=$(sed -n "s/^ *column\.wall_$name  *\([^ ]*\( [^ #][^ ]*\)*\) *#.*/\1/p" "$work/check")
     [[ -n $want && -n $got && -n $default ]] || fail "$k: file '$want', refit '$got', default '$default'"
     paste <(tr -d '[] ' <<<"$want" | tr ',' '\n') <(tr -d '[] ' <<<"$got" | tr ',' '\n') |
       awk '{ d = $1 - $2; if (d < 0) d = -d; s = $1 < 0 ? -$1 : $1; if (d > 1e-4 * s + 1e-6) bad = 1 } END { exit bad }' ||

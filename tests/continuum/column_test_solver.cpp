@@ -300,6 +300,66 @@ TEST(CalibratedWall, TableInterpolatesDilationLinearlyAndSlipGeometrically) {
   EXPECT_GT(shipped.slip_factor.front(), 10.0 * shipped.slip_factor.back());
 }
 
+TEST(CalibratedWall, SoftnessMovesTheDilationLinearlyAboutTheReference) {
+  // (W1) with the softness term: dilation(R_a) + k(R_a) (kappa - kappa_ref), k piecewise linear
+  // in R_a through its own nodes and held outside them; the slip factor does not depend on kappa.
+  CalibratedWallTable t{{0.2, 0.6}, {0.2, 0.1}, {0.5, 0.1}};
+  t.softness_R_a = {0.3, 0.5};
+  t.dilation_per_softness = {40.0, 0.0};
+  t.reference_softness = 1e-3;
+  EXPECT_NEAR(calibrated_wall_state(t, 0.3, 1e-3).dilation, 0.175, 1e-15);  // at the reference: the table's
+  EXPECT_NEAR(calibrated_wall_state(t, 0.3, 0.5e-3).dilation, 0.175 - 40.0 * 0.5e-3, 1e-15);
+  EXPECT_NEAR(calibrated_wall_state(t, 0.4, 2e-3).dilation, 0.15 + 20.0 * 1e-3, 1e-15);  // k halfway
+  EXPECT_NEAR(calibrated_wall_state(t, 0.2, 2e-3).dilation, 0.2 + 40.0 * 1e-3, 1e-15);   // k held below
+  EXPECT_NEAR(calibrated_wall_state(t, 0.6, 9e-3).dilation, 0.1, 1e-15);                 // and above
+  EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.3, std::nan("")).dilation, calibrated_wall_state(t, 0.3).dilation);
+  EXPECT_NEAR(calibrated_wall_state(t, 0.3, std::nan("")).dilation, 0.175, 1e-15);  // not known: the reference
+  EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.3, 0.2e-3).slip_factor, calibrated_wall_state(t, 0.3).slip_factor);
+  t.dilation_per_softness = {400.0, 400.0};
+  EXPECT_DOUBLE_EQ(calibrated_wall_state(t, 0.3, 0.0).dilation, 0.0);  // at most as dense as the core
+  EXPECT_THROW(calibrated_wall_state(t, 0.3, -1e-3), std::invalid_argument);
+  t.reference_softness = std::nan("");
+  EXPECT_THROW(calibrated_wall_state(t, 0.3, 1e-3), std::invalid_argument);
+  t.reference_softness = 1e-3;
+  t.dilation_per_softness = {1.0};
+  EXPECT_THROW(calibrated_wall_state(t, 0.3, 1e-3), std::invalid_argument);
+  // the shipped table: stiffer grains (smaller kappa) make the wall of a slipping base denser,
+  // and the no-slip node hardly moves
+  const auto& shipped = calibrated_wall_table();
+  ASSERT_EQ(shipped.softness_R_a.size(), 2u);
+  EXPECT_GT(shipped.dilation_per_softness.front(), 10.0);
+  EXPECT_LT(std::abs(shipped.dilation_per_softness.back()), 0.1 * shipped.dilation_per_softness.front());
+}
+
+TEST(CalibratedWall, TheSoftnessIsTheHertzOverlapScaleAtTheBasePressure) {
+  // kappa = (P_w/E*)^(2/3) with P_w = cos(theta) M: eight times the load, four times the overlap
+  EXPECT_NEAR(contact_softness(8.0, 1e5) / contact_softness(1.0, 1e5), 4.0, 1e-12);
+  EXPECT_NEAR(contact_softness(1.0, 1e6), 1e-4, 1e-16);
+  ContinuumScene s = main_case();
+  s.R_a = 0.3;
+  s.kinetic.phi_c = 0.591649;
+  s.stiffness = 4e5;  // E*/(rho_p g d) of 5 mm grains at E = 5e7 Pa, nu = 0.4
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {0.12}, {0.2}};
+  o.wall_table.softness_R_a = {0.0};
+  o.wall_table.dilation_per_softness = {30.0};
+  o.wall_table.reference_softness = 1e-3;
+  const ModelResult a = solve_column(s, o);
+  const double kappa = std::pow(std::cos(s.theta_deg * std::numbers::pi / 180.0) * s.hold_up / s.stiffness, 2.0 / 3.0);
+  EXPECT_NEAR(a.extras.at("wall_softness"), kappa, 1e-12 * kappa);
+  EXPECT_NEAR(a.extras.at("wall_dilation"), 0.12 + 30.0 * (kappa - 1e-3), 1e-12);
+  EXPECT_NEAR(a.extras.at("phi_wall"), a.extras.at("phi_star") - a.extras.at("wall_dilation"), 1e-9);
+  // a thinner layer presses the wall less: a denser wall, which slips and shears less
+  s.hold_up *= 0.5;
+  const ModelResult b = solve_column(s, o);
+  EXPECT_LT(b.extras.at("wall_dilation"), a.extras.at("wall_dilation"));
+  s.stiffness = std::nan("");  // not known: the table's dilation, no softness reported
+  const ModelResult c = solve_column(s, o);
+  EXPECT_NEAR(c.extras.at("wall_dilation"), 0.12, 1e-15);
+  EXPECT_EQ(c.extras.count("wall_softness"), 0u);
+}
+
 TEST(CalibratedWall, ImposesTheWallStateAndLeavesTheInteriorIndependentOfTheSlip) {
   ContinuumScene s = main_case();
   s.kinetic.phi_c = 0.591649;

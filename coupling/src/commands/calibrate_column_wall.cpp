@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -31,6 +33,8 @@ continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::
   t.R_a = {0.0};
   t.dilation = {dilation};
   t.slip_factor = {slip_factor};
+  t.softness_R_a.clear();  // the dilation as given, whatever the run's softness
+  t.dilation_per_softness.clear();
   return solve_on_wall(run, scene, std::move(t));
 }
 
@@ -121,7 +125,92 @@ void measure_wall_layer(const std::vector<TrainingRun>& runs, ColumnWallCalibrat
   c.wall_layer_viscosity_sd = n > 1 ? std::sqrt(std::max(0.0, (sum2 - n * mean * mean) / (n - 1))) : 0.0;
 }
 
+// The dilation at which the run's column (slip factor and wall layer of the node) carries the
+// DEM's u_mean: u_mean grows with the dilation (a more dilute wall slips more and shears faster),
+// so a scan in steps of 0.01 brackets it and bisection refines it to 1e-6.
+double dilation_carrying_u_mean(const TrainingRun& run, const continuum::CalibratedWallTable& layer,
+                                double slip_factor) {
+  const auto scene = continuum_scene(run.scene);
+  auto excess = [&](double dilation) {
+    try {
+      return solve_with_wall(run, scene, layer, dilation, slip_factor).summary.u_mean - run.u_mean;
+    } catch (const continuum::NoSteadyFlow&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    } catch (const continuum::ColumnSolveError&) {
+      return std::numeric_limits<double>::quiet_NaN();
+    }
+  };
+  double a = 0.0, fa = excess(a);
+  for (double b = 0.01; b <= 0.45 + 1e-12; b += 0.01) {
+    const double fb = excess(b);
+    if (std::isfinite(fa) && std::isfinite(fb) && fa * fb <= 0.0) {
+      while (b - a > 1e-6) {
+        const double m = 0.5 * (a + b), fm = excess(m);
+        if (!std::isfinite(fm)) break;
+        if (fa * fm <= 0.0) {
+          b = m;
+        } else {
+          a = m, fa = fm;
+        }
+      }
+      return 0.5 * (a + b);
+    }
+    a = b, fa = fb;
+  }
+  throw std::runtime_error(fmt::format("calibrate --model column_wall: no wall dilation in [0, 0.45] gives run {} "
+                                       "its u_mean {:.4g}", run.name, run.u_mean));
+}
+
 }  // namespace
+
+double wall_softness_of(const TrainingRun& run) {
+  const auto scene = continuum_scene(run.scene);
+  return continuum::contact_softness(std::cos(scene.theta_deg * std::numbers::pi / 180.0) * scene.hold_up,
+                                     scene.stiffness);
+}
+
+std::vector<WallSoftnessMeasurement> calibrate_wall_softness(const std::vector<TrainingRun>& runs,
+                                                             const std::vector<TrainingRun>& softness_runs,
+                                                             ColumnWallCalibration& c) {
+  std::vector<WallSoftnessMeasurement> out;
+  if (softness_runs.empty()) return out;
+  auto& t = c.table;
+  double sum = 0.0;
+  for (const std::size_t r : c.run_of_node) sum += wall_softness_of(runs[r]);
+  t.reference_softness = sum / static_cast<double>(c.run_of_node.size());
+  std::vector<std::pair<double, double>> nodes;  // (R_a, d dilation / d kappa)
+  for (const auto& s : softness_runs) {
+    const double R_a = continuum_scene(s.scene).R_a;
+    std::size_t i = 0;
+    while (i < t.R_a.size() && std::abs(t.R_a[i] - R_a) > 1e-6) ++i;
+    if (i == t.R_a.size())
+      throw std::runtime_error(fmt::format("calibrate --model column_wall: softness run {} has roughness {}, "
+                                           "which no training run has", s.name, R_a));
+    for (const auto& m : out)
+      if (m.node == i)
+        throw std::runtime_error(fmt::format("calibrate --model column_wall: two softness runs at roughness {}; "
+                                             "one per roughness", R_a));
+    const TrainingRun& node_run = runs[c.run_of_node[i]];
+    WallSoftnessMeasurement m;
+    m.node = i;
+    m.softness = wall_softness_of(s);
+    m.node_softness = wall_softness_of(node_run);
+    if (!(std::abs(m.softness - m.node_softness) > 1e-3 * m.node_softness))
+      throw std::runtime_error(fmt::format("calibrate --model column_wall: softness run {} has the softness of "
+                                           "run {} ({:.4g}); it needs other particles' stiffness",
+                                           s.name, node_run.name, m.softness));
+    m.dilation = dilation_carrying_u_mean(s, t, t.slip_factor[i]);
+    m.node_dilation = dilation_carrying_u_mean(node_run, t, t.slip_factor[i]);
+    nodes.emplace_back(t.R_a[i], (m.dilation - m.node_dilation) / (m.softness - m.node_softness));
+    out.push_back(m);
+  }
+  std::sort(nodes.begin(), nodes.end());
+  for (const auto& [R_a, k] : nodes) {
+    t.softness_R_a.push_back(R_a);
+    t.dilation_per_softness.push_back(k);
+  }
+  return out;
+}
 
 continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t) {
   return solve_on_wall(run, continuum_scene(run.scene), t);

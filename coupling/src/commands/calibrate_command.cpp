@@ -318,7 +318,10 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
 }
 
 int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
-  const auto cal = calibrate_column_wall(runs);
+  auto cal = calibrate_column_wall(runs);
+  std::vector<TrainingRun> softness_runs;
+  for (const auto& d : req.softness_runs) softness_runs.push_back(load_training_run(d));
+  const auto softness = calibrate_wall_softness(runs, softness_runs, cal);
   const auto& t = cal.table;
   std::string out;
   out += file_header("The column's wall state", "column_wall",
@@ -334,6 +337,22 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\nwall_layer_viscosity = {:.6g}\nwall_layer_mass = {:.6g}\n\n",
                      toml_number_array(t.R_a), toml_number_array(t.dilation), toml_number_array(t.slip_factor),
                      t.wall_layer_viscosity, t.wall_layer_mass);
+  if (!softness.empty()) {
+    out += "# the dilation's dependence on the grains' softness kappa = (P_w/E*)^(2/3) at the wall (P_w = cos(theta) M):\n";
+    out += "# per softness run, the dilation at which the column (the node's slip factor, the wall layer) carries\n";
+    out += "# its DEM u_mean, against the same for the node's run; reference_softness: the node runs' mean kappa\n";
+    out += fmt::format("[softness]\nR_a = {}\ndilation_per_softness = {}\nreference_softness = {:.6g}\n",
+                       toml_number_array(t.softness_R_a), toml_number_array(t.dilation_per_softness),
+                       t.reference_softness);
+    for (std::size_t k = 0; k < softness.size(); ++k) {
+      const auto& m = softness[k];
+      out += fmt::format("\"{}\" = {{ against = \"{}\", softness = {:.6g}, node_softness = {:.6g}, dilation = {:.6g}, "
+                         "node_dilation = {:.6g} }}\n",
+                         softness_runs[k].name, runs[cal.run_of_node[m.node]].name, m.softness, m.node_softness,
+                         m.dilation, m.node_dilation);
+    }
+    out += "\n";
+  }
   out += "# each run's two lowest bins: the shear kinetic theory allows at their P, T and tau over the DEM's,\n";
   out += "# and their mass (d); `measures` marks the runs that set the wall layer (their mean)\n[wall_layer]\n";
   out += fmt::format("viscosity_sd = {:.3g}\n", cal.wall_layer_viscosity_sd);
@@ -343,7 +362,8 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
                        runs[r].wall_layer_shear_ratio, runs[r].wall_layer_mass, used ? "true" : "false");
   }
   out += "\n";
-  out += fmt::format("[fit]\nwindow = [{}, {}]\ntraining = [{}]\n\n", kWallWindowLow, kWallWindowHigh, training_list(runs));
+  out += fmt::format("[fit]\nwindow = [{}, {}]\ntraining = [{}]\n", kWallWindowLow, kWallWindowHigh, training_list(runs));
+  out += softness_runs.empty() ? "\n" : fmt::format("softness = [{}]\n\n", training_list(softness_runs));
   out += "# each node's run, the rms of ln(T_column/T_DEM) over the window at its dilation, and the slip factor\n"
          "# it asked for (negative: the interior alone is faster than the DEM; the node then does not slip)\n[nodes]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
@@ -386,6 +406,13 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
     std::cout << fmt::format("  {:16s} R_a {:.4f}  dilation {:.5f}  slip_factor {:.5f}  T rms {:.3f} in ln\n",
                              runs[cal.run_of_node[i]].name, t.R_a[i], t.dilation[i], t.slip_factor[i], cal.T_rms[i]);
+  for (std::size_t k = 0; k < softness.size(); ++k)
+    std::cout << fmt::format("  softness: {} (kappa {:.4g}) against {} ({:.4g}): dilation {:.5f} / {:.5f}, "
+                             "d dilation / d kappa = {:.4g}\n",
+                             softness_runs[k].name, softness[k].softness, runs[cal.run_of_node[softness[k].node]].name,
+                             softness[k].node_softness, softness[k].dilation, softness[k].node_dilation,
+                             (softness[k].dilation - softness[k].node_dilation) /
+                                 (softness[k].softness - softness[k].node_softness));
   return 0;
 }
 }  // namespace

@@ -219,6 +219,18 @@ std::string describe_case(const Case& c) {
   line(out, "column.wall_slip_factor", toml_number_array(wall.slip_factor), "u_w = factor l_s0 gammadot_w");
   line(out, "column.wall_layer_viscosity", g(wall.wall_layer_viscosity), "factor on f2 in the wall layer (W3)");
   line(out, "column.wall_layer_mass", g(wall.wall_layer_mass), "mass of the wall layer (d)");
+  line(out, "column.wall_softness_R_a", toml_number_array(wall.softness_R_a), "where the softness slope was measured");
+  line(out, "column.wall_dilation_per_softness", toml_number_array(wall.dilation_per_softness),
+       "d dilation / d kappa, kappa = (P_w/E*)^(2/3)");
+  line(out, "column.wall_reference_softness", g(wall.reference_softness), "kappa of the calibration runs");
+  {
+    const auto scene = continuum_scene(c);
+    const double kappa = continuum::contact_softness(std::cos(scene.theta_deg * std::numbers::pi / 180.0) * scene.hold_up,
+                                                     scene.stiffness);
+    line(out, "column.wall_softness", g(kappa),
+         fmt::format("this case's kappa at the base; dilation here {}",
+                     g(continuum::calibrated_wall_state(wall, scene.R_a, kappa).dilation)));
+  }
   line(out, "column.base_energy",
        cc.column.base_energy == continuum::BaseEnergyModel::maxwellian_bumpy ? "maxwellian_bumpy" : "reconstructed_richman",
        "bumpy base (R_a > 0)");

@@ -7,6 +7,8 @@
 #include <cmath>
 #include <numbers>
 
+#include "basalt/dem/contact_law.hpp"
+
 namespace basalt::coupling {
 
 dem::RoughnessStats base_roughness(const Case& c) {
@@ -41,6 +43,9 @@ continuum::ContinuumScene continuum_scene(const Case& c) {
   s.mu_pw = c.base.wall_friction;
   s.e_n_base = c.base.restitution;
   s.kinetic = kinetic_parameters(c);
+  const double E_star = dem::mix_pair(dem_material(c), c.particles.restitution, c.particles.friction,
+                                      dem::DampingModel::closed_form).E_star;  // flow-flow pair
+  s.stiffness = E_star / (c.particles.density * 9.81 * c.particles.d);  // the engine's g
   return s;
 }
 

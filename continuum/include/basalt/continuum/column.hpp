@@ -114,9 +114,17 @@ enum class BaseCondition {
 // factor wall_layer_viscosity, as (W3) omega(x) = 1 - (1 - omega)/(1 + exp((x - x_w)/w)), x the
 // mass below the point, w = kWallLayerWidth. Defaults: calibrated_wall_table(), the values of
 // cases/calibration/column_wall.toml; a table built without them has no wall layer (omega = 1).
+//
+// On a base that slips the wall's dilation depends on the grains' softness under the wall's load,
+// kappa = contact_softness(P_w, E*) (docs/column-calibrated-wall.md, "The grains' softness"): the
+// dilation moves by dilation_per_softness (kappa - reference_softness), d(dilation)/d(kappa)
+// measured at the roughnesses softness_R_a (piecewise linear in R_a, held outside) about the
+// softness of the runs the nodes were measured on. Empty: the dilation does not depend on it.
 struct CalibratedWallTable {
   std::vector<double> R_a, dilation, slip_factor;
   double wall_layer_viscosity = 1.0, wall_layer_mass = 0.8;
+  std::vector<double> softness_R_a{}, dilation_per_softness{};
+  double reference_softness = std::numeric_limits<double>::quiet_NaN();
 };
 // The logistic edge of the wall layer, in units of d of mass: a smooth step for Newton, narrow
 // against the layer (its mass 0.6-1 d).
@@ -125,10 +133,13 @@ const CalibratedWallTable& calibrated_wall_table();
 struct CalibratedWallState {
   double dilation, slip_factor;
 };
-// Throws std::invalid_argument for a table that is not strictly increasing in R_a, has fewer
-// than one node, or holds a dilation outside [0, 0.6), a slip factor < 0, a wall-layer viscosity
-// outside (0, 1] or a wall-layer mass <= 0.
-CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, double R_a);
+// The wall at roughness R_a and softness kappa (NaN: the reference softness). The softness moves
+// the dilation at most down to 0 (a wall as dense as the core). Throws std::invalid_argument for a
+// table that is not strictly increasing in R_a, has fewer than one node, or holds a dilation
+// outside [0, 0.6), a slip factor < 0, a wall-layer viscosity outside (0, 1], a wall-layer mass
+// <= 0, or softness nodes without a finite positive reference softness.
+CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, double R_a,
+                                          double softness = std::numeric_limits<double>::quiet_NaN());
 
 // Verification only: the method of manufactured solutions adds sources to the two ODEs and
 // prescribes the end fluxes. With it set the solve is a pure numerical test.

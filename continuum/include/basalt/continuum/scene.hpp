@@ -2,6 +2,9 @@
 // (the coupling layer maps a case file onto it; continuum/ never reads files).
 #pragma once
 
+#include <cmath>
+#include <limits>
+
 #include "basalt/continuum/closures.hpp"
 
 namespace basalt::continuum {
@@ -18,7 +21,18 @@ struct ContinuumScene {
   double mu_pw = 0.5;           // particle-wall friction of a flat base
   double e_n_base = 0.8;        // restitution of flow-base contacts
   KineticParameters kinetic{};  // flow-flow e_n, mu_p, phi_c, the Lambda switch
+  // The grains' contact stiffness E*/(rho_p g d), E* = E/(2(1 - nu^2)) of two flow spheres. The
+  // kinetic theory is a rigid-particle theory; only the calibrated wall reads it (its dilation
+  // depends on the grains' softness under the wall's load). NaN: not known.
+  double stiffness = std::numeric_limits<double>::quiet_NaN();
 };
+
+// The grains' softness under a pressure P: the Hertz overlap scale kappa = (P/E*)^(2/3) (a sphere
+// pair pressed by a force ~ P d^2 overlaps by ~ kappa d). P and E* in the same units (rho_p g d);
+// NaN when the stiffness is not known.
+inline double contact_softness(double pressure, double stiffness) {
+  return std::cbrt((pressure / stiffness) * (pressure / stiffness));
+}
 
 // The roughness of a base as the base closures take it, from the statistics of its R_a^i
 // (the void areas of its Delaunay triangles over the densest ones, paper eq. 2.1): the mean

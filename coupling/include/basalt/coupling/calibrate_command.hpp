@@ -83,6 +83,24 @@ struct ColumnWallCalibration {
   double wall_layer_viscosity_sd = 0;    // their standard deviation about the mean
 };
 ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs);
+// The wall's softness (docs/column-calibrated-wall.md, "The grains' softness"): each softness run
+// is a node's case with other particles (another E*), so another softness
+// kappa = contact_softness(P_w, E*) at the wall. For it and for the node's own run, the dilation at
+// which the column, with the node's slip factor and the wall layer, carries the run's DEM u_mean
+// (bisection); their difference over the two runs' kappa is d(dilation)/d(kappa) at that
+// roughness. One softness run per roughness; the table's reference softness is the mean kappa of
+// the node runs. Throws std::runtime_error for a run whose roughness has no node, whose softness
+// equals its node's, or whose u_mean no dilation in [0, 0.45] reaches.
+struct WallSoftnessMeasurement {
+  std::size_t node = 0;           // the table node (and so the run) it is measured against
+  double softness = 0, node_softness = 0;    // kappa of the softness run and of the node's run
+  double dilation = 0, node_dilation = 0;    // the dilation carrying each run's u_mean
+};
+std::vector<WallSoftnessMeasurement> calibrate_wall_softness(const std::vector<TrainingRun>& runs,
+                                                             const std::vector<TrainingRun>& softness_runs,
+                                                             ColumnWallCalibration& c);
+// kappa of a run's case at the column's base pressure cos(theta) M (its hold-up).
+double wall_softness_of(const TrainingRun& run);
 // The column of a run with the calibrated wall of the given table.
 continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const continuum::CalibratedWallTable& t);
 
@@ -111,6 +129,7 @@ struct CalibrateRequest {
   std::vector<std::filesystem::path> runs;
   std::filesystem::path out;   // the TOML file to write
   bool leave_one_out = false;  // also refit without each run and predict it
+  std::vector<std::filesystem::path> softness_runs;  // column_wall: calibrate_wall_softness
   std::string command;         // the command line, recorded in the file
 };
 int calibrate_command(const CalibrateRequest& r);
