@@ -205,7 +205,7 @@ int main(int argc, char** argv) {
   calibrate->add_flag("--leave-one-out", leave_one_out, "also predict each run from a fit to the others");
   std::vector<std::string> softness_runs;
   calibrate->add_option("--softness", softness_runs,
-                        "with --model column_wall: runs of a node's case with other particles' stiffness, which "
+                        "with --model column_wall: runs at a node's roughness with another softness (other particles' stiffness), which "
                         "measure how the wall's dilation follows the grains' softness")
       ->check(CLI::ExistingDirectory);
   std::string calibrate_model = "nonlocal";

@@ -348,6 +348,24 @@ calibrate_refuses_incomplete_run)
   grep -q "training run .*run: .*dem/profile.csv is missing" "$work/err" || fail "message: $(cat "$work/err")"
   [[ ! -e $work/cal.toml ]] || fail "a parameter file was written"
   ;;
+calibrate_softness_refuses_runs_it_cannot_use)
+  # --softness measures a node's roughness at another softness: a run whose roughness has no
+  # node, one at its node's own softness, and --softness with another model are refused, and no
+  # parameter file is written.
+  v=$src/cases/reference/validation s=$src/cases/reference/sensitivity
+  "$basalt" calibrate --model column_wall "$v/Ra0.25_th25" --softness "$s/Ra0.55_th25_E5e6" \
+    --out "$work/a.toml" >/dev/null 2>"$work/err" && fail "exit 0 with a softness run at R_a 0.55 and no node there"
+  grep -q "softness run Ra0.55_th25_E5e6 has roughness 0.55.*which no training run has" "$work/err" ||
+    fail "message: $(cat "$work/err")"
+  "$basalt" calibrate --model column_wall "$v/Ra0.25_th25" --softness "$v/Ra0.25_th25" \
+    --out "$work/b.toml" >/dev/null 2>"$work/err" && fail "exit 0 with a softness run of the node's own softness"
+  grep -q "has the softness of run Ra0.25_th25.*needs another softness" "$work/err" || fail "message: $(cat "$work/err")"
+  "$basalt" calibrate "$v/Ra0.25_th25" --softness "$s/Ra0.25_th25_E5e8" --out "$work/c.toml" \
+    >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "--softness with the nonlocal model: exit $rc"
+  grep -q "for --model column_wall only" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e $work/a.toml && ! -e $work/b.toml && ! -e $work/c.toml ]] || fail "a parameter file was written"
+  ;;
 calibrate_kinetic_reproduces_the_shipped_phi_c)
   # cases/calibration/kinetic.toml is what `basalt calibrate --model kinetic` makes of its
   # training runs, and the case default continuum.kinetic_phi_c is its value.

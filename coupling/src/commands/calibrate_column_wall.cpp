@@ -197,7 +197,7 @@ std::vector<WallSoftnessMeasurement> calibrate_wall_softness(const std::vector<T
     m.node_softness = wall_softness_of(node_run);
     if (!(std::abs(m.softness - m.node_softness) > 1e-3 * m.node_softness))
       throw std::runtime_error(fmt::format("calibrate --model column_wall: softness run {} has the softness of "
-                                           "run {} ({:.4g}); it needs other particles' stiffness",
+                                           "run {} ({:.4g}); it needs another softness (other particles or another depth)",
                                            s.name, node_run.name, m.softness));
     m.dilation = dilation_carrying_u_mean(s, t, t.slip_factor[i]);
     m.node_dilation = dilation_carrying_u_mean(node_run, t, t.slip_factor[i]);

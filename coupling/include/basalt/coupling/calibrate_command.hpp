@@ -84,8 +84,8 @@ struct ColumnWallCalibration {
 };
 ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs);
 // The wall's softness (docs/column-calibrated-wall.md, "The grains' softness"): each softness run
-// is a node's case with other particles (another E*), so another softness
-// kappa = contact_softness(P_w, E*) at the wall. For it and for the node's own run, the dilation at
+// is at a node's roughness with another softness kappa = contact_softness(P_w, E*) at the wall
+// (the shipped ones: the node's case with other particles' E*). For it and for the node's own run, the dilation at
 // which the column, with the node's slip factor and the wall layer, carries the run's DEM u_mean
 // (bisection); their difference over the two runs' kappa is d(dilation)/d(kappa) at that
 // roughness. One softness run per roughness; the table's reference softness is the mean kappa of
