@@ -5,7 +5,9 @@
 // checks and the worst solve time.
 //   column_stress [N_RANDOM=4000] [SEED=1] [energy_flux|calibrated_wall]
 // (the third argument: the base condition; calibrated_wall also takes the case files' calibrated
-//  phi_c = 0.591649, i.e. the column as `basalt solve` runs it by default)
+//  phi_c = 0.591649 and the campaign's grains' stiffness, E = 5e7 Pa, nu = 0.4, rho_p = 2650 kg/m^3,
+//  d = 5 mm, so the wall's softness term spans the sweep's depths: the column as `basalt solve`
+//  runs the campaign's cases by default)
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -79,7 +81,10 @@ int main(int argc, char** argv) {
     }
     try {
       ContinuumScene scene = s;
-      if (calibrated_wall) scene.kinetic.phi_c = 0.591649;
+      if (calibrated_wall) {
+        scene.kinetic.phi_c = 0.591649;
+        scene.stiffness = 5e7 / (2.0 * (1.0 - 0.4 * 0.4)) / (2650.0 * 9.81 * 0.005);  // E*/(rho_p g d)
+      }
       const ModelResult r = solve_column(scene, options);
       ++ok;
       bool finite = std::isfinite(r.summary.u_s) && std::isfinite(r.summary.h);
