@@ -4,10 +4,13 @@
 #include "basalt/continuum/shallow_closure.hpp"
 
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <optional>
 #include <stdexcept>
 #include <string>
 
+#include "basalt/continuum/column.hpp"       // ColumnSolveError
 #include "basalt/continuum/local_model.hpp"  // NoSteadyFlow
 #include "shallow_closure_internal.hpp"
 
@@ -54,11 +57,22 @@ ModelResult solve_at_depth(const std::function<ModelResult(const ContinuumScene&
   const double phi = (mu > mu_I.mu_s && mu < mu_I.mu_inf) ? phi_of_I_linear(I_of_mu(mu, mu_I), phi_I)
                                                            : phi_I.phi_c;
   scene.hold_up = h * phi;
-  for (int iteration = 0; iteration < 20; ++iteration) {
+  // Secant on h(M), started by the proportional step M h/h(M): the depth grows with the hold-up,
+  // but near the steep end of a slipping branch only weakly (a fixed point of M h/h(M) would
+  // crawl there).
+  double M_prev = 0, h_prev = 0;
+  for (int iteration = 0; iteration < 30; ++iteration) {
     ModelResult r = solve(scene);
-    if (std::abs(r.summary.h - h) <= 1e-12 * h) return r;
+    // 1e-5: the column's depth, read off its adaptive mesh, jumps by a few 1e-6 under changes
+    // of the hold-up of 1e-9 near the steep end of its branch (the nonlocal model's is exact);
+    // the table's depth grid is 20 % apart
+    if (std::abs(r.summary.h - h) <= 1e-5 * h) return r;
     if (!(r.summary.h > 0)) break;
-    scene.hold_up *= h / r.summary.h;
+    const double M = scene.hold_up, slope = iteration > 0 ? (r.summary.h - h_prev) / (M - M_prev) : 0.0;
+    double next = slope > 0 ? M + (h - r.summary.h) / slope : M * h / r.summary.h;
+    if (!(next > 0.5 * M && next < 2.0 * M)) next = M * h / r.summary.h;  // a wild secant step
+    M_prev = M, h_prev = r.summary.h;
+    scene.hold_up = next;
   }
   throw std::runtime_error("solve_at_depth: the model's depth does not converge to h = " + num(h));
 }
@@ -82,14 +96,25 @@ struct RowSampler {
   double froude(const ModelResult& r, double theta) const {
     return depth_averages(r.profile, r.summary.h, theta).u_mean / std::sqrt(h * std::cos(theta * deg));
   }
-  // The edge between a steady slope and one without steady flow, from the steady side.
+  // The edge between a steady slope and one without steady flow, from the steady side. A
+  // column solve that does not converge there counts as beyond the edge: at the jamming end of
+  // the kinetic friction (21.16 deg) the column's steady state is reached ever more stiffly, and
+  // the solver gives up before the NoSteadyFlow diagnosis (counted in edge_solve_failures).
   double edge(double ok, double fail) const {
     while (std::abs(ok - fail) > g.edge_tolerance_deg) {
       const double mid = 0.5 * (ok + fail);
-      (steady(mid) ? ok : fail) = mid;
+      bool is_steady;
+      try {
+        is_steady = steady(mid).has_value();
+      } catch (const ColumnSolveError&) {
+        is_steady = false;
+        ++edge_solve_failures;
+      }
+      (is_steady ? ok : fail) = mid;
     }
     return ok;
   }
+  mutable int edge_solve_failures = 0;
   // The row, or nothing (and why) where this depth has no usable steady branch.
   std::optional<ClosureRow> sample(const std::vector<double>& s, std::string& why) const {
     const int n_scan = static_cast<int>(std::ceil((g.theta_max_deg - g.theta_min_deg) / g.scan_step_deg));
@@ -207,15 +232,18 @@ ClosureTable tabulate_closures(const TabulationGrid& g, const SteadySolve& solve
   ClosureTable t;
   for (int k = 0; k < g.branch_nodes; ++k) t.s.push_back(static_cast<double>(k) / (g.branch_nodes - 1));
   std::string left_out;
+  int edge_solve_failures = 0;
   for (double R_a : g.R_a) {
     ClosureBlock b;
     b.R_a = R_a;
     for (double h : g.h) {
       std::string why;
-      if (auto row = RowSampler{g, solve, R_a, h}.sample(t.s, why))
+      RowSampler sampler{g, solve, R_a, h};
+      if (auto row = sampler.sample(t.s, why))
         b.rows.push_back(std::move(*row));
       else
         left_out.append(left_out.empty() ? "" : "; ").append("R_a = " + short_num(R_a) + ", h = " + short_num(h) + ": " + why);
+      edge_solve_failures += sampler.edge_solve_failures;
     }
     if (b.rows.empty())
       throw std::runtime_error("closure tabulation: no steady branch at any depth on R_a = " + num(R_a));
@@ -230,7 +258,9 @@ ClosureTable tabulate_closures(const TabulationGrid& g, const SteadySolve& solve
                                            "], scanned every " + short_num(g.scan_step_deg)},
                   {"edge_tolerance_deg", short_num(g.edge_tolerance_deg)},
                   {"froude_max", short_num(g.froude_max)},
-                  {"left_out", left_out.empty() ? "none" : left_out}};
+                  {"left_out", left_out.empty() ? "none" : left_out},
+                  {"edge_solve_failures", std::to_string(edge_solve_failures) +
+                                              " (solves in the edge bisections that did not converge, taken as beyond the edge)"}};
   return t;
 }
 

@@ -15,6 +15,7 @@
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/continuum/nonlocal_model.hpp"
 #include "basalt/continuum/shallow.hpp"
+#include "basalt/continuum/column.hpp"
 #include "basalt/continuum/shallow_closure.hpp"
 #include "basalt/continuum/shallow_friction.hpp"
 #include "basalt/coupling/case.hpp"
@@ -150,6 +151,42 @@ TEST(ShallowClosures, ShippedTableIsTheModelsOwn) {
               "theta_stop %.2e deg\n", worst, worst_edge);
   EXPECT_LT(worst, 1e-12);
   EXPECT_LT(worst_edge, 2e-6);  // the tabulation's edge tolerance is 1e-6 deg
+}
+
+// The kinetic-theory column (calibrated wall) tabulates too, on a rough and a slipping base: its
+// branch starts at the jamming end of the kinetic friction at every depth (it has no h_stop) and
+// ends below the wall's slip-length limit; the rows sit at their depths, and a node is the column
+// solved there. Near both ends the column's depth moves with its adaptive mesh, so solve_at_depth
+// takes it to 1e-5 (the table's depths are 20 % apart).
+TEST(ShallowClosures, TheKineticColumnTabulatesAtEveryDepth) {
+  bc::ColumnOptions o;
+  o.base_condition = bc::BaseCondition::calibrated_wall;
+  const bs::SteadySolve solve = [&](double theta_deg, double R_a, double h) {
+    bc::ContinuumScene s;
+    s.theta_deg = theta_deg;
+    s.R_a = R_a;
+    s.kinetic.phi_c = 0.591649;
+    return bs::solve_at_depth([&](const bc::ContinuumScene& sc) { return bc::solve_column(sc, o); }, s, h,
+                              kModel.mu_I, kModel.phi_I);
+  };
+  bs::TabulationGrid g;
+  g.R_a = {0.25, 0.75};
+  g.h = {2.0, 8.0};
+  g.branch_nodes = 5;
+  g.edge_tolerance_deg = 1e-4;
+  const bs::ClosureTable t = bs::tabulate_closures(g, solve);
+  ASSERT_EQ(t.blocks.size(), 2u);
+  for (const auto& b : t.blocks) {
+    ASSERT_EQ(b.rows.size(), 2u) << b.R_a;
+    for (const auto& r : b.rows) {
+      EXPECT_NEAR(r.theta_deg.front(), 21.16, 0.02) << b.R_a << " " << r.h;  // the jamming end
+      EXPECT_LT(r.theta_deg.back(), 27.71) << b.R_a << " " << r.h;            // tan(theta) < 1.05 mu_pw
+      const auto m = solve(r.theta_deg[2], b.R_a, r.h);
+      EXPECT_NEAR(m.summary.h, r.h, 1e-5 * r.h);
+      EXPECT_NEAR(bs::depth_averages(m.profile, m.summary.h, r.theta_deg[2]).u_mean, r.u_mean[2], 1e-9 * r.u_mean[2]);
+    }
+  }
+  EXPECT_NE(provenance(t, "edge_solve_failures"), "");
 }
 
 // The normal-stress factor of the nonlocal model is 1: its P is hydrostatic and its phi the
