@@ -74,7 +74,10 @@ ModelResult solve_at_depth(const std::function<ModelResult(const ContinuumScene&
     M_prev = M, h_prev = r.summary.h;
     scene.hold_up = next;
   }
-  throw std::runtime_error("solve_at_depth: the model's depth does not converge to h = " + num(h));
+  throw std::runtime_error("solve_at_depth: no hold-up found that gives the depth h = " + num(h) + " at theta = " +
+                           num(scene.theta_deg) + " deg, R_a = " + num(scene.R_a) + " (last tried: hold-up " +
+                           num(M_prev) + ", depth " + num(h_prev) +
+                           "); the model's depth may not be monotone in its hold-up there");
 }
 
 // ---- tabulation ---------------------------------------------------------------------------
