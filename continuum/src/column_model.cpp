@@ -128,9 +128,9 @@ const CalibratedWallTable& calibrated_wall_table() {
       {1.31568, 0.744196, 0.418163, 0.207938, 0.0695543, 0.0378671, 0.0277858, 0},
       0.622575,  // wall_layer_viscosity (W3), measured on the slipping runs' two lowest bins
       0.774726,  // wall_layer_mass (d)
-      // the softness slope d(dilation)/d(kappa), from runs of two nodes' cases at E = 5e8 and 5e6 Pa
-      {0.249985, 0.550123},
-      {43.4718, -1.09643},
+      // the softness slope d(dilation)/d(kappa), from runs of four nodes' cases at E = 5e8 and 5e6 Pa
+      {0.249985, 0.349981, 0.450081, 0.550123},
+      {43.4718, 25.7561, 13.2605, -1.09643},
       0.00130457};  // reference_softness: the node runs' mean kappa (E = 5e7 Pa, H = 20 d)
   return table;
 }

@@ -326,7 +326,7 @@ TEST(CalibratedWall, SoftnessMovesTheDilationLinearlyAboutTheReference) {
   // the shipped table: stiffer grains (smaller kappa) make the wall of a slipping base denser,
   // and the no-slip node hardly moves
   const auto& shipped = calibrated_wall_table();
-  ASSERT_EQ(shipped.softness_R_a.size(), 2u);
+  ASSERT_EQ(shipped.softness_R_a.size(), 4u);
   EXPECT_GT(shipped.dilation_per_softness.front(), 10.0);
   EXPECT_LT(std::abs(shipped.dilation_per_softness.back()), 0.1 * shipped.dilation_per_softness.front());
 }
