@@ -329,7 +329,7 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
   if (opt.base_condition == BaseCondition::calibrated_wall && !opt.manufactured) {
     if (p.custom)
       throw std::invalid_argument("column: custom_base_dissipation needs base_condition = energy_flux");
-    p.wall_softness = contact_softness(p.c * p.M, scene.stiffness);  // at the base's pressure
+    p.wall_softness = base_softness(scene);
     const CalibratedWallState w = calibrated_wall_state(opt.wall_table, scene.R_a, p.wall_softness);
     p.wall_dilation = w.dilation;
     p.wall_dirichlet = true;

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -163,11 +162,7 @@ double dilation_carrying_u_mean(const TrainingRun& run, const continuum::Calibra
 
 }  // namespace
 
-double wall_softness_of(const TrainingRun& run) {
-  const auto scene = continuum_scene(run.scene);
-  return continuum::contact_softness(std::cos(scene.theta_deg * std::numbers::pi / 180.0) * scene.hold_up,
-                                     scene.stiffness);
-}
+double wall_softness_of(const TrainingRun& run) { return continuum::base_softness(continuum_scene(run.scene)); }
 
 std::vector<WallSoftnessMeasurement> calibrate_wall_softness(const std::vector<TrainingRun>& runs,
                                                              const std::vector<TrainingRun>& softness_runs,

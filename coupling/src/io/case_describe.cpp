@@ -225,8 +225,7 @@ std::string describe_case(const Case& c) {
   line(out, "column.wall_reference_softness", g(wall.reference_softness), "kappa of the calibration runs");
   {
     const auto scene = continuum_scene(c);
-    const double kappa = continuum::contact_softness(std::cos(scene.theta_deg * std::numbers::pi / 180.0) * scene.hold_up,
-                                                     scene.stiffness);
+    const double kappa = continuum::base_softness(scene);
     line(out, "column.wall_softness", g(kappa),
          fmt::format("this case's kappa at the base; dilation here {}",
                      g(continuum::calibrated_wall_state(wall, scene.R_a, kappa).dilation)));

@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <limits>
+#include <numbers>
 
 #include "basalt/continuum/closures.hpp"
 
@@ -32,6 +33,11 @@ struct ContinuumScene {
 // NaN when the stiffness is not known.
 inline double contact_softness(double pressure, double stiffness) {
   return std::cbrt((pressure / stiffness) * (pressure / stiffness));
+}
+
+// The softness at the base of a scene's layer, under the weight of its hold-up, P = cos(theta) M.
+inline double base_softness(const ContinuumScene& s) {
+  return contact_softness(std::cos(s.theta_deg * std::numbers::pi / 180.0) * s.hold_up, s.stiffness);
 }
 
 // The roughness of a base as the base closures take it, from the statistics of its R_a^i
