@@ -4,8 +4,6 @@
 #include "basalt/continuum/shallow_closure.hpp"
 
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <optional>
 #include <stdexcept>
 #include <string>
