@@ -8,15 +8,17 @@
 //       LAMMPS/LIGGGHTS data file, base = type 2), DIR/in.liggghts and DIR/in.lammps (the
 //       `basalt export` contact law reading state.data; `-var run_steps N`) and DIR/prepare.json.
 //   basalt_dem_steps time CASE.toml --state DIR/state.bin --steps N [--threads T] [--energy 0|1]
-//                    [--simd LEVEL]
+//                    [--simd LEVEL] [--skin S]
 //       Resume the state, run 50 untimed warm-up steps, time N steps; print one JSON line.
-//       LEVEL: the contact laws' instruction set (scalar|sse2|avx2|avx512|auto, default auto).
+//       LEVEL: the contact laws' instruction set (scalar|sse2|avx2|avx512|auto, default auto);
+//       S: the Verlet skin over d (default: the engine's, RunSpec::skin_over_d).
 //   basalt_dem_steps levels CASE.toml --state DIR/state.bin --steps N [--repeats R]
 //                    [--threads T] [--energy 0|1]
-//       The levels (contact laws and distance test) against scalar in one process
+//       The levels (contact laws and exact passes) against scalar in one process
 //       (docs/performance.md, "Vector contact laws"): R rounds, the levels in alternate order
 //       (scalar first, then last), each timing at every level this CPU runs N steps from the
-//       state (after 50 warm-up steps), N steps with the distance test alone at scalar, the
+//       state (after 50 warm-up steps), N steps with the exact passes (distance test, flow-flow
+//       gather, kick-drift; Engine::set_exact_level) alone at scalar, the
 //       distance test alone (pass 1 with friction, on the lists of the state after 50 steps,
 //       the force loop's blocks) and the laws alone (passes 3 and 4) on batches of 256
 //       synthetic contacts; one JSON line per run, then the ratios of each level's CPU time to
@@ -155,7 +157,7 @@ int time_levels(const coupling::DemSpecs& spec, const std::string& state, long s
     coupling::DemSpecs s = spec;
     s.run.simd = level;
     dem::Simulation sim(s.material, s.base, s.flow, s.run);
-    sim.engine().set_distance_test_level(test);
+    sim.engine().set_exact_level(test);
     sim.resume(state);
     sim.engine().run_steps(50);
     const double c0 = process_cpu_s();
@@ -186,10 +188,10 @@ int time_levels(const coupling::DemSpecs& spec, const std::string& state, long s
       c[3] = time_laws(level, lists.engine().pair_params(dem::ContactKind::flow_flow), law_calls);
       std::printf("{\"round\": %d, \"simd\": \"%s\", \"n_flow\": %zu, \"steps\": %ld, "
                   "\"cpu_s\": %.6f, \"particle_steps_per_cpu_s\": %.6g, "
-                  "\"cpu_s_scalar_distance_test\": %.6f, \"distance_test_cpu_s\": %.6f, "
+                  "\"cpu_s_scalar_exact_passes\": %.6f, \"distance_test_cpu_s\": %.6f, "
                   "\"distance_test_entries_per_cpu_s\": %.6g, \"touching\": %zu, "
                   "\"laws_cpu_s\": %.6f, \"laws_contacts_per_cpu_s\": %.6g, \"ke_end\": %.9g, "
-                  "\"ke_end_scalar_distance_test\": %.9g}\n",
+                  "\"ke_end_scalar_exact_passes\": %.9g}\n",
                   r, name, lists.n_flow(), steps, c[0],
                   static_cast<double>(lists.n_flow()) * static_cast<double>(steps) / c[0], c[1], c[2],
                   static_cast<double>(in.ff_partner.size() + in.fb_partner.size()) *
@@ -210,7 +212,7 @@ int time_levels(const coupling::DemSpecs& spec, const std::string& state, long s
   }
   std::printf("# CPU time / scalar's in the same round, median (min-max) over %d rounds\n", repeats);
   std::printf("# level   %-21s   %-21s   %-21s   %-21s\n", "whole step",
-              "step, scalar dist test", "distance test alone", "laws alone (3-4)");
+              "step, scalar exact", "distance test alone", "laws alone (3-4)");
   for (const dem::SimdLevel level : levels) {
     const Ratios& q = ratio[dem::simd_level_name(level)];
     std::printf("# %-7s", dem::simd_level_name(level));
@@ -234,6 +236,7 @@ int main(int argc, char** argv) {
   int threads = 1;
   bool energy = true;
   int repeats = 5;
+  double skin = -1;  // Verlet skin over d; < 0: the engine's default
   dem::SimdLevel simd = dem::SimdLevel::automatic;
   for (int i = 3; i + 1 < argc; i += 2) {
     const std::string k = argv[i], v = argv[i + 1];
@@ -244,6 +247,7 @@ int main(int argc, char** argv) {
     else if (k == "--threads") threads = std::atoi(v.c_str());
     else if (k == "--energy") energy = std::atoi(v.c_str()) != 0;
     else if (k == "--repeats") repeats = std::atoi(v.c_str());
+    else if (k == "--skin") skin = std::atof(v.c_str());
     else if (k == "--simd") {
       const auto l = dem::parse_simd_level(v);
       if (!l) return usage();
@@ -297,6 +301,7 @@ int main(int argc, char** argv) {
       s.run.threads = threads;
       s.run.track_energy = energy;
       s.run.simd = simd;
+      if (skin >= 0) s.run.skin_over_d = skin;
       dem::Simulation sim(s.material, s.base, s.flow, s.run);
       sim.resume(state);
       sim.engine().run_steps(50);  // warm-up: lists and caches for this thread count

@@ -9,6 +9,7 @@ add_library(basalt_dem STATIC
   src/force_loop.cpp
   src/contact_law_pass.cpp
   src/contact_select.cpp
+  src/kick_drift.cpp
   src/simd/dispatch.cpp
   src/integration.cpp
   src/checkpoint.cpp
@@ -39,19 +40,21 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "^(x86_64|AMD64|amd64)$")
   # avx512fintrin.h, through xsimd's inlined calls.)
   set(BASALT_SIMD_FLAGS_AVX512 -mavx512f -mavx2 -mfma -Wno-uninitialized -Wno-maybe-uninitialized)
 endif()
-# The distance test (pass 1 of the force loop, src/contact_select.hpp) is compiled the same way
-# for SSE2 and AVX2 (AVX-512 runs AVX2's: src/simd/select_kernels.cpp says why), and at every
-# level, scalar included, without contraction of a * b + c into an FMA, so that each level rounds
-# |d|^2 as the scalar test does and selects the same contacts (the laws keep the contraction).
+# The distance test and the flow-flow gather (passes 1 and 2 of the force loop,
+# src/contact_select.hpp, src/contact_gather.hpp) and the first half of a step (src/kick_drift.hpp)
+# are compiled the same way for SSE2 and AVX2 (AVX-512 runs AVX2's: src/simd/select_kernels.cpp
+# says why), and at every level, scalar included, without contraction of a * b + c into an FMA,
+# so that each level rounds as the scalar code does: the same contacts, the same geometry, the
+# same positions (the laws keep the contraction).
 set(BASALT_SELECT_LEVELS SSE2 AVX2)
 set(BASALT_NO_CONTRACTION $<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>)
-set_source_files_properties(src/contact_select.cpp src/simd/select_kernels.cpp
-  PROPERTIES COMPILE_OPTIONS "${BASALT_NO_CONTRACTION}")
+set_source_files_properties(src/contact_select.cpp src/simd/select_kernels.cpp src/kick_drift.cpp
+  src/simd/drift_kernels.cpp PROPERTIES COMPILE_OPTIONS "${BASALT_NO_CONTRACTION}")
 foreach(level IN LISTS BASALT_SIMD_LEVELS)
   string(TOLOWER ${level} lower)
   add_library(basalt_dem_simd_${lower} OBJECT src/simd/law_kernels.cpp)
   if(level IN_LIST BASALT_SELECT_LEVELS)
-    target_sources(basalt_dem_simd_${lower} PRIVATE src/simd/select_kernels.cpp)
+    target_sources(basalt_dem_simd_${lower} PRIVATE src/simd/select_kernels.cpp src/simd/drift_kernels.cpp)
   endif()
   target_include_directories(basalt_dem_simd_${lower} PRIVATE include)
   target_compile_definitions(basalt_dem_simd_${lower} PRIVATE BASALT_SIMD_${level})

@@ -5,7 +5,8 @@
 // (an xsimd batch V, compiled per instruction set in dem/src/simd/select_kernels.cpp, where the
 // avx512 level is given AVX2's) tests runs of consecutive list entries, one per lane, with each
 // entry's particle from the engine's owner arrays (Engine::ff_owner_). The force loop calls the
-// kernel of the laws' level (Engine::distance_test_level) through select_kernels().
+// kernel of the exact passes' level (Engine::exact_level, the laws' unless a test sets it apart)
+// through select_kernels().
 //
 // Every level selects what the scalar level selects, in the same order: a lane computes the
 // scalar test's operations in the same order (contact_kinds.hpp, lanes_touch), and the
@@ -25,6 +26,7 @@
 #include "basalt/dem/contact_law.hpp"
 #include "basalt/dem/force_buffers.hpp"
 #include "basalt/dem/simd.hpp"
+#include "contact_gather.hpp"
 #include "contact_kinds.hpp"
 
 namespace basalt::dem::contact {
@@ -173,16 +175,20 @@ std::uint32_t select_block(const SelectionPass& s, std::uint32_t i, std::uint32_
   return i;
 }
 
-/// One level's instances of select_block, by [Friction].
+/// One level's instances of select_block and of the flow-flow gather (pass 2, contact_gather.hpp,
+/// compiled with pass 1 and like it without contraction), by [Friction].
 using SelectFn = std::uint32_t (*)(const SelectionPass&, std::uint32_t, std::uint32_t,
                                    SelectedCounts&);
+using GatherFn = void (*)(const FlowFlowContacts&, ContactBatch&, std::uint32_t, double&, double&);
 struct SelectKernels {
   SelectFn fn[2];
+  GatherFn gather_ff[2];
 };
 
 template <class V>
 constexpr SelectKernels make_select_kernels() {
-  return {{&select_block<V, false>, &select_block<V, true>}};
+  return {{&select_block<V, false>, &select_block<V, true>},
+          {&gather_flow_flow<V, false>, &gather_flow_flow<V, true>}};
 }
 
 /// The kernels of one level, defined in its own translation unit (scalar: contact_select.cpp;

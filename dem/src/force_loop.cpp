@@ -86,6 +86,7 @@ void Engine::force_loop(bool kick) {
   const bool wall = flat_wall_;
   const contact::LawKernels& laws = contact::law_kernels(simd_);
   const SelectFn select = select_kernels(select_simd_).fn[Friction];
+  const GatherFn gather_ff = select_kernels(select_simd_).gather_ff[Friction];
 
 #pragma omp parallel num_threads(T) if (T > 1)
   {
@@ -131,7 +132,7 @@ void Engine::force_loop(bool kick) {
       i = select(pass1, i, i_end, n);
       const std::uint32_t nff = n.ff, nfb = n.fb, nwl = n.wall;
       // pass 2
-      gather<Friction>(ff, P, tb.ff, nff, a.max_approach, a.max_overlap[0]);
+      gather_ff(ff, tb.ff, nff, a.max_approach, a.max_overlap[0]);
       gather<Friction>(fb, P, tb.fb, nfb, a.max_approach, a.max_overlap[1]);
       gather<Friction>(wl, P, tb.wall, nwl, a.max_approach, a.max_overlap[2]);
       // passes 3-5

@@ -11,6 +11,7 @@
 
 #include "basalt/dem/engine.hpp"
 #include "engine_internal.hpp"
+#include "kick_drift.hpp"
 
 namespace basalt::dem {
 
@@ -34,48 +35,23 @@ void Engine::step() {
   const int nl = n_layers_;
   layer_box_.assign(static_cast<std::size_t>(T) * 6 * static_cast<std::size_t>(nl),
                     std::numeric_limits<double>::infinity());
-  const double z_reach = z_base_reach_;
   double gw[64] = {0}, md[64] = {0}, bad[64] = {0};
   // first half kick + drift (velocity Verlet), gravity work with the mid-step velocity
+  const kick::DriftArrays arrays{x_.data(), y_.data(), z_.data(), vx_.data(), vy_.data(), vz_.data(),
+                                 wx_.data(), wy_.data(), wz_.data(), fx_.data(), fy_.data(), fz_.data(),
+                                 tx_.data(), ty_.data(), tz_.data(), radius_.data(), mass_.data(),
+                                 inv_mass_.data(), inv_inertia_.data(), x_ref_.data(), y_ref_.data(),
+                                 z_ref_.data(), layer_of_.data(), jdata_.data()};
+  const kick::DriftStep drift{dt, hdt, {g_[0], g_[1], g_[2]}, z_base_reach_};
+  const kick::KickDriftFn kick_drift = kick::drift_kernels(select_simd_).fn[rot];
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();
-    double work = 0, maxd = 0, sum = 0;
     double* box = layer_box_.data() + static_cast<std::size_t>(t) * 6 * static_cast<std::size_t>(nl);
-    for (std::size_t i = detail::chunk(N, t, T); i < detail::chunk(N, t + 1, T); ++i) {
-      const double im = inv_mass_[i];
-      vx_[i] += hdt * fx_[i] * im;
-      vy_[i] += hdt * fy_[i] * im;
-      vz_[i] += hdt * fz_[i] * im;
-      x_[i] += dt * vx_[i];
-      y_[i] += dt * vy_[i];
-      z_[i] += dt * vz_[i];
-      // v_{n+1} predicted as v_{n+1/2} + dt/2 a_n: the damping and friction laws then see a
-      // second-order velocity (with v_{n+1/2} the restitution error is first order in dt).
-      const double pvx = vx_[i] + hdt * fx_[i] * im;
-      const double pvy = vy_[i] + hdt * fy_[i] * im;
-      const double pvz = vz_[i] + hdt * fz_[i] * im;
-      if (rot) {
-        const double ii = inv_inertia_[i];
-        wx_[i] += hdt * tx_[i] * ii;
-        wy_[i] += hdt * ty_[i] * ii;
-        wz_[i] += hdt * tz_[i] * ii;
-      }
-      jdata_[i] = PackedParticle{x_[i], y_[i], z_[i], radius_[i], pvx, pvy, pvz, mass_[i],
-                                 vx_[i], vy_[i], vz_[i], 0.0, wx_[i], wy_[i], wz_[i], 0.0};
-      work += mass_[i] * (g_[0] * vx_[i] + g_[1] * vy_[i] + g_[2] * vz_[i]);
-      // displacement since the last rebuild: layer boxes and the base test (lists_need_rebuild)
-      const double ex = x_[i] - x_ref_[i], ey = y_[i] - y_ref_[i], ez = z_[i] - z_ref_[i];
-      double* b = box + 6 * static_cast<std::size_t>(layer_of_[i]);
-      b[0] = std::min(b[0], ex); b[1] = std::min(b[1], ey); b[2] = std::min(b[2], ez);
-      b[3] = std::min(b[3], -ex); b[4] = std::min(b[4], -ey); b[5] = std::min(b[5], -ez);
-      const double d2 = ex * ex + ey * ey + ez * ez;
-      sum += d2;  // NaN detection
-      maxd = std::max(maxd, z_[i] < z_reach ? d2 : 0.0);
-    }
-    gw[t] = work * dt;
-    md[t] = maxd;
-    bad[t] = sum;
+    const kick::DriftSums s = kick_drift(arrays, drift, detail::chunk(N, t, T), detail::chunk(N, t + 1, T), box);
+    gw[t] = s.work * dt;
+    md[t] = s.max_low2;
+    bad[t] = s.d2_sum;
   }
   double max_low2 = 0;
   bool finite = true;

@@ -3,9 +3,9 @@
 // same order, the same blocks, touch flags and cleared histories, on a synthetic set of lists
 // (random, near-touching, exactly touching and one-ulp borderline pairs, every image code, lists
 // of every length 0-13, hence every remainder modulo the lanes) and on the lists of a small
-// flowing scene; and a flow whose distance test runs at a vector level is bitwise the flow whose
-// test runs at the scalar level, at the same law level. Levels this CPU or build lacks are
-// reported as skipped.
+// flowing scene; and a flow whose exact passes (the distance test, the flow-flow gather and the
+// kick-drift) run at a vector level is bitwise the flow whose exact passes run at the scalar
+// level, at the same law level. Levels this CPU or build lacks are reported as skipped.
 #include <gtest/gtest.h>
 
 #include <array>
@@ -357,11 +357,13 @@ TEST_P(SimdDistanceTest, SceneListsSameContactsInTheSameOrder) {
   expect_same_as_scalar(GetParam(), in, {64, 16, 8}, "scene, small blocks");
 }
 
-// A flow with the distance test at the level is bitwise the flow with the scalar test at the
-// same law level: positions, velocities, spins and the energy ledger after 4000 steps of a flow
-// that starts (contacts opening and closing, rebuilds), on a lattice base (flow-flow and
-// flow-base) and a random one with its floor (the wall too), on one thread and two.
-TEST_P(SimdDistanceTest, FlowBitwiseTheScalarDistanceTest) {
+// A flow with the exact passes (distance test, flow-flow gather, kick-drift) at the level is
+// bitwise the flow with them at scalar, at the same law level: positions, velocities, spins and
+// the contact energy channels after 4000 steps of a flow that starts (contacts opening and
+// closing, rebuilds), on a lattice base (flow-flow and flow-base) and a random one with its floor
+// (the wall too), on one thread and two; the gravity work (a sum over the particles in lanes) to
+// round-off.
+TEST_P(SimdDistanceTest, FlowBitwiseWithTheExactPassesAtScalar) {
   const SimdLevel level = GetParam();
   for (const BaseKind base : {BaseKind::lattice, BaseKind::random}) {
     for (const int threads : {1, 2}) {
@@ -370,11 +372,11 @@ TEST_P(SimdDistanceTest, FlowBitwiseTheScalarDistanceTest) {
       sc.r.threads = threads;
       sc.r.min_particles_per_thread = 1;
       Simulation a(sc.m, sc.b, sc.f, sc.r), b(sc.m, sc.b, sc.f, sc.r);
-      b.engine().set_distance_test_level(SimdLevel::scalar);
+      b.engine().set_exact_level(SimdLevel::scalar);
       a.resume(flowing_state(base));
       b.resume(flowing_state(base));
-      ASSERT_EQ(a.engine().distance_test_level(), level);
-      ASSERT_EQ(b.engine().distance_test_level(), SimdLevel::scalar);
+      ASSERT_EQ(a.engine().exact_level(), level);
+      ASSERT_EQ(b.engine().exact_level(), SimdLevel::scalar);
       ASSERT_EQ(b.engine().simd_level(), level);
       a.engine().run_steps(4000);
       b.engine().run_steps(4000);
@@ -393,6 +395,9 @@ TEST_P(SimdDistanceTest, FlowBitwiseTheScalarDistanceTest) {
       EXPECT_EQ(ea.energy().dissipation(), eb.energy().dissipation()) << at;
       EXPECT_EQ(ea.energy().base_work_on_flow, eb.energy().base_work_on_flow) << at;
       EXPECT_EQ(ea.step_count(), eb.step_count()) << at;
+      EXPECT_NEAR(ea.energy().gravity_work, eb.energy().gravity_work,
+                  1e-13 * std::abs(eb.energy().gravity_work)) << at;
+      EXPECT_GT(std::abs(eb.energy().gravity_work), 0.0) << at;
       std::printf("%s: %zu particles, %zu contacts, t = %.4f s, KE %.9e J, bitwise\n", at.c_str(),
                   ea.size(), ea.contact_count(), ea.time(), ea.kinetic_energy());
     }

@@ -10,6 +10,7 @@
 
 #include "../contact_law_pass.hpp"
 #include "../contact_select.hpp"
+#include "../kick_drift.hpp"
 #include "basalt/dem/simd.hpp"
 
 namespace basalt::dem {
@@ -166,6 +167,16 @@ const SelectKernels& select_kernels(SimdLevel level) {
 }
 
 }  // namespace contact
+
+namespace kick {
+// (AVX-512 runs AVX2's: drift_kernels.cpp says why)
+const DriftKernels& drift_kernels(SimdLevel level) {
+  return contact::at_level(level, "kick-drift", [](auto l) -> const DriftKernels& {
+    constexpr SimdLevel L = decltype(l)::value == SimdLevel::avx512 ? SimdLevel::avx2 : decltype(l)::value;
+    return level_drift_kernels<L>();
+  });
+}
+}  // namespace kick
 
 LawSums evaluate_contact_laws(SimdLevel level, const PairParams& p, ContactBatch& b,
                               std::uint32_t nc, TangentialHistory* H, double dt, bool friction,

@@ -121,6 +121,22 @@ struct Lanes<xsimd::batch<double, A>> {
       r = xsimd::swizzle(xsimd::select(Low(), ry23, yr01), Swap());
     }
   }
+  /// The inverse of columns: lane l of x, y, z, r as the row of four doubles at row[l] (aligned
+  /// to 32 bytes).
+  static void store_rows(const V& x, const V& y, const V& z, const V& r, double* const row[width]) {
+    if constexpr (width == 2) {  // (x0, x1), (y0, y1) -> (x0, y0), (x1, y1); the same for (z, r)
+      xsimd::zip_lo(x, y).store_aligned(row[0]);
+      xsimd::zip_lo(z, r).store_aligned(row[0] + 2);
+      xsimd::zip_hi(x, y).store_aligned(row[1]);
+      xsimd::zip_hi(z, r).store_aligned(row[1] + 2);
+    } else {  // a 4 x 4 transposition is its own inverse
+      Row t[width];
+      t[0].a[0] = x; t[1].a[0] = y; t[2].a[0] = z; t[3].a[0] = r;
+      V p[width];
+      columns(t, p[0], p[1], p[2], p[3]);
+      for (std::uint32_t l = 0; l < width; ++l) p[l].store_aligned(row[l]);
+    }
+  }
   /// Lane l's mask as 0 or 1 in flag[l].
   static void flags(const xsimd::batch_bool<double, A>& mask, std::uint64_t flag[width]) {
     using U = xsimd::batch<std::uint64_t, A>;

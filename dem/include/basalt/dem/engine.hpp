@@ -141,14 +141,16 @@ class Engine {
   /// The instruction set the contact laws run on (RunSpec::simd resolved at construction;
   /// simd_level_name in simd.hpp names it).
   SimdLevel simd_level() const { return simd_; }
-  /// The instruction set of the force loop's distance test (pass 1): the laws' (simd_level()),
-  /// unless set_distance_test_level changed it.
-  SimdLevel distance_test_level() const { return select_simd_; }
-  /// For tests and benchmarks: the distance test alone at another level (resolved as
-  /// RunSpec::simd is; std::invalid_argument for one this process cannot run). Every level
-  /// selects the same contacts in the same order (docs/dem-force-loop.md, "Vector contact laws"), so the
-  /// trajectory is the same bitwise. Not stored in checkpoints.
-  void set_distance_test_level(SimdLevel level) { select_simd_ = resolve_simd_level(level); }
+  /// The instruction set of the exact passes, which every level computes bitwise as the scalar
+  /// code does: the force loop's distance test and flow-flow gather (passes 1 and 2) and the first
+  /// half of a step (kick and drift). The laws' (simd_level()), unless set_exact_level changed it.
+  SimdLevel exact_level() const { return select_simd_; }
+  /// For tests and benchmarks: the exact passes alone at another level (resolved as RunSpec::simd
+  /// is; std::invalid_argument for one this process cannot run). Every level selects the same
+  /// contacts in the same order, gathers the same geometry and moves the particles alike
+  /// (docs/dem-force-loop.md, "Vector contact laws"), so the trajectory is the same bitwise; only
+  /// the gravity work's sum over particles may differ in its last bits. Not stored in checkpoints.
+  void set_exact_level(SimdLevel level) { select_simd_ = resolve_simd_level(level); }
   /// For tests and benchmarks: views of the particles and lists the next force evaluation's
   /// distance test reads (valid until the engine is stepped or edited; DistanceTest in simd.hpp
   /// runs the test on them). Throws std::logic_error before the first step.

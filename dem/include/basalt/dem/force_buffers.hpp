@@ -34,7 +34,7 @@ struct ContactBatch {
   std::size_t cap = 0;             ///< contacts the batch holds
   std::size_t stride = 0;          ///< cap rounded up to kLanes: the length of a column
   std::vector<std::uint32_t> i;  ///< flow particle
-  std::vector<std::uint32_t> j;  ///< partner: flow index, base index, 0 for the wall
+  std::vector<std::uint32_t> j;  ///< partner: flow index, base index, 0 for the wall (stride long: the vector gather's tail lanes write it)
   std::vector<std::uint32_t> k;  ///< list entry (the wall: the particle), indexes the history
   std::vector<double> col;       // kColumns x stride
   /// The distance test's outcome (0 or 1) of each candidate of a group, before the touching ones
@@ -43,7 +43,7 @@ struct ContactBatch {
   void reserve(std::size_t n) {
     cap = n;
     stride = (n + kLanes - 1) / kLanes * kLanes;
-    i.resize(n); j.resize(n); k.resize(n);
+    i.resize(n); j.resize(stride); k.resize(n);
     col.resize(kColumns * stride);
     touch.resize(stride);
   }
