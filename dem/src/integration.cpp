@@ -96,52 +96,16 @@ template <bool Friction>
 void Engine::reduce_and_kick(int t, bool kick) {
   // Runs inside the force loop's parallel region, after its barrier: thread t reduces its chunk
   // of particles over the threads' accumulators in a fixed order (deterministic for a given
-  // thread count), leaves them primed for the next evaluation, and kicks. (Array pointers in
-  // locals: through the members every store would reload them.)
+  // thread count), leaves them primed for the next evaluation, and kicks (kick_drift.hpp).
   const std::size_t N = size();
   const int T = threads_eff_;
-  const double gx = g_[0], gy = g_[1], gz = g_[2];
-  const double hdt = 0.5 * run_.dt;
-  ForceAccumulator* __restrict const acc = facc_.data();
-  const double* __restrict const mass = mass_.data();
-  const double* __restrict const inv_mass = inv_mass_.data();
-  const double* __restrict const inv_inertia = inv_inertia_.data();
-  double* __restrict const fx = fx_.data();
-  double* __restrict const fy = fy_.data();
-  double* __restrict const fz = fz_.data();
-  double* __restrict const tx = tx_.data();
-  double* __restrict const ty = ty_.data();
-  double* __restrict const tz = tz_.data();
-  double* __restrict const vx = vx_.data();
-  double* __restrict const vy = vy_.data();
-  double* __restrict const vz = vz_.data();
-  double* __restrict const wx = wx_.data();
-  double* __restrict const wy = wy_.data();
-  double* __restrict const wz = wz_.data();
-  for (std::size_t i = detail::chunk(N, t, T); i < detail::chunk(N, t + 1, T); ++i) {
-    ForceAccumulator s = acc[i];
-    const double m = mass[i];
-    acc[i] = ForceAccumulator{{m * gx, m * gy, m * gz}, {0, 0, 0}, {0, 0}};  // primed for the next
-    for (int q = 1; q < T; ++q) {
-      ForceAccumulator& b = acc[static_cast<std::size_t>(q) * N + i];
-      for (int c = 0; c < 3; ++c) { s.f[c] += b.f[c]; s.t[c] += b.t[c]; }
-      b = ForceAccumulator{};
-    }
-    fx[i] = s.f[0]; fy[i] = s.f[1]; fz[i] = s.f[2];
-    tx[i] = s.t[0]; ty[i] = s.t[1]; tz[i] = s.t[2];
-    if (kick) {
-      const double im = inv_mass[i];
-      vx[i] += hdt * fx[i] * im;
-      vy[i] += hdt * fy[i] * im;
-      vz[i] += hdt * fz[i] * im;
-      if constexpr (Friction) {
-        const double ii = inv_inertia[i];
-        wx[i] += hdt * tx[i] * ii;
-        wy[i] += hdt * ty[i] * ii;
-        wz[i] += hdt * tz[i] * ii;
-      }
-    }
-  }
+  const kick::KickArrays arrays{facc_.data(), N, T, fx_.data(), fy_.data(), fz_.data(), tx_.data(),
+                                ty_.data(), tz_.data(), vx_.data(), vy_.data(), vz_.data(),
+                                wx_.data(), wy_.data(), wz_.data(), mass_.data(), inv_mass_.data(),
+                                inv_inertia_.data()};
+  const kick::DriftStep s{run_.dt, 0.5 * run_.dt, {g_[0], g_[1], g_[2]}, z_base_reach_};
+  kick::drift_kernels(select_simd_).reduce_kick[Friction](arrays, s, detail::chunk(N, t, T),
+                                                          detail::chunk(N, t + 1, T), kick);
 }
 
 template void Engine::reduce_and_kick<true>(int, bool);

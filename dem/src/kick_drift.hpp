@@ -1,9 +1,12 @@
 #pragma once
-// The first half of a velocity-Verlet step (docs/dem-force-loop.md, "Integration and neighbour
-// search") over one thread's share of the particles: the half kick, the drift, the predicted
-// velocity and the packed copies the force loop reads (PackedParticle), and what the step needs
-// of the new positions: the gravity work, the displacement since the last rebuild per layer
-// (its box) and near the base (its largest square), and a sum that is NaN if any position is.
+// The two halves of a velocity-Verlet step (docs/dem-force-loop.md, "Integration and neighbour
+// search") over one thread's share of the particles. The first: the half kick, the drift, the
+// predicted velocity and the packed copies the force loop reads (PackedParticle), and what the
+// step needs of the new positions: the gravity work, the displacement since the last rebuild per
+// layer (its box) and near the base (its largest square), and a sum that is NaN if any position
+// is. The second, after the force loop: the reduction of the threads' force accumulators in
+// thread order, which leaves them primed for the next evaluation (gravity in thread 0's), and
+// the second half kick.
 //
 // Written once for a value type V, like the passes of the force loop: `double`, one particle per
 // iteration (the reference, kick_drift.cpp), or an xsimd batch, one particle per lane
@@ -82,11 +85,54 @@ template <bool Rotation>
   sums.max_low2 = sums.max_low2 < low ? low : sums.max_low2;  // std::max
 }
 
-/// One level's kernel of the first half of the step for the particles [i0, i1), by [Rotation].
+/// The arrays of the second half: the accumulators of T threads, N particles each (thread q's
+/// at acc + q N), and what the reduction writes and the kick updates.
+struct KickArrays {
+  ForceAccumulator* acc;
+  std::size_t N;
+  int T;
+  double *fx, *fy, *fz, *tx, *ty, *tz, *vx, *vy, *vz, *wx, *wy, *wz;
+  const double *mass, *inv_mass, *inv_inertia;
+};
+
+/// Particle i's second half, the scalar reference (the vector kernel computes these operations in
+/// this order in every lane): the threads' sums in thread order, thread 0's accumulator primed
+/// with the weight and the others' zeroed, then, with `kick`, the half kick.
+template <bool Rotation>
+[[gnu::always_inline]] inline void reduce_kick_one(const KickArrays& a, const DriftStep& s,
+                                                   std::size_t i, bool kick) {
+  ForceAccumulator f = a.acc[i];
+  const double m = a.mass[i];
+  a.acc[i] = ForceAccumulator{{m * s.g[0], m * s.g[1], m * s.g[2]}, {0, 0, 0}, {0, 0}};
+  for (int q = 1; q < a.T; ++q) {
+    ForceAccumulator& b = a.acc[static_cast<std::size_t>(q) * a.N + i];
+    for (int c = 0; c < 3; ++c) { f.f[c] += b.f[c]; f.t[c] += b.t[c]; }
+    b = ForceAccumulator{};
+  }
+  a.fx[i] = f.f[0]; a.fy[i] = f.f[1]; a.fz[i] = f.f[2];
+  a.tx[i] = f.t[0]; a.ty[i] = f.t[1]; a.tz[i] = f.t[2];
+  if (kick) {
+    const double im = a.inv_mass[i];
+    a.vx[i] += s.hdt * a.fx[i] * im;
+    a.vy[i] += s.hdt * a.fy[i] * im;
+    a.vz[i] += s.hdt * a.fz[i] * im;
+    if constexpr (Rotation) {
+      const double ii = a.inv_inertia[i];
+      a.wx[i] += s.hdt * a.tx[i] * ii;
+      a.wy[i] += s.hdt * a.ty[i] * ii;
+      a.wz[i] += s.hdt * a.tz[i] * ii;
+    }
+  }
+}
+
+/// One level's kernels for the particles [i0, i1): the first half of the step and the second,
+/// by [Rotation].
 using KickDriftFn = DriftSums (*)(const DriftArrays&, const DriftStep&, std::size_t, std::size_t,
                                   double*);
+using ReduceKickFn = void (*)(const KickArrays&, const DriftStep&, std::size_t, std::size_t, bool);
 struct DriftKernels {
   KickDriftFn fn[2];
+  ReduceKickFn reduce_kick[2];
 };
 
 /// The kernels of one level (scalar: kick_drift.cpp; sse2 and avx2: dem/src/simd/drift_kernels.cpp;
