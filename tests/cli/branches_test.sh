@@ -5,12 +5,14 @@ basalt=$1 src=$2 name=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL($name): $*" >&2; exit 1; }
+# The default case as a copy elsewhere needs its start profile by an absolute path (relative paths
+# are relative to the case file).
+default_case() { sed -e "s|^start_profile = \"|start_profile = \"$(cd "$src/cases" && pwd)/|" "$src/cases/default.toml"; }
 
 # The energy-flux column on a rough lattice (R_a = 0.75, M = 22, the paper's phi_c): a fold pair
 # near theta = 27 deg (docs/column-branches.md, "Branches and their stability").
-sed -e 's/^spacing = .*/roughness = 0.75/' \
-    -e 's/^models = .*/models = ["column"]\nhold_up_over_d = 22.0\nkinetic_phi_c = 0.58/' \
-    "$src/cases/default.toml" >"$work/rough.toml"
+default_case | sed -e 's/^spacing = .*/roughness = 0.75/' \
+    -e 's/^models = .*/models = ["column"]\nhold_up_over_d = 22.0\nkinetic_phi_c = 0.58/' >"$work/rough.toml"
 printf '[continuum.column]\nbase_condition = "energy_flux"\n' >>"$work/rough.toml"
 
 case $name in

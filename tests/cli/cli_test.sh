@@ -6,6 +6,9 @@ basalt=$1 src=$2 name=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL($name): $*" >&2; exit 1; }
+# The default case as a copy elsewhere needs its start profile by an absolute path (relative paths
+# are relative to the case file).
+default_case() { sed -e "s|^start_profile = \"|start_profile = \"$(cd "$src/cases" && pwd)/|" "$src/cases/default.toml"; }
 
 case $name in
 check_accepts_default)
@@ -51,7 +54,7 @@ solve_all_models_with_plot)
   [[ -s $work/o/profiles.png ]] || fail "no combined plot"
   ;;
 solve_no_steady_flow)
-  sed -e 's/^theta_deg = .*/theta_deg = 18.0/' "$src/cases/default.toml" >"$work/slow.toml"
+  default_case | sed -e 's/^theta_deg = .*/theta_deg = 18.0/' >"$work/slow.toml"
   "$basalt" solve "$work/slow.toml" --model local --out "$work/o" 2>"$work/err" >/dev/null; rc=$?
   [[ $rc == 3 ]] || fail "exit $rc, want 3"
   grep -q "no steady flow" "$work/err" || fail "message: $(cat "$work/err")"
@@ -71,7 +74,7 @@ fit_recovers_local_model_laws)
   # Profiles of the local model are built from mu(I), phi(I), sqrt(T) = alpha gammadot d and
   # the Navier slip law; basalt fit must give those laws back.
   mk() {  # theta R_a dir
-    sed -e "s/^theta_deg = .*/theta_deg = $1/" -e "s/^H_over_d = .*/H_over_d = 40.0/" "$src/cases/default.toml" >"$work/c.toml"
+    default_case | sed -e "s/^theta_deg = .*/theta_deg = $1/" -e "s/^H_over_d = .*/H_over_d = 40.0/" >"$work/c.toml"
     if [[ $2 == 0 ]]; then
       /usr/bin/python3 - "$work/c.toml" <<'PY'
 import re, sys
@@ -100,7 +103,7 @@ PY
 compare_reuse_against_itself)
   # A model compared with its own profile as the reference must show zero error, and the
   # table must name every model of the case.
-  sed -e "s/^H_over_d = .*/H_over_d = 40.0/" "$src/cases/default.toml" >"$work/c.toml"
+  default_case | sed -e "s/^H_over_d = .*/H_over_d = 40.0/" >"$work/c.toml"
   "$basalt" solve "$work/c.toml" --model local --out "$work/ref" --no-plot >/dev/null || fail "solve"
   sed -i 's/^\[output\]$/[output]\nplot = false/' "$work/c.toml"
   grep -q '^plot = false' "$work/c.toml" || fail "case edit"
@@ -342,7 +345,7 @@ calibrate_reproduces_the_shipped_closure)
   done
   ;;
 calibrate_refuses_incomplete_run)
-  mkdir -p "$work/run/dem"; cp "$src/cases/default.toml" "$work/run/case.toml"
+  mkdir -p "$work/run/dem"; default_case >"$work/run/case.toml"
   "$basalt" calibrate "$work/run" --out "$work/cal.toml" 2>"$work/err"; rc=$?
   [[ $rc != 0 ]] || fail "exit 0 on a run without DEM profile"
   grep -q "training run .*run: .*dem/profile.csv is missing" "$work/err" || fail "message: $(cat "$work/err")"
@@ -415,7 +418,7 @@ sweep_nonlocal_matches_solve)
   abs=$(cd "$src" && pwd)/cases/default.toml
   printf 'case = "%s"\nmodels = ["nonlocal", "local", "local_basal"]\n[[axis]]\nparameter = "R_a"\nvalues = [0.15, 0.6]\n' "$abs" >"$work/s.toml"
   "$basalt" sweep "$work/s.toml" --out "$work/o" --no-plot >/dev/null 2>"$work/err" || fail "sweep exit $?: $(cat "$work/err")"
-  sed -e 's/^spacing = .*/roughness = 0.6/' "$src/cases/default.toml" >"$work/c.toml"
+  default_case | sed -e 's/^spacing = .*/roughness = 0.6/' >"$work/c.toml"
   "$basalt" solve "$work/c.toml" --model nonlocal --out "$work/n" --no-plot >/dev/null || fail "solve exit $?"
   /usr/bin/python3 - "$work/o/table.csv" "$work/n/summary.json" <<'PY' || fail "table: $(cat "$work/o/table.csv")"
 import csv, json, sys
