@@ -14,45 +14,45 @@
 
 namespace basalt::dem::contact {
 
+/// The batch columns pass 2 writes and the contacts' particle, partner and entry columns, as plain
+/// pointers. Held in a local copy, which stores through the columns cannot alias.
+struct GatherColumns {
+  double *nx, *ny, *nz, *delta, *ai, *aj, *R_star, *m_star, *vn, *vtx, *vty, *vtz;
+  const std::uint32_t* i;
+  std::uint32_t* j;
+  const std::uint32_t* k;
+};
+[[gnu::always_inline]] inline GatherColumns gather_columns(ContactBatch& b) {
+  using B = ContactBatch;
+  return {b.column(B::nx), b.column(B::ny), b.column(B::nz), b.column(B::delta), b.column(B::ai),
+          b.column(B::aj), b.column(B::R_star), b.column(B::m_star), b.column(B::vn),
+          b.column(B::vtx), b.column(B::vty), b.column(B::vtz), b.i.data(), b.j.data(), b.k.data()};
+}
+
 /// Pass 2: the geometry and relative velocity of the `nc` selected contacts into the batch
 /// columns, and the largest approach speed and overlap / (r_min x bound) seen.
 template <bool Friction, class Kind>
 [[gnu::always_inline]] inline void gather(const Kind& kind, const PackedParticle* P,
                                           ContactBatch& b, std::uint32_t nc, double& max_approach,
                                           double& max_overlap) {
-  using B = ContactBatch;
-  double* __restrict const NX = b.column(B::nx);
-  double* __restrict const NY = b.column(B::ny);
-  double* __restrict const NZ = b.column(B::nz);
-  double* __restrict const DL = b.column(B::delta);
-  double* __restrict const AI = b.column(B::ai);
-  double* __restrict const AJ = b.column(B::aj);
-  double* __restrict const RS = b.column(B::R_star);
-  double* __restrict const MS = b.column(B::m_star);
-  double* __restrict const VN = b.column(B::vn);
-  double* __restrict const VTX = b.column(B::vtx);
-  double* __restrict const VTY = b.column(B::vty);
-  double* __restrict const VTZ = b.column(B::vtz);
-  const std::uint32_t* __restrict const CI = b.i.data();
-  std::uint32_t* __restrict const CJ = b.j.data();
-  const std::uint32_t* __restrict const CK = b.k.data();
+  const GatherColumns c = gather_columns(b);
   double max_app = max_approach, max_ov = max_overlap;
   for (std::uint32_t q = 0; q < nc; ++q) {
-    const std::uint32_t k = CK[q];
-    CJ[q] = kind.partner(k);
-    const ContactGeometry g = kind.template geometry<Friction>(P[CI[q]], k);
+    const std::uint32_t k = c.k[q];
+    c.j[q] = kind.partner(k);
+    const ContactGeometry g = kind.template geometry<Friction>(P[c.i[q]], k);
     max_app = std::max(max_app, -g.vn);
     kind.track_overlap(g, max_ov);
-    NX[q] = g.n[0]; NY[q] = g.n[1]; NZ[q] = g.n[2];
-    DL[q] = g.delta;
-    AI[q] = g.ai; AJ[q] = g.aj;
-    RS[q] = g.R_star;
-    MS[q] = g.m_star;
-    VN[q] = g.vn;
+    c.nx[q] = g.n[0]; c.ny[q] = g.n[1]; c.nz[q] = g.n[2];
+    c.delta[q] = g.delta;
+    c.ai[q] = g.ai; c.aj[q] = g.aj;
+    c.R_star[q] = g.R_star;
+    c.m_star[q] = g.m_star;
+    c.vn[q] = g.vn;
     if constexpr (Friction) {
-      VTX[q] = g.vt[0];
-      VTY[q] = g.vt[1];
-      VTZ[q] = g.vt[2];
+      c.vtx[q] = g.vt[0];
+      c.vty[q] = g.vt[1];
+      c.vtz[q] = g.vt[2];
     }
   }
   max_approach = max_app;
@@ -85,23 +85,8 @@ void gather_flow_flow(const FlowFlowContacts& ff, ContactBatch& b, std::uint32_t
     gather<Friction>(ff, ff.P, b, nc, max_approach, max_overlap);
   } else {
     using L = Lanes<V>;
-    using B = ContactBatch;
     constexpr std::uint32_t W = L::width;
-    double* __restrict const NX = b.column(B::nx);
-    double* __restrict const NY = b.column(B::ny);
-    double* __restrict const NZ = b.column(B::nz);
-    double* __restrict const DL = b.column(B::delta);
-    double* __restrict const AI = b.column(B::ai);
-    double* __restrict const AJ = b.column(B::aj);
-    double* __restrict const RS = b.column(B::R_star);
-    double* __restrict const MS = b.column(B::m_star);
-    double* __restrict const VN = b.column(B::vn);
-    double* __restrict const VTX = b.column(B::vtx);
-    double* __restrict const VTY = b.column(B::vty);
-    double* __restrict const VTZ = b.column(B::vtz);
-    const std::uint32_t* __restrict const CI = b.i.data();
-    std::uint32_t* __restrict const CJ = b.j.data();
-    const std::uint32_t* __restrict const CK = b.k.data();
+    const GatherColumns c = gather_columns(b);
     const PackedParticle* const P = ff.P;
     const V bound(ff.overlap_bound), half(0.5), one(1.0);
     V max_app(max_approach), max_ov(max_overlap);
@@ -110,9 +95,9 @@ void gather_flow_flow(const FlowFlowContacts& ff, ContactBatch& b, std::uint32_t
       const PackedParticle* pj[W];
       typename L::Row shift[W];
       for (std::uint32_t l = 0; l < W; ++l) {
-        const std::uint32_t c = std::min(q + l, nc - 1), k = CK[c], j = ff.partner_of[k];
-        CJ[q + l] = j;
-        pi[l] = P + CI[c];
+        const std::uint32_t cq = std::min(q + l, nc - 1), k = c.k[cq], j = ff.partner_of[k];
+        c.j[q + l] = j;
+        pi[l] = P + c.i[cq];
         pj[l] = P + j;
         shift[l] = L::row(ff.shift->row[ff.image[k]]);
       }
@@ -133,12 +118,12 @@ void gather_flow_flow(const FlowFlowContacts& ff, ContactBatch& b, std::uint32_t
       const V r_min = select(Rj < Ri, Rj, Ri);  // std::min(Ri, Rj)
       const V inv_den = one / (rs * (mi + mj));
       const V vn = (pvxi - pvxj) * n0 + (pvyi - pvyj) * n1 + (pvzi - pvzj) * n2;
-      L::store(NX + q, n0); L::store(NY + q, n1); L::store(NZ + q, n2);
-      L::store(DL + q, delta);
-      L::store(AI + q, ai); L::store(AJ + q, aj);
-      L::store(RS + q, Ri * Rj * (mi + mj) * inv_den);
-      L::store(MS + q, mi * mj * rs * inv_den);
-      L::store(VN + q, vn);
+      L::store(c.nx + q, n0); L::store(c.ny + q, n1); L::store(c.nz + q, n2);
+      L::store(c.delta + q, delta);
+      L::store(c.ai + q, ai); L::store(c.aj + q, aj);
+      L::store(c.R_star + q, Ri * Rj * (mi + mj) * inv_den);
+      L::store(c.m_star + q, mi * mj * rs * inv_den);
+      L::store(c.vn + q, vn);
       max_app = select(max_app < -vn, -vn, max_app);  // std::max(max_app, -vn)
       const V rmin = r_min * bound;  // track_sphere_overlap
       max_ov = select(delta > max_ov * rmin, delta / rmin, max_ov);
@@ -153,9 +138,9 @@ void gather_flow_flow(const FlowFlowContacts& ff, ContactBatch& b, std::uint32_t
         const V vr1 = vyi - vyj - (oz * n0 - ox * n2);
         const V vr2 = vzi - vzj - (ox * n1 - oy * n0);
         const V vnm = vr0 * n0 + vr1 * n1 + vr2 * n2;  // tangential_part
-        L::store(VTX + q, vr0 - vnm * n0);
-        L::store(VTY + q, vr1 - vnm * n1);
-        L::store(VTZ + q, vr2 - vnm * n2);
+        L::store(c.vtx + q, vr0 - vnm * n0);
+        L::store(c.vty + q, vr1 - vnm * n1);
+        L::store(c.vtz + q, vr2 - vnm * n2);
       }
     }
     alignas(64) double app[W], ov[W];
