@@ -12,11 +12,13 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <limits>
 #include <random>
 #include <string>
 #include <vector>
 
 #include "basalt/dem/simd.hpp"
+#include "dem_test_util.hpp"
 #include "simd_levels.hpp"
 #include "basalt/dem/simulation.hpp"
 #include "test_scene.hpp"
@@ -400,6 +402,26 @@ TEST_P(SimdDistanceTest, FlowBitwiseWithTheExactPassesAtScalar) {
       EXPECT_GT(std::abs(eb.energy().gravity_work), 0.0) << at;
       std::printf("%s: %zu particles, %zu contacts, t = %.4f s, KE %.9e J, bitwise\n", at.c_str(),
                   ea.size(), ea.contact_count(), ea.time(), ea.kinetic_energy());
+    }
+  }
+}
+
+// The kick-drift's check of the positions at every level: a particle with a non-finite velocity,
+// in any lane of a vector or in the tail of the 55 particles (55 = 13 x 4 + 3 = 27 x 2 + 1), stops
+// the step with a diagnosis.
+TEST_P(SimdDistanceTest, ANonFiniteVelocityStopsTheStepInAnyLane) {
+  for (std::size_t bad = 0; bad < 55; ++bad) {
+    Engine eng = test::small_chute(5e-6, 11, 5, 1, 7);
+    eng.set_exact_level(GetParam());
+    ASSERT_EQ(eng.size(), 55u);
+    eng.run_steps(3);
+    eng.set_velocity(bad, std::numeric_limits<double>::quiet_NaN(), 0.0, 0.0);
+    try {
+      eng.step();
+      ADD_FAILURE() << "particle " << bad << ": a NaN velocity went unnoticed";
+    } catch (const SimulationError& e) {
+      EXPECT_NE(std::string(e.what()).find("non-finite position"), std::string::npos)
+          << "particle " << bad << ": " << e.what();
     }
   }
 }
