@@ -3,10 +3,15 @@
 // definitions, grid and accuracy in docs/shallow-closures.md, "Closures from the column").
 #include "basalt/continuum/shallow_closure.hpp"
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <exception>
 #include <optional>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include "basalt/continuum/column.hpp"       // ColumnSolveError
 #include "basalt/continuum/local_model.hpp"  // NoSteadyFlow
@@ -228,26 +233,55 @@ void check_grid(const TabulationGrid& g) {
 
 }  // namespace
 
-ClosureTable tabulate_closures(const TabulationGrid& g, const SteadySolve& solve) {
+ClosureTable tabulate_closures(const TabulationGrid& g, const SteadySolve& solve, unsigned threads) {
   check_grid(g);
   ClosureTable t;
   for (int k = 0; k < g.branch_nodes; ++k) t.s.push_back(static_cast<double>(k) / (g.branch_nodes - 1));
+  // Every (R_a, h) is sampled on its own, so the rows are shared out to the threads and
+  // collected in grid order: the table is the same for any thread count.
+  struct Cell {
+    std::optional<ClosureRow> row;
+    std::string why;
+    int edge_solve_failures = 0;
+    std::exception_ptr error;
+  };
+  const std::size_t nh = g.h.size(), n = g.R_a.size() * nh;
+  std::vector<Cell> cells(n);
+  std::atomic<std::size_t> next{0};
+  auto worker = [&] {
+    for (std::size_t c = next++; c < n; c = next++) {
+      try {
+        RowSampler sampler{g, solve, g.R_a[c / nh], g.h[c % nh]};
+        cells[c].row = sampler.sample(t.s, cells[c].why);
+        cells[c].edge_solve_failures = sampler.edge_solve_failures;
+      } catch (...) {
+        cells[c].error = std::current_exception();
+      }
+    }
+  };
+  if (threads == 0) threads = std::max(1u, std::thread::hardware_concurrency());
+  threads = static_cast<unsigned>(std::min<std::size_t>(threads, std::max<std::size_t>(1, n)));
+  std::vector<std::thread> pool;
+  for (unsigned k = 1; k < threads; ++k) pool.emplace_back(worker);
+  worker();
+  for (auto& th : pool) th.join();
   std::string left_out;
   int edge_solve_failures = 0;
-  for (double R_a : g.R_a) {
+  for (std::size_t r = 0; r < g.R_a.size(); ++r) {
     ClosureBlock b;
-    b.R_a = R_a;
-    for (double h : g.h) {
-      std::string why;
-      RowSampler sampler{g, solve, R_a, h};
-      if (auto row = sampler.sample(t.s, why))
-        b.rows.push_back(std::move(*row));
+    b.R_a = g.R_a[r];
+    for (std::size_t i = 0; i < nh; ++i) {
+      Cell& cell = cells[r * nh + i];
+      if (cell.error) std::rethrow_exception(cell.error);  // the first in grid order, as one thread meets it
+      if (cell.row)
+        b.rows.push_back(std::move(*cell.row));
       else
-        left_out.append(left_out.empty() ? "" : "; ").append("R_a = " + short_num(R_a) + ", h = " + short_num(h) + ": " + why);
-      edge_solve_failures += sampler.edge_solve_failures;
+        left_out.append(left_out.empty() ? "" : "; ")
+            .append("R_a = " + short_num(b.R_a) + ", h = " + short_num(g.h[i]) + ": " + cell.why);
+      edge_solve_failures += cell.edge_solve_failures;
     }
     if (b.rows.empty())
-      throw std::runtime_error("closure tabulation: no steady branch at any depth on R_a = " + num(R_a));
+      throw std::runtime_error("closure tabulation: no steady branch at any depth on R_a = " + num(b.R_a));
     t.blocks.push_back(std::move(b));
   }
   t.provenance = {{"grid_R_a", list(g.R_a)},

@@ -259,6 +259,9 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(4, 1000));
   shallow_closures->add_option("--froude-max", closures_req.grid.froude_max, "top of the branches")
       ->check(CLI::PositiveNumber);
+  shallow_closures->add_option("--threads", closures_req.threads,
+                               "threads sampling the grid at once (0: every core; the table is the same for any)")
+      ->check(CLI::Range(0, 256));
 
   coupling::BranchesRequest branches_req;
   std::string branches_out;

@@ -157,7 +157,8 @@ TEST(ShallowClosures, ShippedTableIsTheModelsOwn) {
 // branch starts at the jamming end of the kinetic friction at every depth (it has no h_stop) and
 // ends below the wall's slip-length limit; the rows sit at their depths, and a node is the column
 // solved there. Near both ends the column's depth moves with its adaptive mesh, so solve_at_depth
-// takes it to 1e-5 (the table's depths are 20 % apart).
+// takes it to 1e-5 (the table's depths are 20 % apart). Tabulated on three threads, the table is
+// the same.
 TEST(ShallowClosures, TheKineticColumnTabulatesAtEveryDepth) {
   bc::ColumnOptions o;
   o.base_condition = bc::BaseCondition::calibrated_wall;
@@ -187,6 +188,8 @@ TEST(ShallowClosures, TheKineticColumnTabulatesAtEveryDepth) {
     }
   }
   EXPECT_NE(provenance(t, "edge_solve_failures"), "");
+  // the four cells shared out to three threads: the same table, byte for byte
+  EXPECT_EQ(bs::closure_table_csv(bs::tabulate_closures(g, solve, 3)), bs::closure_table_csv(t));
 }
 
 // The normal-stress factor of the nonlocal model is 1: its P is hydrostatic and its phi the

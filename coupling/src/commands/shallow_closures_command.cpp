@@ -5,6 +5,7 @@
 #include <chrono>
 #include <iostream>
 #include <stdexcept>
+#include <thread>
 
 #include <fmt/format.h>
 
@@ -55,7 +56,7 @@ int shallow_closures_command(const ShallowClosuresRequest& r) {
   const auto t0 = std::chrono::steady_clock::now();
   shallow::ClosureTable table;
   try {
-    table = shallow::tabulate_closures(r.grid, solve);
+    table = shallow::tabulate_closures(r.grid, solve, r.threads);
   } catch (const std::invalid_argument& e) {
     throw CaseError("(command line)", 0, 0, "the grid (--R-a, --h, --branch-nodes, --froude-max)", "as given",
                     e.what());
@@ -80,7 +81,8 @@ int shallow_closures_command(const ShallowClosuresRequest& r) {
   }
   head.emplace_back("code", "basalt " + code_version());
   head.emplace_back("command", r.command);
-  head.emplace_back("tabulation_time_s", fmt::format("{:.2f} (one core)", seconds));
+  const unsigned threads = r.threads == 0 ? std::max(1u, std::thread::hardware_concurrency()) : r.threads;
+  head.emplace_back("tabulation_time_s", fmt::format("{:.2f} ({} thread{})", seconds, threads, threads == 1 ? "" : "s"));
   head.emplace_back("units", "h in d, velocities in sqrt(g d), theta in degrees; s = position along the steady "
                              "branch of (R_a, h), 0 at its edge theta_stop, 1 at its top");
   head.emplace_back("definitions", "u_mean = int phi u / int phi; alpha = int phi u^2 int phi / (int phi u)^2; "

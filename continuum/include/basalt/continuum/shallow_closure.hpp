@@ -97,7 +97,9 @@ ModelResult solve_at_depth(const std::function<ModelResult(const ContinuumScene&
 // Tabulates every (R_a, h) of the grid; a depth with no steady flow on a base is left out of
 // that block (and named in the provenance). Throws std::invalid_argument on a bad grid,
 // std::runtime_error where a branch is not monotone (u_mean must increase with theta).
-ClosureTable tabulate_closures(const TabulationGrid& grid, const SteadySolve& solve);
+// `threads` (0: every core) sample the (R_a, h) cells at once; `solve` is then called from
+// several threads, and the table is the same for any thread count.
+ClosureTable tabulate_closures(const TabulationGrid& grid, const SteadySolve& solve, unsigned threads = 1);
 
 // ---- the file -------------------------------------------------------------------------------
 

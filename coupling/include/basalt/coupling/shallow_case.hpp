@@ -76,6 +76,7 @@ struct ShallowClosuresRequest {
   std::string model = "nonlocal";  // any of continuum_model_names()
   std::filesystem::path out;       // the table file to write
   continuum::shallow::TabulationGrid grid;
+  unsigned threads = 0;            // threads sampling the grid at once (0: every core)
   std::string command;             // the command line, recorded in the table
 };
 int shallow_closures_command(const ShallowClosuresRequest& r);
