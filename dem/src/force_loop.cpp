@@ -10,11 +10,12 @@
 // where one long loop body per contact would wait for each in turn. How the passes are compiled
 // moves a step by several per cent with GCC 12, so it is fixed, not left to its heuristics:
 // pass 1 over a whole block is compiled apart, once per instruction set (contact_select.hpp says
-// why), pass 2 is [[gnu::always_inline]] into the block loop (out of line it reloads its
-// pointers from the stack, about 1 % of a step), pass 5 has a function of its own per kind
+// why), and so is pass 2 of the flow-flow batch (most of the contacts; contact_gather.hpp), while
+// pass 2 of the flow-base and wall batches is [[gnu::always_inline]] into the block loop (out of
+// line it reloads its pointers from the stack), pass 5 has a function of its own per kind
 // (contact_scatter.hpp says why), passes 3 and 4 are compiled apart and shared by the three
-// kinds (contact_law_pass.cpp says why), once per instruction set; passes 1, 3 and 4 are called
-// through the tables of the engine's levels (dem/src/simd/dispatch.cpp).
+// kinds (contact_law_pass.cpp says why), once per instruction set; passes 1, 2 (flow-flow), 3
+// and 4 are called through the tables of the engine's levels (dem/src/simd/dispatch.cpp).
 #include <omp.h>
 
 #include <algorithm>
