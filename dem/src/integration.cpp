@@ -43,7 +43,7 @@ void Engine::step() {
                                  inv_mass_.data(), inv_inertia_.data(), x_ref_.data(), y_ref_.data(),
                                  z_ref_.data(), layer_of_.data(), jdata_.data()};
   const kick::DriftStep drift{dt, hdt, {g_[0], g_[1], g_[2]}, z_base_reach_};
-  const kick::KickDriftFn kick_drift = kick::drift_kernels(select_simd_).fn[rot];
+  const kick::KickDriftFn kick_drift = kick::drift_kernels(select_simd_).kick_drift[rot];
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();

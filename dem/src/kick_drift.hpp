@@ -47,6 +47,15 @@ struct DriftSums {
   double d2_sum = 0;    ///< sum of the squared displacements: NaN if a position is
 };
 
+/// A particle of `layer` displaced by (ex, ey, ez) since the last rebuild widens that layer's box:
+/// six running minima, (ex, ey, ez, -ex, -ey, -ez), exact in any order.
+[[gnu::always_inline]] inline void widen_layer_box(double* box, std::uint16_t layer, double ex,
+                                                   double ey, double ez) {
+  double* b = box + 6 * static_cast<std::size_t>(layer);
+  const double e[6] = {ex, ey, ez, -ex, -ey, -ez};
+  for (int c = 0; c < 6; ++c) b[c] = e[c] < b[c] ? e[c] : b[c];  // std::min(b[c], e[c])
+}
+
 /// One particle's update, the scalar reference; the vector kernel computes these operations in
 /// this order in every lane. box: six running minima per layer, (dx, dy, dz, -dx, -dy, -dz).
 template <bool Rotation>
@@ -76,9 +85,7 @@ template <bool Rotation>
   sums.work += a.mass[i] * (s.g[0] * a.vx[i] + s.g[1] * a.vy[i] + s.g[2] * a.vz[i]);
   // displacement since the last rebuild: layer boxes and the base test (lists_need_rebuild)
   const double ex = a.x[i] - a.x_ref[i], ey = a.y[i] - a.y_ref[i], ez = a.z[i] - a.z_ref[i];
-  double* b = box + 6 * static_cast<std::size_t>(a.layer_of[i]);
-  const double e[6] = {ex, ey, ez, -ex, -ey, -ez};
-  for (int c = 0; c < 6; ++c) b[c] = e[c] < b[c] ? e[c] : b[c];  // std::min(b[c], e[c])
+  widen_layer_box(box, a.layer_of[i], ex, ey, ez);
   const double d2 = ex * ex + ey * ey + ez * ez;
   sums.d2_sum += d2;
   const double low = a.z[i] < s.z_reach ? d2 : 0.0;
@@ -131,7 +138,7 @@ using KickDriftFn = DriftSums (*)(const DriftArrays&, const DriftStep&, std::siz
                                   double*);
 using ReduceKickFn = void (*)(const KickArrays&, const DriftStep&, std::size_t, std::size_t, bool);
 struct DriftKernels {
-  KickDriftFn fn[2];
+  KickDriftFn kick_drift[2];
   ReduceKickFn reduce_kick[2];
 };
 

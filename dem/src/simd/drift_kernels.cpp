@@ -63,11 +63,7 @@ DriftSums kick_drift_lanes(const DriftArrays& a, const DriftStep& s, std::size_t
     const V ex = x - L::load(a.x_ref + i), ey = y - L::load(a.y_ref + i), ez = z - L::load(a.z_ref + i);
     alignas(64) double e[3][W];
     L::store(e[0], ex); L::store(e[1], ey); L::store(e[2], ez);
-    for (std::size_t l = 0; l < W; ++l) {  // the layers' boxes: exact minima, in any order
-      double* b = box + 6 * static_cast<std::size_t>(a.layer_of[i + l]);
-      const double el[6] = {e[0][l], e[1][l], e[2][l], -e[0][l], -e[1][l], -e[2][l]};
-      for (int c = 0; c < 6; ++c) b[c] = el[c] < b[c] ? el[c] : b[c];
-    }
+    for (std::size_t l = 0; l < W; ++l) widen_layer_box(box, a.layer_of[i + l], e[0][l], e[1][l], e[2][l]);
     const V d2 = ex * ex + ey * ey + ez * ez;
     d2_sum += d2;
     const V low = select(z < z_reach, d2, zero);
