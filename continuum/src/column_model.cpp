@@ -132,7 +132,9 @@ const CalibratedWallTable& calibrated_wall_table() {
       // the softness slope d(dilation)/d(kappa), from runs of four nodes' cases at E = 5e8 and 5e6 Pa
       {0.249985, 0.349981, 0.450081, 0.550123},
       {40.5909, 25.7442, 13.2617, -1.09643},
-      0.00130457};  // reference_softness: the node runs' mean kappa (E = 5e7 Pa, H = 20 d)
+      0.00130457,  // reference_softness: the node runs' mean kappa (E = 5e7 Pa, H = 20 d)
+      // (R1) the lowest layer's slip coefficient C = tan(theta) sqrt(T_b)/u_b on each node's lowest bin
+      {0.0375011, 0.0610896, 0.0844335, 0.115584, 0.181013, 0.295723, 0.292151, 0.306003}};
   return table;
 }
 
@@ -183,6 +185,8 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   if (!(R_a >= 0.0)) throw std::invalid_argument("calibrated wall: R_a must be >= 0");
   const double dilation =
       std::max(0.0, piecewise_linear_held(t.R_a, t.dilation, R_a) + softness_dilation(t, R_a, softness));
+  if (!t.base_slip_coefficient.empty() && t.base_slip_coefficient.size() != n)
+    throw std::invalid_argument("calibrated wall table: base_slip_coefficient needs one value per R_a node");
   if (R_a <= t.R_a.front()) return {dilation, t.slip_factor.front()};
   if (R_a >= t.R_a.back()) return {dilation, t.slip_factor.back()};
   const auto it = std::upper_bound(t.R_a.begin(), t.R_a.end(), R_a);
@@ -193,6 +197,21 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   // a node that does not slip.
   if (a == 0.0 || b == 0.0) return {dilation, (1.0 - w) * a + w * b};
   return {dilation, std::exp((1.0 - w) * std::log(a) + w * std::log(b))};
+}
+
+double lowest_layer_temperature(const CalibratedWallTable& t, double R_a, double u_b, double tan_theta) {
+  if (t.base_slip_coefficient.empty()) return std::numeric_limits<double>::quiet_NaN();
+  if (t.base_slip_coefficient.size() != t.R_a.size())
+    throw std::invalid_argument("calibrated wall table: base_slip_coefficient needs one value per R_a node");
+  for (const double C : t.base_slip_coefficient)
+    if (!(C > 0.0 && std::isfinite(C)))
+      throw std::invalid_argument("calibrated wall table: base_slip_coefficient values must be finite and > 0");
+  if (!(tan_theta > 0.0)) throw std::invalid_argument("lowest_layer_temperature: tan(theta) must be > 0");
+  // (R1) mu = C u_b / sqrt(T_b): the stress ratio the base's collisions transmit grows with the
+  // lowest grains' velocity over their fluctuation speed (a bumpy wall's slip relation).
+  const double C = piecewise_linear_held(t.R_a, t.base_slip_coefficient, R_a);
+  const double v = C * u_b / tan_theta;
+  return v * v;
 }
 
 namespace column {

@@ -392,6 +392,40 @@ TEST(CalibratedWall, ImposesTheWallStateAndLeavesTheInteriorIndependentOfTheSlip
   EXPECT_GT(a.extras.at("Q_base"), 0.0);  // a dilated wall feeds the interior
 }
 
+TEST(CalibratedWall, TheLowestLayerTemperatureFollowsTheBaseSlipRelation) {
+  // (R1) tan(theta) = C(R_a) u_b/sqrt(T_b): T_b = (C u_b/tan(theta))^2, C piecewise linear in R_a
+  CalibratedWallTable t{{0.2, 0.6}, {0.2, 0.1}, {0.5, 0.1}};
+  EXPECT_TRUE(std::isnan(lowest_layer_temperature(t, 0.3, 2.0, 0.5)));  // not in the table: not modelled
+  t.base_slip_coefficient = {0.1, 0.3};
+  EXPECT_NEAR(lowest_layer_temperature(t, 0.2, 2.0, 0.5), 0.16, 1e-15);
+  EXPECT_NEAR(lowest_layer_temperature(t, 0.4, 2.0, 0.5), 0.64, 1e-15);   // C = 0.2 halfway
+  EXPECT_NEAR(lowest_layer_temperature(t, 0.9, 2.0, 0.5), 1.44, 1e-15);   // held above the last node
+  // a steeper slope transmits more stress at the same velocity: the layer is colder
+  EXPECT_NEAR(lowest_layer_temperature(t, 0.2, 2.0, 1.0) / lowest_layer_temperature(t, 0.2, 2.0, 0.5), 0.25, 1e-15);
+  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.0), std::invalid_argument);
+  t.base_slip_coefficient = {0.1};
+  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.5), std::invalid_argument);
+  EXPECT_THROW(calibrated_wall_state(t, 0.2), std::invalid_argument);
+  t.base_slip_coefficient = {0.1, 0.0};
+  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.5), std::invalid_argument);
+  // the column reports the layer's temperature from its own velocity at 0.5 d
+  ContinuumScene s = main_case();
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {0.12}, {0.2}};
+  EXPECT_EQ(solve_column(s, o).extras.count("T_lowest_layer"), 0u);
+  o.wall_table.base_slip_coefficient = {0.09};
+  const ModelResult r = solve_column(s, o);
+  const double u_b = interpolate(r.profile.z, r.profile.u, kLowestLayerCentre);
+  const double tan_t = std::tan(s.theta_deg * std::numbers::pi / 180.0);
+  EXPECT_NEAR(r.extras.at("T_lowest_layer"), std::pow(0.09 * u_b / tan_t, 2), 1e-12 * r.extras.at("T_lowest_layer"));
+  // the shipped table: the smoother the base, the hotter its lowest layer at a given velocity
+  const auto& shipped = calibrated_wall_table();
+  ASSERT_EQ(shipped.base_slip_coefficient.size(), shipped.R_a.size());
+  EXPECT_GT(shipped.base_slip_coefficient.back(), 5.0 * shipped.base_slip_coefficient.front());
+}
+
 TEST(CalibratedWall, TheWallLayerShearsFasterByItsViscosityFactor) {
   // (W3): f2 carries omega over the layer. With T and phi imposed at the wall the wall's shear
   // rate is that of the same state divided by omega(0) exactly; the layer's extra shear work

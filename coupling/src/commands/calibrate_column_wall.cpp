@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numbers>
 #include <stdexcept>
 #include <utility>
 
@@ -35,6 +36,7 @@ continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::
   t.slip_factor = {slip_factor};
   t.softness_R_a.clear();  // the dilation as given, whatever the run's softness
   t.dilation_per_softness.clear();
+  t.base_slip_coefficient.clear();  // the interior only
   return solve_on_wall(run, scene, std::move(t));
 }
 
@@ -161,6 +163,19 @@ double dilation_carrying_u_mean(const TrainingRun& run, const continuum::Calibra
                                        "its u_mean {:.4g}", run.name, run.u_mean));
 }
 
+// (R1) on the run's lowest bin: C = tan(theta) sqrt(T_b)/u_b, with its standard error from the
+// bin's (u and T independent).
+std::pair<double, double> measure_base_slip_coefficient(const TrainingRun& run) {
+  if (!std::isfinite(run.lowest_u))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has no lowest bin centred at {} d "
+                                         "with a positive u and T (the base slip relation needs bins of d)",
+                                         run.name, continuum::kLowestLayerCentre));
+  const double tan_t = std::tan(continuum_scene(run.scene).theta_deg * std::numbers::pi / 180.0);
+  const double C = tan_t * std::sqrt(run.lowest_T) / run.lowest_u;
+  const double rel_err = std::hypot(0.5 * run.lowest_T_err / run.lowest_T, run.lowest_u_err / run.lowest_u);
+  return {C, C * rel_err};
+}
+
 }  // namespace
 
 double wall_softness_of(const TrainingRun& run) { return continuum::base_softness(continuum_scene(run.scene)); }
@@ -232,6 +247,9 @@ ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs
     c.run_of_node.push_back(r);
     c.T_rms.push_back(w.T_rms);
     c.slip_needed.push_back(w.slip_needed);
+    const auto [C, C_err] = measure_base_slip_coefficient(runs[r]);
+    c.table.base_slip_coefficient.push_back(C);
+    c.base_slip_coefficient_err.push_back(C_err);
   }
   return c;
 }

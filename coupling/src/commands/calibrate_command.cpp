@@ -66,9 +66,13 @@ std::string file_header(const std::string& what, const std::string& model, const
 
 // One run's errors as the validation tables give them.
 std::string error_line(const TrainingRun& run, const continuum::ModelResult& m) {
-  return fmt::format("{{ u_s = {:+.4f}, u_mean = {:+.4f}, u_b = {:+.4f}, u_b_over_u_s = {:+.4f} }}",
+  const auto layer = m.extras.find("T_lowest_layer");
+  const std::string T_b = layer == m.extras.end() || !std::isfinite(run.lowest_T)
+                              ? std::string()
+                              : fmt::format(", T_b = {:+.4f}", rel(layer->second, run.lowest_T));
+  return fmt::format("{{ u_s = {:+.4f}, u_mean = {:+.4f}, u_b = {:+.4f}, u_b_over_u_s = {:+.4f}{} }}",
                      rel(m.summary.u_s, run.u_s), rel(m.summary.u_mean, run.u_mean),
-                     rel(m.summary.u_b, run.u_b), (m.summary.u_b - run.u_b) / run.u_s);
+                     rel(m.summary.u_b, run.u_b), (m.summary.u_b - run.u_b) / run.u_s, T_b);
 }
 
 }  // namespace
@@ -115,6 +119,14 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
       r.T_z.push_back(p.z[i]);
       r.T.push_back(p.T[i]);
     }
+  if (std::abs(p.z[0] - continuum::kLowestLayerCentre) < 1e-6 && p.u[0] > 0.0 && p.T[0] > 0.0) {
+    r.lowest_u = p.u[0];
+    r.lowest_T = p.T[0];
+    if (table.has_errors) {
+      if (std::isfinite(table.errors.u[0])) r.lowest_u_err = table.errors.u[0];
+      if (std::isfinite(table.errors.T[0])) r.lowest_T_err = table.errors.T[0];
+    }
+  }
   if (p.size() >= 2) {
     const auto k = continuum::KineticConstants::from(kinetic_parameters(r.scene));  // no base built
     double allowed = 0.0, measured = 0.0, mass = 0.0;
@@ -334,9 +346,11 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   out += fmt::format("# measured first, on the runs whose base slips (DEM u_b >= {} u_s), from their two lowest bins.\n\n",
                      kWallLayerSlipping);
   out += "[column_wall]\n";
-  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\nwall_layer_viscosity = {:.6g}\nwall_layer_mass = {:.6g}\n\n",
+  out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\nwall_layer_viscosity = {:.6g}\nwall_layer_mass = {:.6g}\n",
                      toml_number_array(t.R_a), toml_number_array(t.dilation), toml_number_array(t.slip_factor),
                      t.wall_layer_viscosity, t.wall_layer_mass);
+  out += "# (R1) the lowest layer: tan(theta) = C u_b/sqrt(T_b) on each node's lowest bin (0.5 d)\n";
+  out += fmt::format("base_slip_coefficient = {}\n\n", toml_number_array(t.base_slip_coefficient));
   if (!softness.empty()) {
     out += "# the dilation's dependence on the grains' softness kappa = (P_w/E*)^(2/3) at the wall (P_w = cos(theta) M):\n";
     out += "# per softness run, the dilation at which the column (the node's slip factor, the wall layer) carries\n";
@@ -368,8 +382,10 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
   out += "# each node's run, the rms of ln(T_column/T_DEM) over the window at its dilation, and the slip factor\n"
          "# it asked for (negative: the interior alone is faster than the DEM; the node then does not slip)\n[nodes]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
-    out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f}, slip_needed = {:.4g} }}\n",
-                       runs[cal.run_of_node[i]].name, t.R_a[i], cal.T_rms[i], cal.slip_needed[i]);
+    out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f}, slip_needed = {:.4g}, "
+                       "base_slip_coefficient_err = {:.3g} }}\n",
+                       runs[cal.run_of_node[i]].name, t.R_a[i], cal.T_rms[i], cal.slip_needed[i],
+                       cal.base_slip_coefficient_err[i]);
   out += "\n# (model - DEM)/DEM of each training run with the table; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i) {
     const auto& run = runs[cal.run_of_node[i]];
@@ -383,11 +399,13 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
       others.R_a.clear();
       others.dilation.clear();
       others.slip_factor.clear();
+      others.base_slip_coefficient.clear();
       for (std::size_t k = 0; k < t.R_a.size(); ++k)
         if (k != i) {
           others.R_a.push_back(t.R_a[k]);
           others.dilation.push_back(t.dilation[k]);
           others.slip_factor.push_back(t.slip_factor[k]);
+          others.base_slip_coefficient.push_back(t.base_slip_coefficient[k]);
         }
       const auto& run = runs[cal.run_of_node[i]];
       std::string line;

@@ -91,7 +91,12 @@ int compare_command(const Case& c, const fs::path& out, const CompareRequest& r)
       e.T_basal = relative_l2(dp, dp.T, mp, mp.T, 0.0, z_split - 1e-9);
       // u_b at the same point as the DEM's lowest row, u_s at the DEM's uppermost row.
       e.u_b = relative(continuum::interpolate(mp.z, mp.u, dp.z.front()), dem_summary.u_b);
-      e.T_b = relative(continuum::interpolate(mp.z, mp.T, dp.z.front()), dp.T.front());
+      // T_b: a model that closes its lowest layer on its own (the calibrated column's (R1)) is
+      // judged by that layer's temperature, where the DEM's lowest row is that layer.
+      const auto layer = m.result.extras.find("T_lowest_layer");
+      const bool own_layer = layer != m.result.extras.end() &&
+                             std::abs(dp.z.front() - continuum::kLowestLayerCentre) < 1e-6;
+      e.T_b = relative(own_layer ? layer->second : continuum::interpolate(mp.z, mp.T, dp.z.front()), dp.T.front());
       e.u_s = relative(continuum::interpolate(mp.z, mp.u, dp.z.back()), dem_summary.u_s);
       e.u_mean = relative(m.result.summary.u_mean, dem_summary.u_mean);
       e.h_b = std::isfinite(dem_h_b) ? relative(m.result.h_b, dem_h_b) : nan;

@@ -120,11 +120,19 @@ enum class BaseCondition {
 // dilation moves by dilation_per_softness (kappa - reference_softness), d(dilation)/d(kappa)
 // measured at the roughnesses softness_R_a (piecewise linear in R_a, held outside) about the
 // softness of the runs the nodes were measured on. Empty: the dilation does not depend on it.
+//
+// The lowest layer (the DEM's lowest bin, z < d) is not a kinetic-theory state, so its
+// temperature is not the column's T there: it follows the base's slip relation (R1)
+// mu = C(R_a) u_b/sqrt(T_b), with mu = tan(theta) in steady flow, u_b the velocity at 0.5 d and
+// C = base_slip_coefficient at each node (piecewise linear in R_a, held outside); see
+// lowest_layer_temperature and docs/column-calibrated-wall.md, "The lowest layer's temperature".
+// Empty: not modelled.
 struct CalibratedWallTable {
   std::vector<double> R_a, dilation, slip_factor;
   double wall_layer_viscosity = 1.0, wall_layer_mass = 0.8;
   std::vector<double> softness_R_a{}, dilation_per_softness{};
   double reference_softness = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> base_slip_coefficient{};
 };
 // The logistic edge of the wall layer, in units of d of mass: a smooth step for Newton, narrow
 // against the layer (its mass 0.6-1 d).
@@ -140,6 +148,12 @@ struct CalibratedWallState {
 // <= 0, or softness nodes without a finite positive reference softness.
 CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, double R_a,
                                           double softness = std::numeric_limits<double>::quiet_NaN());
+// The centre of the lowest layer, where (R1) holds: the middle of the DEM's lowest bin of d.
+inline constexpr double kLowestLayerCentre = 0.5;
+// (R1) solved for the lowest layer's temperature: T_b = (C(R_a) u_b / tan(theta))^2, u_b the
+// velocity at kLowestLayerCentre. NaN when the table has no base_slip_coefficient. Throws
+// std::invalid_argument for coefficients that are not one per node and > 0, or tan(theta) <= 0.
+double lowest_layer_temperature(const CalibratedWallTable& table, double R_a, double u_b, double tan_theta);
 
 // Verification only: the method of manufactured solutions adds sources to the two ODEs and
 // prescribes the end fluxes. With it set the solve is a pure numerical test.

@@ -37,6 +37,11 @@ struct TrainingRun {
   // The depth of a layer of uniform density with the run's mass centre, 2 z_com (units of d):
   // the depth-averaged model's h, as the DEM's fields.csv measures it (docs/shallow.md).
   double h_mass = std::numeric_limits<double>::quiet_NaN();
+  // The DEM's lowest bin, where the base's slip relation (R1) is measured: its velocity and
+  // temperature and their standard errors (0 where the profile carries none). NaN when that bin
+  // is not centred at continuum::kLowestLayerCentre (bins of d) or lacks a positive u or T.
+  double lowest_u = std::numeric_limits<double>::quiet_NaN(), lowest_T = std::numeric_limits<double>::quiet_NaN();
+  double lowest_u_err = 0, lowest_T_err = 0;
 };
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
@@ -79,6 +84,7 @@ struct ColumnWallCalibration {
   std::vector<std::size_t> run_of_node;  // which training run made each node
   std::vector<double> T_rms;             // each node's rms of ln(T_column/T_DEM) in the window
   std::vector<double> slip_needed;       // the slip factor each node asked for (< 0: none fits)
+  std::vector<double> base_slip_coefficient_err;  // standard error of each node's C in (R1)
   std::vector<std::size_t> layer_runs;   // the runs that measured the wall layer
   double wall_layer_viscosity_sd = 0;    // their standard deviation about the mean
 };
