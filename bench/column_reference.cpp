@@ -1,10 +1,12 @@
 // Prints basalt's column solution summary as JSON, for the independent scipy implementation
 // (bench/column_scipy.py) and the work-precision script (bench/column_work_precision.py).
-//   column_reference [--phi-c X] [--wall DILATION SLIP_FACTOR [--wall-layer OMEGA MASS]] [--length-floor]
+//   column_reference [--phi-c X] [--wall DILATION SLIP_FACTOR [--wall-layer OMEGA MASS [--layer-dissipated CHI]]]
+//                    [--length-floor]
 //                    THETA R_A M [mesh_density refine_tolerance max_refinements repeats]
 // (--phi-c: the kinetic closures' jamming fraction; default the library's, the paper's 0.58;
 //  --wall: the calibrated wall with one node of these values instead of the base energy flux;
 //  --wall-layer: its wall layer (W3), viscosity factor and mass;
+//  --layer-dissipated: the share of the layer's extra shear work dissipated in place (W4);
 //  --length-floor: the correlation length floored at d, L >= d)
 #include <chrono>
 #include <cmath>
@@ -35,6 +37,11 @@ int main(int argc, char** argv) {
     o.wall_table.wall_layer_mass = std::atof(argv[3]);
     argv += 3;
     argc -= 3;
+  }
+  if (argc > 2 && std::string(argv[1]) == "--layer-dissipated") {  // (W4) in that layer
+    o.wall_table.layer_work_dissipated = {std::atof(argv[2])};
+    argv += 2;
+    argc -= 2;
   }
   if (argc > 1 && std::string(argv[1]) == "--length-floor") {
     o.correlation_length_floor = true;

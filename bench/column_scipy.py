@@ -93,7 +93,7 @@ class Kinetics:
 
 class Column:
     def __init__(self, theta=25.0, Ra=0.45, M=22.0, e_w=0.8, m_eps=1e-6, kin=None, wall=None, layer=None,
-                 length_floor=False):
+                 length_floor=False, layer_dissipated=0.0):
         self.k = kin or Kinetics()
         th = math.radians(theta)
         self.c, self.s, self.t = math.cos(th), math.sin(th), math.tan(th)
@@ -105,6 +105,8 @@ class Column:
         self.wall = wall
         # the wall layer (W3): factor omega on f2 over the first x_w of mass, a logistic edge 0.1 wide
         self.layer = layer
+        # (W4) the share chi of the layer's extra shear work (1 - omega) S gamma dissipated where it is done
+        self.chi = layer_dissipated
         # the correlation length floored at one diameter (no more dissipation than uncorrelated collisions)
         self.length_floor = length_floor
         if wall is not None:
@@ -126,10 +128,12 @@ class Column:
         if self.length_floor:
             L = np.maximum(L, 1.0)
         Gamma = f3 * T ** 1.5 / L
-        return T, phi, gamma, Gamma, f4, g0, J
+        # the fluctuation energy's source: the shear work less what the layer dissipates in place
+        source = self.s * m * gamma * (1 - self.chi * (1 - omega))
+        return T, phi, gamma, Gamma, f4, g0, J, source
 
     def base(self, lnT_b):
-        T, phi, gamma, Gamma, f4, g0, J = self.fields(np.array([self.M]), np.array([lnT_b]))
+        T, phi, gamma, Gamma, f4, g0, J, _ = self.fields(np.array([self.M]), np.array([lnT_b]))
         if self.wall is not None:  # Navier slip on the wall's shear rate; Q_b is the interior's
             return self.wall_slip * gamma[0], float("nan"), float("nan"), T[0], phi[0]
         T, phi, g0, J = T[0], phi[0], g0[0], J[0]
@@ -148,11 +152,10 @@ class Column:
     def rhs(self, xi, y):
         m = np.exp(xi)
         lnT, Q = y[0], y[1]
-        T, phi, gamma, Gamma, f4, _, _ = self.fields(m, lnT)
-        prod = self.s * m * gamma
+        T, phi, gamma, Gamma, f4, _, _, source = self.fields(m, lnT)
         return np.vstack([
             m * Q / (f4 * phi * T ** 1.5),       # d lnT / d xi
-            -m * (prod - Gamma) / phi,           # dQ / d xi
+            -m * (source - Gamma) / phi,         # dQ / d xi
             -m * gamma / phi,                    # du / d xi
             -m / phi,                            # dz / d xi
             m * m / phi,                         # d/dxi of int (m/phi) dm
@@ -212,7 +215,7 @@ class Column:
         if self.wall is not None:
             Q_b = y[1, -1]
         m = np.exp(xi)
-        T, phi, gamma, Gamma, f4, _, _ = self.fields(m, y[0])
+        T, phi, gamma, Gamma, f4, _, _, _ = self.fields(m, y[0])
         tail = self.m_eps * self.m_eps / phi[0]
         z_cm = (y[4, -1] + tail) / self.M
         # u at z = 0.5 (the paper's lowest bin): root of z(xi) = 0.5 on the dense output
@@ -223,7 +226,7 @@ class Column:
         xs = np.linspace(math.log(0.3 * self.M), xi[-1], 20001)[::-1]
         ys = sol.sol(xs)
         ms = np.exp(xs)
-        _, _, gam, _, _, _, _ = self.fields(ms, ys[0])
+        _, _, gam, _, _, _, _, _ = self.fields(ms, ys[0])
         core = self.s * ms / (f2s[0] * np.sqrt(self.c * ms / f1s[0]))
         ex = np.log(np.abs(gam - core))
         target = ex[0] - 1.0
@@ -236,10 +239,12 @@ class Column:
                 "nodes": int(xi.size)}
 
 
-def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None, wall=None, layer=None, length_floor=False):
+def run_basalt(binary, theta, Ra, M, extra=(), phi_c=None, wall=None, layer=None, length_floor=False,
+               layer_dissipated=0.0):
     head = [binary] + (["--phi-c", repr(phi_c)] if phi_c is not None else [])
     head += ["--wall", repr(wall[0]), repr(wall[1])] if wall is not None else []
     head += ["--wall-layer", repr(layer[0]), repr(layer[1])] if layer is not None else []
+    head += ["--layer-dissipated", repr(layer_dissipated)] if layer_dissipated else []
     head += ["--length-floor"] if length_floor else []
     out = subprocess.run([*head, str(theta), str(Ra), str(M), *map(str, extra)],
                          capture_output=True, text=True, check=True).stdout
@@ -259,6 +264,8 @@ def main():
                     help="the calibrated wall with these values instead of the base energy flux")
     ap.add_argument("--wall-layer", type=float, nargs=2, metavar=("OMEGA", "MASS"), default=None,
                     help="with --wall: its wall layer (W3), the factor on f2 and the layer's mass")
+    ap.add_argument("--layer-dissipated", type=float, default=0.0, metavar="CHI",
+                    help="with --wall-layer: the share of the layer's extra shear work dissipated in place (W4)")
     ap.add_argument("--length-floor", action="store_true",
                     help="the correlation length floored at d (the case files' calibrated column)")
     ap.add_argument("--basalt-mesh", nargs=3, metavar=("DENSITY", "REFINE_TOL", "MAX_REFINEMENTS"), default=(),
@@ -266,8 +273,10 @@ def main():
     args = ap.parse_args()
     if args.wall_layer is not None and args.wall is None:
         ap.error("--wall-layer needs --wall")
+    if args.layer_dissipated and args.wall_layer is None:
+        ap.error("--layer-dissipated needs --wall-layer")
     col = Column(args.theta, args.Ra, args.M, kin=Kinetics(phi_c=args.phi_c), wall=args.wall,
-                 layer=args.wall_layer, length_floor=args.length_floor)
+                 layer=args.wall_layer, length_floor=args.length_floor, layer_dissipated=args.layer_dissipated)
     t0 = time.perf_counter()
     sol = col.solve(tol=args.tol)
     wall = time.perf_counter() - t0
@@ -276,7 +285,8 @@ def main():
     print(json.dumps({"scipy": s}, indent=1))
     if args.basalt:
         b = run_basalt(args.basalt, args.theta, args.Ra, args.M, extra=args.basalt_mesh, phi_c=args.phi_c,
-                       wall=args.wall, layer=args.wall_layer, length_floor=args.length_floor)
+                       wall=args.wall, layer=args.wall_layer, length_floor=args.length_floor,
+                       layer_dissipated=args.layer_dissipated)
         worst = 0.0
         for key in ("u_wall", "T_wall", "phi_wall", "u_s", "u_b", "h", "h_b", "Q_base"):
             d = abs(s[key] - b[key]) / abs(b[key])

@@ -33,6 +33,7 @@ struct Physics {
   double wall_softness = std::numeric_limits<double>::quiet_NaN();  // kappa at the base (NaN: not known)
   // (W3) the wall layer's factor on f2 (CalibratedWallTable::wall_layer_*); 1 = none.
   double wall_omega = 1, wall_mass = 0.8;
+  double wall_chi = 0;  // (W4) the share of the layer's extra shear work dissipated in place
 };
 
 // (W3) omega(M - m): the wall layer's factor on the viscosity coefficient f2 at mass coordinate m.
@@ -53,6 +54,7 @@ struct NodeFields {
   double FQ;     // dQ/dm = -(P - Gamma)/phi                        (steady energy balance)
   double gamma;  // shear rate d u'/sqrt(g d) = sin(theta) m / (f2 sqrt T)
   double Gamma;  // dissipation rate f3 T^{3/2} / L
+  double layer_sink;  // (W4) the wall layer's work dissipated in place (0 outside it)
   double f2;
   bool L_floored;  // the correlation length was below d and floored (Physics::L_floor)
 };

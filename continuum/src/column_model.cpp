@@ -125,16 +125,18 @@ const CalibratedWallTable& calibrated_wall_table() {
   // docs/column-calibrated-wall.md "The calibrated wall").
   static const CalibratedWallTable table{
       {0, 0.149931, 0.249985, 0.349981, 0.450081, 0.550123, 0.650226, 0.75},
-      {0.178791, 0.169272, 0.118645, 0.0885746, 0.0563974, 0.0625256, 0.0604867, 0.0328433},
-      {1.45288, 0.832021, 0.445074, 0.207905, 0.069531, 0.0378464, 0.027765, 0},
+      {0.178791, 0.169272, 0.118645, 0.0885746, 0.0563974, 0.0854821, 0.0831403, 0.0506331},
+      {1.45288, 0.832021, 0.445074, 0.207905, 0.069531, 0.010977, 0.00270062, 0},
       0.622575,  // wall_layer_viscosity (W3), measured on the slipping runs' two lowest bins
       0.774726,  // wall_layer_mass (d)
       // the softness slope d(dilation)/d(kappa), from runs of four nodes' cases at E = 5e8 and 5e6 Pa
       {0.249985, 0.349981, 0.450081, 0.550123},
-      {40.5909, 25.7442, 13.2617, -1.09643},
+      {40.5909, 25.7442, 13.2617, -1.27733},
       0.00130457,  // reference_softness: the node runs' mean kappa (E = 5e7 Pa, H = 20 d)
       // (R1) the lowest layer's slip coefficient C = tan(theta) sqrt(T_b)/u_b on each node's lowest bin
-      {0.0375011, 0.0610896, 0.0844335, 0.115584, 0.181013, 0.295723, 0.292151, 0.306003}};
+      {0.0375011, 0.0610896, 0.0844335, 0.115584, 0.181013, 0.295723, 0.292151, 0.306003},
+      // (W4) the layer's extra shear work dissipated in place: on the nodes whose base does not slip
+      {0, 0, 0, 0, 0, 1, 1, 1}};
   return table;
 }
 
@@ -187,16 +189,25 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
       std::max(0.0, piecewise_linear_held(t.R_a, t.dilation, R_a) + softness_dilation(t, R_a, softness));
   if (!t.base_slip_coefficient.empty() && t.base_slip_coefficient.size() != n)
     throw std::invalid_argument("calibrated wall table: base_slip_coefficient needs one value per R_a node");
-  if (R_a <= t.R_a.front()) return {dilation, t.slip_factor.front()};
-  if (R_a >= t.R_a.back()) return {dilation, t.slip_factor.back()};
+  if (!t.layer_work_dissipated.empty()) {
+    if (t.layer_work_dissipated.size() != n)
+      throw std::invalid_argument("calibrated wall table: layer_work_dissipated needs one value per R_a node");
+    for (const double x : t.layer_work_dissipated)
+      if (!(x >= 0.0 && x <= 1.0))
+        throw std::invalid_argument("calibrated wall table: layer_work_dissipated values must be in [0, 1]");
+  }
+  const double chi =
+      t.layer_work_dissipated.empty() ? 0.0 : piecewise_linear_held(t.R_a, t.layer_work_dissipated, R_a);
+  if (R_a <= t.R_a.front()) return {dilation, t.slip_factor.front(), chi};
+  if (R_a >= t.R_a.back()) return {dilation, t.slip_factor.back(), chi};
   const auto it = std::upper_bound(t.R_a.begin(), t.R_a.end(), R_a);
   const std::size_t i = static_cast<std::size_t>(it - t.R_a.begin());
   const double w = (R_a - t.R_a[i - 1]) / (t.R_a[i] - t.R_a[i - 1]);
   const double a = t.slip_factor[i - 1], b = t.slip_factor[i];
   // The slip factor spans 1.5 decades over the series: interpolate its logarithm, except towards
   // a node that does not slip.
-  if (a == 0.0 || b == 0.0) return {dilation, (1.0 - w) * a + w * b};
-  return {dilation, std::exp((1.0 - w) * std::log(a) + w * std::log(b))};
+  if (a == 0.0 || b == 0.0) return {dilation, (1.0 - w) * a + w * b, chi};
+  return {dilation, std::exp((1.0 - w) * std::log(a) + w * std::log(b)), chi};
 }
 
 double lowest_layer_temperature(const CalibratedWallTable& t, double R_a, double u_b, double tan_theta) {
@@ -354,6 +365,7 @@ Physics make_physics(const ContinuumScene& scene, const ColumnOptions& opt) {
     p.wall_dilation = w.dilation;
     p.wall_dirichlet = true;
     p.wall_omega = opt.wall_table.wall_layer_viscosity;  // (W3)
+    p.wall_chi = w.layer_work_dissipated;                 // (W4)
     p.wall_mass = opt.wall_table.wall_layer_mass;  // a flow thinner than the layer is all layer
     const double phi_wall = p.phi_star - w.dilation;  // (W1)
     if (!(phi_wall > 0.0))
@@ -383,7 +395,8 @@ static void fields_at(const Physics& p, double m, double phi, double T, NodeFiel
   // (A2) shear rate from S = sin(theta) m = omega f2 sqrt(T) gamma (omega: the wall layer's
   // factor, 1 above it). The correlation length keeps the closure's f2: it measures the
   // collisional structure at the actual shear rate, not the stress.
-  const double f2_eff = tc.f2 * wall_layer_factor(p, m);
+  const double omega = wall_layer_factor(p, m);
+  const double f2_eff = tc.f2 * omega;
   const double gamma = p.s * m / (f2_eff * sqT);
   // (A3) correlation length L/d = sqrt(f2/f3) X^{3/2} gamma / sqrt(T); (A4) Gamma = f3 T^1.5/L.
   double L = std::sqrt(tc.f2 / tc.f3) * tc.X * std::sqrt(tc.X) * gamma / sqT;
@@ -393,13 +406,17 @@ static void fields_at(const Physics& p, double m, double phi, double T, NodeFiel
   const bool floored = p.L_floor && L < 1.0;
   if (floored) { L = 1.0; dlnG = 1.5; }
   const double Gamma = tc.f3 * T * sqT / L;
-  const double production = p.s * m * gamma;  // S u'
+  // S u', less (W4) the layer's extra work (1 - omega) S u' that its contacts with the bumps
+  // dissipate in place (chi = 0: all of it feeds the fluctuation energy)
+  const double layer_sink = p.wall_chi * (1.0 - omega) * p.s * m * gamma;
+  const double production = p.s * m * gamma - layer_sink;
   out.phi = phi;
   out.T = T;
   out.a = 1.0 / (f4 * phi * T * sqT);        // (E1) d lnT/dm = Q / (f4 phi T^{3/2})
   out.FQ = -(production - Gamma) / phi;      // (E2) dQ/dm = -(S u' - Gamma)/phi
   out.gamma = gamma;
   out.Gamma = Gamma;
+  out.layer_sink = layer_sink;
   out.f2 = f2_eff;
   out.L_floored = floored;
   if (dlnGamma_dlnT) *dlnGamma_dlnT = dlnG;

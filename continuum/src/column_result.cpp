@@ -45,7 +45,7 @@ ModelResult assemble_result(ColumnProblem& col) {
   const std::vector<double>& m = col.domain.m();
   const std::vector<double>& lnm = col.domain.lnm();
   const double* u = col.state();
-  std::vector<double> phi(N), Tn(N), gam(N), Gam(N), vel(N), z(N), floored(N);
+  std::vector<double> phi(N), Tn(N), gam(N), Gam(N), sink(N), vel(N), z(N), floored(N);
   NodeFields nf{};
   for (std::size_t j = 0; j < N; ++j) {
     if (!col.domain.node(u, j, nf)) throw SolveFailure{"invalid converged state"};
@@ -53,6 +53,7 @@ ModelResult assemble_result(ColumnProblem& col) {
     Tn[j] = nf.T;
     gam[j] = nf.gamma;
     Gam[j] = nf.Gamma;
+    sink[j] = nf.layer_sink;
     floored[j] = nf.L_floored ? 1.0 : 0.0;
   }
   BaseState base{};
@@ -70,13 +71,14 @@ ModelResult assemble_result(ColumnProblem& col) {
   // (Q2) centre of mass z_cm = (1/M) int_0^M (m/phi) dm (by parts; the tail below m_eps is
   // the isothermal atmosphere, m/phi ~ const), flow depth h = 2 z_cm (the seed's definition).
   double zm = m[0] * m[0] / phi[0];
-  double work = ph.s * m[0] * vel[0], diss = 0.0, prod = 0.0, floored_mass = m[0] * floored[0];
+  double work = ph.s * m[0] * vel[0], diss = 0.0, prod = 0.0, layer = 0.0, floored_mass = m[0] * floored[0];
   for (std::size_t j = 0; j + 1 < N; ++j) {
     const double h = m[j + 1] - m[j];
     floored_mass += 0.5 * h * (floored[j] + floored[j + 1]);
     zm += 0.5 * h * (m[j] / phi[j] + m[j + 1] / phi[j + 1]);
     work += 0.5 * h * ph.s * (vel[j] + vel[j + 1]);         // gravity work s int u dm
     diss += 0.5 * h * (Gam[j] / phi[j] + Gam[j + 1] / phi[j + 1]);  // int Gamma dz
+    layer += 0.5 * h * (sink[j] / phi[j] + sink[j + 1] / phi[j + 1]);  // (W4) int sink dz
     prod += 0.5 * h * ph.s * (m[j] * gam[j] / phi[j] + m[j + 1] * gam[j + 1] / phi[j + 1]);
   }
   const double z_cm = zm / ph.M;
@@ -127,12 +129,13 @@ ModelResult assemble_result(ColumnProblem& col) {
   e["e_w"] = ph.e_w;  // the base restitution used (after frictional_base_restitution)
   e["gravity_work"] = work;
   e["dissipation_bulk"] = diss;
-  // Global identity gravity work = bulk + base dissipation, each integral by its own
+  // Global identity gravity work = bulk + wall-layer (W4) + base dissipation, each integral by its own
   // quadrature: closes to the discretisation error O(h^2).
-  e["energy_residual"] = (work - diss - base_sink) / work;
-  // The scheme's own balance, Q_b + int S u' dz = int Gamma dz with the trapezoid sums the
+  e["energy_residual"] = (work - diss - layer - base_sink) / work;
+  // The scheme's own balance, Q_b + int S u' dz = int (Gamma + sink) dz with the trapezoid sums the
   // residual uses: closes to the solver tolerance (the box scheme is conservative).
-  e["energy_residual_discrete"] = (u[2 * N - 1] + prod - diss) / diss;
+  e["energy_residual_discrete"] = (u[2 * N - 1] + prod - diss - layer) / diss;
+  e["layer_dissipation"] = layer;  // (W4) the wall layer's work dissipated in place
   e["shear_production"] = prod;
   e["z_cm"] = z_cm;
   e["T_top"] = Tn[0];

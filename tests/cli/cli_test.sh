@@ -396,7 +396,7 @@ calibrate_column_wall_reproduces_the_shipped_table)
   "$basalt" calibrate --model column_wall "${args[@]}" --out "$work/w.toml" >"$work/out" 2>"$work/err" ||
     fail "exit $?: $(cat "$work/err")"
   "$basalt" check "$src/cases/default.toml" >"$work/check" || fail "check exit $?"
-  for k in R_a dilation slip_factor base_slip_coefficient softness:softness_R_a softness:dilation_per_softness softness:reference_softness; do
+  for k in R_a dilation slip_factor base_slip_coefficient layer_work_dissipated softness:softness_R_a softness:dilation_per_softness softness:reference_softness; do
     section=column_wall key=$k name=$k
     [[ $k == softness:* ]] && { section=softness; key=${k#softness:}; name=${key}; }
     [[ $k == softness:softness_R_a ]] && key=R_a

@@ -461,6 +461,51 @@ TEST(CalibratedWall, TheWallLayerShearsFasterByItsViscosityFactor) {
   EXPECT_NEAR(p.gammadot[i], p.tau[i] / (tc.f2 * std::sqrt(p.T[i])), 1e-5 * p.gammadot[i]);
 }
 
+TEST(CalibratedWall, ALayerDissipatingItsExtraWorkInPlaceIsColderAndClosesTheEnergyBudget) {
+  // (W4): with chi = 1 the layer's extra shear work (1 - omega) S gammadot is a local sink, not a
+  // source of fluctuation energy. The wall state is imposed, so the layer above the wall is colder
+  // and the interior draws more from the wall; the energy identity closes with the sink counted.
+  ContinuumScene s = main_case();
+  s.R_a = 0.55;
+  s.hold_up = 12.0;
+  s.kinetic.phi_c = 0.591649;
+  ColumnOptions o;
+  o.base_condition = BaseCondition::calibrated_wall;
+  o.wall_table = {{0.0}, {0.085}, {0.01}};
+  o.wall_table.wall_layer_viscosity = 0.6;
+  o.wall_table.wall_layer_mass = 0.8;
+  const ModelResult heats = solve_column(s, o);
+  o.wall_table.layer_work_dissipated = {1.0};
+  const ModelResult sinks = solve_column(s, o);
+  expect_finite_profile(sinks, {"h_b_5pct", "D_base"});
+  EXPECT_LT(sinks.extras.at("residual_norm"), 1e-10);
+  EXPECT_EQ(heats.extras.at("layer_dissipation"), 0.0);
+  EXPECT_GT(sinks.extras.at("layer_dissipation"), 0.0);
+  // at most the whole extra work of the layer: (1 - omega) of the shear work, omega >= 0.6
+  EXPECT_LT(sinks.extras.at("layer_dissipation"), 0.4 * sinks.extras.at("shear_production"));
+  EXPECT_NEAR(sinks.extras.at("T_wall"), heats.extras.at("T_wall"), 1e-12 * heats.extras.at("T_wall"));
+  EXPECT_LT(sinks.summary.T_b, heats.summary.T_b);  // colder at 0.5 d
+  EXPECT_GT(sinks.extras.at("Q_base"), heats.extras.at("Q_base"));
+  EXPECT_LT(std::abs(sinks.extras.at("energy_residual")), 1e-4);
+  EXPECT_LT(std::abs(sinks.extras.at("energy_residual_discrete")), 1e-8);
+  // between a node that slips and one that does not, chi is linear in R_a (held outside the nodes)
+  CalibratedWallTable t{{0.4, 0.6}, {0.1, 0.1}, {0.1, 0.0}};
+  t.layer_work_dissipated = {0.0, 1.0};
+  EXPECT_NEAR(calibrated_wall_state(t, 0.45).layer_work_dissipated, 0.25, 1e-15);
+  EXPECT_EQ(calibrated_wall_state(t, 0.3).layer_work_dissipated, 0.0);
+  EXPECT_EQ(calibrated_wall_state(t, 0.9).layer_work_dissipated, 1.0);
+  // chi is a share: outside [0, 1], or not one per node, it is refused
+  o.wall_table.layer_work_dissipated = {1.5};
+  EXPECT_THROW(solve_column(s, o), std::invalid_argument);
+  o.wall_table.layer_work_dissipated = {0.5, 0.5};
+  EXPECT_THROW(solve_column(s, o), std::invalid_argument);
+  // the shipped table: the layer dissipates in place on the nodes that do not slip, and only there
+  const auto& shipped = calibrated_wall_table();
+  ASSERT_EQ(shipped.layer_work_dissipated.size(), shipped.R_a.size());
+  for (std::size_t i = 0; i < shipped.R_a.size(); ++i)
+    EXPECT_EQ(shipped.layer_work_dissipated[i], shipped.R_a[i] > 0.5 ? 1.0 : 0.0) << shipped.R_a[i];
+}
+
 TEST(CalibratedWall, ADilatedWallHeatsAndSpeedsTheLayer) {
   // More dilation at the wall = a hotter wall = a faster, thicker layer (monotone response, no
   // fold: the Dirichlet wall cannot levitate).

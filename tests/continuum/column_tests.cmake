@@ -43,6 +43,15 @@ if(BASALT_HAVE_SCIPY EQUAL 0)
             --theta 25 --Ra 0.25 --M 12 --phi-c 0.591649 --wall 0.118645 0.445074 --wall-layer 0.622575 0.774726 --length-floor
             --basalt-mesh 4 2e-8 10 --tol 1e-7 --basalt $<TARGET_FILE:test_column_reference>)
   set_tests_properties(ColumnScipyAgreement.CalibratedWallLayer PROPERTIES TIMEOUT 120 LABELS verification)
+  # and on the no-slip R_a = 0.55 node, whose layer dissipates its extra shear work in place (W4):
+  # the source of the fluctuation energy there is the shear work less (1 - omega) S gammadot
+  add_test(NAME ColumnScipyAgreement.CalibratedWallLayerDissipatingInPlace
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_LIST_DIR}/../../bench/column_scipy.py
+            --theta 25 --Ra 0.55 --M 12 --phi-c 0.591649 --wall 0.0854821 0.010977 --wall-layer 0.622575 0.774726
+            --layer-dissipated 1 --length-floor
+            --basalt-mesh 4 2e-8 10 --tol 1e-7 --basalt $<TARGET_FILE:test_column_reference>)
+  set_tests_properties(ColumnScipyAgreement.CalibratedWallLayerDissipatingInPlace PROPERTIES TIMEOUT 120
+                       LABELS verification)
 endif()
 
 # Steady branches and their stability (continuum/src/column_branches.cpp).

@@ -29,11 +29,12 @@ continuum::ModelResult solve_on_wall(const TrainingRun& run, const continuum::Co
 // One node (every R_a alike) on the given wall layer.
 continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::ContinuumScene& scene,
                                        const continuum::CalibratedWallTable& layer, double dilation,
-                                       double slip_factor) {
+                                       double slip_factor, double layer_work_dissipated) {
   continuum::CalibratedWallTable t = layer;
   t.R_a = {0.0};
   t.dilation = {dilation};
   t.slip_factor = {slip_factor};
+  t.layer_work_dissipated = {layer_work_dissipated};
   t.softness_R_a.clear();  // the dilation as given, whatever the run's softness
   t.dilation_per_softness.clear();
   t.base_slip_coefficient.clear();  // the interior only
@@ -57,14 +58,22 @@ double window_T_rms(const TrainingRun& run, const continuum::Profile& p) {
 }
 
 struct WallNode {
-  double dilation, slip_factor, T_rms, slip_needed;
+  double dilation, slip_factor, T_rms, slip_needed, layer_work_dissipated;
 };
+
+// (W4) 1 where the run's base holds its lowest grains: the DEM's velocity extrapolated to the
+// base surface with the lowest bin's shear rate below kNoSlipSurfaceVelocity u_s (the paper's
+// no-slip regime); 0 where they slip.
+double layer_work_dissipated_of(const TrainingRun& run) {
+  return run.surface_velocity < kNoSlipSurfaceVelocity * run.u_s ? 1.0 : 0.0;
+}
 
 WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTable& layer) {
   const auto scene = continuum_scene(run.scene);
+  const double chi = layer_work_dissipated_of(run);
   auto misfit = [&](double dilation) {
     try {
-      return window_T_rms(run, solve_with_wall(run, scene, layer, dilation, 1.0).profile);
+      return window_T_rms(run, solve_with_wall(run, scene, layer, dilation, 1.0, chi).profile);
     } catch (const continuum::NoSteadyFlow&) {
       return std::numeric_limits<double>::infinity();
     } catch (const continuum::ColumnSolveError&) {
@@ -83,7 +92,7 @@ WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTab
     }
   }
   const double dilation = 0.5 * (a + b);
-  const auto m = solve_with_wall(run, scene, layer, dilation, 1.0);
+  const auto m = solve_with_wall(run, scene, layer, dilation, 1.0, chi);
   const double T_rms = window_T_rms(run, m.profile);
   if (!std::isfinite(T_rms))
     throw std::runtime_error(fmt::format("calibrate --model column_wall: no column matches run {}", run.name));
@@ -102,7 +111,7 @@ WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTab
   if (!std::isfinite(slip_needed))
     throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} gives no finite slip", run.name));
   // An interior faster than the DEM's with no slip at all: the wall does not slip.
-  return {dilation, std::max(slip_needed, 0.0), T_rms, slip_needed};
+  return {dilation, std::max(slip_needed, 0.0), T_rms, slip_needed, chi};
 }
 
 // (W3) measured on the runs whose base slips (calibrate_command.hpp).
@@ -131,11 +140,12 @@ void measure_wall_layer(const std::vector<TrainingRun>& runs, ColumnWallCalibrat
 // DEM's u_mean: u_mean grows with the dilation (a more dilute wall slips more and shears faster),
 // so a scan in steps of 0.01 brackets it and bisection refines it to 1e-6.
 double dilation_carrying_u_mean(const TrainingRun& run, const continuum::CalibratedWallTable& layer,
-                                double slip_factor) {
+                                double slip_factor, double layer_work_dissipated) {
   const auto scene = continuum_scene(run.scene);
   auto excess = [&](double dilation) {
     try {
-      return solve_with_wall(run, scene, layer, dilation, slip_factor).summary.u_mean - run.u_mean;
+      return solve_with_wall(run, scene, layer, dilation, slip_factor, layer_work_dissipated).summary.u_mean -
+             run.u_mean;
     } catch (const continuum::NoSteadyFlow&) {
       return std::numeric_limits<double>::quiet_NaN();
     } catch (const continuum::ColumnSolveError&) {
@@ -210,8 +220,8 @@ std::vector<WallSoftnessMeasurement> calibrate_wall_softness(const std::vector<T
       throw std::runtime_error(fmt::format("calibrate --model column_wall: softness run {} has the softness of "
                                            "run {} ({:.4g}); it needs another softness (other particles or another depth)",
                                            s.name, node_run.name, m.softness));
-    m.dilation = dilation_carrying_u_mean(s, t, t.slip_factor[i]);
-    m.node_dilation = dilation_carrying_u_mean(node_run, t, t.slip_factor[i]);
+    m.dilation = dilation_carrying_u_mean(s, t, t.slip_factor[i], t.layer_work_dissipated[i]);
+    m.node_dilation = dilation_carrying_u_mean(node_run, t, t.slip_factor[i], t.layer_work_dissipated[i]);
     nodes.emplace_back(t.R_a[i], (m.dilation - m.node_dilation) / (m.softness - m.node_softness));
     out.push_back(m);
   }
@@ -244,6 +254,7 @@ ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs
     c.table.R_a.push_back(R_a);
     c.table.dilation.push_back(w.dilation);
     c.table.slip_factor.push_back(w.slip_factor);
+    c.table.layer_work_dissipated.push_back(w.layer_work_dissipated);
     c.run_of_node.push_back(r);
     c.T_rms.push_back(w.T_rms);
     c.slip_needed.push_back(w.slip_needed);

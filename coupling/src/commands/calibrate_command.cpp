@@ -119,6 +119,8 @@ TrainingRun load_training_run(const std::filesystem::path& dir) {
       r.T_z.push_back(p.z[i]);
       r.T.push_back(p.T[i]);
     }
+  if (!p.z.empty() && std::isfinite(p.u[0]) && std::isfinite(p.gammadot[0]))
+    r.surface_velocity = p.u[0] - p.gammadot[0] * p.z[0];
   if (std::abs(p.z[0] - continuum::kLowestLayerCentre) < 1e-6 && p.u[0] > 0.0 && p.T[0] > 0.0) {
     r.lowest_u = p.u[0];
     r.lowest_T = p.T[0];
@@ -350,7 +352,11 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
                      toml_number_array(t.R_a), toml_number_array(t.dilation), toml_number_array(t.slip_factor),
                      t.wall_layer_viscosity, t.wall_layer_mass);
   out += "# (R1) the lowest layer: tan(theta) = C u_b/sqrt(T_b) on each node's lowest bin (0.5 d)\n";
-  out += fmt::format("base_slip_coefficient = {}\n\n", toml_number_array(t.base_slip_coefficient));
+  out += fmt::format("base_slip_coefficient = {}\n", toml_number_array(t.base_slip_coefficient));
+  out += fmt::format("# (W4) the share of the layer's extra shear work dissipated in place: 1 where the DEM's\n"
+                     "# surface velocity is below {} u_s (the base holds its lowest grains)\n",
+                     kNoSlipSurfaceVelocity);
+  out += fmt::format("layer_work_dissipated = {}\n\n", toml_number_array(t.layer_work_dissipated));
   if (!softness.empty()) {
     out += "# the dilation's dependence on the grains' softness kappa = (P_w/E*)^(2/3) at the wall (P_w = cos(theta) M):\n";
     out += "# per softness run, the dilation at which the column (the node's slip factor, the wall layer) carries\n";
@@ -400,12 +406,14 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
       others.dilation.clear();
       others.slip_factor.clear();
       others.base_slip_coefficient.clear();
+      others.layer_work_dissipated.clear();
       for (std::size_t k = 0; k < t.R_a.size(); ++k)
         if (k != i) {
           others.R_a.push_back(t.R_a[k]);
           others.dilation.push_back(t.dilation[k]);
           others.slip_factor.push_back(t.slip_factor[k]);
           others.base_slip_coefficient.push_back(t.base_slip_coefficient[k]);
+          others.layer_work_dissipated.push_back(t.layer_work_dissipated[k]);
         }
       const auto& run = runs[cal.run_of_node[i]];
       std::string line;

@@ -127,12 +127,19 @@ enum class BaseCondition {
 // C = base_slip_coefficient at each node (piecewise linear in R_a, held outside); see
 // lowest_layer_temperature and docs/column-calibrated-wall.md, "The lowest layer's temperature".
 // Empty: not modelled.
+//
+// (W4) Where the base holds its lowest grains, the wall layer's extra shear work (1 - omega) S
+// gammadot (the work beyond what kinetic theory's viscosity produces at that shear rate) is
+// dissipated in place, in the grains' enduring contacts with the bumps, instead of feeding the
+// fluctuation energy: the fraction layer_work_dissipated at each node (1 on a base that does not
+// slip, 0 on one that does; piecewise linear in R_a, held outside). Empty: 0 everywhere.
 struct CalibratedWallTable {
   std::vector<double> R_a, dilation, slip_factor;
   double wall_layer_viscosity = 1.0, wall_layer_mass = 0.8;
   std::vector<double> softness_R_a{}, dilation_per_softness{};
   double reference_softness = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> base_slip_coefficient{};
+  std::vector<double> layer_work_dissipated{};
 };
 // The logistic edge of the wall layer, in units of d of mass: a smooth step for Newton, narrow
 // against the layer (its mass 0.6-1 d).
@@ -140,6 +147,7 @@ inline constexpr double kWallLayerWidth = 0.1;
 const CalibratedWallTable& calibrated_wall_table();
 struct CalibratedWallState {
   double dilation, slip_factor;
+  double layer_work_dissipated = 0;  // (W4)
 };
 // The wall at roughness R_a and softness kappa (NaN: the reference softness). The softness moves
 // the dilation at most down to 0 (a wall as dense as the core). Throws std::invalid_argument for a

@@ -42,7 +42,12 @@ struct TrainingRun {
   // is not centred at continuum::kLowestLayerCentre (bins of d) or lacks a positive u or T.
   double lowest_u = std::numeric_limits<double>::quiet_NaN(), lowest_T = std::numeric_limits<double>::quiet_NaN();
   double lowest_u_err = 0, lowest_T_err = 0;
+  // The velocity at the base surface, the lowest bin's extrapolated with its own shear rate,
+  // u_b - gammadot_b z_1 (the paper's regime test); NaN without a lowest bin.
+  double surface_velocity = std::numeric_limits<double>::quiet_NaN();
 };
+// The paper's no-slip regime: a surface velocity below this fraction of u_s.
+inline constexpr double kNoSlipSurfaceVelocity = 0.02;
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
 // The model's velocity averaged over [z_lo, z_hi] (trapezoid on the model's own mesh).
