@@ -7,6 +7,7 @@
 #include <numbers>
 #include <set>
 #include <string>
+#include <utility>
 
 #include "basalt/continuum/column.hpp"
 #include "column_test_scenes.hpp"
@@ -426,17 +427,24 @@ TEST(CalibratedWall, TheLowestLayerTemperatureFollowsTheBaseSlipRelation) {
   EXPECT_GT(shipped.base_slip_coefficient.back(), 5.0 * shipped.base_slip_coefficient.front());
 }
 
-TEST(CalibratedWall, TheWallLayerShearsFasterByItsViscosityFactor) {
-  // (W3): f2 carries omega over the layer. With T and phi imposed at the wall the wall's shear
-  // rate is that of the same state divided by omega(0) exactly; the layer's extra shear work
-  // feeds the interior, which then draws less from the wall, and the energy identity still closes.
+// A 12 d hold-up on roughness R_a with the calibrated bulk, on a wall table of one node.
+static std::pair<ContinuumScene, ColumnOptions> thin_layer_on_one_wall_node(double R_a, double dilation,
+                                                                           double slip_factor) {
   ContinuumScene s = main_case();
-  s.R_a = 0.25;
+  s.R_a = R_a;
   s.hold_up = 12.0;
   s.kinetic.phi_c = 0.591649;
   ColumnOptions o;
   o.base_condition = BaseCondition::calibrated_wall;
-  o.wall_table = {{0.0}, {0.125}, {0.4}};
+  o.wall_table = {{0.0}, {dilation}, {slip_factor}};
+  return {s, o};
+}
+
+TEST(CalibratedWall, TheWallLayerShearsFasterByItsViscosityFactor) {
+  // (W3): f2 carries omega over the layer. With T and phi imposed at the wall the wall's shear
+  // rate is that of the same state divided by omega(0) exactly; the layer's extra shear work
+  // feeds the interior, which then draws less from the wall, and the energy identity still closes.
+  auto [s, o] = thin_layer_on_one_wall_node(0.25, 0.125, 0.4);
   const ModelResult bare = solve_column(s, o);
   o.wall_table.wall_layer_viscosity = 0.6;
   o.wall_table.wall_layer_mass = 0.8;
@@ -465,13 +473,7 @@ TEST(CalibratedWall, ALayerDissipatingItsExtraWorkInPlaceIsColderAndClosesTheEne
   // (W4): with chi = 1 the layer's extra shear work (1 - omega) S gammadot is a local sink, not a
   // source of fluctuation energy. The wall state is imposed, so the layer above the wall is colder
   // and the interior draws more from the wall; the energy identity closes with the sink counted.
-  ContinuumScene s = main_case();
-  s.R_a = 0.55;
-  s.hold_up = 12.0;
-  s.kinetic.phi_c = 0.591649;
-  ColumnOptions o;
-  o.base_condition = BaseCondition::calibrated_wall;
-  o.wall_table = {{0.0}, {0.085}, {0.01}};
+  auto [s, o] = thin_layer_on_one_wall_node(0.55, 0.085, 0.01);
   o.wall_table.wall_layer_viscosity = 0.6;
   o.wall_table.wall_layer_mass = 0.8;
   const ModelResult heats = solve_column(s, o);
