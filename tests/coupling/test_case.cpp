@@ -14,6 +14,7 @@
 #include <set>
 #include <sstream>
 #include <string>
+#include <variant>
 #include <vector>
 
 #include "basalt/coupling/case.hpp"
@@ -105,7 +106,42 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
-  EXPECT_EQ(n_calibrations, 3u);  // nonlocal.toml, kinetic.toml, column_wall.toml
+  // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml
+  EXPECT_EQ(n_calibrations, 5u);
+}
+
+TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
+  // cases/calibration/pouliquen_Ra*.toml (`basalt calibrate --model pouliquen`): the [[stretch]]
+  // each gives is the one pasted into the shallow cases that cite it, value for value.
+  auto stretch_of = [](const std::string& file) {
+    std::ifstream in(kSource / "cases/calibration" / file);
+    std::map<std::string, double> v;
+    std::string line;
+    bool inside = false;
+    while (std::getline(in, line)) {
+      if (!line.empty() && line[0] == '[') inside = line == "[[stretch]]";
+      else if (inside && !line.empty() && line[0] != '#' && line.find(" = ") != std::string::npos)
+        v[line.substr(0, line.find(" = "))] = std::stod(line.substr(line.find(" = ") + 3));
+    }
+    return v;
+  };
+  auto expect_stretch = [](const ShallowCase::Stretch& st, const std::map<std::string, double>& v) {
+    const auto* f = std::get_if<basalt::continuum::shallow::PouliquenForterreFriction>(&st.friction);
+    ASSERT_NE(f, nullptr);
+    EXPECT_EQ(f->hstop.theta1_deg, v.at("theta1_deg"));
+    EXPECT_EQ(f->theta3_deg, v.at("theta3_deg"));
+    EXPECT_EQ(f->beta, v.at("beta"));
+  };
+  const auto rough = stretch_of("pouliquen_Ra0.75.toml"), smooth = stretch_of("pouliquen_Ra0.25.toml");
+  ASSERT_EQ(rough.size(), 4u);
+  ASSERT_EQ(smooth.size(), 4u);
+  const ShallowCase release = load_shallow_case((kSource / "cases/shallow/slope_finite_release_dem.toml").string());
+  ASSERT_EQ(release.stretches.size(), 1u);
+  expect_stretch(release.stretches[0], rough);
+  const ShallowCase chute = load_shallow_case((kSource / "cases/shallow/slope_roughness_step_dem.toml").string());
+  ASSERT_EQ(chute.stretches.size(), 2u);
+  expect_stretch(chute.stretches[0], rough);
+  expect_stretch(chute.stretches[1], smooth);
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
