@@ -150,6 +150,12 @@ double piecewise_linear_held(const std::vector<double>& xs, const std::vector<do
   return (1.0 - w) * ys[i - 1] + w * ys[i];
 }
 
+// A per-node column of the table (empty: not given) has one value per R_a node.
+void require_one_per_node(const CalibratedWallTable& t, const std::vector<double>& column, const char* name) {
+  if (!column.empty() && column.size() != t.R_a.size())
+    throw std::invalid_argument(std::string("calibrated wall table: ") + name + " needs one value per R_a node");
+}
+
 // The softness term of (W1): dilation_per_softness(R_a) (kappa - reference); 0 without nodes or kappa.
 double softness_dilation(const CalibratedWallTable& t, double R_a, double softness) {
   const std::size_t n = t.softness_R_a.size();
@@ -187,11 +193,9 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   if (!(R_a >= 0.0)) throw std::invalid_argument("calibrated wall: R_a must be >= 0");
   const double dilation =
       std::max(0.0, piecewise_linear_held(t.R_a, t.dilation, R_a) + softness_dilation(t, R_a, softness));
-  if (!t.base_slip_coefficient.empty() && t.base_slip_coefficient.size() != n)
-    throw std::invalid_argument("calibrated wall table: base_slip_coefficient needs one value per R_a node");
+  require_one_per_node(t, t.base_slip_coefficient, "base_slip_coefficient");
   if (!t.layer_work_dissipated.empty()) {
-    if (t.layer_work_dissipated.size() != n)
-      throw std::invalid_argument("calibrated wall table: layer_work_dissipated needs one value per R_a node");
+    require_one_per_node(t, t.layer_work_dissipated, "layer_work_dissipated");
     for (const double x : t.layer_work_dissipated)
       if (!(x >= 0.0 && x <= 1.0))
         throw std::invalid_argument("calibrated wall table: layer_work_dissipated values must be in [0, 1]");
@@ -212,8 +216,7 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
 
 double lowest_layer_temperature(const CalibratedWallTable& t, double R_a, double u_b, double tan_theta) {
   if (t.base_slip_coefficient.empty()) return std::numeric_limits<double>::quiet_NaN();
-  if (t.base_slip_coefficient.size() != t.R_a.size())
-    throw std::invalid_argument("calibrated wall table: base_slip_coefficient needs one value per R_a node");
+  require_one_per_node(t, t.base_slip_coefficient, "base_slip_coefficient");
   for (const double C : t.base_slip_coefficient)
     if (!(C > 0.0 && std::isfinite(C)))
       throw std::invalid_argument("calibrated wall table: base_slip_coefficient values must be finite and > 0");
