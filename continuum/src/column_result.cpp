@@ -100,7 +100,7 @@ ModelResult assemble_result(ColumnProblem& col) {
     p.mu[i] = ph.tan_t;
     p.I[i] = gam[j] / std::sqrt(ph.c * m[j]);  // I = gammadot d / sqrt(P/rho_p)
   }
-  r.summary = summarize(p, depth);
+  r.summary = summarize(p, depth, kLowestLayerCentre);  // u_b, T_b of the lowest layer's centre
   r.h_b = opt.manufactured ? kNaN
                            : opt.h_b_factor * excess_decay_height(ph, p, depth, std::exp(-1.0));
   const double h_b_5pct = opt.manufactured ? kNaN : excess_decay_height(ph, p, depth, 0.05);
@@ -114,8 +114,7 @@ ModelResult assemble_result(ColumnProblem& col) {
     e["wall_dilation"] = ph.wall_dilation;
     if (std::isfinite(ph.wall_softness)) e["wall_softness"] = ph.wall_softness;  // NaN: stiffness not known
     // (R1) the lowest layer's own temperature (the column's T there is the interior's extrapolation)
-    const double T_layer = lowest_layer_temperature(opt.wall_table, ph.R_a, interpolate(p.z, p.u, kLowestLayerCentre),
-                                                    ph.tan_t);
+    const double T_layer = lowest_layer_temperature(opt.wall_table, ph.R_a, r.summary.u_b, ph.tan_t);
     if (std::isfinite(T_layer)) e["T_lowest_layer"] = T_layer;
   }
   e["gammadot_wall"] = gam[N - 1];

@@ -30,7 +30,7 @@ struct ModelErrors {
   double u_bulk = kNone, phi_bulk = kNone, T_bulk = kNone;     // relative L2 errors over the bulk rows
   double u_basal = kNone, phi_basal = kNone, T_basal = kNone;  // and over the basal rows
   double u_b = kNone, u_s = kNone, u_mean = kNone, h_b = kNone;  // relative errors (model - DEM)/DEM
-  double T_b = kNone;  // (model - DEM)/DEM of T at the DEM's lowest row
+  double T_b = kNone;  // (model - DEM)/DEM of T at the DEM's lowest row (the model's lowest-layer T where it has one)
   double wall_time_s = kNone;
 };
 
