@@ -208,6 +208,11 @@ int main(int argc, char** argv) {
                         "with --model column_wall: runs at a node's roughness with another softness (other particles' stiffness), which "
                         "measure how the wall's dilation follows the grains' softness")
       ->check(CLI::ExistingDirectory);
+  std::vector<std::string> hstop_runs;
+  calibrate->add_option("--hstop", hstop_runs,
+                        "with --model pouliquen: h_stop runs (case.toml, hstop.json of `basalt hstop`) whose stop "
+                        "angles give the static branch, theta1 and A, of their roughness")
+      ->check(CLI::ExistingDirectory);
   std::string calibrate_model = "nonlocal";
   calibrate->add_option("--model", calibrate_model,
                         "nonlocal (the fluidity model's base closure, default), kinetic (phi_c of the "
@@ -327,6 +332,15 @@ int main(int argc, char** argv) {
         }
         req.command += " --softness";
         for (const auto& r : softness_runs) req.command += " " + r;
+      }
+      req.hstop_runs.assign(hstop_runs.begin(), hstop_runs.end());
+      if (!hstop_runs.empty()) {
+        if (req.model != coupling::CalibratedModel::pouliquen) {
+          std::cerr << "basalt calibrate: --hstop is for --model pouliquen only\n";
+          return 2;
+        }
+        req.command += " --hstop";
+        for (const auto& r : hstop_runs) req.command += " " + r;
       }
       req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
       return coupling::calibrate_command(req);

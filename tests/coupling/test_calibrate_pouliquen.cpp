@@ -80,3 +80,63 @@ TEST(CalibratePouliquen, RefusesARoughnessWithTooFewRuns) {
   runs.back().h_mass = std::numeric_limits<double>::quiet_NaN();  // no mass in its profile
   EXPECT_THROW(coupling::calibrate_pouliquen(runs), std::runtime_error);
 }
+
+namespace {
+// An h_stop measurement that obeys the law's static branch exactly.
+coupling::HstopPoint stop_on(const continuum::shallow::PouliquenForterreFriction& law, double R_a, double h) {
+  return {"hstop_h" + std::to_string(h), R_a, std::atan(law.mu_stop(h)) / deg, h};
+}
+}  // namespace
+
+TEST(CalibratePouliquen, HstopRunsGiveTheStaticBranchAndTheRunsBeta) {
+  continuum::shallow::PouliquenForterreFriction law;
+  law.hstop.theta1_deg = 20.5, law.hstop.A = 0.9, law.beta = 0.6;  // an h_stop curve unlike the paper's
+  std::vector<coupling::TrainingRun> runs;
+  for (double th : {24.0, 26.0}) runs.push_back(layer_on(law, "Ra0.75_th25.toml", th, 8.5));
+  std::vector<coupling::HstopPoint> stops;
+  for (double h : {2.5, 5.0, 9.0}) stops.push_back(stop_on(law, 0.75, h));
+  const auto cal = coupling::calibrate_pouliquen(runs, stops);
+  ASSERT_EQ(cal.bases.size(), 1u);
+  const auto& b = cal.bases[0];
+  EXPECT_EQ(b.hstop.size(), 3u);
+  EXPECT_NEAR(b.static_fit.value("theta1_deg"), 20.5, 1e-6);
+  EXPECT_NEAR(b.static_fit.value("A"), 0.9, 1e-6);
+  EXPECT_NEAR(b.law.beta, 0.6, 1e-6);
+  EXPECT_NEAR(b.law.hstop.theta2_deg, continuum::HstopParameters{}.theta2_deg, 0.0);  // not fitted
+  for (double r : b.theta_residual_deg) EXPECT_LT(std::abs(r), 1e-6);
+  for (double r : b.hstop_residual_deg) EXPECT_LT(std::abs(r), 1e-6);
+  // Runs of one depth fix theta1 and beta/A only (the dynamic branch depends on A through beta/A):
+  // without the h_stop points the fit carries the paper's A and gets the flows but not h_stop.
+  std::vector<coupling::TrainingRun> three = runs;
+  three.push_back(layer_on(law, "Ra0.75_th25.toml", 25.0, 8.5));
+  const auto without = coupling::calibrate_pouliquen(three).bases[0].law;
+  EXPECT_NEAR(without.beta / without.hstop.A, 0.6 / 0.9, 1e-6);
+  EXPECT_GT(std::abs(std::atan(without.mu_stop(2.5)) - std::atan(law.mu_stop(2.5))) / deg, 1.0);
+}
+
+TEST(CalibratePouliquen, RefusesTooFewHstopPointsOrRuns) {
+  continuum::shallow::PouliquenForterreFriction law;
+  std::vector<coupling::TrainingRun> runs;
+  for (double th : {24.0, 26.0}) runs.push_back(layer_on(law, "Ra0.75_th25.toml", th, 9.0));
+  std::vector<coupling::HstopPoint> stops{stop_on(law, 0.75, 3.0), stop_on(law, 0.75, 6.0)};
+  EXPECT_THROW(coupling::calibrate_pouliquen(runs, stops), std::runtime_error);  // two points, two parameters
+  stops.push_back(stop_on(law, 0.75, 10.0));
+  EXPECT_NO_THROW(coupling::calibrate_pouliquen(runs, stops));
+  runs.pop_back();
+  EXPECT_THROW(coupling::calibrate_pouliquen(runs, stops), std::runtime_error);  // beta needs two runs
+}
+
+TEST(CalibratePouliquen, ReadsAStoredHstopRun) {
+  const auto h = coupling::load_hstop_point(kSource / "cases/reference/hstop/Ra0.75_H6_spread0.15");
+  EXPECT_EQ(h.name, "Ra0.75_H6_spread0.15");
+  EXPECT_NEAR(h.R_a, 0.75, 1e-6);
+  EXPECT_NEAR(h.theta_stop_deg, 22.2, 1e-9);
+  EXPECT_NEAR(h.h_stop, 5.567281286, 1e-9);
+  // A directory without hstop.json (a flowing run) is refused, naming the file.
+  try {
+    coupling::load_hstop_point(kSource / "cases/reference/validation/Ra0.75_th25");
+    ADD_FAILURE() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("hstop.json"), std::string::npos) << e.what();
+  }
+}

@@ -291,8 +291,16 @@ int write_kinetic(const CalibrateRequest& req, const std::vector<TrainingRun>& r
   return 0;
 }
 
+// "correlation -0.97, " of a two-parameter fit; empty for one parameter.
+std::string correlation_of(const FitResult& f) {
+  if (f.values.size() != 2) return "";
+  return fmt::format("correlation {:+.3f}, ", f.covariance[1] / std::sqrt(f.covariance[0] * f.covariance[3]));
+}
+
 int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>& runs) {
-  const auto cal = calibrate_pouliquen(runs);
+  std::vector<HstopPoint> hstop;
+  for (const auto& d : req.hstop_runs) hstop.push_back(load_hstop_point(d));
+  const auto cal = calibrate_pouliquen(runs, hstop);
   const continuum::HstopParameters paper{};
   std::string out;
   out += file_header("The basal friction of steady uniform DEM flows", "pouliquen",
@@ -303,14 +311,33 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
   out += fmt::format("# A = {} and theta2 = {} deg the paper's h_stop fit. Each [[stretch]] can be pasted into a\n",
                      paper.A, paper.theta2_deg);
   out += "# `basalt shallow` case's [[base.stretches]] (with law = \"pouliquen\"; theta3 = theta1, no hysteresis).\n";
+  if (!hstop.empty())
+    out += "# On a roughness with h_stop runs (`basalt hstop`) the static branch tan theta_stop = tan th1 +\n"
+           "# (tan th2 - tan th1)/(h_stop/A + 1) is fitted to them first, theta1 and A free, and beta alone to the runs.\n";
   out += "# Errors: standard errors sqrt(diag C), C = (J^T J)^-1 chi^2/(n - p).\n\n";
   for (const auto& b : cal.bases) {
+    const auto& law = b.law;
     out += fmt::format("[[stretch]]\nR_a = {:.6g}\ntheta1_deg = {:.6g}\ntheta3_deg = {:.6g}\nbeta = {:.6g}\n", b.R_a,
-                       b.fit.value("theta1_deg"), b.fit.value("theta1_deg"), b.fit.value("beta"));
-    out += fmt::format("# theta1_deg +- {:.2g}, beta +- {:.2g}, correlation {:+.3f}, rms of mu {:.3g}\n",
-                       b.fit.error("theta1_deg"), b.fit.error("beta"),
-                       b.fit.covariance[1] / std::sqrt(b.fit.covariance[0] * b.fit.covariance[3]),
-                       std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+                       law.hstop.theta1_deg, law.theta3_deg, law.beta);
+    if (!b.hstop.empty()) {
+      out += fmt::format("A = {:.6g}\ntheta2_deg = {:.6g}\n", law.hstop.A, law.hstop.theta2_deg);
+      const auto& s = b.static_fit;
+      out += fmt::format("# static branch from {} h_stop runs: theta1_deg +- {:.2g}, A +- {:.2g}, {}rms of mu {:.3g}\n",
+                         b.hstop.size(), s.error("theta1_deg"), s.error("A"), correlation_of(s),
+                         std::sqrt(s.chi2 / static_cast<double>(s.n_points)));
+      out += "# h_stop run: theta_stop (deg), h_stop = 2 z_com (d), the fitted law's theta_stop at h_stop minus the DEM's (deg)\n";
+      for (std::size_t k = 0; k < b.hstop.size(); ++k) {
+        const auto& h = hstop[b.hstop[k]];
+        out += fmt::format("#   {}: {:.4g}, {:.4g}, {:+.3f}\n", h.name, h.theta_stop_deg, h.h_stop,
+                           b.hstop_residual_deg[k]);
+      }
+      out += fmt::format("# dynamic branch: beta +- {:.2g}, rms of mu {:.3g}\n", b.fit.error("beta"),
+                         std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+    } else {
+      out += fmt::format("# theta1_deg +- {:.2g}, beta +- {:.2g}, {}rms of mu {:.3g}\n", b.fit.error("theta1_deg"),
+                         b.fit.error("beta"), correlation_of(b.fit),
+                         std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+    }
     out += "# run: theta (deg), h = 2 z_com (d), u_mean, Fr, the fitted law's slope at (h, Fr) minus theta (deg)\n";
     for (std::size_t k = 0; k < b.runs.size(); ++k) {
       const auto& run = runs[b.runs[k]];
@@ -321,13 +348,19 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
   }
   out += fmt::format("[fit]\nA = {}\ntheta2_deg = {}\ntraining = [{}]\n", paper.A, paper.theta2_deg,
                      training_list(runs));
+  if (!hstop.empty()) {
+    std::string names;
+    for (const auto& h : hstop) names += fmt::format("{}\"{}\"", names.empty() ? "" : ", ", h.name);
+    out += fmt::format("hstop = [{}]\n", names);
+  }
   write_parameter_file(req.out, out);
-  std::cout << fmt::format("measured the basal friction of {} runs on {} roughness(es) -> {}\n", runs.size(),
-                           cal.bases.size(), req.out.string());
+  std::cout << fmt::format("measured the basal friction of {} runs{} on {} roughness(es) -> {}\n", runs.size(),
+                           hstop.empty() ? "" : fmt::format(" and {} h_stop runs", hstop.size()), cal.bases.size(),
+                           req.out.string());
   for (const auto& b : cal.bases)
-    std::cout << fmt::format("  R_a {:.4f}: theta1 {:.3f} +- {:.2g} deg, beta {:.4f} +- {:.2g} ({} runs)\n", b.R_a,
-                             b.fit.value("theta1_deg"), b.fit.error("theta1_deg"), b.fit.value("beta"),
-                             b.fit.error("beta"), b.runs.size());
+    std::cout << fmt::format("  R_a {:.4f}: theta1 {:.3f} deg, A {:.4g}, beta {:.4f} +- {:.2g} ({} runs, {} h_stop)\n",
+                             b.R_a, b.law.hstop.theta1_deg, b.law.hstop.A, b.law.beta, b.fit.error("beta"),
+                             b.runs.size(), b.hstop.size());
   return 0;
 }
 

@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "basalt/continuum/nonlocal_model.hpp"
+#include "basalt/continuum/shallow_friction.hpp"
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/fits.hpp"
 
@@ -121,17 +122,35 @@ continuum::ModelResult solve_calibrated_wall(const TrainingRun& run, const conti
 // Pouliquen-Forterre dynamic branch (continuum::shallow::PouliquenForterreFriction, docs/shallow-closures.md)
 // is fitted to those points in mu: theta1 and beta free, A and theta2 the paper's h_stop fit.
 // A roughness needs at least three runs (two parameters and one degree of freedom).
+//
+// Where the roughness also has h_stop measurements (`basalt hstop`, HstopPoint), the static
+// branch comes from them instead: mu_stop(h_stop) = tan(theta_stop) fitted in theta1 and A
+// (theta2 the paper's; at least three points), and the steady runs then give beta alone (at
+// least two). The law's h_stop is then the DEM's own, measured by the protocol that defines it.
+struct HstopPoint {
+  std::string name;  // the directory's name
+  double R_a = 0;    // the base's effective roughness (its case)
+  double theta_stop_deg = 0, h_stop = 0;  // where the layer stopped; h_stop = 2 z_com (d)
+};
+// A directory with case.toml and the hstop.json of `basalt hstop` (a stop found).
+HstopPoint load_hstop_point(const std::filesystem::path& dir);
+
 struct PouliquenCalibration {
   struct Base {
     double R_a = 0;
     std::vector<std::size_t> runs;
-    FitResult fit;                           // theta1_deg, beta
+    std::vector<std::size_t> hstop;           // the h_stop points on this roughness (may be none)
+    FitResult fit;                            // theta1_deg, beta; beta alone where hstop is given
+    FitResult static_fit;                     // theta1_deg, A from the h_stop points (empty without)
+    continuum::shallow::PouliquenForterreFriction law;  // the measured law (theta3 = theta1)
     std::vector<double> froude;              // per run: u_mean/sqrt(h cos theta), h = 2 z_com
     std::vector<double> theta_residual_deg;  // per run: the law's slope at its (h, Fr) minus its theta
+    std::vector<double> hstop_residual_deg;  // per h_stop point: the law's theta_stop at h_stop minus the DEM's
   };
   std::vector<Base> bases;  // in increasing R_a
 };
-PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs);
+PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs,
+                                         const std::vector<HstopPoint>& hstop = {});
 
 enum class CalibratedModel { nonlocal, kinetic, column_wall, pouliquen };
 
@@ -141,6 +160,7 @@ struct CalibrateRequest {
   std::filesystem::path out;   // the TOML file to write
   bool leave_one_out = false;  // also refit without each run and predict it
   std::vector<std::filesystem::path> softness_runs;  // column_wall: calibrate_wall_softness
+  std::vector<std::filesystem::path> hstop_runs;     // pouliquen: h_stop measurements (HstopPoint)
   std::string command;         // the command line, recorded in the file
 };
 int calibrate_command(const CalibrateRequest& r);
