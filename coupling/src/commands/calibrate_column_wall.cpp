@@ -61,11 +61,13 @@ struct WallNode {
   double dilation, slip_factor, T_rms, slip_needed, layer_work_dissipated;
 };
 
-// (W4) 1 where the run's base holds its lowest grains: the DEM's velocity extrapolated to the
-// base surface with the lowest bin's shear rate below kNoSlipSurfaceVelocity u_s (the paper's
-// no-slip regime); 0 where they slip.
+// (W4) 1 where the run's base holds its lowest grains (the paper's no-slip regime), 0 where they slip.
 double layer_work_dissipated_of(const TrainingRun& run) {
-  return run.surface_velocity < kNoSlipSurfaceVelocity * run.u_s ? 1.0 : 0.0;
+  if (!std::isfinite(run.surface_velocity))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has no lowest bin of d centred at "
+                                         "{} d, which the regime test (its surface velocity) needs",
+                                         run.name, continuum::kLowestLayerCentre));
+  return base_slips(run) ? 0.0 : 1.0;
 }
 
 WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTable& layer) {
@@ -119,7 +121,7 @@ void measure_wall_layer(const std::vector<TrainingRun>& runs, ColumnWallCalibrat
   double sum = 0.0, sum2 = 0.0, mass = 0.0;
   for (std::size_t r = 0; r < runs.size(); ++r) {
     const auto& run = runs[r];
-    if (!(run.u_b >= kWallLayerSlipping * run.u_s)) continue;
+    if (!base_slips(run)) continue;
     if (!std::isfinite(run.wall_layer_shear_ratio))
       throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} slips but its two lowest bins "
                                            "lack a positive P, T, tau or shear rate (the wall layer)", run.name));

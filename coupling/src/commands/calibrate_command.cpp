@@ -378,8 +378,9 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
                      kWallWindowLow, kWallWindowHigh);
   out += "# velocity on the DEM's bins from there up. The [column_wall] values are the defaults of\n";
   out += "# base_condition = \"calibrated_wall\" (continuum::calibrated_wall_table()). The wall layer (W3) is\n";
-  out += fmt::format("# measured first, on the runs whose base slips (DEM u_b >= {} u_s), from their two lowest bins.\n\n",
-                     kWallLayerSlipping);
+  out += fmt::format("# measured first, on the runs whose base slips (DEM surface velocity u_b - 0.5 d gammadot_b >=\n"
+                     "# {} u_s, the paper's regime test), from their two lowest bins.\n\n",
+                     kNoSlipSurfaceVelocity);
   out += "[column_wall]\n";
   out += fmt::format("R_a = {}\ndilation = {}\nslip_factor = {}\nwall_layer_viscosity = {:.6g}\nwall_layer_mass = {:.6g}\n",
                      toml_number_array(t.R_a), toml_number_array(t.dilation), toml_number_array(t.slip_factor),

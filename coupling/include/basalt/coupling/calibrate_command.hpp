@@ -49,6 +49,9 @@ struct TrainingRun {
 };
 // The paper's no-slip regime: a surface velocity below this fraction of u_s.
 inline constexpr double kNoSlipSurfaceVelocity = 0.02;
+// The paper's regime test on a DEM run, the one definition of a base that slips: its surface
+// velocity (NaN without a lowest bin: false) is at least kNoSlipSurfaceVelocity u_s.
+inline bool base_slips(const TrainingRun& run) { return run.surface_velocity >= kNoSlipSurfaceVelocity * run.u_s; }
 TrainingRun load_training_run(const std::filesystem::path& dir);
 
 // The model's velocity averaged over [z_lo, z_hi] (trapezoid on the model's own mesh).
@@ -79,12 +82,11 @@ KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 // then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
 // bin, mean difference of bin averages). Throws std::runtime_error when a run's column fails.
 inline constexpr double kWallWindowLow = 2.5, kWallWindowHigh = 6.5;
-// The wall layer (W3) is measured first, from the training runs whose base slips (DEM
-// u_b >= kWallLayerSlipping u_s): its viscosity factor is their mean wall_layer_shear_ratio, its
+// The wall layer (W3) is measured first, from the training runs whose base slips (base_slips):
+// its viscosity factor is their mean wall_layer_shear_ratio, its
 // mass their mean wall_layer_mass. On a base that does not slip the lowest bins are a cold layer
 // held in the bumps' pockets, not a sheared wall layer (docs/column-calibrated-wall.md), and do not measure
 // it. A node whose interior is already faster than the DEM gets the slip factor 0 (no slip).
-inline constexpr double kWallLayerSlipping = 0.1;
 struct ColumnWallCalibration {
   continuum::CalibratedWallTable table;  // nodes in increasing R_a, and the wall layer
   std::vector<std::size_t> run_of_node;  // which training run made each node
