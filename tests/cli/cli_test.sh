@@ -367,6 +367,33 @@ calibrate_softness_refuses_runs_it_cannot_use)
   grep -q "for --model column_wall only" "$work/err" || fail "message: $(cat "$work/err")"
   [[ ! -e $work/a.toml && ! -e $work/b.toml && ! -e $work/c.toml ]] || fail "a parameter file was written"
   ;;
+calibrate_pouliquen_reproduces_the_shipped_files)
+  # Each cases/calibration/pouliquen_*.toml is what its recorded command makes of the stored runs
+  # (and h_stop runs): the same [[stretch]] values, line for line. --hstop with another model is
+  # refused without writing a file.
+  n=0
+  for file in "$src"/cases/calibration/pouliquen_*.toml; do
+    cmd=$(sed -n 's/^# command: basalt //p' "$file")
+    [[ -n $cmd ]] || fail "no command in $file"
+    read -r -a args <<<"$cmd"
+    for i in "${!args[@]}"; do [[ ${args[$i]} == cases/* ]] && args[$i]=$src/${args[$i]}; done
+    for i in "${!args[@]}"; do [[ ${args[$i]} == --out ]] && args[$((i + 1))]=$work/p.toml; done
+    (cd "$src" && "$basalt" "${args[@]}") >"$work/out" 2>"$work/err" || fail "$(basename "$file"): exit $?: $(cat "$work/err")"
+    want=$(sed -n '/^\[\[stretch\]\]/,/^$/{/^#/d;p}' "$file")
+    got=$(sed -n '/^\[\[stretch\]\]/,/^$/{/^#/d;p}' "$work/p.toml")
+    [[ -n $want && $want == "$got" ]] || fail "$(basename "$file"): refit gives
+$got
+shipped
+$want"
+    n=$((n + 1))
+  done
+  [[ $n -ge 2 ]] || fail "only $n pouliquen files"
+  "$basalt" calibrate "$src/cases/reference/validation/Ra0.25_th25" --hstop "$src/cases/reference/hstop/Ra0.75_H6_spread0.15" \
+    --out "$work/x.toml" >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "--hstop with the nonlocal model: exit $rc"
+  grep -q "for --model pouliquen only" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e $work/x.toml ]] || fail "a parameter file was written"
+  ;;
 calibrate_kinetic_reproduces_the_shipped_phi_c)
   # cases/calibration/kinetic.toml is what `basalt calibrate --model kinetic` makes of its
   # training runs, and the case default continuum.kinetic_phi_c is its value.
