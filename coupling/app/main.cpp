@@ -324,24 +324,24 @@ int main(int argc, char** argv) {
       req.command = "basalt calibrate";
       if (calibrate_model != "nonlocal") req.command += " --model " + calibrate_model;
       for (const auto& r : calibrate_runs) req.command += " " + r;
-      req.softness_runs.assign(softness_runs.begin(), softness_runs.end());
-      if (!softness_runs.empty()) {
-        if (req.model != coupling::CalibratedModel::column_wall) {
-          std::cerr << "basalt calibrate: --softness is for --model column_wall only\n";
-          return 2;
+      // Run lists that only one model reads: recorded in the command, refused with another model.
+      auto model_only_runs = [&](const char* flag, const std::vector<std::string>& dirs,
+                                 coupling::CalibratedModel only, const char* only_name,
+                                 std::vector<std::filesystem::path>& into) {
+        into.assign(dirs.begin(), dirs.end());
+        if (dirs.empty()) return true;
+        if (req.model != only) {
+          std::cerr << "basalt calibrate: " << flag << " is for --model " << only_name << " only\n";
+          return false;
         }
-        req.command += " --softness";
-        for (const auto& r : softness_runs) req.command += " " + r;
-      }
-      req.hstop_runs.assign(hstop_runs.begin(), hstop_runs.end());
-      if (!hstop_runs.empty()) {
-        if (req.model != coupling::CalibratedModel::pouliquen) {
-          std::cerr << "basalt calibrate: --hstop is for --model pouliquen only\n";
-          return 2;
-        }
-        req.command += " --hstop";
-        for (const auto& r : hstop_runs) req.command += " " + r;
-      }
+        req.command += std::string(" ") + flag;
+        for (const auto& r : dirs) req.command += " " + r;
+        return true;
+      };
+      if (!model_only_runs("--softness", softness_runs, coupling::CalibratedModel::column_wall, "column_wall",
+                           req.softness_runs) ||
+          !model_only_runs("--hstop", hstop_runs, coupling::CalibratedModel::pouliquen, "pouliquen", req.hstop_runs))
+        return 2;
       req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
       return coupling::calibrate_command(req);
     }
