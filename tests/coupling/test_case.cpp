@@ -106,8 +106,9 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // default + 28 main + 8 same_Ra + 4 same_H_different_d + 8 rows x 9 e_n values (more cases
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
-  // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml
-  EXPECT_EQ(n_calibrations, 5u);
+  // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml,
+  // pouliquen_Ra0.75_hstop.toml
+  EXPECT_EQ(n_calibrations, 6u);
 }
 
 TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
@@ -131,6 +132,10 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
     EXPECT_EQ(f->hstop.theta1_deg, v.at("theta1_deg"));
     EXPECT_EQ(f->theta3_deg, v.at("theta3_deg"));
     EXPECT_EQ(f->beta, v.at("beta"));
+    // a static branch measured from h_stop runs carries its own A and theta2
+    const basalt::continuum::HstopParameters paper{};
+    EXPECT_EQ(f->hstop.A, v.contains("A") ? v.at("A") : paper.A);
+    EXPECT_EQ(f->hstop.theta2_deg, v.contains("theta2_deg") ? v.at("theta2_deg") : paper.theta2_deg);
   };
   const auto rough = stretch_of("pouliquen_Ra0.75.toml"), smooth = stretch_of("pouliquen_Ra0.25.toml");
   ASSERT_EQ(rough.size(), 4u);
@@ -142,6 +147,12 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
   ASSERT_EQ(chute.stretches.size(), 2u);
   expect_stretch(chute.stretches[0], rough);
   expect_stretch(chute.stretches[1], smooth);
+  const auto rough_hstop = stretch_of("pouliquen_Ra0.75_hstop.toml");
+  ASSERT_EQ(rough_hstop.size(), 6u);
+  const ShallowCase release_hstop =
+      load_shallow_case((kSource / "cases/shallow/slope_finite_release_dem_hstop.toml").string());
+  ASSERT_EQ(release_hstop.stretches.size(), 1u);
+  expect_stretch(release_hstop.stretches[0], rough_hstop);
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
