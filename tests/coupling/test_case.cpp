@@ -107,8 +107,8 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
   // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml,
-  // pouliquen_Ra0.75_hstop.toml
-  EXPECT_EQ(n_calibrations, 6u);
+  // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml
+  EXPECT_EQ(n_calibrations, 7u);
 }
 
 TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
@@ -153,6 +153,12 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
       load_shallow_case((kSource / "cases/shallow/slope_finite_release_dem_hstop.toml").string());
   ASSERT_EQ(release_hstop.stretches.size(), 1u);
   expect_stretch(release_hstop.stretches[0], rough_hstop);
+  const auto broad = stretch_of("pouliquen_Ra0.75_spread0.15.toml");
+  ASSERT_EQ(broad.size(), 6u);
+  const ShallowCase release_broad =
+      load_shallow_case((kSource / "cases/shallow/slope_finite_release_spread0.15_dem.toml").string());
+  ASSERT_EQ(release_broad.stretches.size(), 1u);
+  expect_stretch(release_broad.stretches[0], broad);
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
