@@ -141,8 +141,8 @@ def write_report(out, fig_path, runs, hstop_runs, hstop_not_found, at_scene, hs_
              + spread_text(hstop_runs)
              + " h_stop is 2 z_com, the thickness of a uniform layer (docs/dem-protocols.md, \"h_stop\")."
              + (f" Runs without a stop found: {', '.join(hstop_not_found)}." if hstop_not_found else "")
-             + " On the same base with ±10 % sizes the layer crystallises and was still flowing at 19.7° "
-             "with h ≈ 5.5 d, far below the paper's curve; that run has no hstop.json and is not plotted (docs/dem-protocols.md, \"h_stop against the paper's master curve\").")
+             + " The ±10 % layer of H = 6 d on the R_a = 0.75 lattice crystallised and was still flowing at 19.5° "
+             "when its run ended; that run has no hstop.json and is not plotted (docs/dem-protocols.md, \"h_stop against the paper's master curve\").")
     L.append(f"- **The paper's h_stop law** (eq. 2.2) as the code implements it: h_stop/d = A (tan θ2 − tan θ)/(tan θ − tan θ1) "
              f"with A = {hp['A']:g}, θ1 = {hp['theta1_deg']:g}°, θ2 = {hp['theta2_deg']:g}° "
              "(`HstopParameters` in `continuum/include/basalt/continuum/closures.hpp`, `hstop_over_d` in "
@@ -275,15 +275,21 @@ def findings(runs, hstop_runs, at_scene, hs_model, windows, hp, beta, errs, swee
                  f"({', '.join(f'{t:g}' for t in nolim)}°) a layer of hold-up {PROBE_HOLD_UP:g} d is steady, on both bases. "
                  f"Its limits are slopes only, {where}. The paper's h_stop at {cw[0][1][0]:.2f}° is "
                  f"{hstop_paper(cw[0][1][0], hp):.1f} d; the column has no h_stop curve to compare with it.")
-    for r in hstop_runs:
-        th_p = theta_stop_paper(r["h_stop_over_d"], hp)
-        B.append(f"- **DEM h_stop** ({r['name']}): θ_stop = {r['theta_stop_deg']:g}° at h = {r['h_stop_over_d']:.2f} d, "
-                 f"{th_p - r['theta_stop_deg']:.1f}° below the paper's {th_p:.1f}° for that thickness (eq. 2.2 gives "
-                 f"{hstop_paper(r['theta_stop_deg'], hp):.1f} d at {r['theta_stop_deg']:g}°); the nonlocal model's h_stop there is "
-                 "the paper's, and the column would flow at this slope at any thickness"
-                 + (" (its onset is " + f"{windows[('column', 0.75)][0]:.2f}°)" if windows.get(("column", 0.75)) and windows[("column", 0.75)][0] is not None else "")
-                 + ".")
-        break
+    if hstop_runs:
+        onset = windows.get(("column", 0.75))
+        B.append("- **DEM h_stop**, each stored run against the paper's eq. 2.2 at its thickness; the nonlocal model's "
+                 "h_stop is the paper's, and the column has none: "
+                 + (f"it flows at any thickness from its onset, {onset[0]:.2f}° on R_a = 0.75, and not at all below it"
+                    if onset and onset[0] is not None else "it flows at any thickness where it flows at all") + ":")
+        B.append("")
+        B.append("| run | sizes | holds | θ_stop (°) | h_stop/d | paper's θ_stop at h_stop (°) | DEM − paper (°) |")
+        B.append("|---|---|---|---|---|---|---|")
+        for r in sorted(hstop_runs, key=lambda r: (r["spread"] or 0, r["h_stop_over_d"])):
+            th_p = theta_stop_paper(r["h_stop_over_d"], hp)
+            sizes = f"±{100 * r['spread']:.0f} %" if r["spread"] is not None else "not stated"
+            holds = f"{r['hold_time']:g} s" if r["hold_time"] is not None else "–"
+            B.append(f"| {r['name']} | {sizes} | {holds} | {r['theta_stop_deg']:g} | {r['h_stop_over_d']:.2f} | "
+                     f"{th_p:.1f} | {r['theta_stop_deg'] - th_p:+.1f} |")
     return B
 
 
