@@ -105,16 +105,27 @@ def make_figure(path, runs, hstop_runs, sweeps, hs_model, windows, hp, beta):
             bx.axvline(w[0], color=col, ls=":", lw=1)
     bx.annotate("column: no thickness limit\n(steady down to hold-up "
                 f"{PROBE_HOLD_UP:g} d)", (24.5, 0.9), fontsize=7.5, ha="center", va="bottom")
-    dem_m = ("s", "D", "P", "v")
-    for i, r in enumerate(hstop_runs):
+    # one marker per size spread and hold time (a legend entry each), one colour per spread
+    styles = {}
+    for r in hstop_runs:
+        key = (r["spread"], r["hold_time"], r["R_a"])
+        if key not in styles:
+            styles[key] = ("s", "D", "P", "v", "^", "o")[len(styles) % 6]
+    spreads = sorted({r["spread"] for r in hstop_runs if r["spread"] is not None})
+    labelled = set()
+    for r in hstop_runs:
+        key = (r["spread"], r["hold_time"], r["R_a"])
         sp = f"±{100 * r['spread']:.0f} % sizes" if r["spread"] is not None else "size spread not stated"
         ht = f", {r['hold_time']:g} s holds" if r["hold_time"] is not None else ""
         ra = f"$R_a$ = {r['R_a']:g}, " if r["R_a"] is not None else ""
-        bx.plot([r["theta_stop_deg"]], [r["h_stop_over_d"]], dem_m[i % 4], color="C2", ms=8, mec="k",
-                label=f"DEM h_stop ({ra}{sp}{ht})")
+        col = ("C2", "C4", "C5", "C6")[spreads.index(r["spread"]) % 4] if r["spread"] in spreads else "C2"
+        bx.plot([r["theta_stop_deg"]], [r["h_stop_over_d"]], styles[key], color=col, ms=8, mec="k",
+                label=None if key in labelled else f"DEM h_stop ({ra}{sp}{ht})")
+        labelled.add(key)
     bx.set_yscale("log")
     bx.set_ylim(0.5, 100)
-    bx.set_xlim(19.5, 30)
+    lowest = min((r["theta_stop_deg"] for r in hstop_runs), default=19.5)
+    bx.set_xlim(min(19.5, np.floor(lowest) - 0.5), 30)
     bx.set_xlabel("θ (°)")
     bx.set_ylabel(r"$h_{stop}/d$")
     bx.set_title("(b) h_stop(θ): DEM, paper, and each model's thinnest steady layer", fontsize=10)
