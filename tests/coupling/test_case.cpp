@@ -137,28 +137,29 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
     EXPECT_EQ(f->hstop.A, v.contains("A") ? v.at("A") : paper.A);
     EXPECT_EQ(f->hstop.theta2_deg, v.contains("theta2_deg") ? v.at("theta2_deg") : paper.theta2_deg);
   };
-  const auto rough = stretch_of("pouliquen_Ra0.75.toml"), smooth = stretch_of("pouliquen_Ra0.25.toml");
-  ASSERT_EQ(rough.size(), 4u);
-  ASSERT_EQ(smooth.size(), 4u);
-  const ShallowCase release = load_shallow_case((kSource / "cases/shallow/slope_finite_release_dem.toml").string());
-  ASSERT_EQ(release.stretches.size(), 1u);
-  expect_stretch(release.stretches[0], rough);
-  const ShallowCase chute = load_shallow_case((kSource / "cases/shallow/slope_roughness_step_dem.toml").string());
-  ASSERT_EQ(chute.stretches.size(), 2u);
-  expect_stretch(chute.stretches[0], rough);
-  expect_stretch(chute.stretches[1], smooth);
-  const auto rough_hstop = stretch_of("pouliquen_Ra0.75_hstop.toml");
-  ASSERT_EQ(rough_hstop.size(), 6u);
-  const ShallowCase release_hstop =
-      load_shallow_case((kSource / "cases/shallow/slope_finite_release_dem_hstop.toml").string());
-  ASSERT_EQ(release_hstop.stretches.size(), 1u);
-  expect_stretch(release_hstop.stretches[0], rough_hstop);
-  const auto broad = stretch_of("pouliquen_Ra0.75_spread0.15.toml");
-  ASSERT_EQ(broad.size(), 6u);
-  const ShallowCase release_broad =
-      load_shallow_case((kSource / "cases/shallow/slope_finite_release_spread0.15_dem.toml").string());
-  ASSERT_EQ(release_broad.stretches.size(), 1u);
-  expect_stretch(release_broad.stretches[0], broad);
+  // each shallow case that cites a calibration, and the calibration of each of its stretches
+  struct Use {
+    const char* shallow_case;
+    std::vector<const char*> calibrations;  // per stretch
+  };
+  const std::vector<Use> uses{
+      {"slope_finite_release_dem.toml", {"pouliquen_Ra0.75.toml"}},
+      {"slope_roughness_step_dem.toml", {"pouliquen_Ra0.75.toml", "pouliquen_Ra0.25.toml"}},
+      {"slope_finite_release_dem_hstop.toml", {"pouliquen_Ra0.75_hstop.toml"}},
+      {"slope_finite_release_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml"}},
+      {"slope_roughness_step_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml", "pouliquen_Ra0.25.toml"}},
+  };
+  for (const auto& use : uses) {
+    SCOPED_TRACE(use.shallow_case);
+    const ShallowCase c = load_shallow_case((kSource / "cases/shallow" / use.shallow_case).string());
+    ASSERT_EQ(c.stretches.size(), use.calibrations.size());
+    for (std::size_t k = 0; k < c.stretches.size(); ++k) {
+      const auto v = stretch_of(use.calibrations[k]);
+      // R_a, theta1, theta3, beta; with a static branch measured from h_stop runs also A, theta2
+      ASSERT_TRUE(v.size() == 4u || v.size() == 6u) << use.calibrations[k];
+      expect_stretch(c.stretches[k], v);
+    }
+  }
 }
 
 TEST(CaseFiles, CalibratedClosurePastesIntoACase) {
