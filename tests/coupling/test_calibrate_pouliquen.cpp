@@ -140,3 +140,19 @@ TEST(CalibratePouliquen, ReadsAStoredHstopRun) {
     EXPECT_NE(std::string(e.what()).find("hstop.json"), std::string::npos) << e.what();
   }
 }
+
+TEST(CalibratePouliquen, OneBaseWhetherItsLatticeIsGivenBySpacingOrByRoughness) {
+  // cases/validation/Ra0.25_th25.toml gives its lattice by spacing (R_a = 0.249985); an h_stop case
+  // gives the same lattice by roughness = 0.25: both are one base.
+  continuum::shallow::PouliquenForterreFriction law;
+  law.hstop.theta1_deg = 15.0, law.hstop.A = 2.0, law.beta = 0.8;
+  std::vector<coupling::TrainingRun> runs;
+  for (double th : {20.0, 23.0}) runs.push_back(layer_on(law, "Ra0.25_th25.toml", th, 8.0));
+  std::vector<coupling::HstopPoint> stops;
+  for (double h : {3.0, 6.0, 10.0}) stops.push_back(stop_on(law, 0.25, h));
+  const auto cal = coupling::calibrate_pouliquen(runs, stops);
+  ASSERT_EQ(cal.bases.size(), 1u);
+  EXPECT_EQ(cal.bases[0].runs.size(), 2u);
+  EXPECT_EQ(cal.bases[0].hstop.size(), 3u);
+  EXPECT_NEAR(cal.bases[0].law.beta, 0.8, 1e-6);
+}

@@ -17,6 +17,10 @@ namespace basalt::coupling {
 namespace {
 
 constexpr double deg = std::numbers::pi / 180.0;
+// Two runs are on the same base when their effective R_a agree to this: a lattice given by its
+// spacing to three decimals (cases/validation/) and the same lattice given by its roughness
+// (cases/hstop/) differ by about 2e-5 (0.249985 and 0.25).
+constexpr double kSameRoughness = 1e-3;
 
 // One steady uniform layer: mu_b = tan(theta) at (h, Fr).
 struct FrictionPoint {
@@ -93,7 +97,7 @@ PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs, c
   PouliquenCalibration c;
   auto base_at = [&](double R_a) {
     auto it = std::find_if(c.bases.begin(), c.bases.end(),
-                           [&](const auto& b) { return std::abs(b.R_a - R_a) < 1e-6; });
+                           [&](const auto& b) { return std::abs(b.R_a - R_a) < kSameRoughness; });
     if (it != c.bases.end()) return it;
     c.bases.push_back({});
     c.bases.back().R_a = R_a;
