@@ -107,8 +107,8 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
   // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml,
-  // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml
-  EXPECT_EQ(n_calibrations, 7u);
+  // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml, pouliquen_Ra0.25_spread0.15.toml
+  EXPECT_EQ(n_calibrations, 8u);
 }
 
 TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
@@ -148,6 +148,8 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
       {"slope_finite_release_dem_hstop.toml", {"pouliquen_Ra0.75_hstop.toml"}},
       {"slope_finite_release_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml"}},
       {"slope_roughness_step_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml", "pouliquen_Ra0.25.toml"}},
+      {"slope_roughness_step_spread0.15_dem_both.toml",
+       {"pouliquen_Ra0.75_spread0.15.toml", "pouliquen_Ra0.25_spread0.15.toml"}},
   };
   for (const auto& use : uses) {
     SCOPED_TRACE(use.shallow_case);
