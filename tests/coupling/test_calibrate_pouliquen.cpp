@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <limits>
 #include <numbers>
 #include <stdexcept>
@@ -86,16 +87,23 @@ namespace {
 coupling::HstopPoint stop_on(const continuum::shallow::PouliquenForterreFriction& law, double R_a, double h) {
   return {"hstop_h" + std::to_string(h), R_a, std::atan(law.mu_stop(h)) / deg, h};
 }
+
+// Steady runs of one depth on a case's base and h_stop points on the same base, all on the law.
+coupling::PouliquenCalibration calibrate_on(const continuum::shallow::PouliquenForterreFriction& law,
+                                            const char* base, double R_a, std::initializer_list<double> thetas,
+                                            double h, std::initializer_list<double> stop_depths) {
+  std::vector<coupling::TrainingRun> runs;
+  for (double th : thetas) runs.push_back(layer_on(law, base, th, h));
+  std::vector<coupling::HstopPoint> stops;
+  for (double hs : stop_depths) stops.push_back(stop_on(law, R_a, hs));
+  return coupling::calibrate_pouliquen(runs, stops);
+}
 }  // namespace
 
 TEST(CalibratePouliquen, HstopRunsGiveTheStaticBranchAndTheRunsBeta) {
   continuum::shallow::PouliquenForterreFriction law;
   law.hstop.theta1_deg = 20.5, law.hstop.A = 0.9, law.beta = 0.6;  // an h_stop curve unlike the paper's
-  std::vector<coupling::TrainingRun> runs;
-  for (double th : {24.0, 26.0}) runs.push_back(layer_on(law, "Ra0.75_th25.toml", th, 8.5));
-  std::vector<coupling::HstopPoint> stops;
-  for (double h : {2.5, 5.0, 9.0}) stops.push_back(stop_on(law, 0.75, h));
-  const auto cal = coupling::calibrate_pouliquen(runs, stops);
+  const auto cal = calibrate_on(law, "Ra0.75_th25.toml", 0.75, {24.0, 26.0}, 8.5, {2.5, 5.0, 9.0});
   ASSERT_EQ(cal.bases.size(), 1u);
   const auto& b = cal.bases[0];
   EXPECT_EQ(b.hstop.size(), 3u);
@@ -107,8 +115,8 @@ TEST(CalibratePouliquen, HstopRunsGiveTheStaticBranchAndTheRunsBeta) {
   for (double r : b.hstop_residual_deg) EXPECT_LT(std::abs(r), 1e-6);
   // Runs of one depth fix theta1 and beta/A only (the dynamic branch depends on A through beta/A):
   // without the h_stop points the fit carries the paper's A and gets the flows but not h_stop.
-  std::vector<coupling::TrainingRun> three = runs;
-  three.push_back(layer_on(law, "Ra0.75_th25.toml", 25.0, 8.5));
+  std::vector<coupling::TrainingRun> three;
+  for (double th : {24.0, 25.0, 26.0}) three.push_back(layer_on(law, "Ra0.75_th25.toml", th, 8.5));
   const auto without = coupling::calibrate_pouliquen(three).bases[0].law;
   EXPECT_NEAR(without.beta / without.hstop.A, 0.6 / 0.9, 1e-6);
   EXPECT_GT(std::abs(std::atan(without.mu_stop(2.5)) - std::atan(law.mu_stop(2.5))) / deg, 1.0);
@@ -146,11 +154,7 @@ TEST(CalibratePouliquen, OneBaseWhetherItsLatticeIsGivenBySpacingOrByRoughness) 
   // gives the same lattice by roughness = 0.25: both are one base.
   continuum::shallow::PouliquenForterreFriction law;
   law.hstop.theta1_deg = 15.0, law.hstop.A = 2.0, law.beta = 0.8;
-  std::vector<coupling::TrainingRun> runs;
-  for (double th : {20.0, 23.0}) runs.push_back(layer_on(law, "Ra0.25_th25.toml", th, 8.0));
-  std::vector<coupling::HstopPoint> stops;
-  for (double h : {3.0, 6.0, 10.0}) stops.push_back(stop_on(law, 0.25, h));
-  const auto cal = coupling::calibrate_pouliquen(runs, stops);
+  const auto cal = calibrate_on(law, "Ra0.25_th25.toml", 0.25, {20.0, 23.0}, 8.0, {3.0, 6.0, 10.0});
   ASSERT_EQ(cal.bases.size(), 1u);
   EXPECT_EQ(cal.bases[0].runs.size(), 2u);
   EXPECT_EQ(cal.bases[0].hstop.size(), 3u);
