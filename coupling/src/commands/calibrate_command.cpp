@@ -324,7 +324,7 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
       const auto& s = b.static_fit;
       out += fmt::format("# static branch from {} h_stop runs: theta1_deg +- {:.2g}, A +- {:.2g}, {}rms of mu {:.3g}\n",
                          b.hstop.size(), s.error("theta1_deg"), s.error("A"), correlation_of(s),
-                         std::sqrt(s.chi2 / static_cast<double>(s.n_points)));
+                         rms(s));
       out += "# h_stop run: theta_stop (deg), h_stop = 2 z_com (d), the fitted law's theta_stop at h_stop minus the DEM's (deg)\n";
       for (std::size_t k = 0; k < b.hstop.size(); ++k) {
         const auto& h = hstop[b.hstop[k]];
@@ -332,11 +332,11 @@ int write_pouliquen(const CalibrateRequest& req, const std::vector<TrainingRun>&
                            b.hstop_residual_deg[k]);
       }
       out += fmt::format("# dynamic branch: beta +- {:.2g}, rms of mu {:.3g}\n", b.fit.error("beta"),
-                         std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+                         rms(b.fit));
     } else {
       out += fmt::format("# theta1_deg +- {:.2g}, beta +- {:.2g}, {}rms of mu {:.3g}\n", b.fit.error("theta1_deg"),
                          b.fit.error("beta"), correlation_of(b.fit),
-                         std::sqrt(b.fit.chi2 / static_cast<double>(b.fit.n_points)));
+                         rms(b.fit));
     }
     out += "# run: theta (deg), h = 2 z_com (d), u_mean, Fr, the fitted law's slope at (h, Fr) minus theta (deg)\n";
     for (std::size_t k = 0; k < b.runs.size(); ++k) {
