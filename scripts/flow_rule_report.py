@@ -282,13 +282,14 @@ def findings(runs, hstop_runs, at_scene, hs_model, windows, hp, beta, errs, swee
                  + (f"it flows at any thickness from its onset, {onset[0]:.2f}° on R_a = 0.75, and not at all below it"
                     if onset and onset[0] is not None else "it flows at any thickness where it flows at all") + ":")
         B.append("")
-        B.append("| run | sizes | holds | θ_stop (°) | h_stop/d | paper's θ_stop at h_stop (°) | DEM − paper (°) |")
-        B.append("|---|---|---|---|---|---|---|")
-        for r in sorted(hstop_runs, key=lambda r: (r["spread"] or 0, r["h_stop_over_d"])):
+        B.append("| run | R_a | sizes | holds | θ_stop (°) | h_stop/d | paper's θ_stop at h_stop (°) | DEM − paper (°) |")
+        B.append("|---|---|---|---|---|---|---|---|")
+        for r in sorted(hstop_runs, key=lambda r: (r["R_a"] or 0, r["spread"] or 0, r["h_stop_over_d"])):
             th_p = theta_stop_paper(r["h_stop_over_d"], hp)
             sizes = f"±{100 * r['spread']:.0f} %" if r["spread"] is not None else "not stated"
             holds = f"{r['hold_time']:g} s" if r["hold_time"] is not None else "–"
-            B.append(f"| {r['name']} | {sizes} | {holds} | {r['theta_stop_deg']:g} | {r['h_stop_over_d']:.2f} | "
+            base = f"{r['R_a']:g}" if r["R_a"] is not None else "–"
+            B.append(f"| {r['name']} | {base} | {sizes} | {holds} | {r['theta_stop_deg']:g} | {r['h_stop_over_d']:.2f} | "
                      f"{th_p:.1f} | {r['theta_stop_deg'] - th_p:+.1f} |")
     return B
 
