@@ -15,5 +15,6 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_column_wall.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_pouliquen.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_development.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/branches_command.cpp
 )

@@ -102,8 +102,32 @@ void check_scene(const Scene& s, const State& init) {
   for (const Boundary* b : {&s.upstream, &s.downstream})
     if (b->kind == BoundaryKind::inflow && !(b->h > 0.0 && std::isfinite(b->q)))
       invalid("an inflow boundary needs h > 0 and a finite q");
-  if (s.friction.size() != 1 && s.friction.size() != n)
+  const auto& dev = s.development;
+  if (dev.bases.empty() && s.friction.size() != 1 && s.friction.size() != n)
     invalid("friction must hold 1 or `cells` closures, got " + std::to_string(s.friction.size()));
+  if (!dev.bases.empty()) {
+    const auto k = dev.bases.size();
+    if (dev.base_of_cell.size() != n) invalid("development: base_of_cell must hold `cells` values");
+    if (dev.development_time.size() != k) invalid("development: development_time must hold one value per base");
+    for (int b : dev.base_of_cell)
+      if (b < 0 || static_cast<std::size_t>(b) >= k) invalid("development: base_of_cell out of range");
+    for (double tau : dev.development_time)
+      if (!(tau >= 0.0) || !std::isfinite(tau)) invalid("development: development_time must be finite and >= 0");
+    if (!init.adapted.empty()) {
+      if (init.adapted.size() != k) invalid("development: the initial weights must hold one row per base");
+      for (std::size_t i = 0; i < n; ++i) {
+        double sum = 0.0;
+        for (const auto& w : init.adapted) {
+          if (w.size() != n || !(w[i] >= 0.0 && w[i] <= 1.0))
+            invalid("development: initial weights must lie in [0, 1] (cell " + std::to_string(i) + ")");
+          sum += w[i];
+        }
+        if (std::abs(sum - 1.0) > 1e-9) invalid("development: initial weights must sum to 1 (cell " + std::to_string(i) + ")");
+      }
+    }
+  } else if (!init.adapted.empty()) {
+    invalid("initial weights of basal-layer development given, but the scene has no development");
+  }
   if (!s.bed.empty() && s.bed.size() != n) invalid("bed must be empty or hold `cells` values");
   if (init.h.size() != n || init.q.size() != n) invalid("the initial state must hold `cells` values");
   for (std::size_t i = 0; i < n; ++i)
@@ -133,9 +157,10 @@ Solver::Solver(Scene scene, State initial) : scene_(std::move(scene)), u_(std::m
   cos_theta_ = std::cos(theta);
   g_normal_ = scene_.K * cos_theta_;
   g_along_ = std::sin(theta);
-  friction_of_cell_ = scene_.friction.size() == 1
-                          ? std::vector<BasalFriction>(static_cast<std::size_t>(n), scene_.friction[0])
-                          : scene_.friction;
+  if (!develops())
+    friction_of_cell_ = scene_.friction.size() == 1
+                            ? std::vector<BasalFriction>(static_cast<std::size_t>(n), scene_.friction[0])
+                            : scene_.friction;
   const auto ext = static_cast<std::size_t>(n + 2 * kGhosts);
   for (auto* v : {&ext_h_, &ext_u_, &ext_eta_, &ext_b_, &edge_h_l_, &edge_h_r_, &edge_u_l_,
                   &edge_u_r_, &edge_b_l_, &edge_b_r_})
@@ -148,8 +173,126 @@ Solver::Solver(Scene scene, State initial) : scene_(std::move(scene)), u_(std::m
   }
   tau0_.assign(static_cast<std::size_t>(n), 0.0);
   tau1_.assign(static_cast<std::size_t>(n), 0.0);
+  if (develops()) {
+    const std::size_t k = scene_.development.bases.size(), cells = static_cast<std::size_t>(n);
+    if (u_.adapted.empty()) {  // every cell adapted to its own base
+      u_.adapted.assign(k, std::vector<double>(cells, 0.0));
+      for (std::size_t i = 0; i < cells; ++i) u_.adapted[static_cast<std::size_t>(scene_.development.base_of_cell[i])][i] = 1.0;
+    }
+    for (auto* r : {&rates0_, &rates1_}) r->hw.assign(k, std::vector<double>(cells, 0.0));
+    hw_stage_.assign(k, std::vector<double>(cells, 0.0));
+    for (auto* v : {&ext_w_, &edge_w_l_, &edge_w_r_}) v->assign(ext, 0.0);
+  }
   stage_ = u_;
   keep_thin_cells_slow(u_);
+}
+
+// The friction of cell i at (h, Fr): its base's, or with development the weighted mean of the
+// bases' frictions (a base with tau = 0 takes its own friction at once, whatever the weights).
+double Solver::cell_friction(const State& s, int i, double h, double froude) const {
+  if (!develops()) return basal_friction(friction_of_cell_[static_cast<std::size_t>(i)], h, froude);
+  const auto& dev = scene_.development;
+  const auto own = static_cast<std::size_t>(dev.base_of_cell[static_cast<std::size_t>(i)]);
+  if (dev.development_time[own] == 0.0) return basal_friction(dev.bases[own], h, froude);
+  double mu = 0.0;
+  for (std::size_t k = 0; k < dev.bases.size(); ++k) {
+    const double w = s.adapted[k][static_cast<std::size_t>(i)];
+    if (w > 0.0) mu += w * basal_friction(dev.bases[k], h, froude);
+  }
+  return mu;
+}
+
+double Solver::basal_friction_of_cell(int i) const {
+  const double h = u_.h[static_cast<std::size_t>(i)];
+  if (h <= scene_.dry_depth) return 0.0;
+  const double froude = std::abs(velocity(i)) / std::sqrt(h * cos_theta_);
+  return cell_friction(u_, i, h, froude);
+}
+
+// The weights ride on the mass flux of the last evaluate_rates(s): the upwind edge value of each
+// weight (MUSCL, monotonized central, in w) times the interface's mass flux, so a uniform weight
+// stays uniform and the mass of each base's share is conserved.
+void Solver::transport_weights(const State& s, Rates& r) {
+  const int n = scene_.cells;
+  const auto& dev = scene_.development;
+  for (std::size_t k = 0; k < dev.bases.size(); ++k) {
+    const auto& w = s.adapted[k];
+    for (int i = 0; i < n; ++i) ext_w_[static_cast<std::size_t>(i + kGhosts)] = w[static_cast<std::size_t>(i)];
+    auto own_base = [&](int cell) { return dev.base_of_cell[static_cast<std::size_t>(cell)] == static_cast<int>(k) ? 1.0 : 0.0; };
+    auto fill_end = [&](const Boundary& bc, bool at_upstream) {
+      for (int g = 0; g < kGhosts; ++g) {
+        const int j = at_upstream ? kGhosts - 1 - g : n + kGhosts + g;
+        const int mirror = at_upstream ? kGhosts + g : n + kGhosts - 1 - g;
+        const int nearest = at_upstream ? kGhosts : n + kGhosts - 1;
+        const int image = at_upstream ? j + n : j - n;
+        double v = 0.0;
+        switch (bc.kind) {
+          case BoundaryKind::periodic: v = ext_w_[static_cast<std::size_t>(image)]; break;
+          case BoundaryKind::wall: v = ext_w_[static_cast<std::size_t>(mirror)]; break;
+          case BoundaryKind::outflow: v = ext_w_[static_cast<std::size_t>(nearest)]; break;
+          // what flows in arrives adapted to the base it flows onto
+          case BoundaryKind::inflow: v = own_base(at_upstream ? 0 : n - 1); break;
+        }
+        ext_w_[static_cast<std::size_t>(j)] = v;
+      }
+    };
+    fill_end(scene_.upstream, true);
+    fill_end(scene_.downstream, false);
+    for (int j = 1; j <= n + 2; ++j) {
+      const auto u = static_cast<std::size_t>(j);
+      const double sw = mc_slope(ext_w_[u] - ext_w_[u - 1], ext_w_[u + 1] - ext_w_[u]);
+      edge_w_l_[u] = ext_w_[u] - 0.5 * sw;
+      edge_w_r_[u] = ext_w_[u] + 0.5 * sw;
+    }
+    auto flux = [&](int interface) {
+      const double f = flux_h_[static_cast<std::size_t>(interface)];
+      const auto jl = static_cast<std::size_t>(interface + kGhosts - 1), jr = jl + 1;
+      return f * (f > 0.0 ? edge_w_r_[jl] : edge_w_l_[jr]);
+    };
+    const double inv_dx = 1.0 / dx_;
+    double left = flux(0);
+    for (int i = 0; i < n; ++i) {
+      const double right = flux(i + 1);
+      r.hw[k][static_cast<std::size_t>(i)] = -(right - left) * inv_dx;
+      left = right;
+    }
+  }
+}
+
+// The relaxation towards the cell's own base over dt, exactly: w_k -> delta_k + (w_k - delta_k) e^(-dt/tau).
+void Solver::relax_weights(State& s, double dt) const {
+  const auto& dev = scene_.development;
+  for (std::size_t i = 0; i < s.h.size(); ++i) {
+    const auto own = static_cast<std::size_t>(dev.base_of_cell[i]);
+    const double tau = dev.development_time[own];
+    const double keep = tau > 0.0 ? std::exp(-dt / tau) : 0.0;
+    for (std::size_t k = 0; k < dev.bases.size(); ++k) {
+      const double target = k == own ? 1.0 : 0.0;
+      s.adapted[k][i] = target + (s.adapted[k][i] - target) * keep;
+    }
+  }
+}
+
+// w_k = (h w_k)/h where the cell is wet (bounded to [0, 1] and summed to 1 against round-off); a
+// dry cell's layer, if one arrives, is adapted to its own base.
+void Solver::weights_from_conserved(State& s, const std::vector<std::vector<double>>& hw) const {
+  const auto& dev = scene_.development;
+  for (std::size_t i = 0; i < s.h.size(); ++i) {
+    const double h = s.h[i];
+    double sum = 0.0;
+    if (h > scene_.dry_depth) {
+      for (std::size_t k = 0; k < dev.bases.size(); ++k) {
+        s.adapted[k][i] = std::clamp(hw[k][i] / h, 0.0, 1.0);
+        sum += s.adapted[k][i];
+      }
+    }
+    if (sum > 0.0) {
+      for (auto& w : s.adapted) w[i] /= sum;
+    } else {
+      for (std::size_t k = 0; k < dev.bases.size(); ++k)
+        s.adapted[k][i] = static_cast<int>(k) == dev.base_of_cell[i] ? 1.0 : 0.0;
+    }
+  }
 }
 
 // Below thin_depth the discharge is reset to h times the desingularised velocity (above it,
@@ -306,7 +449,7 @@ void Solver::friction_impulse_rate(const State& s, std::vector<double>& tau) con
     }
     const double u = desingularised_velocity(h, s.q[i], scene_.thin_depth);
     const double froude = std::abs(u) / std::sqrt(h * cos_theta_);
-    tau[i] = basal_friction(friction_of_cell_[i], h, froude) * h * cos_theta_;
+    tau[i] = cell_friction(s, i, h, froude) * h * cos_theta_;
   }
 }
 
@@ -315,18 +458,31 @@ double Solver::step(double cfl, double dt_max) {
   if (!(dt_max > 0.0)) invalid("dt_max must be > 0");
   const int n = scene_.cells;
   evaluate_rates(u_, rates0_);
-  friction_impulse_rate(u_, tau0_);
   double dt = dt_max;
   if (rates0_.max_speed > 0.0) dt = std::min(dt, cfl * dx_ / rates0_.max_speed);
   if (!std::isfinite(dt)) invalid("no signal speed and no finite dt_max: nothing sets the step");
+  // Development is split as relaxation (dt/2), transport with the layer (dt), relaxation (dt/2):
+  // Strang's splitting, second order like the rest of the step. The relaxation leaves h and q,
+  // and so the mass fluxes evaluate_rates just computed, as they are.
+  if (develops()) {
+    relax_weights(u_, 0.5 * dt);
+    transport_weights(u_, rates0_);
+  }
+  friction_impulse_rate(u_, tau0_);
 
   // Stage 1: a forward-Euler step of the whole operator, friction by projection.
   for (int i = 0; i < n; ++i) {
     stage_.h[i] = u_.h[i] + dt * rates0_.h[i];
     stage_.q[i] = apply_friction(u_.q[i] + dt * rates0_.q[i], dt * tau0_[i]);
   }
+  if (develops()) {
+    for (std::size_t k = 0; k < hw_stage_.size(); ++k)
+      for (int i = 0; i < n; ++i) hw_stage_[k][i] = u_.h[i] * u_.adapted[k][i] + dt * rates0_.hw[k][i];
+    weights_from_conserved(stage_, hw_stage_);
+  }
   keep_thin_cells_slow(stage_);
   evaluate_rates(stage_, rates1_);
+  if (develops()) transport_weights(stage_, rates1_);
   friction_impulse_rate(stage_, tau1_);
   // Stage 2 (Heun): the mean of both stages' rates over dt; the friction impulse is the mean
   // of both stages' too, applied once as a projection, so that a layer comes to rest within
@@ -334,8 +490,15 @@ double Solver::step(double cfl, double dt_max) {
   for (int i = 0; i < n; ++i) {
     const double h_new = 0.5 * (u_.h[i] + stage_.h[i] + dt * rates1_.h[i]);
     const double q_free = u_.q[i] + 0.5 * dt * (rates0_.q[i] + rates1_.q[i]);
+    if (develops())
+      for (std::size_t k = 0; k < hw_stage_.size(); ++k)  // the stage's h w_k is not needed again
+        hw_stage_[k][i] = 0.5 * (u_.h[i] * u_.adapted[k][i] + hw_stage_[k][i] + dt * rates1_.hw[k][i]);
     u_.h[i] = h_new;
     u_.q[i] = apply_friction(q_free, 0.5 * dt * (tau0_[i] + tau1_[i]));
+  }
+  if (develops()) {
+    weights_from_conserved(u_, hw_stage_);
+    relax_weights(u_, 0.5 * dt);
   }
   keep_thin_cells_slow(u_);
   boundary_mass_.in_upstream += 0.5 * dt * (rates0_.flux_in + rates1_.flux_in);

@@ -213,12 +213,18 @@ int main(int argc, char** argv) {
                         "with --model pouliquen: h_stop runs (case.toml, hstop.json of `basalt hstop`) whose stop "
                         "angles give the static branch, theta1 and A, of their roughness")
       ->check(CLI::ExistingDirectory);
+  std::vector<std::string> friction_files;
+  calibrate->add_option("--friction", friction_files,
+                        "with --model development: `--model pouliquen` files holding the friction laws of the bases the "
+                        "development runs start from and run on")
+      ->check(CLI::ExistingFile);
   std::string calibrate_model = "nonlocal";
   calibrate->add_option("--model", calibrate_model,
                         "nonlocal (the fluidity model's base closure, default), kinetic (phi_c of the "
                         "kinetic-theory closures), column_wall (the column's calibrated wall) or pouliquen "
-                        "(the basal friction of steady uniform runs, per roughness)")
-      ->check(CLI::IsMember({"nonlocal", "kinetic", "column_wall", "pouliquen"}));
+                        "(the basal friction of steady uniform runs, per roughness) or development (how long a layer "
+                        "takes to adapt to a new base)")
+      ->check(CLI::IsMember({"nonlocal", "kinetic", "column_wall", "pouliquen", "development"}));
 
   std::string reuse;
   auto* compare = app.add_subcommand("compare", "DEM and every continuum model side by side");
@@ -320,6 +326,7 @@ int main(int argc, char** argv) {
       req.model = calibrate_model == "kinetic"       ? coupling::CalibratedModel::kinetic
                   : calibrate_model == "column_wall" ? coupling::CalibratedModel::column_wall
                   : calibrate_model == "pouliquen"   ? coupling::CalibratedModel::pouliquen
+                  : calibrate_model == "development" ? coupling::CalibratedModel::development
                                                      : coupling::CalibratedModel::nonlocal;
       req.command = "basalt calibrate";
       if (calibrate_model != "nonlocal") req.command += " --model " + calibrate_model;
@@ -340,7 +347,9 @@ int main(int argc, char** argv) {
       };
       if (!model_only_runs("--softness", softness_runs, coupling::CalibratedModel::column_wall, "column_wall",
                            req.softness_runs) ||
-          !model_only_runs("--hstop", hstop_runs, coupling::CalibratedModel::pouliquen, "pouliquen", req.hstop_runs))
+          !model_only_runs("--hstop", hstop_runs, coupling::CalibratedModel::pouliquen, "pouliquen", req.hstop_runs) ||
+          !model_only_runs("--friction", friction_files, coupling::CalibratedModel::development, "development",
+                           req.friction_files))
         return 2;
       req.command += " --out " + out + (leave_one_out ? " --leave-one-out" : "");
       return coupling::calibrate_command(req);

@@ -9,6 +9,7 @@ foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_c
           calibrate_reproduces_the_shipped_closure calibrate_refuses_incomplete_run
           calibrate_kinetic_reproduces_the_shipped_phi_c calibrate_column_wall_reproduces_the_shipped_table
           calibrate_softness_refuses_runs_it_cannot_use calibrate_pouliquen_reproduces_the_shipped_files
+          calibrate_development_reproduces_the_shipped_files
           sweep_nonlocal_matches_solve
           run_starts_from_the_nonlocal_model run_starts_from_a_stored_profile
           run_refuses_a_second_run_into_its_directory

@@ -394,6 +394,33 @@ $want"
   grep -q "for --model pouliquen only" "$work/err" || fail "message: $(cat "$work/err")"
   [[ ! -e $work/x.toml ]] || fail "a parameter file was written"
   ;;
+calibrate_development_reproduces_the_shipped_files)
+  # Each cases/calibration/development_*.toml is what its recorded command makes of the stored
+  # development runs: the same [[development]] values, line for line. --friction with another
+  # model is refused without writing a file.
+  n=0
+  for file in "$src"/cases/calibration/development_*.toml; do
+    cmd=$(sed -n 's/^# command: basalt //p' "$file")
+    [[ -n $cmd ]] || fail "no command in $file"
+    read -r -a args <<<"$cmd"
+    for i in "${!args[@]}"; do [[ ${args[$i]} == cases/* ]] && args[$i]=$src/${args[$i]}; done
+    for i in "${!args[@]}"; do [[ ${args[$i]} == --out ]] && args[$((i + 1))]=$work/d.toml; done
+    (cd "$src" && "$basalt" "${args[@]}") >"$work/out" 2>"$work/err" || fail "$(basename "$file"): exit $?: $(cat "$work/err")"
+    want=$(sed -n '/^\[\[development\]\]/,/^$/{/^#/d;p}' "$file")
+    got=$(sed -n '/^\[\[development\]\]/,/^$/{/^#/d;p}' "$work/d.toml")
+    [[ -n $want && $want == "$got" ]] || fail "$(basename "$file"): refit gives
+$got
+shipped
+$want"
+    n=$((n + 1))
+  done
+  [[ $n -ge 1 ]] || fail "no development file"
+  "$basalt" calibrate --model pouliquen "$src/cases/reference/validation/Ra0.25_th25" \
+    --friction "$src/cases/calibration/pouliquen_Ra0.25.toml" --out "$work/x.toml" >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "--friction with the pouliquen model: exit $rc"
+  grep -q "for --model development only" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e $work/x.toml ]] || fail "a parameter file was written"
+  ;;
 calibrate_kinetic_reproduces_the_shipped_phi_c)
   # cases/calibration/kinetic.toml is what `basalt calibrate --model kinetic` makes of its
   # training runs, and the case default continuum.kinetic_phi_c is its value.

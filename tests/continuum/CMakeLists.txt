@@ -3,7 +3,7 @@ basalt_add_test(test_continuum
   LIBS basalt_continuum)
 # The depth-averaged solver's verification (docs/shallow-numerics.md, "Verification").
 basalt_add_test(test_shallow
-  SOURCES test_shallow_friction.cpp test_shallow_verification.cpp
+  SOURCES test_shallow_friction.cpp test_shallow_verification.cpp test_shallow_development.cpp
   LIBS basalt_continuum)
 # Closures tabulated from the nonlocal column model (docs/shallow-closures.md, "Closures from the column");
 # the case-file tests read law = "table" through the coupling layer.

@@ -478,7 +478,66 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
 }
 }  // namespace
 
+int write_development(const CalibrateRequest& req) {
+  if (req.friction_files.empty())
+    throw std::runtime_error("calibrate --model development: --friction names no file (the `--model pouliquen` files "
+                             "with the laws of both bases)");
+  std::vector<FrictionStretch> laws;
+  for (const auto& f : req.friction_files) {
+    const auto more = load_pouliquen_file(f);
+    laws.insert(laws.end(), more.begin(), more.end());
+  }
+  std::string out;
+  out += file_header("How long a layer takes to adapt to a new base", "development",
+                     "docs/shallow-closures.md, \"Basal-layer development\"", req.command);
+  out += "# Each run is a periodic DEM layer started from another base's steady layer. Its u(t) (mass flux)\n"
+         "# is fitted by the uniform depth-averaged layer du/dt = sin th - cos th [w mu_from + (1 - w) mu_to],\n"
+         "# w = e^(-(t - t0)/tau), with the DEM's own depth h(t) = 2 z_com and the two bases' laws of the\n"
+         "# --friction files, in u(t0) and tau (sqrt(d/g)); t0 = t_flow_start + " +
+         fmt::format("{:g} s, the window ends where the layer has made {:.0f} %\n", kDevelopmentSkip, 100 * kDevelopmentEnd) +
+         "# of its change to the steady u_mean. `development_time` goes into the [[base.stretches]] of a\n"
+         "# `basalt shallow` case with the run's R_a. The rms at other tau and the sensitivity lines give the\n"
+         "# spread that tau and the choice of window make.\n";
+  std::vector<std::string> names;
+  for (const auto& dir : req.runs) {
+    const DevelopmentRun run = load_development_run(dir);
+    const auto& from = stretch_at(laws, run.from_R_a, "the base " + run.name + " started from");
+    const auto& to = stretch_at(laws, run.R_a, "the base of " + run.name);
+    const DevelopmentFit f = fit_development(run, from.law, to.law);
+    const double tau = f.development_time;
+    const double tau_late = fit_development(run, from.law, to.law, 2 * kDevelopmentSkip).development_time;
+    const double tau_short = fit_development(run, from.law, to.law, kDevelopmentSkip, 0.9).development_time;
+    names.push_back(run.name);
+    out += fmt::format("\n[[development]]\nrun = \"{}\"\nR_a = {:.6g}\nfrom_R_a = {:.6g}\ndevelopment_time = {:.4g}\n"
+                       "development_time_s = {:.4g}\n",
+                       run.name, run.R_a, run.from_R_a, tau, tau * run.time_unit_s);
+    out += fmt::format("# started from {} (R_a {:.3g}); theta {:g} deg; window t = {:.1f} .. {:.1f} sqrt(d/g) ({:d} samples), "
+                       "u {:.3g} -> {:.3g} (steady {:.3g})\n",
+                       run.from_run, run.from_R_a, run.theta_deg, run.t[f.first], run.t[f.last], f.last - f.first + 1,
+                       run.u[f.first], run.u[f.last], run.u_final);
+    std::string profile;
+    for (const auto& [t, r] : f.profile) profile += fmt::format(", tau {:g}: {:.3g}", t, r);
+    out += fmt::format("# rms of u: {:.3g} at tau = {:.3g}, {:.3g} at tau = 0{}\n", f.rms, tau, f.rms_instant, profile);
+    out += fmt::format("# sensitivity: skip {:g} s: tau {:.3g}; window to 90 % of the change: tau {:.3g}\n",
+                       2 * kDevelopmentSkip, tau_late, tau_short);
+    out += fmt::format("# friction over the first {:g} s (h {:.3g}, Fr {:.3g}): DEM {:.4f}; law of the base it left {:.4f}, "
+                       "of its own base {:.4f}\n",
+                       kDevelopmentStartSpan, f.h_start, f.froude_start, f.mu_dem_start, f.mu_from_start, f.mu_to_start);
+    std::cout << fmt::format("{}: development_time {:.3g} sqrt(d/g) ({:.3g} s), rms {:.3g} (tau = 0: {:.3g}); "
+                             "skip {:g} s: {:.3g}, to 90 %: {:.3g}; starting friction DEM {:.4f}, old law {:.4f}, new law {:.4f}\n",
+                             run.name, tau, tau * run.time_unit_s, f.rms, f.rms_instant, 2 * kDevelopmentSkip, tau_late,
+                             tau_short, f.mu_dem_start, f.mu_from_start, f.mu_to_start);
+  }
+  std::string list;
+  for (const auto& n : names) list += fmt::format("{}\"{}\"", list.empty() ? "" : ", ", n);
+  out += fmt::format("\n[fit]\ntraining = [{}]\n", list);
+  write_parameter_file(req.out, out);
+  std::cout << "-> " << req.out.string() << "\n";
+  return 0;
+}
+
 int calibrate_command(const CalibrateRequest& req) {
+  if (req.model == CalibratedModel::development) return write_development(req);
   std::vector<TrainingRun> runs;
   for (const auto& d : req.runs) runs.push_back(load_training_run(d));
   if (req.model == CalibratedModel::kinetic) return write_kinetic(req, runs);

@@ -10,6 +10,15 @@
 // momentum shape factor, K the normal-stress (earth-pressure) factor, mu_b the basal closure of
 // the cell's base stretch (shallow_friction.hpp).
 //
+// Basal-layer development (optional; docs/shallow-closures.md, "Basal-layer development"): a
+// layer does not take the friction of a new base at once. It carries weights w_k (sum 1) of the
+// scene's distinct base closures, transported with the layer and relaxing towards the base it is
+// on over that base's development time tau:
+//
+//   (h w_k)_t + (q w_k)_x = h (delta_k - w_k) / tau,   mu_b = sum_k w_k mu_k(h, Fr),
+//
+// delta_k = 1 on the cell's own base, 0 elsewhere. tau = 0 gives the base's friction at once.
+//
 // Numerics (docs/shallow-numerics.md, "Numerics"): finite volumes on a uniform mesh of cells on [0, L];
 // MUSCL reconstruction (monotonized-central limiter) of h, u and h + b; hydrostatic
 // reconstruction (Audusse et al. 2004) for the bed, which keeps a lake at rest at rest and
@@ -58,6 +67,13 @@ struct Scene {
   // Basal closure of each cell (size `cells`), or one for all cells (size 1).
   std::vector<BasalFriction> friction;
   std::vector<double> bed;  // b at cell centres (size `cells`); empty: no bump
+  // Basal-layer development: empty `bases` leaves it off, and each cell has its `friction` at
+  // once. Otherwise the cells' friction is that of the weights above, and `friction` is unused.
+  struct Development {
+    std::vector<BasalFriction> bases;     // the distinct base closures
+    std::vector<int> base_of_cell;        // size `cells`: the base under each cell
+    std::vector<double> development_time; // size bases.size(): tau of each base, sqrt(d/g), >= 0
+  } development;
 };
 
 // The velocity of depth h and discharge q: q/h above `thin_depth`, below it
@@ -70,6 +86,10 @@ double shape_factor(double h, double alpha, double plug_depth);
 // One value per cell, cell i centred at x = (i + 1/2) L/cells.
 struct State {
   std::vector<double> h, q;
+  // With basal-layer development: the weights w_k of each base (bases.size() rows of `cells`
+  // values, summing to 1 in every cell). Empty in an initial state: every cell adapted to its own
+  // base.
+  std::vector<std::vector<double>> adapted;
 };
 
 // Mass through the ends since the start, positive into the domain at x = 0 and out of it at x = L.
@@ -98,10 +118,13 @@ class Solver {
   const BoundaryMass& boundary_mass() const { return boundary_mass_; }
   // Velocity of cell i: q/h, 0 in a dry cell.
   double velocity(int i) const;
+  // Basal friction coefficient of cell i in the current state (with development: the weighted one).
+  double basal_friction_of_cell(int i) const;
 
  private:
   struct Rates {  // the explicit right-hand side and what it exchanges with the ends
     std::vector<double> h, q;
+    std::vector<std::vector<double>> hw;  // of h w_k, with basal-layer development
     double flux_in = 0.0, flux_out = 0.0;
     double max_speed = 0.0;
   };
@@ -109,6 +132,11 @@ class Solver {
   void evaluate_rates(const State& s, Rates& r);
   void friction_impulse_rate(const State& s, std::vector<double>& tau) const;
   void keep_thin_cells_slow(State& s) const;
+  bool develops() const { return !scene_.development.bases.empty(); }
+  double cell_friction(const State& s, int i, double h, double froude) const;
+  void transport_weights(const State& s, Rates& r);
+  void relax_weights(State& s, double dt) const;
+  void weights_from_conserved(State& s, const std::vector<std::vector<double>>& hw) const;
 
   Scene scene_;
   State u_, stage_;
@@ -123,6 +151,8 @@ class Solver {
   Rates rates0_, rates1_;
   std::vector<double> tau0_, tau1_;
   std::vector<BasalFriction> friction_of_cell_;
+  std::vector<double> ext_w_, edge_w_l_, edge_w_r_;  // one weight at a time, with ghosts
+  std::vector<std::vector<double>> hw_stage_;        // h w_k after a stage's transport
 };
 
 }  // namespace basalt::continuum::shallow

@@ -154,7 +154,58 @@ struct PouliquenCalibration {
 PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs,
                                          const std::vector<HstopPoint>& hstop = {});
 
-enum class CalibratedModel { nonlocal, kinetic, column_wall, pouliquen };
+// `--model development`: how long a layer takes to adapt to a new base (docs/shallow-closures.md,
+// "Basal-layer development"). A development run is a periodic DEM layer (case.toml with
+// dem.start = "profile") started from another base's steady layer (the start profile's run names
+// that base); its series.csv gives the depth-averaged velocity u(t) (mass flux, scaled by the
+// steady average's u_mean/mass_flux) and depth h(t) = 2 z_com. The depth-averaged model of a
+// uniform layer whose friction moves from the old base's law to the new one's,
+//   du/dt = sin th - cos th [w mu_from(h, Fr) + (1 - w) mu_to(h, Fr)],  w = e^(-(t - t0)/tau),
+// with the DEM's own h(t), is fitted to u(t) in u(t0) and tau from t0 = t_flow_start + skip until
+// the layer has made end_fraction of its change to the steady u_mean; the laws are those of
+// `--model pouliquen` files. The rms at tau = 0 (the new base's friction at once) shows what the
+// development adds.
+inline constexpr double kDevelopmentSmoothing = 0.1;  // s: running mean of z_com (its bounce)
+inline constexpr double kDevelopmentSkip = 0.2;       // s after the flow starts: the re-seating
+inline constexpr double kDevelopmentEnd = 0.95;       // of the change to the steady state
+inline constexpr double kDevelopmentStartSpan = 0.2;  // s: the span the starting friction is read over
+struct DevelopmentRun {
+  std::string name, from_run;  // the directory's name; the run its start profile comes from
+  double theta_deg = 0, R_a = 0, from_R_a = 0;  // its slope, its base and the base it left
+  std::vector<double> t, u, h;  // from the flow's start: t in sqrt(d/g), u in sqrt(g d), h in d
+  double u_final = 0;           // the steady average's u_mean
+  double time_unit_s = 0;       // sqrt(d/g) in s
+};
+DevelopmentRun load_development_run(const std::filesystem::path& dir);
+struct FrictionStretch {  // one [[stretch]] of a `--model pouliquen` file
+  double R_a = 0;
+  continuum::shallow::PouliquenForterreFriction law;
+};
+std::vector<FrictionStretch> load_pouliquen_file(const std::filesystem::path& file);
+// The law of roughness R_a among `laws`; throws std::runtime_error naming `what` without one.
+const FrictionStretch& stretch_at(const std::vector<FrictionStretch>& laws, double R_a, const std::string& what);
+// u(t) of the model above at the run's samples first..last.
+std::vector<double> developing_layer(const DevelopmentRun& run, const continuum::shallow::PouliquenForterreFriction& from,
+                                     const continuum::shallow::PouliquenForterreFriction& to, std::size_t first,
+                                     std::size_t last, double u0, double tau);
+struct DevelopmentFit {
+  // tau (sqrt(d/g)) at the least rms of u over [0, the window's length] (golden section), u(t0)
+  // fitted at each tau; 0 where tau = 0 fits best
+  double development_time = 0;
+  double rms = 0, rms_instant = 0;               // rms of u (sqrt(g d)) there and at tau = 0
+  std::vector<std::pair<double, double>> profile;  // (tau, rms) at tau = 1, 3, 10, 30, 100
+  // Over the first kDevelopmentStartSpan of the window: the DEM's basal friction
+  // tan th - (du/dt)/cos th (du/dt the least-squares slope of u), and both laws at the span's mean
+  // depth and Froude number. Independent of the fit: a layer that has taken the new base's
+  // friction at once has mu_dem_start near mu_to_start, not mu_from_start.
+  double mu_dem_start = 0, mu_from_start = 0, mu_to_start = 0, h_start = 0, froude_start = 0;
+  std::size_t first = 0, last = 0;  // the window's samples
+};
+DevelopmentFit fit_development(const DevelopmentRun& run, const continuum::shallow::PouliquenForterreFriction& from,
+                               const continuum::shallow::PouliquenForterreFriction& to,
+                               double skip = kDevelopmentSkip, double end_fraction = kDevelopmentEnd);
+
+enum class CalibratedModel { nonlocal, kinetic, column_wall, pouliquen, development };
 
 struct CalibrateRequest {
   CalibratedModel model = CalibratedModel::nonlocal;
@@ -163,6 +214,7 @@ struct CalibrateRequest {
   bool leave_one_out = false;  // also refit without each run and predict it
   std::vector<std::filesystem::path> softness_runs;  // column_wall: calibrate_wall_softness
   std::vector<std::filesystem::path> hstop_runs;     // pouliquen: h_stop measurements (HstopPoint)
+  std::vector<std::filesystem::path> friction_files; // development: `--model pouliquen` files
   std::string command;         // the command line, recorded in the file
 };
 int calibrate_command(const CalibrateRequest& r);

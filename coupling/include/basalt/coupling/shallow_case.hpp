@@ -45,6 +45,9 @@ struct ShallowCase {
     double R_a = 0;                  // recorded with the outputs; see docs/shallow.md
     std::optional<double> mu_pw;     // wall friction of the stretch, recorded likewise
     continuum::shallow::BasalFriction friction;
+    // The time, in sqrt(d/g), a layer arriving from another stretch takes to adapt to this one's
+    // base (docs/shallow-closures.md, "Basal-layer development"); 0: at once.
+    double development_time = 0;
   };
   std::string friction_law;  // "coulomb", "pouliquen" or "table"
   // law = "table": the closure table file (as resolved against the case file's directory), its
