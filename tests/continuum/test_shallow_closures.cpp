@@ -370,7 +370,7 @@ TEST(ShallowClosures, UniformLayerSettlesToTheColumnsFlow) {
     s.cells = 8;
     s.upstream.kind = s.downstream.kind = bs::BoundaryKind::periodic;
     s.friction = {bs::tabulated_friction(t, c.R_a, c.theta)};
-    bs::Solver solver(s, {std::vector<double>(8, c.h), std::vector<double>(8, 0.0)});
+    bs::Solver solver(s, {std::vector<double>(8, c.h), std::vector<double>(8, 0.0), {}});
     solver.advance_to(20000, 0.45);
     const double u_end = solver.velocity(3);
     solver.advance_to(21000, 0.45);
