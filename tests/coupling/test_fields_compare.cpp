@@ -134,3 +134,31 @@ TEST(FieldsCompare, MalformedFilesAreRefusedNamingFileAndLine) {
   EXPECT_THROW(read_fields_csv(a / "fields.csv"), std::runtime_error);
   fs::remove_all(a);
 }
+
+// The friction a steady periodic layer implies: tan(theta) on a uniform layer; on a layer of one
+// flux q whose depth varies, tan th - [alpha q^2 (1/h)_x + K cos th h h_x]/(h cos th), converging
+// at second order.
+TEST(ImpliedBasalFriction, UniformLayerAndASmoothVaryingOne) {
+  const double theta = 25, c = std::cos(theta * M_PI / 180), alpha = 1.25, K = 1.0, L = 100, q = 30;
+  const std::vector<double> flat(10, 8.0), u(10, 3.0);
+  for (double mu : implied_basal_friction(flat, flat, u, 1.0, theta, alpha, K))
+    EXPECT_NEAR(mu, std::tan(theta * M_PI / 180), 1e-15);
+  std::vector<double> err;
+  for (int n : {50, 100, 200}) {
+    const double dx = L / n;
+    std::vector<double> h, v, exact;
+    for (int i = 0; i < n; ++i) {
+      const double x = (i + 0.5) * dx, k = 2 * M_PI / L;
+      const double hi = 8 + std::sin(k * x), hx = k * std::cos(k * x);
+      h.push_back(hi);
+      v.push_back(q / hi);
+      exact.push_back(std::tan(theta * M_PI / 180) - (-alpha * q * q * hx / (hi * hi) + K * c * hi * hx) / (hi * c));
+    }
+    const auto mu = implied_basal_friction(h, h, v, dx, theta, alpha, K);
+    double e = 0;
+    for (int i = 0; i < n; ++i) e = std::max(e, std::abs(mu[i] - exact[i]));
+    err.push_back(e);
+  }
+  EXPECT_LT(err[2], 1e-3);
+  EXPECT_GT(std::log2(err[1] / err[2]), 1.9);
+}

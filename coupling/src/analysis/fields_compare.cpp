@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -97,6 +98,23 @@ void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet
       if (rear < 0) rear = x[i] - half;
       front = x[i] + half;
     }
+}
+
+std::vector<double> implied_basal_friction(const std::vector<double>& m, const std::vector<double>& h,
+                                           const std::vector<double>& u, double dx, double theta_deg, double alpha,
+                                           double K) {
+  const std::size_t n = h.size();
+  if (n < 3 || u.size() != n || m.size() != n || !(dx > 0))
+    throw std::invalid_argument("implied_basal_friction: needs >= 3 bins of m, h and u");
+  const double theta = theta_deg * std::numbers::pi / 180.0, c = std::cos(theta);
+  std::vector<double> mu(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t l = (i + n - 1) % n, r = (i + 1) % n;
+    const double momentum_flux = alpha * (m[r] * u[r] * u[r] - m[l] * u[l] * u[l]) / (2 * dx);
+    const double pressure = 0.5 * K * c * (m[r] * h[r] - m[l] * h[l]) / (2 * dx);
+    mu[i] = std::tan(theta) - (momentum_flux + pressure) / (m[i] * c);
+  }
+  return mu;
 }
 
 FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h) {

@@ -516,8 +516,9 @@ int write_development(const CalibrateRequest& req) {
                        run.from_run, run.from_R_a, run.theta_deg, run.t[f.first], run.t[f.last], f.last - f.first + 1,
                        run.u[f.first], run.u[f.last], run.u_final);
     std::string profile;
-    for (const auto& [t, r] : f.profile) profile += fmt::format(", tau {:g}: {:.3g}", t, r);
-    out += fmt::format("# rms of u: {:.3g} at tau = {:.3g}, {:.3g} at tau = 0{}\n", f.rms, tau, f.rms_instant, profile);
+    for (const auto& [t, r] : f.profile) profile += fmt::format(", {:g}: {:.3g}", t, r);
+    out += fmt::format("# rms of u (sqrt(g d)) against tau: 0: {:.3g}{} (least: {:.3g} at tau = {:.3g})\n", f.rms_instant,
+                       profile, f.rms, tau);
     out += fmt::format("# sensitivity: skip {:g} s: tau {:.3g}; window to 90 % of the change: tau {:.3g}\n",
                        2 * kDevelopmentSkip, tau_late, tau_short);
     out += fmt::format("# friction over the first {:g} s (h {:.3g}, Fr {:.3g}): DEM {:.4f}; law of the base it left {:.4f}, "

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <iostream>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -12,12 +13,83 @@
 #include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/fields_compare.hpp"
 #include "basalt/coupling/output.hpp"
+#include "basalt/coupling/profile_reader.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
 using continuum::interpolate;  // linear, constant beyond the ends
 
 namespace {
+
+// The basal friction each steady periodic layer implies by the model's momentum balance
+// (implied_basal_friction, with the model's theta, alpha and K from its summary.json), per base
+// stretch: over the stretch and over its first and last 10 d, each the h-weighted mean (the
+// friction force over the normal load). Writes basal_friction.csv; returns the errors.md section.
+std::string steady_friction(const FieldsSeries& ref, const FieldsSeries& mod, const fs::path& model, const fs::path& out) {
+  const auto summary = read_summary_numbers(model / "summary.json");
+  const double theta = get_or_nan(summary, "theta_deg"), alpha = get_or_nan(summary, "alpha");
+  const double K = std::isnan(get_or_nan(summary, "normal_stress_factor")) ? 1.0 : get_or_nan(summary, "normal_stress_factor");
+  const double stretches = get_or_nan(summary, "stretches");
+  if (!(std::isfinite(theta) && std::isfinite(alpha) && stretches >= 1)) return "";  // not a basalt shallow output
+  const auto& xr = ref.x[0];
+  const auto& xm = mod.x[0];
+  if (xr.size() < 3 || xm.size() < 3) return "";
+  // the mass per base area: the DEM's hold-up where the file has it, else (the model) h
+  auto mass_of = [](const FieldsSeries& f) {
+    const bool has = !f.hold_up.empty() && !f.hold_up[0].empty() && f.hold_up[0][0] >= 0;
+    return has ? f.hold_up[0] : f.h[0];
+  };
+  const auto m_ref = mass_of(ref), m_mod = mass_of(mod);
+  const auto mu_ref = implied_basal_friction(m_ref, ref.h[0], ref.u[0], xr[1] - xr[0], theta, alpha, K);
+  const auto mu_mod = implied_basal_friction(m_mod, mod.h[0], mod.u[0], xm[1] - xm[0], theta, alpha, K);
+  std::string csv = fmt::format(
+      "# the basal friction each steady layer implies, mu_b = tan(theta) - [alpha (m u^2)_x + K cos(theta) (m h)_x / 2] / "
+      "(m cos(theta)), m the hold-up (the model's h), theta = {:g} deg, alpha = {:g}, K = {:g} (the model's); the model's interpolated onto the "
+      "reference's bins\nx_over_d,mu_ref,mu_model\n",
+      theta, alpha, K);
+  std::vector<double> mu_mod_on_ref(xr.size());
+  for (std::size_t i = 0; i < xr.size(); ++i) {
+    mu_mod_on_ref[i] = interpolate(xm, mu_mod, xr[i]);
+    csv += fmt::format("{:.8g},{:.6g},{:.6g}\n", xr[i], mu_ref[i], mu_mod_on_ref[i]);
+  }
+  write_file_atomically(out / "basal_friction.csv", csv);
+  const double length = xr.back() + 0.5 * (xr[1] - xr[0]);
+  auto mean_over = [&](const std::vector<double>& mu, const std::vector<double>& x, const std::vector<double>& h,
+                       double a, double b) {
+    double f = 0, w = 0;
+    for (std::size_t i = 0; i < x.size(); ++i)
+      if (x[i] >= a && x[i] < b) f += mu[i] * h[i], w += h[i];
+    return w > 0 ? f / w : std::nan("");
+  };
+  // a steady layer carries one flux everywhere: its spread says how far from steady each layer is
+  auto flux_spread = [](const std::vector<double>& m, const std::vector<double>& u) {
+    double lo = 1e300, hi = -1e300, sum = 0;
+    for (std::size_t i = 0; i < m.size(); ++i)
+      lo = std::min(lo, m[i] * u[i]), hi = std::max(hi, m[i] * u[i]), sum += m[i] * u[i];
+    return (hi - lo) / (sum / static_cast<double>(m.size()));
+  };
+  std::string md = fmt::format(
+      "\n## Basal friction implied by the steady state\n\nThe friction each layer needs to be steady under the "
+      "model's equations (tan theta = {:.4f}; alpha = {:g}, K = {:g}), per base stretch, h-weighted; bin by bin in "
+      "basal_friction.csv. Where the bases change, the reference's first bin carries any step in the base level. "
+      "Only a steady layer carries one mass flux everywhere: (max - min)/mean of m u is {:.3f} in the reference "
+      "and {:.3f} in the model.\n\n"
+      "| stretch | from x/d | reference: whole, first 10 d, last 10 d | model: whole, first 10 d, last 10 d |\n"
+      "|---|---|---|---|\n",
+      std::tan(theta * std::numbers::pi / 180), alpha, K, flux_spread(m_ref, ref.u[0]), flux_spread(m_mod, mod.u[0]));
+  const auto n = static_cast<int>(stretches);
+  for (int k = 0; k < n; ++k) {
+    const double a = get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k));
+    const double b = k + 1 < n ? get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k + 1)) : length;
+    auto three = [&](const std::vector<double>& mu, const std::vector<double>& x, const std::vector<double>& h) {
+      return fmt::format("{:.3f}, {:.3f}, {:.3f}", mean_over(mu, x, h, a, b), mean_over(mu, x, h, a, std::min(b, a + 10)),
+                         mean_over(mu, x, h, std::max(a, b - 10), b));
+    };
+    md += fmt::format("| {} (R_a {:g}) | {:g} | {} | {} |\n", k, get_or_nan(summary, fmt::format("stretch{}_R_a", k)), a,
+                      three(mu_ref, xr, ref.h[0]), three(mu_mod, xm, mod.h[0]));
+  }
+  return md;
+}
 
 // A steady (periodic) chute: the model's last output against the DEM's mean over its steady
 // window (fields_mean.csv, with standard errors). Writes steady.csv bin by bin; returns the
@@ -47,7 +119,8 @@ std::string steady_comparison(const fs::path& reference, const fs::path& model, 
     um_lo = std::min(um_lo, um), um_hi = std::max(um_hi, um);
   }
   write_file_atomically(out / "steady.csv", csv);
-  return fmt::format(
+  const std::string friction = steady_friction(mean, last, model, out);
+  return friction + fmt::format(
       "\n## Steady state\n\nThe model's last output (t = {:.4g} sqrt(d/g)) against the reference's mean over its "
       "steady window (fields_mean.csv); bin by bin in steady.csv.\n\n"
       "| quantity | relative L2 | reference range | model range |\n|---|---|---|---|\n"

@@ -110,6 +110,7 @@ int shallow_command(const ShallowCase& c, const fs::path& out, bool plot) {
       .set("cells", static_cast<long long>(c.cells))
       .set("friction_law", c.friction_law)
       .set("alpha", c.alpha)
+      .set("normal_stress_factor", c.normal_stress_factor)
       .set("t_end", solver.time())
       .set("steps", static_cast<long long>(solver.steps()))
       .set("wall_time_s", solve_seconds)
@@ -123,12 +124,12 @@ int shallow_command(const ShallowCase& c, const fs::path& out, bool plot) {
   if (c.friction_law == "table")
     summary.set("friction_table", c.friction_table)
         .set("alpha_from_table", c.alpha_from_table)
-        .set("normal_stress_factor", c.normal_stress_factor)
         .set("normal_stress_factor_from_table", c.normal_stress_factor_from_table);
   for (std::size_t k = 0; k < c.stretches.size(); ++k) {
     const auto& s = c.stretches[k];
     summary.set(fmt::format("stretch{}_from_x_over_d", k), s.from_x_over_d)
-        .set(fmt::format("stretch{}_R_a", k), s.R_a);
+        .set(fmt::format("stretch{}_R_a", k), s.R_a)
+        .set(fmt::format("stretch{}_development_time", k), s.development_time);
     if (s.mu_pw) summary.set(fmt::format("stretch{}_mu_pw", k), *s.mu_pw);
   }
   if (const Extent e = extent_of(solver, c.front_threshold_over_d); e.found)

@@ -29,6 +29,16 @@ struct FieldsErrors {
 };
 // The model at the reference's time t: linear in time between its outputs, linear in x.
 FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h);
+// The basal friction a steady periodic layer implies by its momentum balance,
+//   mu_b = tan(theta) - [alpha (m u^2)_x + K cos(theta) (m h)_x / 2] / (m cos(theta)),
+// m the mass per base area (the DEM's hold-up, in d; the model's h), h the depth (the DEM's
+// 2 z_com, whose m h/2 = int phi z dz makes K cos(theta) m h/2 the depth-integrated hydrostatic
+// pressure; the model's h, where it reads h h_x), on bins of width dx (periodic centred
+// differences: second order), with the depth-averaged model's alpha and K. Applied to a DEM's
+// steady fields it measures the friction of each stretch as the model's equations would need it.
+std::vector<double> implied_basal_friction(const std::vector<double>& m, const std::vector<double>& h,
+                                           const std::vector<double>& u, double dx, double theta_deg, double alpha,
+                                           double K);
 // Front and rear: the outer faces of the bins whose `wet` exceeds threshold (bins of equal
 // width); -1 when none does.
 void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
