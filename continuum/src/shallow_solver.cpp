@@ -24,6 +24,17 @@ double mc_slope(double left_difference, double right_difference) {
   return std::copysign(m, left_difference);
 }
 
+// Ghost cell g (0 or 1) beyond an end, in extended indices: the ghost, its mirror image inside,
+// the cell next to the boundary, and the periodic image.
+struct GhostCell {
+  int ghost, mirror, nearest, image;
+};
+GhostCell ghost_cell(int g, bool at_upstream, int n) {
+  const int j = at_upstream ? kGhosts - 1 - g : n + kGhosts + g;
+  return {j, at_upstream ? kGhosts + g : n + kGhosts - 1 - g, at_upstream ? kGhosts : n + kGhosts - 1,
+          at_upstream ? j + n : j - n};
+}
+
 struct Flux {
   double h, q;
 };
@@ -221,10 +232,7 @@ void Solver::transport_weights(const State& s, Rates& r) {
     auto own_base = [&](int cell) { return dev.base_of_cell[static_cast<std::size_t>(cell)] == static_cast<int>(k) ? 1.0 : 0.0; };
     auto fill_end = [&](const Boundary& bc, bool at_upstream) {
       for (int g = 0; g < kGhosts; ++g) {
-        const int j = at_upstream ? kGhosts - 1 - g : n + kGhosts + g;
-        const int mirror = at_upstream ? kGhosts + g : n + kGhosts - 1 - g;
-        const int nearest = at_upstream ? kGhosts : n + kGhosts - 1;
-        const int image = at_upstream ? j + n : j - n;
+        const auto [j, mirror, nearest, image] = ghost_cell(g, at_upstream, n);
         double v = 0.0;
         switch (bc.kind) {
           case BoundaryKind::periodic: v = ext_w_[static_cast<std::size_t>(image)]; break;
@@ -331,11 +339,7 @@ void Solver::fill_ghosts(const State& s) {
   }
   auto fill_end = [&](const Boundary& bc, bool at_upstream) {
     for (int g = 0; g < kGhosts; ++g) {
-      // ghost j, its mirror image inside, the cell next to the boundary, and the periodic image
-      const int j = at_upstream ? kGhosts - 1 - g : n + kGhosts + g;
-      const int mirror = at_upstream ? kGhosts + g : n + kGhosts - 1 - g;
-      const int nearest = at_upstream ? kGhosts : n + kGhosts - 1;
-      const int image = at_upstream ? j + n : j - n;
+      const auto [j, mirror, nearest, image] = ghost_cell(g, at_upstream, n);
       switch (bc.kind) {
         case BoundaryKind::periodic:
           ext_h_[j] = ext_h_[image];

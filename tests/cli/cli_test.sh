@@ -8,6 +8,28 @@ trap 'rm -rf "$work"' EXIT
 fail() { echo "FAIL($name): $*" >&2; exit 1; }
 . "$(dirname "$0")/default_case.sh"  # default_case
 
+# refit_shipped GLOB TABLE: every shipped parameter file matching GLOB is what its recorded
+# command makes of the stored runs: the same [[TABLE]] values, line for line. Prints the count.
+refit_shipped() {
+  local glob=$1 table=$2 n=0 file cmd want got i
+  for file in $glob; do
+    cmd=$(sed -n 's/^# command: basalt //p' "$file")
+    [[ -n $cmd ]] || fail "no command in $file"
+    read -r -a args <<<"$cmd"
+    for i in "${!args[@]}"; do [[ ${args[$i]} == cases/* ]] && args[$i]=$src/${args[$i]}; done
+    for i in "${!args[@]}"; do [[ ${args[$i]} == --out ]] && args[$((i + 1))]=$work/refit.toml; done
+    (cd "$src" && "$basalt" "${args[@]}") >"$work/out" 2>"$work/err" || fail "$(basename "$file"): exit $?: $(cat "$work/err")"
+    want=$(sed -n "/^\\[\\[$table\\]\\]/,/^\$/{/^#/d;p}" "$file")
+    got=$(sed -n "/^\\[\\[$table\\]\\]/,/^\$/{/^#/d;p}" "$work/refit.toml")
+    [[ -n $want && $want == "$got" ]] || fail "$(basename "$file"): refit gives
+$got
+shipped
+$want"
+    n=$((n + 1))
+  done
+  echo "$n"
+}
+
 case $name in
 check_accepts_default)
   out=$("$basalt" check "$src/cases/default.toml") || fail "exit $?"
@@ -369,24 +391,8 @@ calibrate_softness_refuses_runs_it_cannot_use)
   ;;
 calibrate_pouliquen_reproduces_the_shipped_files)
   # Each cases/calibration/pouliquen_*.toml is what its recorded command makes of the stored runs
-  # (and h_stop runs): the same [[stretch]] values, line for line. --hstop with another model is
-  # refused without writing a file.
-  n=0
-  for file in "$src"/cases/calibration/pouliquen_*.toml; do
-    cmd=$(sed -n 's/^# command: basalt //p' "$file")
-    [[ -n $cmd ]] || fail "no command in $file"
-    read -r -a args <<<"$cmd"
-    for i in "${!args[@]}"; do [[ ${args[$i]} == cases/* ]] && args[$i]=$src/${args[$i]}; done
-    for i in "${!args[@]}"; do [[ ${args[$i]} == --out ]] && args[$((i + 1))]=$work/p.toml; done
-    (cd "$src" && "$basalt" "${args[@]}") >"$work/out" 2>"$work/err" || fail "$(basename "$file"): exit $?: $(cat "$work/err")"
-    want=$(sed -n '/^\[\[stretch\]\]/,/^$/{/^#/d;p}' "$file")
-    got=$(sed -n '/^\[\[stretch\]\]/,/^$/{/^#/d;p}' "$work/p.toml")
-    [[ -n $want && $want == "$got" ]] || fail "$(basename "$file"): refit gives
-$got
-shipped
-$want"
-    n=$((n + 1))
-  done
+  # (and h_stop runs). --hstop with another model is refused without writing a file.
+  n=$(refit_shipped "$src/cases/calibration/pouliquen_*.toml" stretch) || exit 1
   [[ $n -ge 2 ]] || fail "only $n pouliquen files"
   "$basalt" calibrate "$src/cases/reference/validation/Ra0.25_th25" --hstop "$src/cases/reference/hstop/Ra0.75_H6_spread0.15" \
     --out "$work/x.toml" >/dev/null 2>"$work/err"; rc=$?
@@ -396,24 +402,8 @@ $want"
   ;;
 calibrate_development_reproduces_the_shipped_files)
   # Each cases/calibration/development_*.toml is what its recorded command makes of the stored
-  # development runs: the same [[development]] values, line for line. --friction with another
-  # model is refused without writing a file.
-  n=0
-  for file in "$src"/cases/calibration/development_*.toml; do
-    cmd=$(sed -n 's/^# command: basalt //p' "$file")
-    [[ -n $cmd ]] || fail "no command in $file"
-    read -r -a args <<<"$cmd"
-    for i in "${!args[@]}"; do [[ ${args[$i]} == cases/* ]] && args[$i]=$src/${args[$i]}; done
-    for i in "${!args[@]}"; do [[ ${args[$i]} == --out ]] && args[$((i + 1))]=$work/d.toml; done
-    (cd "$src" && "$basalt" "${args[@]}") >"$work/out" 2>"$work/err" || fail "$(basename "$file"): exit $?: $(cat "$work/err")"
-    want=$(sed -n '/^\[\[development\]\]/,/^$/{/^#/d;p}' "$file")
-    got=$(sed -n '/^\[\[development\]\]/,/^$/{/^#/d;p}' "$work/d.toml")
-    [[ -n $want && $want == "$got" ]] || fail "$(basename "$file"): refit gives
-$got
-shipped
-$want"
-    n=$((n + 1))
-  done
+  # development runs. --friction with another model is refused without writing a file.
+  n=$(refit_shipped "$src/cases/calibration/development_*.toml" development) || exit 1
   [[ $n -ge 1 ]] || fail "no development file"
   "$basalt" calibrate --model pouliquen "$src/cases/reference/validation/Ra0.25_th25" \
     --friction "$src/cases/calibration/pouliquen_Ra0.25.toml" --out "$work/x.toml" >/dev/null 2>"$work/err"; rc=$?
