@@ -11,16 +11,13 @@
 #include <vector>
 
 #include "basalt/continuum/shallow.hpp"
+#include "shallow_test_support.hpp"
 
 namespace bs = basalt::continuum::shallow;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kCfl = 0.45;
-
-double sin_deg(double d) { return std::sin(d * kPi / 180.0); }
-double cos_deg(double d) { return std::cos(d * kPi / 180.0); }
+using shallow_test::cos_deg, shallow_test::kCfl, shallow_test::kPi, shallow_test::sin_deg;
 
 // A periodic chute whose first half is base 0 and second half base 1.
 bs::Scene two_base_chute(double theta_deg, double length, int cells, bs::BasalFriction first,

@@ -11,16 +11,13 @@
 #include <vector>
 
 #include "basalt/continuum/shallow.hpp"
+#include "shallow_test_support.hpp"
 
 namespace bs = basalt::continuum::shallow;
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kCfl = 0.45;
-
-double sin_deg(double d) { return std::sin(d * kPi / 180.0); }
-double cos_deg(double d) { return std::cos(d * kPi / 180.0); }
+using shallow_test::cos_deg, shallow_test::kCfl, shallow_test::kPi, shallow_test::sin_deg;
 
 bs::Scene scene(double theta_deg, double length, int cells, bs::BoundaryKind ends,
                 bs::BasalFriction friction, double alpha = 1.25) {
