@@ -107,8 +107,9 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   // may be added; none may go missing).
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
   // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml,
-  // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml, pouliquen_Ra0.25_spread0.15.toml
-  EXPECT_EQ(n_calibrations, 8u);
+  // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml, pouliquen_Ra0.25_spread0.15.toml,
+  // development_Ra0.25_from_Ra0.75.toml, development_spread0.15.toml
+  EXPECT_EQ(n_calibrations, 10u);
 }
 
 TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
