@@ -37,6 +37,14 @@ bs::Scene two_base_chute(double theta_deg, double length, int cells, bs::BasalFr
   return s;
 }
 
+// A 100 d periodic chute at 25 deg: the library's Pouliquen law on the first half, the same with
+// theta1 = 15 deg on the second, both developing over tau.
+bs::Scene pouliquen_chute(int cells, double tau) {
+  bs::PouliquenForterreFriction rough, smooth;
+  smooth.hstop.theta1_deg = 15;
+  return two_base_chute(25, 100, cells, rough, smooth, tau, tau);
+}
+
 bs::State uniform(int cells, double h, double u) {
   bs::State st;
   st.h.assign(static_cast<std::size_t>(cells), h);
@@ -112,11 +120,9 @@ TEST(ShallowDevelopment, TheSteadyAdaptationLengthIsTheLayerSpeedTimesTau) {
 // Without relaxation (tau so long that e^(-dt/tau) rounds to 1) the transport conserves the mass
 // of each base's share, sum_i h_i w_k,i dx, to round-off, on a layer whose depth and speed vary.
 TEST(ShallowDevelopment, EachBaseShareIsConservedByTheTransport) {
-  const double theta = 25, L = 100;
+  const double L = 100;
   const int cells = 100;
-  bs::PouliquenForterreFriction rough, smooth;
-  smooth.hstop.theta1_deg = 15;
-  bs::Scene s = two_base_chute(theta, L, cells, rough, smooth, 1e300, 1e300);
+  const bs::Scene s = pouliquen_chute(cells, 1e300);
   bs::State st;
   for (int i = 0; i < cells; ++i) {
     const double x = (i + 0.5) * L / cells;
@@ -142,11 +148,8 @@ TEST(ShallowDevelopment, EachBaseShareIsConservedByTheTransport) {
 
 // tau = 0 on every base is the solver without development, bit for bit.
 TEST(ShallowDevelopment, TauZeroIsTheSolverWithoutDevelopment) {
-  const double theta = 25, L = 100;
   const int cells = 80;
-  bs::PouliquenForterreFriction rough, smooth;
-  smooth.hstop.theta1_deg = 15;
-  bs::Scene with = two_base_chute(theta, L, cells, rough, smooth, 0, 0);
+  const bs::Scene with = pouliquen_chute(cells, 0);
   bs::Scene without = with;
   without.development = {};
   bs::State st = uniform(cells, 7, 1);
