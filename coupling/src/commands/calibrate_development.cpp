@@ -13,13 +13,14 @@
 #include <toml++/toml.h>
 
 #include "basalt/coupling/calibrate_command.hpp"
+#include "basalt/dem/params.hpp"
 #include "basalt/coupling/profile_reader.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 
 namespace basalt::coupling {
 namespace {
 
-constexpr double kGravity = 9.81;  // m/s^2, as the DEM
+constexpr double kGravity = dem::RunSpec{}.gravity;  // m/s^2, the DEM's
 constexpr double deg = std::numbers::pi / 180.0;
 constexpr double kSameRoughness = 1e-3;  // as calibrate --model pouliquen groups its runs
 
@@ -93,7 +94,7 @@ DevelopmentRun load_development_run(const std::filesystem::path& dir) {
   r.R_a = continuum_scene(c).R_a;
   r.from_R_a = continuum_scene(load_case(from_case.string())).R_a;
   r.from_run = from_case.parent_path().filename().string();
-  const double d = c.particles.d, time_unit = std::sqrt(d / kGravity), speed_unit = std::sqrt(kGravity * d);
+  const double d = c.particles.d, time_unit = std::sqrt(d / kGravity);
 
   const auto run = read_summary_numbers(dem / "run.json"), summary = read_summary_numbers(dem / "summary.json");
   const double t_flow = get_or_nan(run, "t_flow_start"), t_steady = get_or_nan(run, "t_steady"),
@@ -120,7 +121,6 @@ DevelopmentRun load_development_run(const std::filesystem::path& dir) {
   }
   r.u_final = u_mean;
   r.time_unit_s = time_unit;
-  (void)speed_unit;
   return r;
 }
 
