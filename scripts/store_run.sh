@@ -24,7 +24,7 @@ for m in dem local local_basal column nonlocal; do
     [ -f "$dir/$m/$f" ] && cp "$dir/$m/$f" "$dest.tmp/$m/"
   done
 done
-# the copy stands two folders deeper: a path in it (dem.start_profile) is rewritten to name the
+# the copy stands two folders deeper: a path in it (dem.start_profile, dem.start_state) is rewritten to name the
 # same file from there
 python3 - "$case" "$dest.tmp/case.toml" "$dest" <<'PY'
 import os, re, sys
@@ -35,7 +35,7 @@ def moved(m):
     if os.path.isabs(p):
         return m.group(0)
     return m.group(1) + os.path.relpath(os.path.normpath(os.path.join(base, p)), dest) + m.group(3)
-text = re.sub(r'^(start_profile\s*=\s*")([^"]+)(")', moved, open(src).read(), flags=re.M)
+text = re.sub(r'^((?:start_profile|start_state)\s*=\s*")([^"]+)(")', moved, open(src).read(), flags=re.M)
 open(out, "w").write(text)
 PY
 {

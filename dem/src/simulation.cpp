@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <sstream>
@@ -393,6 +394,61 @@ void Simulation::settle_cut_and_tilt() {
 // in registry), its particles then placed over [release_from, release_to) of this box. The
 // block's end faces are those of a periodic packing, cut: a gate lifted at once. Not
 // checkpointed while it settles (a resume settles it again, the same way).
+Simulation::Placement Simulation::place_flow_of(const Simulation& source) {
+  if (proto_.phase != ProtocolPhase::none)
+    throw std::logic_error("place_flow_of: the box is already filled");
+  if (source.proto_.phase == ProtocolPhase::none || source.proto_.phase == ProtocolPhase::settling)
+    throw std::invalid_argument("place_flow_of: the source has no flowing layer (it is still settling)");
+  const Material& a = material_;
+  const Material& b = source.material_;
+  if (a.d != b.d || a.size_spread != b.size_spread || a.density != b.density)
+    throw std::invalid_argument("place_flow_of: the source's particles differ (d, size spread or density)");
+  Engine& e = *engine_;
+  const Engine& s = *source.engine_;
+  Placement p;
+  p.scale_x = e.L() / s.L();
+  p.scale_y = e.W() / s.W();
+  // stretched, a packing opens gaps the layer closes under gravity; squeezed, its contacts would
+  // overlap by the squeeze, far beyond their elastic overlap
+  auto fits = [](double scale) { return scale >= 1 - 1e-9 && scale <= 1.05; };
+  if (!fits(p.scale_x) || !fits(p.scale_y))
+    throw std::invalid_argument("place_flow_of: this box (" + std::to_string(e.L()) + " x " + std::to_string(e.W()) +
+                                " m) must be the source's (" + std::to_string(s.L()) + " x " + std::to_string(s.W()) +
+                                " m) or up to 5 % larger along x and y");
+  // The shift that makes the layer's lowest contact with this base just touch: over every flow
+  // particle above a base sphere (horizontal distance below the sum of radii, nearest periodic
+  // image), the least gap z - (z_b + sqrt((r + R)^2 - dxy^2)), on a flat base z - r; the layer
+  // moves by minus it.
+  const BaseLayer& base = e.base_layer();
+  const double L = e.L(), W = e.W();
+  double least_gap = std::numeric_limits<double>::infinity();
+  std::vector<double> x(s.size()), y(s.size());
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    x[i] = std::fmod(s.x()[i] * p.scale_x + L, L);
+    y[i] = std::fmod(s.y()[i] * p.scale_y + W, W);
+    const double reach = s.radius()[i] + base.radius;
+    for (std::size_t k = 0; k < base.size(); ++k) {
+      double dx = x[i] - base.x[k], dy = y[i] - base.y[k];
+      dx -= L * std::round(dx / L);
+      dy -= W * std::round(dy / W);
+      const double h2 = dx * dx + dy * dy;
+      if (h2 >= reach * reach) continue;
+      least_gap = std::min(least_gap, s.z()[i] - (base.z[k] + std::sqrt(reach * reach - h2)));
+    }
+    if (base.size() == 0) least_gap = std::min(least_gap, s.z()[i] - s.radius()[i]);  // the flat base, z = 0
+  }
+  if (!std::isfinite(least_gap)) throw std::invalid_argument("place_flow_of: no flow particle lies over this base");
+  p.shift_z = -least_gap;
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    e.add_particle(x[i], y[i], s.z()[i] + p.shift_z, s.radius()[i]);
+    e.set_velocity(e.size() - 1, s.vx()[i], s.vy()[i], s.vz()[i]);
+    e.set_angular_velocity(e.size() - 1, s.wx()[i], s.wy()[i], s.wz()[i]);
+  }
+  set_theta_deg(flow_.theta_deg);
+  begin_flowing();
+  return p;
+}
+
 void Simulation::fill_release_block() {
   if (base_spec_.kind == BaseKind::random)
     throw std::invalid_argument("a finite release needs a lattice or flat base (a random base offers no "

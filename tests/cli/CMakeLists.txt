@@ -11,7 +11,7 @@ foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_c
           calibrate_softness_refuses_runs_it_cannot_use calibrate_pouliquen_reproduces_the_shipped_files
           calibrate_development_reproduces_the_shipped_files
           sweep_nonlocal_matches_solve
-          run_starts_from_the_nonlocal_model run_starts_from_a_stored_profile
+          run_starts_from_the_nonlocal_model run_starts_from_a_stored_profile run_starts_from_another_base_s_particles
           run_refuses_a_second_run_into_its_directory
           run_refuses_a_checkpoint_of_another_case export_writes_the_lammps_deck)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>

@@ -485,6 +485,39 @@ run_starts_from_the_nonlocal_model)
   grep -q '"start": "nonlocal"' "$work/o/run.json" || fail "run.json start: $(grep start "$work/o/run.json")"
   [[ -f $work/o/profile.csv ]] || fail "no profile"
   ;;
+run_starts_from_another_base_s_particles)
+  # dem.start = "state": the tiny layer of the R_a = 0.75 lattice, re-seated with its particles on
+  # the epsilon = 0.35 lattice that fits the same box: run.json names the source and the shift,
+  # the particles are the source's, the layer keeps its motion (the first sample's kinetic energy
+  # near the source's last, not a start from rest nor the burst of overlapping grains). A box
+  # smaller than the source's, and a source without its state, are refused.
+  sed -e 's/^L_over_d = 5.0/L_over_d = 6.75/' -e 's/^snapshot_interval = .*/snapshot_interval = 0.0/' \
+    "$src/tests/data/cli/tiny_run.toml" >"$work/a.toml"
+  "$basalt" run "$work/a.toml" --out "$work/a" --quiet >/dev/null 2>"$work/err" || fail "source run: exit $?: $(tail -3 "$work/err")"
+  mkdir -p "$work/src/dem" && cp "$work/a.toml" "$work/src/case.toml" && cp "$work/a/checkpoint.bin" "$work/src/dem/state.bin"
+  sed -e 's/^roughness = 0.75/spacing = 0.35/' -e 's/^W_over_d = 5.0/W_over_d = 5.85/' -e 's/^t_max = 1.0/t_max = 0.6/' \
+    -e 's|^checkpoint_interval = 0.05|checkpoint_interval = 0.05\nstart = "state"\nstart_state = "src"|' "$work/a.toml" >"$work/b.toml"
+  "$basalt" run "$work/b.toml" --out "$work/b" --quiet >/dev/null 2>"$work/err" || fail "exit $?: $(tail -3 "$work/err")"
+  python3 - "$work" <<'PY' || fail "the re-seated layer"
+import json, sys
+w = sys.argv[1]
+a, b = json.load(open(f"{w}/a/run.json")), json.load(open(f"{w}/b/run.json"))
+assert b["start"] == "state" and b["start_state"] == "src", b["start"]
+assert b["n_flow"] == a["n_flow"], (b["n_flow"], a["n_flow"])
+assert b["start_state_scale_x"] == 1 and b["start_state_scale_y"] == 1
+assert 0 < b["start_state_shift_z_over_d"] < 1, b["start_state_shift_z_over_d"]  # lifted off the deeper pockets
+rows = lambda r: [l.split(",") for l in open(f"{w}/{r}/series.csv") if l[0].isdigit()]
+ke_source, ke_first = float(rows("a")[-1][1]), float(rows("b")[0][1])
+assert 0.5 < ke_first / ke_source < 2, (ke_first, ke_source)
+PY
+  sed -e 's/^W_over_d = 5.85/W_over_d = 5.0/' "$work/b.toml" >"$work/c.toml"
+  "$basalt" run "$work/c.toml" --out "$work/c" --quiet >/dev/null 2>"$work/err" && fail "a smaller box was accepted"
+  grep -q "must be the source's" "$work/err" || fail "message: $(cat "$work/err")"
+  rm "$work/src/dem/state.bin"
+  "$basalt" check "$work/b.toml" >/dev/null 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "a source without its state: exit $rc"
+  grep -q "start_state.*has no dem/state.bin" "$work/err" || fail "message: $(cat "$work/err")"
+  ;;
 run_starts_from_a_stored_profile)
   # dem.start = "profile": a run of the tiny scene started from the profile of another run of it
   # (the nonlocal start's result): run.json names the profile, and the first sample of the flow

@@ -84,10 +84,14 @@ DevelopmentRun load_development_run(const std::filesystem::path& dir) {
       fail(dir, f.filename().string() + " is missing (a development run holds case.toml and the DEM's "
                 "dem/series.csv, run.json and summary.json)");
   const Case c = load_case(case_file.string());
-  if (c.dem.start != DemStart::profile || c.dem.start_profile_path.empty())
-    fail(case_file, "dem.start must be \"profile\": a development run starts from another base's steady layer");
-  // the start profile lies in <run>/dem/profile.csv: that run's case.toml names the base it came from
-  const auto from_case = std::filesystem::path(c.dem.start_profile_path).parent_path().parent_path() / "case.toml";
+  if (c.dem.start != DemStart::profile && c.dem.start != DemStart::state)
+    fail(case_file, "dem.start must be \"profile\" or \"state\": a development run starts from another base's layer");
+  // the start profile lies in <run>/dem/profile.csv, the start state is <run>/dem/state.bin: that
+  // run's case.toml names the base the layer came from
+  const auto from_case = (c.dem.start == DemStart::state
+                              ? std::filesystem::path(c.dem.start_state_path)
+                              : std::filesystem::path(c.dem.start_profile_path).parent_path().parent_path()) /
+                         "case.toml";
   if (!std::filesystem::is_regular_file(from_case))
     fail(case_file, fmt::format("the start profile's run has no case.toml ({}), so its base is unknown", from_case.string()));
   r.theta_deg = c.flow.theta_deg;

@@ -8,6 +8,7 @@
 #include <fstream>
 #include <iostream>
 #include <numbers>
+#include <optional>
 #include <algorithm>
 #include <random>
 #include <string>
@@ -326,9 +327,23 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   // fill and the approach to steady state.
   sim.engine().set_energy_tracking(false);
   std::string started_from = resumed ? "checkpoint" : "rest";
-  // A checkpoint written while settling resumes the fill; the flow then starts as a fresh
-  // run's would. Any later checkpoint continues the protocol where it stood.
-  if (!resumed || resume_info.phase == dem::ProtocolPhase::settling) {
+  std::optional<dem::Simulation::Placement> placed;
+  if (c.dem.start == DemStart::state && c.flow.release.present())
+    throw std::runtime_error("dem.start = \"state\" places a uniform layer; a finite release starts from its own block");
+  if (c.dem.start == DemStart::state && !resumed) {
+    // another run's particles, re-seated on this base (docs/dem-protocols.md)
+    const Case sc = load_case((fs::path(c.dem.start_state_path) / "case.toml").string());
+    dem::RunSpec sr = dem_run(sc, out);
+    sr.checkpoint_path.clear();
+    sr.checkpoint_interval = 0;
+    dem::Simulation source(dem_material(sc), dem_base(sc), dem_flow(sc), sr);
+    source.set_scene_tag(dem_scene_tag(sc));  // the state must be that case's
+    source.resume((fs::path(c.dem.start_state_path) / "dem" / "state.bin").string());
+    placed = sim.place_flow_of(source);
+    started_from = "state";
+  } else if (!resumed || resume_info.phase == dem::ProtocolPhase::settling) {
+    // A checkpoint written while settling resumes the fill; the flow then starts as a fresh
+    // run's would. Any later checkpoint continues the protocol where it stood.
     sim.fill();
     started_from = "rest";
     if (c.dem.start != DemStart::rest && !c.flow.release.present()) {
@@ -397,6 +412,11 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
   JsonObject rj = run_json(c, sim, steady, st, wall);
   rj.set("start", started_from);
   if (started_from == "profile") rj.set("start_profile", c.dem.start_profile);  // as the case wrote it
+  if (placed)
+    rj.set("start_state", c.dem.start_state)
+        .set("start_state_scale_x", placed->scale_x)
+        .set("start_state_scale_y", placed->scale_y)
+        .set("start_state_shift_z_over_d", placed->shift_z / c.particles.d);
   rj.set("t_flow_start", t_flow_start)
       .set("time_to_steady", steady.t_steady - t_flow_start)
       .set("t_average", averaged)

@@ -92,6 +92,7 @@ std::string_view to_string(DemStart s) {
     case DemStart::local: return "local";
     case DemStart::nonlocal: return "nonlocal";
     case DemStart::profile: return "profile";
+    case DemStart::state: return "state";
   }
   return "?";
 }

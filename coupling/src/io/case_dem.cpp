@@ -46,7 +46,8 @@ void check_start_profile(const Section& s, const std::string& path) {
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
   s.only({"dt", "t_max", "seed", "threads", "simd", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
-          "sample_interval", "checkpoint_interval", "start", "start_profile", "target_error", "allow_long_run"});
+          "sample_interval", "checkpoint_interval", "start", "start_profile", "start_state", "target_error",
+          "allow_long_run"});
   Case::Dem m;
   if (auto b = s.boolean("allow_long_run")) m.allow_long_run = *b;
   if (auto x = s.number("dt")) m.dt = positive(s, "dt", *x, "s");
@@ -92,8 +93,9 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
     else if (*f == "local") m.start = DemStart::local;
     else if (*f == "nonlocal") m.start = DemStart::nonlocal;
     else if (*f == "profile") m.start = DemStart::profile;
-    else s.fail("start", "must be \"rest\", \"column\", \"local\", \"nonlocal\" or \"profile\" (the flow the "
-                         "DEM starts from)");
+    else if (*f == "state") m.start = DemStart::state;
+    else s.fail("start", "must be \"rest\", \"column\", \"local\", \"nonlocal\", \"profile\" or \"state\" (the "
+                         "flow the DEM starts from)");
   }
   if (auto f = s.string("start_profile")) {
     if (m.start != DemStart::profile)
@@ -104,6 +106,20 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
     check_start_profile(s, m.start_profile_path);
   } else if (m.start == DemStart::profile) {
     s.fail_missing("start_profile", "the profile.csv to start from (start = \"profile\"; relative to the case file)");
+  }
+  if (auto f = s.string("start_state")) {
+    if (m.start != DemStart::state) s.fail("start_state", "is read only with start = \"state\"");
+    m.start_state = *f;
+    const fs::path dir = fs::path(*f).is_absolute() ? fs::path(*f) : fs::path(s.file()).parent_path() / *f;
+    m.start_state_path = dir.lexically_normal().string();
+    for (const char* need : {"case.toml", "dem/state.bin"})
+      if (!fs::is_regular_file(dir / need))
+        s.fail("start_state", fmt::format("{} has no {} (a run directory with its case.toml and dem/state.bin, a "
+                                          "checkpoint of that case; relative to the case file)",
+                                          m.start_state_path, need));
+  } else if (m.start == DemStart::state) {
+    s.fail_missing("start_state", "the run directory whose particles to start from (start = \"state\": case.toml "
+                                  "and dem/state.bin; relative to the case file)");
   }
   if (auto x = s.number("target_error"))
     m.target_error = non_negative(s, "target_error", *x, " (standard error of u in sqrt(g d); 0 = average for average_time)");

@@ -196,6 +196,7 @@ std::string describe_case(const Case& c) {
   line(out, "checkpoint_interval", g(m.checkpoint_interval) + " s");
   line(out, "start", std::string(to_string(m.start)));
   if (m.start == DemStart::profile) line(out, "start_profile", m.start_profile);
+  if (m.start == DemStart::state) line(out, "start_state", m.start_state);
   line(out, "target_error", g(m.target_error), m.target_error > 0 ? "stop averaging when every bin's u and T errors are below it" : "off");
 
   const auto& cc = c.continuum;

@@ -156,8 +156,8 @@ PouliquenCalibration calibrate_pouliquen(const std::vector<TrainingRun>& runs,
 
 // `--model development`: how long a layer takes to adapt to a new base (docs/shallow-closures.md,
 // "Basal-layer development"). A development run is a periodic DEM layer (case.toml with
-// dem.start = "profile") started from another base's steady layer (the start profile's run names
-// that base); its series.csv gives the depth-averaged velocity u(t) (mass flux, scaled by the
+// dem.start = "profile" or "state") started from another base's layer (the start profile's or
+// state's run names that base); its series.csv gives the depth-averaged velocity u(t) (mass flux, scaled by the
 // steady average's u_mean/mass_flux) and depth h(t) = 2 z_com. The depth-averaged model of a
 // uniform layer whose friction moves from the old base's law to the new one's,
 //   du/dt = sin th - cos th [w mu_from(h, Fr) + (1 - w) mu_to(h, Fr)],  w = e^(-(t - t0)/tau),

@@ -68,7 +68,7 @@ enum class SnapshotFormat { vtu, lammps };
 // What the DEM flow starts from after the fill: rest, a continuum model's velocity profile, or a
 // stored profile (a steady DEM run of a neighbouring case, scaled to this hold-up), with the
 // granular temperature as random fluctuations (docs/dem-protocols.md, "Starting from a flow").
-enum class DemStart { rest, column, local, nonlocal, profile };
+enum class DemStart { rest, column, local, nonlocal, profile, state };
 std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
 
@@ -130,6 +130,9 @@ struct Case {
     DemStart start = DemStart::rest;   // initial flow after the fill
     std::string start_profile;         // start = profile: the profile.csv, as written in the case
     std::string start_profile_path;    // ... resolved against the case file's directory
+    // start = state: a run directory holding case.toml and dem/state.bin (a checkpoint of that
+    // case), whose flow particles this run re-seats on its own base; as written, and resolved
+    std::string start_state, start_state_path;
     // > 0: stop averaging once the standard error of u and of T/(u-scale) in every bin is below
     // it (units of sqrt(g d)); average_time is then the upper bound. 0: average average_time.
     double target_error = 0.0;

@@ -214,6 +214,18 @@ class Simulation {
   /// checkpoint written while settling, continues the settling instead; refused (logic_error)
   /// once the box is filled.
   void fill();
+  /// Instead of fill(): the flow particles of `source`, a run of the same particles on another
+  /// base resumed from its checkpoint, re-seated on this base (docs/dem-protocols.md, "Starting
+  /// from another base's particles"): x and y scaled to this box (the source's, or up to 5 %
+  /// larger: the lattices fit slightly different boxes), the layer shifted along z so that its lowest contact
+  /// with this base just touches (no overlap, no gap), velocities and spins kept, then the flow
+  /// starts at this case's slope. The arrangement of the grains is the source's. Refused
+  /// (invalid_argument) for other particles, a source still settling, or once this box is filled.
+  struct Placement {
+    double scale_x = 1, scale_y = 1;  ///< this box over the source's
+    double shift_z = 0;               ///< m; > 0: the layer was lifted off this base's bumps
+  };
+  Placement place_flow_of(const Simulation& source);
   /// Run until the steady-state criterion holds (or t_max): docs/dem-protocols.md, "Steady state".
   /// Continues a detection in progress (after resume); once steady, returns the stored report
   /// without stepping (a resumed run does not detect steady state again).
