@@ -511,6 +511,7 @@ int write_development(const CalibrateRequest& req) {
     out += fmt::format("\n[[development]]\nrun = \"{}\"\nR_a = {:.6g}\nfrom_R_a = {:.6g}\ndevelopment_time = {:.4g}\n"
                        "development_time_s = {:.4g}\n",
                        run.name, run.R_a, run.from_R_a, tau, tau * run.time_unit_s);
+    out += fmt::format("# friction laws: the [[stretch]] of R_a {:.4g} (old base) and {:.4g} (new base)\n", from.R_a, to.R_a);
     out += fmt::format("# started from {} (R_a {:.3g}); theta {:g} deg; window t = {:.1f} .. {:.1f} sqrt(d/g) ({:d} samples), "
                        "u {:.3g} -> {:.3g} (steady {:.3g})\n",
                        run.from_run, run.from_R_a, run.theta_deg, run.t[f.first], run.t[f.last], f.last - f.first + 1,

@@ -22,7 +22,6 @@ namespace {
 
 constexpr double kGravity = dem::RunSpec{}.gravity;  // m/s^2, the DEM's
 constexpr double deg = std::numbers::pi / 180.0;
-constexpr double kSameRoughness = 1e-3;  // as calibrate --model pouliquen groups its runs
 
 [[noreturn]] void fail(const std::filesystem::path& where, const std::string& what) {
   throw std::runtime_error(fmt::format("calibrate --model development: {}: {}", where.string(), what));
@@ -158,11 +157,15 @@ std::vector<FrictionStretch> load_pouliquen_file(const std::filesystem::path& fi
 }
 
 const FrictionStretch& stretch_at(const std::vector<FrictionStretch>& laws, double R_a, const std::string& what) {
+  // the law of the nearest roughness within kNearRoughness: a lattice fitted to another box (the
+  // chute's R_a = 0.27 for the 0.25 lattice) takes its lattice's law, as the chute's cases do
+  const FrictionStretch* best = nullptr;
   for (const auto& f : laws)
-    if (std::abs(f.R_a - R_a) < kSameRoughness) return f;
-  throw std::runtime_error(fmt::format("calibrate --model development: no friction law for R_a = {:.4g} ({}) in the "
-                                       "--friction files",
-                                       R_a, what));
+    if (std::abs(f.R_a - R_a) < kNearRoughness && (!best || std::abs(f.R_a - R_a) < std::abs(best->R_a - R_a))) best = &f;
+  if (best) return *best;
+  throw std::runtime_error(fmt::format("calibrate --model development: no friction law within {} of R_a = {:.4g} ({}) "
+                                       "in the --friction files",
+                                       kNearRoughness, R_a, what));
 }
 
 // The uniform layer of the depth-averaged model, with the DEM's own depth h(t):

@@ -182,7 +182,9 @@ struct FrictionStretch {  // one [[stretch]] of a `--model pouliquen` file
   continuum::shallow::PouliquenForterreFriction law;
 };
 std::vector<FrictionStretch> load_pouliquen_file(const std::filesystem::path& file);
-// The law of roughness R_a among `laws`; throws std::runtime_error naming `what` without one.
+// The law of the roughness nearest R_a among `laws`, within kNearRoughness; throws
+// std::runtime_error naming `what` without one. The file records the law's R_a.
+inline constexpr double kNearRoughness = 0.05;
 const FrictionStretch& stretch_at(const std::vector<FrictionStretch>& laws, double R_a, const std::string& what);
 // u(t) of the model above at the run's samples first..last.
 std::vector<double> developing_layer(const DevelopmentRun& run, const continuum::shallow::PouliquenForterreFriction& from,
