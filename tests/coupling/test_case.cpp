@@ -108,8 +108,8 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
   EXPECT_GE(n, 1u + 28u + 8u + 4u + 72u);
   // nonlocal.toml, kinetic.toml, column_wall.toml, pouliquen_Ra0.25.toml, pouliquen_Ra0.75.toml,
   // pouliquen_Ra0.75_hstop.toml, pouliquen_Ra0.75_spread0.15.toml, pouliquen_Ra0.25_spread0.15.toml,
-  // development_Ra0.25_from_Ra0.75.toml, development_spread0.15.toml
-  EXPECT_EQ(n_calibrations, 10u);
+  // development_Ra0.25_from_Ra0.75.toml, development_spread0.15.toml, development_state_Ra0.27_from_Ra0.75.toml
+  EXPECT_EQ(n_calibrations, 11u);
 }
 
 TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
