@@ -101,8 +101,9 @@ std::string two_stretch_case(const std::string& second_extra) {
 }  // namespace
 
 // A stretch's development_time turns development on for the case: every stretch is a base, the
-// others adapt at once (tau = 0); without one the scene has no development; a negative one is refused.
-TEST(CalibrateDevelopment, AStretchsDevelopmentTimeReachesTheSolver) {
+// others adapt at once (tau = 0); without one the scene has no development; a negative one is
+// refused. A stretch's level_over_d is the solver's bed under its cells.
+TEST(CalibrateDevelopment, AStretchsDevelopmentTimeAndLevelReachTheSolver) {
   namespace cp = basalt::coupling;
   const std::string name = (kSource / "cases/shallow/probe.toml").string();
   const auto s = cp::shallow_scene(cp::parse_shallow_case(two_stretch_case("development_time = 12.5"), name));
@@ -110,6 +111,9 @@ TEST(CalibrateDevelopment, AStretchsDevelopmentTimeReachesTheSolver) {
   EXPECT_EQ(s.development.development_time, (std::vector<double>{0.0, 12.5}));
   EXPECT_EQ(s.development.base_of_cell, (std::vector<int>{0, 0, 0, 0, 0, 1, 1, 1, 1, 1}));
   EXPECT_TRUE(cp::shallow_scene(cp::parse_shallow_case(two_stretch_case(""), name)).development.bases.empty());
+  EXPECT_TRUE(cp::shallow_scene(cp::parse_shallow_case(two_stretch_case(""), name)).bed.empty());
+  const auto stepped = cp::shallow_scene(cp::parse_shallow_case(two_stretch_case("level_over_d = 0.4"), name));
+  EXPECT_EQ(stepped.bed, (std::vector<double>{0, 0, 0, 0, 0, 0.4, 0.4, 0.4, 0.4, 0.4}));
   try {
     cp::parse_shallow_case(two_stretch_case("development_time = -1"), name);
     ADD_FAILURE() << "a negative development_time was accepted";

@@ -150,7 +150,7 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
   base.only({"stretches"});
   for (const Table& s : base.tables("stretches", "[[base.stretches]]")) {
     s.only({"from_x_over_d", "R_a", "mu_pw", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta",
-            "gamma", "development_time"});
+            "gamma", "development_time", "level_over_d"});
     ShallowCase::Stretch st;
     st.from_x_over_d = non_negative(s, "from_x_over_d",
                                     s.required_number("from_x_over_d", "where the stretch starts, x/d >= 0"));
@@ -163,6 +163,12 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
     st.R_a = s.required_number("R_a", "the base roughness of the stretch, in [0, 1]");
     if (!(st.R_a >= 0 && st.R_a <= 1)) s.fail("R_a", "must lie in [0, 1]");
     if (auto m = s.number("mu_pw")) st.mu_pw = non_negative(s, "mu_pw", *m);
+    if (auto level = s.number("level_over_d")) {
+      if (!std::isfinite(*level) || std::abs(*level) > 10)
+        s.fail("level_over_d", "must be a finite number of d in [-10, 10]: the height of this stretch's base "
+                               "surface, normal to the slope, above the first stretch's");
+      st.level_over_d = *level;
+    }
     if (auto tau = s.number("development_time")) {
       if (!(*tau >= 0) || !std::isfinite(*tau))
         s.fail("development_time", "must be finite and >= 0: the time, in sqrt(d/g), a layer takes to adapt to "
@@ -317,12 +323,15 @@ shallow::Scene shallow_scene(const ShallowCase& c) {
   const double dx = c.length_over_d / c.cells;
   const bool develops = std::any_of(c.stretches.begin(), c.stretches.end(),
                                     [](const ShallowCase::Stretch& st) { return st.development_time > 0; });
+  const bool stepped = std::any_of(c.stretches.begin(), c.stretches.end(),
+                                   [](const ShallowCase::Stretch& st) { return st.level_over_d != 0; });
   std::size_t k = 0;
   for (int i = 0; i < c.cells; ++i) {
     const double x = (i + 0.5) * dx;
     while (k + 1 < c.stretches.size() && x >= c.stretches[k + 1].from_x_over_d) ++k;
     s.friction.push_back(c.stretches[k].friction);
     if (develops) s.development.base_of_cell.push_back(static_cast<int>(k));
+    if (stepped) s.bed.push_back(c.stretches[k].level_over_d);
   }
   if (develops)  // each stretch is a base the layer can be adapted to
     for (const auto& st : c.stretches) {

@@ -48,6 +48,10 @@ struct ShallowCase {
     // The time, in sqrt(d/g), a layer arriving from another stretch takes to adapt to this one's
     // base (docs/shallow-closures.md, "Basal-layer development"); 0: at once.
     double development_time = 0;
+    // The height of the stretch's base surface above the first stretch's, normal to the slope, in
+    // d: the bed b(x) of the solver, a step where stretches meet (lattices hold a layer at
+    // different levels); 0 everywhere: no bed.
+    double level_over_d = 0;
   };
   std::string friction_law;  // "coulomb", "pouliquen" or "table"
   // law = "table": the closure table file (as resolved against the case file's directory), its
