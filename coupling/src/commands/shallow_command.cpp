@@ -129,7 +129,8 @@ int shallow_command(const ShallowCase& c, const fs::path& out, bool plot) {
     const auto& s = c.stretches[k];
     summary.set(fmt::format("stretch{}_from_x_over_d", k), s.from_x_over_d)
         .set(fmt::format("stretch{}_R_a", k), s.R_a)
-        .set(fmt::format("stretch{}_development_time", k), s.development_time);
+        .set(fmt::format("stretch{}_development_time", k), s.development_time)
+        .set(fmt::format("stretch{}_level_over_d", k), s.level_over_d);
     if (s.mu_pw) summary.set(fmt::format("stretch{}_mu_pw", k), *s.mu_pw);
   }
   if (const Extent e = extent_of(solver, c.front_threshold_over_d); e.found)
