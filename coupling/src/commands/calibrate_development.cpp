@@ -8,7 +8,6 @@
 #include <fstream>
 #include <limits>
 #include <numbers>
-#include <sstream>
 #include <stdexcept>
 #include <toml++/toml.h>
 
@@ -40,9 +39,7 @@ Series read_series(const std::filesystem::path& file) {
   int ct = -1, cz = -1, cf = -1;
   while (std::getline(in, line)) {
     if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    const std::vector<std::string> cells = split_csv(line);
     if (ct < 0) {
       for (int k = 0; k < static_cast<int>(cells.size()); ++k) {
         if (cells[k] == "t") ct = k;

@@ -14,7 +14,6 @@
 
 namespace basalt::coupling {
 
-namespace {
 std::vector<std::string> split_csv(const std::string& s) {
   std::vector<std::string> out;
   std::string cur;
@@ -29,7 +28,6 @@ std::vector<std::string> split_csv(const std::string& s) {
   out.push_back(cur);
   return out;
 }
-}  // namespace
 
 ProfileTable read_profile_csv(const std::filesystem::path& file) {
   std::ifstream in(file);

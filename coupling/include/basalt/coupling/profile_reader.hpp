@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <map>
 #include <string>
+#include <vector>
 
 #include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/output.hpp"
@@ -22,6 +23,9 @@ struct ProfileTable {
 // <name>_err), so their order does not matter; "nan" reads as NaN. Throws DumpFormatError-like
 // std::runtime_error "file:line: ..." on a missing column or a malformed number.
 ProfileTable read_profile_csv(const std::filesystem::path& file);
+
+// The fields of one CSV line, blanks and carriage returns dropped (an empty field stays).
+std::vector<std::string> split_csv(const std::string& line);
 
 // The numeric entries of a flat summary.json as basalt writes it (one "key": value a line);
 // null, strings and booleans are skipped. A missing file gives an empty map.
