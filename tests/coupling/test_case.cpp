@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "basalt/coupling/case.hpp"
+#include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
@@ -526,6 +527,8 @@ std::vector<Malformed> malformed_cases() {
       {"TMaxShorterThanTheSpanOfTheSteadyTest",
        append("[dem]\nt_max = 40.0\nsteady_window = 6.0\nsteady_blocks = 5\naverage_time = 6.0\n"),
        "t_max", "dem.t_max", "40.0", "= 42 s"},
+      {"ImpactSpeedOfNothing", append("[dem]\nmax_impact_speed = 0.0\n"), "max_impact_speed",
+       "dem.max_impact_speed", "0.0", "[0.1, 30] m/s"},
       {"NegativeThreads", append("[dem]\nthreads = -1\n"), "threads", "dem.threads", "-1",
        "[0, 1024]"},
       {"NegativeSeed", append("[dem]\nseed = -3\n"), "seed", "dem.seed", "-3", ">= 0"},
@@ -920,6 +923,25 @@ TEST(CaseDerived, HertzContactTimeOfThePaperScene) {
   // The stated rule: refuse when t_c/dt < kMinStepsPerContact.
   EXPECT_NO_THROW(parse_case(append("[dem]\ndt = 1.9e-5\n"), "ok.toml"));
   EXPECT_THROW(parse_case(append("[dem]\ndt = 1.95e-5\n"), "bad.toml"), CaseError);
+}
+
+TEST(CaseDerived, TheTimeStepIsCheckedAtTheStatedImpactSpeed) {
+  // t_c ~ v^(-1/5): at 4.5 m/s the paper's scene has 19.178 (3/4.5)^(1/5) = 17.68 steps per
+  // contact, so dt = 1.75e-5 s (10.1 steps) passes and 1.8e-5 s (9.8) is refused, where at the
+  // default 3 m/s both pass.
+  const Case c = parse_case(append("[dem]\nmax_impact_speed = 4.5\n"), "fast.toml");
+  EXPECT_DOUBLE_EQ(c.dem.max_impact_speed, 4.5);
+  EXPECT_NEAR(derive(c).steps_per_contact, 19.177894239 * std::pow(3.0 / 4.5, 0.2), 1e-6);
+  EXPECT_DOUBLE_EQ(dem_run(c, "out").max_impact_speed, 4.5);  // the engine's check and bound
+  EXPECT_DOUBLE_EQ(dem_run(parse_case(kValid, "probe.toml"), "out").max_impact_speed, kMaxImpactSpeed);
+  EXPECT_NO_THROW(parse_case(append("[dem]\nmax_impact_speed = 4.5\ndt = 1.75e-5\n"), "ok.toml"));
+  EXPECT_NO_THROW(parse_case(append("[dem]\ndt = 1.8e-5\n"), "ok3.toml"));
+  try {
+    parse_case(append("[dem]\nmax_impact_speed = 4.5\ndt = 1.8e-5\n"), "bad.toml");
+    ADD_FAILURE() << "dt = 1.8e-5 s at 4.5 m/s (9.8 steps per contact) was accepted";
+  } catch (const CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("at 4.5 m/s"), std::string::npos) << e.what();
+  }
 }
 
 TEST(CaseDerived, ParticleCountEstimates) {

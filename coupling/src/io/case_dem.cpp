@@ -45,12 +45,20 @@ void check_start_profile(const Section& s, const std::string& path) {
 }  // namespace
 
 Case::Dem read_dem(const Section& s, const Section& particles_section, const Case::Particles& p) {
-  s.only({"dt", "t_max", "seed", "threads", "simd", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
+  s.only({"dt", "max_impact_speed", "t_max", "seed", "threads", "simd", "steady_window", "steady_blocks", "steady_tolerance", "average_time",
           "sample_interval", "checkpoint_interval", "start", "start_profile", "start_state", "target_error",
           "allow_long_run"});
   Case::Dem m;
   if (auto b = s.boolean("allow_long_run")) m.allow_long_run = *b;
   if (auto x = s.number("dt")) m.dt = positive(s, "dt", *x, "s");
+  if (auto x = s.number("max_impact_speed")) {
+    // Above a few tens of m/s these spheres would not stay elastic; below 0.1 m/s the settling
+    // of the fill alone exceeds it.
+    if (!(*x >= 0.1 && *x <= 30))
+      s.fail("max_impact_speed", fmt::format("= {} must be in [0.1, 30] m/s (the largest relative impact speed the "
+                                             "time step is checked for)", *x));
+    m.max_impact_speed = *x;
+  }
   if (auto x = s.number("t_max")) m.t_max = positive(s, "t_max", *x, "s");
   if (auto i = s.integer("seed")) {
     if (*i < 0) s.fail("seed", "must be an integer >= 0");
@@ -143,7 +151,7 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
   // the largest expected impact speed. Base contacts last longer (m* = m, larger R*).
   const double d_min = (1.0 - p.size_spread) * p.d;
   const double t_c = hertz_contact_time(d_min, p.density, p.youngs_modulus, p.poisson_ratio,
-                                        kMaxImpactSpeed);
+                                        m.max_impact_speed);
   if (t_c / m.dt > kMaxStepsPerContact && !m.allow_long_run) {
     const std::string problem = fmt::format(
         "resolves the shortest Hertz contact (t_c = {:.4g} s) with {:.3g} steps; more than {:g} "
@@ -159,7 +167,7 @@ Case::Dem read_dem(const Section& s, const Section& particles_section, const Cas
         "too large to resolve a Hertz contact: two spheres of the smallest diameter (1 - "
         "size_spread) d = {:.4g} m meeting at {} m/s touch for t_c = {:.4g} s, i.e. {:.3g} steps; "
         "the rule is t_c/dt >= {}, so dt must be <= {:.4g} s",
-        d_min, kMaxImpactSpeed, t_c, t_c / m.dt, kMinStepsPerContact, t_c / kMinStepsPerContact);
+        d_min, m.max_impact_speed, t_c, t_c / m.dt, kMinStepsPerContact, t_c / kMinStepsPerContact);
     if (s.has("dt")) s.fail("dt", problem);
     // The default dt is at fault: point at the stiffness that makes the contact so short.
     s.fail_default("dt", fmt::format("{}", m.dt), particles_section.line_of_key("youngs_modulus"),

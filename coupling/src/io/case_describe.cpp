@@ -72,7 +72,7 @@ CaseDerived derive(const Case& c) {
   out.n_flow_estimate = kFillPacking * box / out.mean_particle_volume;
   out.d_min = (1.0 - p.size_spread) * p.d;
   out.contact_time = hertz_contact_time(out.d_min, p.density, p.youngs_modulus, p.poisson_ratio,
-                                        kMaxImpactSpeed);
+                                        c.dem.max_impact_speed);
   out.steps_per_contact = out.contact_time / c.dem.dt;
   out.hold_up_over_d =
       c.continuum.hold_up_given ? c.continuum.hold_up_over_d : kFillPacking * f.H_over_d;
@@ -182,6 +182,7 @@ std::string describe_case(const Case& c) {
 
   out += "[dem]\n";
   line(out, "dt", g(m.dt) + " s");
+  line(out, "max_impact_speed", g(m.max_impact_speed) + " m/s", "dt is checked for it; a flow start's impacts are held to it");
   line(out, "t_max", g(m.t_max) + " s", fmt::format("{} steps at most", g(m.t_max / m.dt)));
   line(out, "seed", fmt::format("{}", m.seed));
   line(out, "threads", fmt::format("{}", m.threads), m.threads == 0 ? "OpenMP default" : "");
@@ -264,7 +265,7 @@ std::string describe_case(const Case& c) {
   line(out, "base particles", fmt::format("{:.0f}", dv.n_base_estimate),
        b.kind == BaseKind::flat ? "flat plane" : "estimate n L W / d_b^2");
   line(out, "contact time", g(dv.contact_time) + " s",
-       fmt::format("Hertz, two spheres of d_min = {} m at {} m/s", g(dv.d_min), kMaxImpactSpeed));
+       fmt::format("Hertz, two spheres of d_min = {} m at {} m/s", g(dv.d_min), c.dem.max_impact_speed));
   line(out, "steps per contact", fmt::format("{:.3g}", dv.steps_per_contact),
        fmt::format("t_c/dt, must be >= {}", kMinStepsPerContact));
   if (!c.series.name.empty()) {

@@ -135,6 +135,7 @@ dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out) {
   r.checkpoint_path = (out / "checkpoint.bin").string();
   // One rule for the whole program: the case check (docs/case-format.md, "Time step").
   r.min_steps_per_contact = kMinStepsPerContact;
+  r.max_impact_speed = c.dem.max_impact_speed;
   return r;
 }
 

@@ -68,6 +68,10 @@ enum class SnapshotFormat { vtu, lammps };
 // What the DEM flow starts from after the fill: rest, a continuum model's velocity profile, or a
 // stored profile (a steady DEM run of a neighbouring case, scaled to this hold-up), with the
 // granular temperature as random fluctuations (docs/dem-protocols.md, "Starting from a flow").
+// m/s: the default largest expected impact speed (dem.max_impact_speed), which the time step is
+// checked for (docs/case-format.md, "Time step")
+inline constexpr double kMaxImpactSpeed = 3.0;
+
 enum class DemStart { rest, column, local, nonlocal, profile, state };
 std::string_view to_string(DemStart);
 std::string_view to_string(SnapshotFormat);
@@ -117,6 +121,9 @@ struct Case {
 
   struct Dem {  // [dem], all optional
     double dt = 1e-5;                  // s
+    // m/s: the largest relative impact speed the run expects; dt is checked for it, the engine's
+    // overlap bound and a flow start's predicted impacts are held to it
+    double max_impact_speed = kMaxImpactSpeed;
     double t_max = 60;                 // s, upper bound on simulated time (fill + run + average)
     std::uint64_t seed = 1;            // fill and random-base generator
     int threads = 0;                   // OpenMP threads; 0 = OpenMP's default
@@ -225,7 +232,6 @@ Case load_case(const std::string& path, const std::vector<CaseOverride>& overrid
 // ---- derived quantities (docs/case-format.md, "Derived quantities") -------------------------
 
 inline constexpr double kFillPacking = 0.60;        // phi_fill of the fill estimate and hold-up
-inline constexpr double kMaxImpactSpeed = 3.0;      // m/s, largest expected impact speed
 // Refuse dt when t_c/dt is below this: 10 steps keep a Verlet-integrated collision's e_n within
 // about 1 %; 20 would refuse the paper's own dt = 1e-5 s (19.2 steps). docs/case-format.md.
 inline constexpr double kMinStepsPerContact = 10.0;

@@ -26,7 +26,7 @@ continuum::LocalModelParameters local_parameters(const Case& c);
 continuum::NonlocalModelParameters nonlocal_parameters(const Case& c);
 
 // The DEM's parameter types. dem_run puts checkpoints into out/checkpoint.bin and applies the
-// case check's time-step rule (kMinStepsPerContact at kMaxImpactSpeed), so one rule holds.
+// case check's time-step rule (kMinStepsPerContact at dem.max_impact_speed), so one rule holds.
 dem::Material dem_material(const Case& c);
 dem::BaseSpec dem_base(const Case& c);
 dem::FlowSpec dem_flow(const Case& c);
