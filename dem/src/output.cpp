@@ -73,6 +73,52 @@ void slope_bin_sums(std::span<const double> x, std::span<const double> z, std::s
   }
 }
 
+void slope_stress_sums(std::span<const ContactRecord> contacts, std::span<const double> x,
+                       std::span<const double> z, std::span<const double> vx, std::span<const double> mass,
+                       double L, std::size_t n_bins, std::vector<double>& out) {
+  out.assign(kSlopeStressSums * n_bins, 0.0);
+  const double dx = L / static_cast<double>(n_bins);
+  const auto nb = static_cast<long long>(n_bins);
+  const auto bin_of = [&](double xi) {
+    const double xf = xi - L * std::floor(xi / L);
+    return std::min(n_bins - 1, static_cast<std::size_t>(std::max(0.0, xf / dx)));
+  };
+  for (std::size_t i = 0; i < x.size(); ++i) {
+    double* s = &out[kSlopeStressSums * bin_of(x[i])];
+    s[3] += mass[i] * vx[i] * vx[i];
+    s[4] += mass[i] * z[i];
+  }
+  for (const ContactRecord& c : contacts) {
+    const double xi = x[c.i];
+    if (c.kind != ContactKind::flow_flow) {  // the base's force on i (f is the force on i)
+      double* s = &out[kSlopeStressSums * bin_of(xi)];
+      s[0] += c.f[0];
+      s[1] += c.f[2];
+      continue;
+    }
+    // i's centre to j's (the periodic image in contact): branch_i - branch_j
+    const double xj = xi + c.branch_i[0] - c.branch_j[0];
+    const double lo = std::min(xi, xj), hi = std::max(xi, xj);
+    const auto face = static_cast<long long>(std::floor(hi / dx));  // the face at or below hi
+    if (!(static_cast<double>(face) * dx > lo)) continue;            // both centres in one bin
+    // f is the force on i: the upstream particle pushes the downstream one with f if i is downstream
+    const double f_on_downstream = xi > xj ? c.f[0] : -c.f[0];
+    out[kSlopeStressSums * static_cast<std::size_t>(((face % nb) + nb) % nb) + 2] += f_on_downstream;
+  }
+}
+
+SlopeStress slope_stress(const double* s, double bin_area, double W, double rho_p, double d, double g,
+                         double cos_theta) {
+  const double traction = rho_p * g * d, integrated = traction * d;
+  SlopeStress t;
+  t.tau_b = s[0] / bin_area / traction;
+  t.sigma_b = s[1] / bin_area / traction;
+  t.S_face = s[2] / W / integrated;
+  t.momentum_flux = s[3] / bin_area / integrated;
+  t.S_hydrostatic = g * cos_theta * s[4] / bin_area / integrated;
+  return t;
+}
+
 SlopeField slope_field(const double* s, double bin_area, double d, double g) {
   SlopeField f;
   if (!(s[1] > 0)) return f;

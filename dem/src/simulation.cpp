@@ -117,6 +117,47 @@ void Simulation::open_fields(const std::string& path, const std::string& comment
   if (continue_existing && fields_due()) write_fields_rows();
 }
 
+void Simulation::open_fields_stress(const std::string& path, const std::string& comment, bool continue_existing) {
+  if (fields_bins_ == 0) throw std::invalid_argument("open_fields_stress: open_fields first");
+  if (engine_->L() / static_cast<double>(fields_bins_) < (1.0 + material_.size_spread) * material_.d)
+    throw std::invalid_argument("open_fields_stress: bins narrower than the largest particle (a contact would "
+                                "cross two faces)");
+  const double tau = std::sqrt(material_.d / run_.gravity);
+  const double t_now = (engine_->time() - proto_.t_flow_start) / tau;
+  fields_stress_ = continue_existing ? SeriesWriter::continue_after(path, comment, t_now - 0.5 * engine_->dt() / tau,
+                                                                    kFieldsStressColumns)
+                                     : SeriesWriter(path, comment, kFieldsStressColumns);
+  // as for fields.csv: the rows of the checkpoint's step are written again, from the contact
+  // records the checkpoint carries (that step recorded them: its rows were due)
+  if (continue_existing && fields_due()) write_fields_stress_rows();
+}
+
+bool Simulation::fields_due_next_step() const {
+  const ProtocolPhase ph = proto_.phase;
+  return fields_every_ > 0 && (engine_->step_count() + 1) % fields_every_ == 0 &&
+         (ph == ProtocolPhase::flowing || ph == ProtocolPhase::steady || ph == ProtocolPhase::averaging);
+}
+
+void Simulation::write_fields_stress_rows() {
+  const Engine& e = *engine_;
+  slope_stress_sums(e.contacts(), e.x(), e.z(), e.vx(), e.mass(), e.L(), fields_bins_, fields_stress_scratch_);
+  const double d = material_.d, tau = std::sqrt(d / run_.gravity);
+  const double dx = e.L() / static_cast<double>(fields_bins_);
+  const double t = (e.time() - proto_.t_flow_start) / tau;
+  const double cos_theta = std::cos(theta_deg_ * std::numbers::pi / 180.0);
+  std::string rows;
+  char line[256];
+  for (std::size_t k = 0; k < fields_bins_; ++k) {
+    const SlopeStress f = slope_stress(&fields_stress_scratch_[kSlopeStressSums * k], dx * e.W(), e.W(),
+                                       material_.density, d, run_.gravity, cos_theta);
+    std::snprintf(line, sizeof line, "%.10g,%.10g,%.10g,%.10g,%.10g,%.10g,%.10g\n", t,
+                  (static_cast<double>(k) + 0.5) * dx / d, f.tau_b, f.sigma_b, f.S_face, f.momentum_flux,
+                  f.S_hydrostatic);
+    rows += line;
+  }
+  fields_stress_.write_rows(rows);
+}
+
 bool Simulation::fields_due() const {
   const ProtocolPhase ph = proto_.phase;
   return fields_every_ > 0 && engine_->step_count() % fields_every_ == 0 &&
@@ -292,12 +333,14 @@ void Simulation::advance(std::uint64_t steps, const std::string& phase, double t
   take_snapshot_if_due();
   for (std::uint64_t s = 0; s < steps; ++s) {
     const bool sample = (engine_->step_count() + 1) % every == 0;
-    if (sample && obs && with_contacts) engine_->request_contacts();
+    if ((sample && obs && with_contacts) || (fields_stress_.is_open() && fields_due_next_step()))
+      engine_->request_contacts();
     engine_->step();
     take_snapshot_if_due();
     if (!sample) continue;
     if (series_.is_open()) series_.write(*engine_);
     if (fields_.is_open() && fields_due()) write_fields_rows();
+    if (fields_stress_.is_open() && fields_due()) write_fields_stress_rows();
     if (obs && *obs) (*obs)(view());
     report_progress(phase, t_end, false);
   }

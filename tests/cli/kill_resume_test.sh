@@ -5,7 +5,8 @@
 # random moments (10-150 ms after each start: while filling, settling, approaching steady
 # state, averaging, writing a checkpoint or the outputs), until one start runs to the end. Its
 # outputs must be bitwise those of an uninterrupted run (one thread): profile.csv, series.csv,
-# fields.csv and fields_mean.csv, the snapshots, and summary.json but for its wall time.
+# fields.csv, fields_mean.csv, fields_stress.csv and fields_stress_mean.csv, the snapshots, and
+# summary.json but for its wall time.
 # Checkpoints are written every 200 steps, so that kills land inside checkpoint writes too (a
 # `.tmp.<pid>` left beside the checkpoint shows one; they are counted, and the next start,
 # holding the directory's lock, removes it). At least MIN_KILLS (default 20) kills, and at
@@ -20,7 +21,7 @@ trap '[[ -n ${KEEP:-} ]] || rm -rf "$work"' EXIT; echo "work: $work"
 fail() { echo "FAIL(kill_resume): $*" >&2; exit 1; }
 
 sed -e 's/^average_time = .*/average_time = 0.3/' -e 's/^checkpoint_interval = .*/checkpoint_interval = 0.002/' \
-    -e 's/^plot = false/plot = false\nfields_bin_over_d = 2.0\nfields_interval = 0.01/' \
+    -e 's/^plot = false/plot = false\nfields_bin_over_d = 2.0\nfields_interval = 0.01\nfields_stress = true/' \
     "$src/tests/data/cli/tiny_run.toml" >"$work/k.toml"
 grep -q "^average_time = 0.3" "$work/k.toml" && grep -q "^checkpoint_interval = 0.002" "$work/k.toml" ||
   fail "the test case has no average_time or checkpoint_interval line to change"
@@ -71,6 +72,9 @@ cmp "$work/ref/profile.csv" "$work/k/profile.csv" || fail "profile.csv differs a
 cmp "$work/ref/series.csv" "$work/k/series.csv" || fail "series.csv differs after $summary"
 cmp "$work/ref/fields.csv" "$work/k/fields.csv" || fail "fields.csv differs after $summary"
 cmp "$work/ref/fields_mean.csv" "$work/k/fields_mean.csv" || fail "fields_mean.csv differs after $summary"
+cmp "$work/ref/fields_stress.csv" "$work/k/fields_stress.csv" || fail "fields_stress.csv differs after $summary"
+cmp "$work/ref/fields_stress_mean.csv" "$work/k/fields_stress_mean.csv" ||
+  fail "fields_stress_mean.csv differs after $summary"
 diff -r "$work/ref/snapshots" "$work/k/snapshots" >/dev/null || fail "snapshots differ after $summary"
 diff <(grep -v '"wall_time_s"' "$work/ref/summary.json") <(grep -v '"wall_time_s"' "$work/k/summary.json") ||
   fail "summary.json differs after $summary"

@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <numeric>
 #include <random>
 #include <string>
 #include <vector>
@@ -153,4 +154,81 @@ TEST(SlopeScenes, FiniteReleaseOutflowAndRefusals) {
   late.f.outflow_from_over_d = 10;  // inside the block
   Simulation e(late.m, late.b, late.f, late.r);
   EXPECT_THROW(e.fill(), std::invalid_argument);
+}
+
+// The momentum-balance sums of a hand-made sample: a contact across a face inside the box, one
+// across the periodic face x = 0 (= L), one inside a bin, one with the base.
+TEST(SlopeStress, SumsOfAHandMadeSample) {
+  const double L = 4.0;  // four bins of width 1
+  const std::vector<double> x = {0.9, 1.3, 3.8, 0.2, 2.2, 2.6}, z = {1, 2, 3, 4, 5, 6};
+  const std::vector<double> vx = {1, 2, 3, 4, 5, 6}, m = {1, 1, 2, 1, 1, 1};
+  std::vector<ContactRecord> c(4);
+  // 0 (bin 0) - 1 (bin 1): branch 0 -> 1 is +0.4 in x; f on 0 is -3 (pushed back): compression 3
+  c[0].i = 0; c[0].j = 1; c[0].f[0] = -3; c[0].branch_i[0] = 0.2; c[0].branch_j[0] = -0.2;
+  // 2 (x = 3.8, bin 3) - 3 (x = 0.2, bin 0) through the periodic face: j's image at 4.2. f on
+  // the downstream particle (3's image) from 2 is 5, so f on 2 is -5.
+  c[1].i = 2; c[1].j = 3; c[1].f[0] = -5; c[1].branch_i[0] = 0.2; c[1].branch_j[0] = -0.2;
+  // 4 and 5 share bin 2: nothing crosses a face
+  c[2].i = 4; c[2].j = 5; c[2].f[0] = 7; c[2].branch_i[0] = 0.2; c[2].branch_j[0] = -0.2;
+  // the base pushes 5 back and up
+  c[3].i = 5; c[3].kind = ContactKind::flow_base; c[3].f[0] = -0.5; c[3].f[2] = 2.0;
+  std::vector<double> s;
+  slope_stress_sums(c, x, z, vx, m, L, 4, s);
+  ASSERT_EQ(s.size(), 4 * kSlopeStressSums);
+  const auto at = [&](std::size_t k, std::size_t q) { return s[kSlopeStressSums * k + q]; };
+  EXPECT_EQ(at(1, 2), 3.0);  // face x = 1
+  EXPECT_EQ(at(0, 2), 5.0);  // face x = 0: the periodic one
+  EXPECT_EQ(at(2, 2), 0.0);
+  EXPECT_EQ(at(3, 2), 0.0);
+  EXPECT_EQ(at(2, 0), -0.5);
+  EXPECT_EQ(at(2, 1), 2.0);
+  EXPECT_EQ(at(0, 0) + at(1, 0) + at(3, 0), 0.0);
+  EXPECT_EQ(at(0, 3), 1.0 + 16.0);  // m v^2 of particles 0 and 3
+  EXPECT_EQ(at(3, 3), 18.0);
+  EXPECT_EQ(at(2, 4), 5.0 + 6.0);  // m z
+  // units: rho_p g d tractions, rho_p g d^2 integrated stresses, over a bin of area W dx
+  const SlopeStress t = slope_stress(&s[kSlopeStressSums * 2], 2.0, 2.0, 1.0, 1.0, 1.0, 0.5);
+  EXPECT_EQ(t.tau_b, -0.25);
+  EXPECT_EQ(t.sigma_b, 1.0);
+  EXPECT_EQ(t.momentum_flux, 61.0 / 2.0);
+  EXPECT_EQ(t.S_hydrostatic, 0.5 * 11.0 / 2.0);
+  EXPECT_EQ(slope_stress(&s[kSlopeStressSums], 2.0, 2.0, 1.0, 1.0, 1.0, 0.5).S_face, 1.5);
+}
+
+// On a flowing layer the sums close the contact forces exactly: for every bin, the x-force of
+// all contacts on its particles (the engine's force less gravity) is the base's force plus the
+// face sums' difference, to round-off; over the box the faces cancel and the base's force is
+// the layer's contact force.
+TEST(SlopeStress, FacesAndBaseCarryEveryContactForceOfABin) {
+  test::Scene s = test::small_flowing_scene(28, 30);
+  Simulation sim(s.m, s.b, s.f, s.r);
+  sim.fill();
+  Engine& e = sim.engine();
+  e.run_steps(3000);  // flowing, contacts sliding and colliding
+  e.request_contacts();
+  e.run_steps(1);
+  const std::size_t n_bins = 10;  // 3 d each
+  std::vector<double> sums;
+  slope_stress_sums(e.contacts(), e.x(), e.z(), e.vx(), e.mass(), e.L(), n_bins, sums);
+  std::vector<double> contact_force(n_bins, 0.0), scale(n_bins, 0.0);
+  const double gx = e.gravity()[0], dx = e.L() / static_cast<double>(n_bins);
+  for (std::size_t i = 0; i < e.size(); ++i) {
+    const double xf = e.x()[i] - e.L() * std::floor(e.x()[i] / e.L());
+    const auto k = std::min(n_bins - 1, static_cast<std::size_t>(xf / dx));
+    contact_force[k] += e.fx()[i] - e.mass()[i] * gx;
+    scale[k] += e.mass()[i] * std::abs(e.gravity()[2]);
+  }
+  double base_total = 0, force_total = 0;
+  int crossing = 0;
+  for (std::size_t k = 0; k < n_bins; ++k) {
+    const double* b = &sums[kSlopeStressSums * k];
+    const double next_face = sums[kSlopeStressSums * ((k + 1) % n_bins) + 2];
+    EXPECT_NEAR(contact_force[k], b[0] + b[2] - next_face, 1e-9 * scale[k]) << "bin " << k;
+    crossing += b[2] != 0;
+    base_total += b[0];
+    force_total += contact_force[k];
+  }
+  EXPECT_EQ(crossing, static_cast<int>(n_bins));  // every face carries contacts
+  EXPECT_NEAR(force_total, base_total, 1e-9 * std::accumulate(scale.begin(), scale.end(), 0.0));
+  EXPECT_LT(base_total, 0.0);  // the base holds the layer back
 }

@@ -124,7 +124,8 @@ struct AveragingWindow {
                   std::size_t n_field_bins)
       : c(the_case), area(box.area()), L(box.Lx), profiles(box, scales, cgs), base_energy(box.area(), scales),
         base_force_slabs(kBaseForceSlabs), slab_fx(kBaseForceSlabs), field_bins(n_field_bins),
-        fields(dem::kSlopeSums * std::max<std::size_t>(1, n_field_bins)) {}
+        fields(dem::kSlopeSums * std::max<std::size_t>(1, n_field_bins)),
+        stress_fields(dem::kSlopeStressSums * std::max<std::size_t>(1, n_field_bins)) {}
 
   void add_sample(const dem::SampleView& v, const dem::EnergyLedger& e) {
     if (hold_up == 0) hold_up = hold_up_of(v.radius, area, c.particles.d);
@@ -141,6 +142,10 @@ struct AveragingWindow {
     if (field_bins > 0) {
       dem::slope_bin_sums(v.x, v.z, v.vx, v.radius, v.mass, L, field_bins, field_sums);
       fields.add(field_sums);
+      if (c.output.fields_stress) {
+        dem::slope_stress_sums(v.contacts, v.x, v.z, v.vx, v.mass, L, field_bins, field_sums);
+        stress_fields.add(field_sums);
+      }
     }
     profiles.add_sample({v.x, v.y, v.z, v.vx, v.vy, v.vz, v.radius, v.mass}, contacts);
     if (last_t >= 0 && v.t > last_t)
@@ -156,6 +161,7 @@ struct AveragingWindow {
     w.str(base_energy.state());
     w.str(base_force_slabs.state());
     w.str(fields.state());
+    if (c.output.fields_stress) w.str(stress_fields.state());  // absent from older checkpoints
     w.pod(last_t); w.pod(last_work); w.pod(last_diss); w.pod(hold_up);
     w.pod(chunks_checked); w.pod(target_met);
     w.str(error_log);
@@ -170,6 +176,7 @@ struct AveragingWindow {
     base_energy.restore_state(r.str(), what);
     base_force_slabs.restore_state(r.str(), what);
     fields.restore_state(r.str(), what);
+    if (c.output.fields_stress) stress_fields.restore_state(r.str(), what);
     last_t = r.pod<double>(); last_work = r.pod<double>(); last_diss = r.pod<double>();
     hold_up = r.pod<double>();
     chunks_checked = r.pod<std::uint64_t>(); target_met = r.pod<bool>();
@@ -186,6 +193,7 @@ struct AveragingWindow {
   std::vector<ContactSample> contacts;  // per-sample scratch
   std::size_t field_bins;               // bins of x of the depth-averaged fields; 0: none
   BlockAverager fields;                 // their sums per bin (dem::slope_bin_sums)
+  BlockAverager stress_fields;          // output.fields_stress: dem::slope_stress_sums per bin
   std::vector<double> field_sums;       // per-sample scratch
   double last_t = -1, last_work = 0, last_diss = 0;
   double hold_up = 0;  // particle volume per base area / d: the continuum's M, known exactly
@@ -225,6 +233,44 @@ std::string fields_mean_csv(const Case& c, const BlockAverager& sums, std::size_
     s += fmt::format("{:.10g},{:.10g},{:.6g},{:.10g},{:.6g},{:.10g},{:.6g},{:.10g},{:.6g}\n",
                      (static_cast<double>(k) + 0.5) * dx / d, e.value[4 * k], err(4 * k), e.value[4 * k + 1],
                      err(4 * k + 1), e.value[4 * k + 2], err(4 * k + 2), e.value[4 * k + 3], err(4 * k + 3));
+  return s;
+}
+
+// fields_stress_mean.csv: the terms of the depth-averaged x-momentum balance over the averaging
+// window, per bin, with block-averaging standard errors, and the basal friction the base
+// exerts, mu_b = -<tau_b>/<sigma_b> (units of fields_stress.csv).
+std::string fields_stress_mean_csv(const Case& c, const BlockAverager& sums, std::size_t bins, double L, double W,
+                                   double t_start_s, double window_s) {
+  const double d = c.particles.d, g = 9.81, dx = L / static_cast<double>(bins), tau = std::sqrt(d / g);
+  const double cos_theta = std::cos(c.flow.theta_deg * std::numbers::pi / 180.0);
+  constexpr std::size_t kTerms = 6;
+  const BlockedEstimate e = sums.estimate([&](std::span<const double> m) {
+    std::vector<double> out(kTerms * bins);
+    for (std::size_t k = 0; k < bins; ++k) {
+      const dem::SlopeStress f =
+          dem::slope_stress(&m[dem::kSlopeStressSums * k], dx * W, W, c.particles.density, d, g, cos_theta);
+      const double t[kTerms] = {f.tau_b, f.sigma_b, f.sigma_b > 0 ? -f.tau_b / f.sigma_b : 0.0,
+                                f.S_face, f.momentum_flux, f.S_hydrostatic};
+      std::copy(t, t + kTerms, &out[kTerms * k]);
+    }
+    return out;
+  });
+  const auto err = [&](std::size_t i) { return std::isfinite(e.error[i]) ? e.error[i] : 0.0; };
+  std::string s = fmt::format(
+      "# case: {}\n# model: dem\n# source: {}\n# code: basalt {}\n# averaged over t = {:.6g} to {:.6g} sqrt(d/g) "
+      "after the start of the flow ({} samples); errors: block-averaging standard errors\n"
+      "# units: x in d (bin centre; S_face at the bin's upstream face, x - {:.6g} d), tau_b and sigma_b in "
+      "rho_p g d, S_face, momentum_flux and S_hydrostatic in rho_p g d^2; mu_b = -tau_b/sigma_b "
+      "(docs/dem-protocols.md, \"Stresses along the slope\")\n"
+      "x_over_d,tau_b,tau_b_err,sigma_b,sigma_b_err,mu_b,mu_b_err,S_face,S_face_err,momentum_flux,"
+      "momentum_flux_err,S_hydrostatic,S_hydrostatic_err\n",
+      c.name, c.source, code_version(), t_start_s / tau, (t_start_s + window_s) / tau, sums.samples(), 0.5 * dx / d);
+  for (std::size_t k = 0; k < bins; ++k) {
+    s += fmt::format("{:.10g}", (static_cast<double>(k) + 0.5) * dx / d);
+    for (std::size_t q = 0; q < kTerms; ++q)
+      s += fmt::format(",{:.10g},{:.6g}", e.value[kTerms * k + q], err(kTerms * k + q));
+    s += "\n";
+  }
   return s;
 }
 
@@ -322,6 +368,15 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                                 "hold_up = particle volume per base area / d (docs/dem-protocols.md)",
                                 c.name, c.source, code_version()),
                     field_bins, every * sample_steps, /*continue_existing=*/resumed);
+    if (c.output.fields_stress)
+      sim.open_fields_stress((out / "fields_stress.csv").string(),
+                             fmt::format("case: {}\nmodel: dem\nsource: {}\ncode: basalt {}\nunits: t in sqrt(d/g) "
+                                         "from the start of the flow, x in d (bin centre; S_face at its upstream "
+                                         "face, x - {} d), tau_b and sigma_b in rho_p g d, S_face, momentum_flux "
+                                         "and S_hydrostatic in rho_p g d^2 (docs/dem-protocols.md, \"Stresses "
+                                         "along the slope\")",
+                                         c.name, c.source, code_version(), 0.5 * c.output.fields_bin_over_d),
+                             /*continue_existing=*/resumed);
   }
   // The energy ledger is read only while averaging (the base energy budget): not summed in the
   // fill and the approach to steady state.
@@ -503,6 +558,10 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
     write_file_atomically(out / "fields_mean.csv",
                           fields_mean_csv(c, win.fields, field_bins, sim.L(), sim.W(),
                                           (steady.t_steady - t_flow_start), averaged));
+  if (field_bins > 0 && c.output.fields_stress)
+    write_file_atomically(out / "fields_stress_mean.csv",
+                          fields_stress_mean_csv(c, win.stress_fields, field_bins, sim.L(), sim.W(),
+                                                 (steady.t_steady - t_flow_start), averaged));
   if (c.output.plot) {
     std::string why;
     if (!plot_profiles({out / "profile.csv"}, out / "profile.png", c.name + ": DEM", &why))

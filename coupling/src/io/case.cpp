@@ -371,7 +371,7 @@ void check_lattice_holds_smallest_sphere(const Section& particles_section, const
 
 Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::Dem& dem) {
   s.only({"bin_over_d", "kernel_width_over_d", "snapshot_interval", "snapshot_format",
-          "snapshot_base", "plot", "fields_bin_over_d", "fields_interval"});
+          "snapshot_base", "plot", "fields_bin_over_d", "fields_interval", "fields_stress"});
   Case::Output o;
   if (auto x = s.number("bin_over_d")) {
     if (!(*x > 0 && *x <= flow.H_over_d))
@@ -406,6 +406,16 @@ Case::Output read_output(const Section& s, const Case::Flow& flow, const Case::D
     if (!(*x >= dem.sample_interval && *x <= 1e4))
       s.fail("fields_interval", fmt::format("must be in [dem.sample_interval, 1e4] = [{}, 1e4] s", dem.sample_interval));
     o.fields_interval = *x;
+  }
+  if (auto b = s.boolean("fields_stress")) {
+    if (*b && !(o.fields_bin_over_d > 0))
+      s.fail("fields_stress", "needs output.fields_bin_over_d > 0 (its bins are those of fields.csv)");
+    // a contact's branch (at most the largest diameter, (1 + size_spread) d < 1.5 d) must not
+    // cross two bin faces
+    if (*b && o.fields_bin_over_d < 1.5)
+      s.fail("fields_stress", fmt::format("needs output.fields_bin_over_d >= 1.5 (it is {}): a contact's branch "
+                                          "must not cross two bin faces", o.fields_bin_over_d));
+    o.fields_stress = *b;
   }
   return o;
 }

@@ -188,6 +188,9 @@ struct Case {
     // fields_bin_over_d (0 = none), every fields_interval s of simulated time
     double fields_bin_over_d = 0.0;
     double fields_interval = 0.05;
+    // fields_stress.csv beside fields.csv: the terms of the depth-averaged momentum balance
+    // (base traction, longitudinal contact stress, momentum flux) in the same bins and rows
+    bool fields_stress = false;
   };
 
   struct Hstop {  // [hstop], all optional: the h_stop protocol (paper section 2.3)

@@ -5,6 +5,7 @@
 #include <fstream>
 #include <span>
 #include <string>
+#include <vector>
 
 #include "basalt/dem/engine.hpp"
 
@@ -57,6 +58,39 @@ struct SlopeField {
 SlopeField slope_field(const double* sums, double bin_area, double d, double g);
 /// fields.csv, the depth-averaged schema of `basalt shallow` (t in sqrt(d/g)), for the DEM.
 inline constexpr const char* kFieldsColumns = "t,x_over_d,h_over_d,u_mean,flux,hold_up_over_d";
+
+/// The terms of the depth-averaged x-momentum balance of the flow particles in the same bins
+/// (docs/dem-protocols.md, "Stresses along the slope"), from one sample's particles and contact
+/// records, five sums per bin in this order:
+///  0. sum of the x-forces of the base (lattice spheres and flat wall) on the bin's particles,
+///  1. the same in z (the base's normal load),
+///  2. sum over flow-flow contacts whose branch crosses the bin's upstream face x = k L/n_bins of
+///     the x-force of the upstream particle on the downstream one (compression > 0): W times the
+///     depth-integrated contact stress sigma_xx at that face, exactly, so that the contacts'
+///     net x-force on bin k is (sum_2[k] - sum_2[k+1]),
+///  3. sum of m v_x^2 over the bin's particles (the whole momentum flux carried by them: the
+///     velocity profile's and the fluctuations'),
+///  4. sum of m z (the hydrostatic depth-integrated pressure is g cos(theta) times it over the
+///     bin's base area).
+/// Bins are those of slope_bin_sums (centres folded into [0, L)); a branch is at most one
+/// particle diameter, so with bins wider than that it crosses at most one face.
+inline constexpr std::size_t kSlopeStressSums = 5;
+void slope_stress_sums(std::span<const ContactRecord> contacts, std::span<const double> x,
+                       std::span<const double> z, std::span<const double> vx, std::span<const double> mass,
+                       double L, std::size_t n_bins, std::vector<double>& out);
+/// One bin's terms in units of rho_p g d (tractions) and rho_p g d^2 (depth-integrated
+/// stresses and fluxes): tau_b and sigma_b, the base's traction on the layer (x and z, per base
+/// area; tau_b < 0 resists the flow); S_face, the contact stress sigma_xx integrated over the
+/// depth at the bin's upstream face; momentum_flux, the integral over the depth of rho u_x^2
+/// (bin average); S_hydrostatic, the integral over the depth of the hydrostatic pressure
+/// rho g cos(theta) (weight of the column above) at the bin's mass distribution.
+struct SlopeStress {
+  double tau_b = 0, sigma_b = 0, S_face = 0, momentum_flux = 0, S_hydrostatic = 0;
+};
+SlopeStress slope_stress(const double* sums, double bin_area, double W, double rho_p, double d, double g,
+                         double cos_theta);
+/// fields_stress.csv (t in sqrt(d/g), x of the bin centre in d, the face at x - L/(2 n_bins)).
+inline constexpr const char* kFieldsStressColumns = "t,x_over_d,tau_b,sigma_b,S_face,momentum_flux,S_hydrostatic";
 
 /// Append one frame `ITEM: ATOMS id type x y z vx vy vz radius` (type 1 flow, 2 base; base ids
 /// follow the flow ids) to a LAMMPS text dump.

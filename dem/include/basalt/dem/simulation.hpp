@@ -273,6 +273,11 @@ class Simulation {
   /// the series.
   void open_fields(const std::string& path, const std::string& comment, std::size_t n_bins,
                    std::uint64_t every_steps, bool continue_existing = false);
+  /// fields_stress.csv (kFieldsStressColumns; docs/dem-protocols.md, "Stresses along the slope"):
+  /// the terms of the depth-averaged momentum balance in the bins of fields.csv, at its rows
+  /// (contacts are recorded on those steps). Call after open_fields. continue_existing: as for
+  /// the series (the checkpoint carries the contact records of its step).
+  void open_fields_stress(const std::string& path, const std::string& comment, bool continue_existing = false);
   void write_snapshot(const std::string& path, bool include_base = true) const;
   /// Take snapshots during the protocols from now on (interval 0: none); creates spec.dir.
   void set_snapshots(const SnapshotSpec& spec);
@@ -326,8 +331,12 @@ class Simulation {
   std::size_t fields_bins_ = 0;
   std::uint64_t fields_every_ = 0;
   std::vector<double> fields_scratch_;
+  SeriesWriter fields_stress_;
+  std::vector<double> fields_stress_scratch_;
   bool fields_due() const;
+  bool fields_due_next_step() const;
   void write_fields_rows();
+  void write_fields_stress_rows();
   SnapshotSpec snapshot_spec_;
   std::uint64_t snapshot_every_ = 0;  // steps between snapshots; 0: none
   mutable std::vector<std::uint8_t> type_scratch_;  // all 1: flow particles
