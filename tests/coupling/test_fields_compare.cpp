@@ -162,3 +162,63 @@ TEST(ImpliedBasalFriction, UniformLayerAndASmoothVaryingOne) {
   EXPECT_LT(err[2], 1e-3);
   EXPECT_GT(std::log2(err[1] / err[2]), 1.9);
 }
+
+// A steady layer of uniform hold-up on two stretches whose bases resist by tan(theta) +- 0.05:
+// the longitudinal contact stress carries the difference from the weak stretch to the strong
+// one, the balance closes to round-off, each stretch's friction is its own, K is S over S_hyd.
+TEST(StretchBalance, LongitudinalStressCarriesOneStretchsSurplusToTheOther) {
+  const double theta = 25, t = theta * M_PI / 180, M = 5, dx = 2;
+  StressMeans s;
+  double S = 20;
+  for (int k = 0; k < 10; ++k) {
+    const double mu = std::tan(t) + (k < 5 ? 0.05 : -0.05);
+    s.x.push_back((k + 0.5) * dx);
+    s.sigma_b.push_back(M * std::cos(t));
+    s.tau_b.push_back(-mu * M * std::cos(t));
+    s.tau_b_err.push_back(0.01);
+    s.S_face.push_back(S);
+    s.momentum_flux.push_back(3.0);
+    s.S_hydrostatic.push_back(10.0);
+    S += (M * std::sin(t) - mu * M * std::cos(t)) * dx;  // the next face
+  }
+  EXPECT_NEAR(S, 20, 1e-12);  // periodic
+  const std::vector<double> hold_up(10, M);
+  const StretchBalance a = stretch_balance(s, hold_up, dx, theta, 0, 10), b = stretch_balance(s, hold_up, dx, theta, 10, 20);
+  EXPECT_EQ(a.bins, 5);
+  EXPECT_NEAR(a.mu_b, std::tan(t) + 0.05, 1e-14);
+  EXPECT_NEAR(b.mu_b, std::tan(t) - 0.05, 1e-14);
+  EXPECT_NEAR(a.mu_b_err, std::sqrt(5.0) * 0.01 / (5 * M * std::cos(t)), 1e-15);
+  EXPECT_NEAR(a.gravity, 5 * M * std::sin(t) * dx, 1e-12);
+  EXPECT_NEAR(a.contact_in, 5 * 0.05 * M * std::cos(t) * dx, 1e-12);  // pushed in from the weak stretch
+  EXPECT_NEAR(b.contact_in, -a.contact_in, 1e-12);
+  EXPECT_NEAR(a.momentum_in, 0, 1e-14);
+  EXPECT_NEAR(a.residual, 0, 1e-12);
+  EXPECT_NEAR(b.residual, 0, 1e-12);
+  EXPECT_NEAR(a.K_a, 2.0, 1e-14);
+  EXPECT_NEAR(b.K_a, s.S_face[5] / 10.0, 1e-14);
+  EXPECT_THROW(stretch_balance(s, hold_up, dx, theta, 40, 50), std::invalid_argument);
+  EXPECT_THROW(stretch_balance(s, std::vector<double>(9, M), dx, theta, 0, 10), std::invalid_argument);
+}
+
+TEST(StretchBalance, StressFileIsReadOrRefusedNamingTheProblem) {
+  const fs::path dir = fs::temp_directory_path() / ("stress_" + std::to_string(::getpid()));
+  fs::create_directories(dir);
+  const std::string header = "# a comment\nx_over_d,tau_b,tau_b_err,sigma_b,sigma_b_err,mu_b,mu_b_err,S_face,S_face_err,"
+                             "momentum_flux,momentum_flux_err,S_hydrostatic,S_hydrostatic_err\n";
+  std::ofstream(dir / "ok.csv") << header << "1,-2,0.1,4,0.1,0.5,0.01,9,0.2,3,0.1,8,0.1\n3,-2,0.1,4,0.1,0.5,0.01,9,0.2,3,0.1,8,0.1\n";
+  const StressMeans s = read_fields_stress_mean(dir / "ok.csv");
+  ASSERT_EQ(s.x.size(), 2u);
+  EXPECT_EQ(s.tau_b[1], -2);
+  EXPECT_EQ(s.S_hydrostatic[0], 8);
+  std::ofstream(dir / "nan.csv") << header << "1,-2,0.1,4,0.1,0.5,0.01,nan,0.2,3,0.1,8,0.1\n3,-2,0.1,4,0.1,0.5,0.01,9,0.2,3,0.1,8,0.1\n";
+  std::ofstream(dir / "nocol.csv") << "x_over_d,tau_b\n1,2\n3,4\n";
+  for (const auto& [f, what] : {std::pair{"nan.csv", "S_face = nan is not finite"}, std::pair{"nocol.csv", "no column tau_b_err"}}) {
+    try {
+      read_fields_stress_mean(dir / f);
+      ADD_FAILURE() << f << " was read";
+    } catch (const std::runtime_error& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  }
+  fs::remove_all(dir);
+}

@@ -11,6 +11,7 @@
 #include <fmt/format.h>
 
 #include "basalt/continuum/profile.hpp"
+#include "basalt/coupling/profile_reader.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
@@ -115,6 +116,81 @@ std::vector<double> implied_basal_friction(const std::vector<double>& m, const s
     mu[i] = std::tan(theta) - (momentum_flux + pressure) / (m[i] * c);
   }
   return mu;
+}
+
+StressMeans read_fields_stress_mean(const std::filesystem::path& file) {
+  std::ifstream in(file);
+  if (!in) throw std::runtime_error("cannot read " + file.string());
+  StressMeans s;
+  std::string line;
+  std::vector<std::string> header;
+  std::size_t row = 0;
+  const char* need[] = {"x_over_d", "tau_b", "tau_b_err", "sigma_b", "S_face", "momentum_flux", "S_hydrostatic"};
+  std::vector<double>* into[] = {&s.x, &s.tau_b, &s.tau_b_err, &s.sigma_b, &s.S_face, &s.momentum_flux, &s.S_hydrostatic};
+  std::size_t col[7] = {};
+  while (std::getline(in, line)) {
+    ++row;
+    if (line.empty() || line[0] == '#') continue;
+    const auto f = split_csv(line);
+    if (header.empty()) {
+      header = f;
+      for (int q = 0; q < 7; ++q) {
+        const auto it = std::find(header.begin(), header.end(), need[q]);
+        if (it == header.end())
+          throw std::runtime_error(file.string() + ": no column " + need[q] + " (a fields_stress_mean.csv of basalt run)");
+        col[q] = static_cast<std::size_t>(it - header.begin());
+      }
+      continue;
+    }
+    if (f.size() != header.size())
+      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", file.string(), row, f.size(), header.size()));
+    for (int q = 0; q < 7; ++q) {
+      double v = 0;
+      try {
+        v = std::stod(f[col[q]]);
+      } catch (const std::exception&) {
+        throw std::runtime_error(fmt::format("{}:{}: {} = '{}' is not a number", file.string(), row, need[q], f[col[q]]));
+      }
+      if (!std::isfinite(v))
+        throw std::runtime_error(fmt::format("{}:{}: {} = {} is not finite", file.string(), row, need[q], f[col[q]]));
+      into[q]->push_back(v);
+    }
+  }
+  if (s.x.size() < 2) throw std::runtime_error(file.string() + ": fewer than 2 bins");
+  return s;
+}
+
+StretchBalance stretch_balance(const StressMeans& s, const std::vector<double>& hold_up, double dx, double theta_deg,
+                               double a, double b) {
+  const std::size_t n = s.x.size();
+  if (hold_up.size() != n || !(dx > 0))
+    throw std::invalid_argument("stretch_balance: the hold-up needs the stress file's bins");
+  const double theta = theta_deg * std::numbers::pi / 180.0;
+  StretchBalance r;
+  double friction = 0, load = 0, friction_var = 0;
+  std::size_t first = n, last = 0;
+  for (std::size_t k = 0; k < n; ++k) {
+    if (!(s.x[k] >= a && s.x[k] < b)) continue;
+    first = std::min(first, k), last = std::max(last, k);
+    ++r.bins;
+    r.gravity += hold_up[k] * std::sin(theta) * dx;
+    r.base += s.tau_b[k] * dx;
+    friction -= s.tau_b[k], load += s.sigma_b[k], friction_var += s.tau_b_err[k] * s.tau_b_err[k];
+  }
+  if (r.bins == 0) throw std::invalid_argument(fmt::format("stretch_balance: no bin in [{}, {})", a, b));
+  // the faces: the first bin's upstream face and the one after the last bin (periodic)
+  const std::size_t after = (last + 1) % n, before = (first + n - 1) % n;
+  const auto face_mean = [&](const std::vector<double>& v, std::size_t up, std::size_t down) {
+    return 0.5 * (v[up] + v[down]);
+  };
+  r.contact_in = s.S_face[first] - s.S_face[after];
+  r.momentum_in = face_mean(s.momentum_flux, before, first) - face_mean(s.momentum_flux, last, after);
+  r.residual = r.gravity + r.base + r.contact_in + r.momentum_in;
+  r.mu_b = friction / load;
+  r.mu_b_err = std::sqrt(friction_var) / load;
+  r.K_a = s.S_face[first] / face_mean(s.S_hydrostatic, before, first);
+  r.K_b = s.S_face[after] / face_mean(s.S_hydrostatic, last, after);
+  return r;
 }
 
 FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeries& model, double wet_h) {

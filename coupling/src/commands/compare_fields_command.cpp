@@ -91,6 +91,42 @@ std::string steady_friction(const FieldsSeries& ref, const FieldsSeries& mod, co
   return md;
 }
 
+// The DEM's own momentum balance per stretch, where the run measured it (fields_stress_mean.csv):
+// the basal friction the base exerts, against the one the model's equations imply
+// (steady_friction), and the forces the neighbouring stretches pass on through the layer.
+std::string measured_balance(const fs::path& reference, const FieldsSeries& mean, const fs::path& model) {
+  const fs::path file = reference / "fields_stress_mean.csv";
+  if (!fs::exists(file)) return "";
+  const auto summary = read_summary_numbers(model / "summary.json");
+  const double theta = get_or_nan(summary, "theta_deg"), stretches = get_or_nan(summary, "stretches");
+  if (!(std::isfinite(theta) && stretches >= 1)) return "";
+  const StressMeans s = read_fields_stress_mean(file);
+  const auto& x = mean.x[0];
+  if (x.size() != s.x.size() || x.size() < 3)
+    throw std::runtime_error(file.string() + ": its bins are not those of fields_mean.csv beside it");
+  const double dx = x[1] - x[0], length = x.back() + 0.5 * dx;
+  std::string md = fmt::format(
+      "\n## Momentum balance measured in the reference\n\nFrom {} (docs/dem-protocols.md, \"Stresses along the "
+      "slope\"): per base stretch, per width in rho_p g d^2, gravity on the layer, the base's traction, the contact "
+      "stress and the momentum flux carried in at the upstream face less those carried out at the downstream one, "
+      "and what is left (0 for a steady layer, within noise); mu_b the friction the base exerts (its friction force "
+      "over its normal load, error of the shear sum with bins taken as independent), against the friction the "
+      "section above implies; K = S_face / S_hydrostatic at the stretch's two faces.\n\n"
+      "| stretch | gravity | base | contact stress in − out | momentum flux in − out | residual | mu_b measured | "
+      "K at upstream face, downstream face |\n|---|---|---|---|---|---|---|---|\n",
+      file.filename().string());
+  const auto n = static_cast<int>(stretches);
+  for (int k = 0; k < n; ++k) {
+    const double a = get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k));
+    const double b = k + 1 < n ? get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k + 1)) : length;
+    const StretchBalance r = stretch_balance(s, mean.hold_up[0], dx, theta, a, b);
+    md += fmt::format("| {} (from x/d = {:g}) | {:.2f} | {:.2f} | {:+.2f} | {:+.2f} | {:+.2f} | {:.4f} ± {:.4f} | {:.3f}, "
+                      "{:.3f} |\n",
+                      k, a, r.gravity, r.base, r.contact_in, r.momentum_in, r.residual, r.mu_b, r.mu_b_err, r.K_a, r.K_b);
+  }
+  return md;
+}
+
 // A steady (periodic) chute: the model's last output against the DEM's mean over its steady
 // window (fields_mean.csv, with standard errors). Writes steady.csv bin by bin; returns the
 // errors.md section.
@@ -119,7 +155,7 @@ std::string steady_comparison(const fs::path& reference, const fs::path& model, 
     um_lo = std::min(um_lo, um), um_hi = std::max(um_hi, um);
   }
   write_file_atomically(out / "steady.csv", csv);
-  const std::string friction = steady_friction(mean, last, model, out);
+  const std::string friction = steady_friction(mean, last, model, out) + measured_balance(reference, mean, model);
   return friction + fmt::format(
       "\n## Steady state\n\nThe model's last output (t = {:.4g} sqrt(d/g)) against the reference's mean over its "
       "steady window (fields_mean.csv); bin by bin in steady.csv.\n\n"

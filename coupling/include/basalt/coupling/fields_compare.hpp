@@ -39,6 +39,27 @@ FieldsErrors compare_at(const FieldsSeries& ref, std::size_t k, const FieldsSeri
 std::vector<double> implied_basal_friction(const std::vector<double>& m, const std::vector<double>& h,
                                            const std::vector<double>& u, double dx, double theta_deg, double alpha,
                                            double K);
+// The DEM's measured x-momentum balance over a stretch [a, b) of a steady layer, per width and
+// in rho_p g d^2 (docs/dem-protocols.md, "Stresses along the slope"), from the per-bin means of
+// fields_stress_mean.csv and the hold-up (in d) of fields_mean.csv, bins of width dx whose
+// upstream faces carry S_face: gravity (sum of M sin(theta) dx), the base (sum of tau_b dx,
+// < 0), the contact stress the layer upstream pushes in with at a minus the one it pushes out
+// with at b (S_face at the faces a and b), the same for the momentum flux (at a face, the mean
+// of its two bins), and what is left (a steady layer's: 0 within noise). mu_b is the friction
+// the base exerts, the stretch's friction force over its normal load, sum(-tau_b)/sum(sigma_b),
+// with the error of the tau_b sum (bins taken as independent); K_a and K_b are S_face over the
+// hydrostatic S at the two faces.
+struct StretchBalance {
+  double gravity = 0, base = 0, contact_in = 0, momentum_in = 0, residual = 0;
+  double mu_b = 0, mu_b_err = 0, K_a = 0, K_b = 0;
+  int bins = 0;
+};
+struct StressMeans {
+  std::vector<double> x, tau_b, tau_b_err, sigma_b, S_face, momentum_flux, S_hydrostatic;
+};
+StressMeans read_fields_stress_mean(const std::filesystem::path& file);
+StretchBalance stretch_balance(const StressMeans& s, const std::vector<double>& hold_up, double dx, double theta_deg,
+                               double a, double b);
 // Front and rear: the outer faces of the bins whose `wet` exceeds threshold (bins of equal
 // width); -1 when none does.
 void front_and_rear(const std::vector<double>& x, const std::vector<double>& wet, double threshold, double& front,
