@@ -41,11 +41,12 @@ rc=0
 nice -n 5 "$bindir/basalt" run "$case_file" --out "$dir" --resume --quiet >>"$dir/log.txt" 2>&1 || rc=$?
 if [ $rc -ne 0 ]; then echo "[$name] basalt run exited $rc (see $dir/log.txt)"; exit $rc; fi
 mkdir -p "$dest.tmp/dem"
-# (fields_stress.csv, the momentum balance's terms at every row, is left out: its mean over the
-# steady window, fields_stress_mean.csv, is the result)
 for f in fields.csv fields_mean.csv fields_stress_mean.csv front.csv series.csv run.json profile.csv summary.json; do
   [ -f "$dir/$f" ] && cp "$dir/$f" "$dest.tmp/dem/"
 done
+# fields_stress.csv (the momentum balance's terms at every row) is kept for a release, whose result
+# it is; a steady chute's result is its mean over the steady window, fields_stress_mean.csv
+[ -f "$dir/fields_stress.csv" ] && [ -f "$dir/front.csv" ] && cp "$dir/fields_stress.csv" "$dest.tmp/dem/"
 cp "$case_file" "$dest.tmp/case.toml"
 {
   echo "# slope_$name"
