@@ -95,6 +95,9 @@ std::string steady_friction(const FieldsSeries& ref, const FieldsSeries& mod, co
 // the basal friction the base exerts, against the one the model's equations imply
 // (steady_friction), and the forces the neighbouring stretches pass on through the layer.
 std::string measured_balance(const fs::path& reference, const FieldsSeries& mean, const fs::path& model) {
+  // d: the span next to a change of base over which the measured chutes' friction departs from
+  // the stretch's interior value (docs/validation-shallow.md)
+  constexpr double kJunction = 6.0;
   const fs::path file = reference / "fields_stress_mean.csv";
   if (!fs::exists(file)) return "";
   const auto summary = read_summary_numbers(model / "summary.json");
@@ -110,19 +113,27 @@ std::string measured_balance(const fs::path& reference, const FieldsSeries& mean
       "slope\"): per base stretch, per width in rho_p g d^2, gravity on the layer, the base's traction, the contact "
       "stress and the momentum flux carried in at the upstream face less those carried out at the downstream one, "
       "and what is left (0 for a steady layer, within noise); mu_b the friction the base exerts (its friction force "
-      "over its normal load, error of the shear sum with bins taken as independent), against the friction the "
-      "section above implies; K = S_face / S_hydrostatic at the stretch's two faces.\n\n"
+      "over its normal load, error of the shear sum with bins taken as independent; also over its interior, "
+      "{:g} d from either end, and over its first and last {:g} d, where the bases meet), against the friction "
+      "the section above implies; K = S_face / S_hydrostatic at the stretch's two faces.\n\n"
       "| stretch | gravity | base | contact stress in − out | momentum flux in − out | residual | mu_b measured | "
-      "K at upstream face, downstream face |\n|---|---|---|---|---|---|---|---|\n",
-      file.filename().string());
+      "mu_b: interior, first, last {:g} d | K at upstream face, downstream face |\n|---|---|---|---|---|---|---|---|---|\n",
+      file.filename().string(), kJunction, kJunction, kJunction);
   const auto n = static_cast<int>(stretches);
   for (int k = 0; k < n; ++k) {
     const double a = get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k));
     const double b = k + 1 < n ? get_or_nan(summary, fmt::format("stretch{}_from_x_over_d", k + 1)) : length;
     const StretchBalance r = stretch_balance(s, mean.hold_up[0], dx, theta, a, b);
-    md += fmt::format("| {} (from x/d = {:g}) | {:.2f} | {:.2f} | {:+.2f} | {:+.2f} | {:+.2f} | {:.4f} ± {:.4f} | {:.3f}, "
-                      "{:.3f} |\n",
-                      k, a, r.gravity, r.base, r.contact_in, r.momentum_in, r.residual, r.mu_b, r.mu_b_err, r.K_a, r.K_b);
+    std::string parts = "–";
+    if (b - a > 3 * kJunction) {
+      const auto mu = [&](double from, double to) { return stretch_balance(s, mean.hold_up[0], dx, theta, from, to).mu_b; };
+      parts = fmt::format("{:.3f}, {:.3f}, {:.3f}", mu(a + kJunction, b - kJunction), mu(a, a + kJunction),
+                          mu(b - kJunction, b));
+    }
+    md += fmt::format("| {} (from x/d = {:g}) | {:.2f} | {:.2f} | {:+.2f} | {:+.2f} | {:+.2f} | {:.4f} ± {:.4f} | {} | "
+                      "{:.3f}, {:.3f} |\n",
+                      k, a, r.gravity, r.base, r.contact_in, r.momentum_in, r.residual, r.mu_b, r.mu_b_err, parts, r.K_a,
+                      r.K_b);
   }
   return md;
 }
