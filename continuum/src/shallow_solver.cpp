@@ -108,6 +108,11 @@ void check_scene(const Scene& s, const State& init) {
   if (!(s.dry_depth > 0.0)) invalid("dry_depth must be > 0");
   if (!(s.plug_depth > 0.0) || !std::isfinite(s.plug_depth)) invalid("plug_depth must be > 0");
   if (!(s.thin_depth >= s.dry_depth)) invalid("thin_depth must be >= dry_depth");
+  if (!s.friction_excess.empty()) {
+    if (s.friction_excess.size() != n) invalid("friction_excess needs one value per cell");
+    for (double e : s.friction_excess)
+      if (!std::isfinite(e) || std::abs(e) > 1.0) invalid("friction_excess must be finite, |excess| <= 1");
+  }
   if ((s.upstream.kind == BoundaryKind::periodic) != (s.downstream.kind == BoundaryKind::periodic))
     invalid("a periodic boundary must be periodic at both ends");
   for (const Boundary* b : {&s.upstream, &s.downstream})
@@ -201,6 +206,11 @@ Solver::Solver(Scene scene, State initial) : scene_(std::move(scene)), u_(std::m
 // The friction of cell i at (h, Fr): its base's, or with development the weighted mean of the
 // bases' frictions (a base with tau = 0 takes its own friction at once, whatever the weights).
 double Solver::cell_friction(const State& s, int i, double h, double froude) const {
+  const double excess = scene_.friction_excess.empty() ? 0.0 : scene_.friction_excess[static_cast<std::size_t>(i)];
+  return closure_friction(s, i, h, froude) + excess;
+}
+
+double Solver::closure_friction(const State& s, int i, double h, double froude) const {
   if (!develops()) return basal_friction(friction_of_cell_[static_cast<std::size_t>(i)], h, froude);
   const auto& dev = scene_.development;
   const auto own = static_cast<std::size_t>(dev.base_of_cell[static_cast<std::size_t>(i)]);
@@ -453,7 +463,8 @@ void Solver::friction_impulse_rate(const State& s, std::vector<double>& tau) con
     }
     const double u = desingularised_velocity(h, s.q[i], scene_.thin_depth);
     const double froude = std::abs(u) / std::sqrt(h * cos_theta_);
-    tau[i] = cell_friction(s, i, h, froude) * h * cos_theta_;
+    // a negative excess may take a cell's friction down to 0, not below (friction never drives)
+    tau[i] = std::max(0.0, cell_friction(s, i, h, froude)) * h * cos_theta_;
   }
 }
 

@@ -182,3 +182,37 @@ TEST(ShallowDevelopment, RefusesInconsistentDevelopment) {
   weights.adapted = {std::vector<double>(10, 0.5), std::vector<double>(10, 0.5)};
   EXPECT_THROW(bs::Solver(none, weights), std::invalid_argument);
 }
+
+// The friction excess is the closure's friction plus a number, cell by cell: a Coulomb chute
+// with an excess on some cells runs bitwise as the chute whose cells have those Coulomb
+// coefficients, and an excess that takes a cell's friction below 0 leaves it frictionless.
+TEST(ShallowFrictionExcess, IsAddedToTheCellsItNamesAndNeverDrives) {
+  constexpr int n = 60;
+  const auto coulomb_chute = [&](const std::vector<double>& mu) {
+    bs::Scene s;
+    s.theta_deg = 25;
+    s.length = 60;
+    s.cells = n;
+    s.upstream.kind = s.downstream.kind = bs::BoundaryKind::periodic;
+    for (double m : mu) s.friction.push_back(bs::CoulombFriction{m});
+    return s;
+  };
+  bs::State init = uniform(n, 6.0, 3.0);
+  for (int i = 0; i < n; ++i) init.h[static_cast<std::size_t>(i)] += 0.5 * std::sin(2 * kPi * i / n);
+  std::vector<double> mu(n, 0.45), excess(n, 0.0), with(n, 0.45);
+  for (int i = 10; i < 16; ++i) excess[static_cast<std::size_t>(i)] = 0.12, with[static_cast<std::size_t>(i)] = 0.45 + 0.12;
+  for (int i = 40; i < 43; ++i) excess[static_cast<std::size_t>(i)] = -0.6, with[static_cast<std::size_t>(i)] = 0.0;
+  bs::Scene a = coulomb_chute(mu);
+  a.friction_excess = excess;
+  bs::Solver sa(a, init), sb(coulomb_chute(with), init);
+  for (int k = 0; k < 400; ++k) {
+    sa.step(kCfl, 0.5);
+    sb.step(kCfl, 0.5);
+  }
+  EXPECT_EQ(sa.state().h, sb.state().h);
+  EXPECT_EQ(sa.state().q, sb.state().q);
+  EXPECT_GT(sa.time(), 10.0);
+  bs::Scene bad = coulomb_chute(mu);
+  bad.friction_excess.assign(n - 1, 0.0);
+  EXPECT_THROW(bs::Solver(bad, init), std::invalid_argument);
+}

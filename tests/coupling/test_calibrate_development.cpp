@@ -121,3 +121,25 @@ TEST(CalibrateDevelopment, AStretchsDevelopmentTimeAndLevelReachTheSolver) {
     EXPECT_NE(std::string(e.what()).find("development_time"), std::string::npos) << e.what();
   }
 }
+
+// A stretch's entry and exit friction excesses reach the solver's cells within edge_length_over_d
+// of its start and its end (10 cells of 10 d: a 16-d edge covers the cells centred at 55 and 65 d
+// at the entry and at 85 and 95 d at the exit, a 15-d one only 55 and 95); none given, none at
+// all; a value beyond 1 is refused.
+TEST(CalibrateDevelopment, AStretchsEdgeFrictionReachesItsEdgeCells) {
+  namespace cp = basalt::coupling;
+  const std::string name = (kSource / "cases/shallow/probe.toml").string();
+  const auto s = cp::shallow_scene(cp::parse_shallow_case(
+      two_stretch_case("entry_friction_excess = 0.2\nexit_friction_excess = -0.05\nedge_length_over_d = 16.0"), name));
+  EXPECT_EQ(s.friction_excess, (std::vector<double>{0, 0, 0, 0, 0, 0.2, 0.2, 0, -0.05, -0.05}));
+  const auto s15 = cp::shallow_scene(cp::parse_shallow_case(
+      two_stretch_case("entry_friction_excess = 0.2\nexit_friction_excess = -0.05\nedge_length_over_d = 15.0"), name));
+  EXPECT_EQ(s15.friction_excess, (std::vector<double>{0, 0, 0, 0, 0, 0.2, 0, 0, 0, -0.05}));
+  EXPECT_TRUE(cp::shallow_scene(cp::parse_shallow_case(two_stretch_case(""), name)).friction_excess.empty());
+  try {
+    cp::parse_shallow_case(two_stretch_case("entry_friction_excess = 1.5"), name);
+    ADD_FAILURE() << "an excess of 1.5 was accepted";
+  } catch (const cp::CaseError& e) {
+    EXPECT_NE(std::string(e.what()).find("entry_friction_excess"), std::string::npos) << e.what();
+  }
+}

@@ -150,7 +150,8 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
   base.only({"stretches"});
   for (const Table& s : base.tables("stretches", "[[base.stretches]]")) {
     s.only({"from_x_over_d", "R_a", "mu_pw", "mu", "A", "theta1_deg", "theta2_deg", "theta3_deg", "beta",
-            "gamma", "development_time", "level_over_d"});
+            "gamma", "development_time", "level_over_d", "entry_friction_excess", "exit_friction_excess",
+            "edge_length_over_d"});
     ShallowCase::Stretch st;
     st.from_x_over_d = non_negative(s, "from_x_over_d",
                                     s.required_number("from_x_over_d", "where the stretch starts, x/d >= 0"));
@@ -168,6 +169,20 @@ void read_base(ShallowCase& c, const Table& top, const Table& friction) {
         s.fail("level_over_d", "must be a finite number of d in [-10, 10]: the height of this stretch's base "
                                "surface, normal to the slope, above the first stretch's");
       st.level_over_d = *level;
+    }
+    for (auto [key, into] : {std::pair{"entry_friction_excess", &st.entry_friction_excess},
+                             std::pair{"exit_friction_excess", &st.exit_friction_excess}})
+      if (auto e = s.number(key)) {
+        if (!std::isfinite(*e) || std::abs(*e) > 1)
+          s.fail(key, "must be a finite friction coefficient in [-1, 1]: added to the closure over the stretch's "
+                      "edge (edge_length_over_d)");
+        *into = *e;
+      }
+    if (auto l = s.number("edge_length_over_d")) {
+      if (!(*l > 0) || !std::isfinite(*l))
+        s.fail("edge_length_over_d", "must be > 0 d: the length of the stretch's edges that the friction excesses "
+                                     "apply to");
+      st.edge_length_over_d = *l;
     }
     if (auto tau = s.number("development_time")) {
       if (!(*tau >= 0) || !std::isfinite(*tau))
@@ -325,11 +340,22 @@ shallow::Scene shallow_scene(const ShallowCase& c) {
                                     [](const ShallowCase::Stretch& st) { return st.development_time > 0; });
   const bool stepped = std::any_of(c.stretches.begin(), c.stretches.end(),
                                    [](const ShallowCase::Stretch& st) { return st.level_over_d != 0; });
+  const bool edged = std::any_of(c.stretches.begin(), c.stretches.end(), [](const ShallowCase::Stretch& st) {
+    return st.entry_friction_excess != 0 || st.exit_friction_excess != 0;
+  });
   std::size_t k = 0;
   for (int i = 0; i < c.cells; ++i) {
     const double x = (i + 0.5) * dx;
     while (k + 1 < c.stretches.size() && x >= c.stretches[k + 1].from_x_over_d) ++k;
     s.friction.push_back(c.stretches[k].friction);
+    if (edged) {
+      const auto& st = c.stretches[k];
+      const double to = k + 1 < c.stretches.size() ? c.stretches[k + 1].from_x_over_d : c.length_over_d;
+      double e = 0;
+      if (x - st.from_x_over_d < st.edge_length_over_d) e += st.entry_friction_excess;
+      if (to - x < st.edge_length_over_d) e += st.exit_friction_excess;
+      s.friction_excess.push_back(e);
+    }
     if (develops) s.development.base_of_cell.push_back(static_cast<int>(k));
     if (stepped) s.bed.push_back(c.stretches[k].level_over_d);
   }

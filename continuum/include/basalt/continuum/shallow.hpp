@@ -67,6 +67,10 @@ struct Scene {
   // Basal closure of each cell (size `cells`), or one for all cells (size 1).
   std::vector<BasalFriction> friction;
   std::vector<double> bed;  // b at cell centres (size `cells`); empty: no bump
+  // Friction added to each cell's closure (size `cells`; empty: none): where two bases meet, a
+  // layer leaving one lattice for another is resisted beyond either's uniform flows
+  // (docs/shallow-closures.md, "Where bases meet").
+  std::vector<double> friction_excess;
   // Basal-layer development: empty `bases` leaves it off, and each cell has its `friction` at
   // once. Otherwise the cells' friction is that of the weights above, and `friction` is unused.
   struct Development {
@@ -133,7 +137,8 @@ class Solver {
   void friction_impulse_rate(const State& s, std::vector<double>& tau) const;
   void keep_thin_cells_slow(State& s) const;
   bool develops() const { return !scene_.development.bases.empty(); }
-  double cell_friction(const State& s, int i, double h, double froude) const;
+  double cell_friction(const State& s, int i, double h, double froude) const;    // closure + excess
+  double closure_friction(const State& s, int i, double h, double froude) const;  // the closure's
   void transport_weights(const State& s, Rates& r);
   void relax_weights(State& s, double dt) const;
   void weights_from_conserved(State& s, const std::vector<std::vector<double>>& hw) const;

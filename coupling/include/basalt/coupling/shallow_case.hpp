@@ -52,6 +52,10 @@ struct ShallowCase {
     // d: the bed b(x) of the solver, a step where stretches meet (lattices hold a layer at
     // different levels); 0 everywhere: no bed.
     double level_over_d = 0;
+    // Friction added over the first and the last edge_length_over_d of the stretch (where the
+    // layer arrives from the stretch before and leaves for the next): what the bases' meeting
+    // costs beyond either's uniform flows (docs/shallow-closures.md, "Where bases meet").
+    double entry_friction_excess = 0, exit_friction_excess = 0, edge_length_over_d = 6;
   };
   std::string friction_law;  // "coulomb", "pouliquen" or "table"
   // law = "table": the closure table file (as resolved against the case file's directory), its
