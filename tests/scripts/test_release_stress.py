@@ -6,18 +6,17 @@ hand-made run the face sums pick the wet, moving and resting faces as documented
 
     /usr/bin/python3 tests/scripts/test_release_stress.py SOURCE_DIR
 """
-import subprocess
 import sys
 import tempfile
 import unittest
 from pathlib import Path
 
-SRC = Path(sys.argv[1] if len(sys.argv) > 1 else ".").resolve()
-SCRIPT = SRC / "scripts" / "release_stress.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from script_runner import SRC, run_script  # noqa: E402
 
 
 def run(*args):
-    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True)
+    return run_script("release_stress.py", *args)
 
 
 class HandMadeRun(unittest.TestCase):

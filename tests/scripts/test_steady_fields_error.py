@@ -6,18 +6,17 @@ fields; outputs before the span do not count; missing files are refused.
     /usr/bin/python3 tests/scripts/test_steady_fields_error.py SOURCE_DIR
 """
 import math
-import subprocess
 import sys
 import tempfile
 import unittest
 from pathlib import Path
 
-SRC = Path(sys.argv[1] if len(sys.argv) > 1 else ".").resolve()
-SCRIPT = SRC / "scripts" / "steady_fields_error.py"
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from script_runner import SRC, run_script  # noqa: E402
 
 
 def run(*args):
-    return subprocess.run([sys.executable, str(SCRIPT), *map(str, args)], capture_output=True, text=True)
+    return run_script("steady_fields_error.py", *args)
 
 
 class HandMade(unittest.TestCase):
