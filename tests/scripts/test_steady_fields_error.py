@@ -12,7 +12,7 @@ import unittest
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from script_runner import SRC, run_script  # noqa: E402
+from script_runner import run_script  # noqa: E402
 
 
 def run(*args):
