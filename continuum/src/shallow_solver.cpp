@@ -203,13 +203,14 @@ Solver::Solver(Scene scene, State initial) : scene_(std::move(scene)), u_(std::m
   keep_thin_cells_slow(u_);
 }
 
-// The friction of cell i at (h, Fr): its base's, or with development the weighted mean of the
-// bases' frictions (a base with tau = 0 takes its own friction at once, whatever the weights).
+// The friction of cell i at (h, Fr): its closure's and the cell's excess where bases meet.
 double Solver::cell_friction(const State& s, int i, double h, double froude) const {
   const double excess = scene_.friction_excess.empty() ? 0.0 : scene_.friction_excess[static_cast<std::size_t>(i)];
   return closure_friction(s, i, h, froude) + excess;
 }
 
+// The closure's friction of cell i: its base's, or with development the weighted mean of the
+// bases' frictions (a base with tau = 0 takes its own friction at once, whatever the weights).
 double Solver::closure_friction(const State& s, int i, double h, double froude) const {
   if (!develops()) return basal_friction(friction_of_cell_[static_cast<std::size_t>(i)], h, froude);
   const auto& dev = scene_.development;

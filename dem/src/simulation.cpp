@@ -132,12 +132,6 @@ void Simulation::open_fields_stress(const std::string& path, const std::string& 
   if (continue_existing && fields_due()) write_fields_stress_rows();
 }
 
-bool Simulation::fields_due_next_step() const {
-  const ProtocolPhase ph = proto_.phase;
-  return fields_every_ > 0 && (engine_->step_count() + 1) % fields_every_ == 0 &&
-         (ph == ProtocolPhase::flowing || ph == ProtocolPhase::steady || ph == ProtocolPhase::averaging);
-}
-
 void Simulation::write_fields_stress_rows() {
   const Engine& e = *engine_;
   slope_stress_sums(e.contacts(), e.x(), e.z(), e.vx(), e.mass(), e.L(), fields_bins_, fields_stress_scratch_);
@@ -158,9 +152,9 @@ void Simulation::write_fields_stress_rows() {
   fields_stress_.write_rows(rows);
 }
 
-bool Simulation::fields_due() const {
+bool Simulation::fields_due(std::uint64_t steps_ahead) const {
   const ProtocolPhase ph = proto_.phase;
-  return fields_every_ > 0 && engine_->step_count() % fields_every_ == 0 &&
+  return fields_every_ > 0 && (engine_->step_count() + steps_ahead) % fields_every_ == 0 &&
          (ph == ProtocolPhase::flowing || ph == ProtocolPhase::steady || ph == ProtocolPhase::averaging);
 }
 
@@ -333,7 +327,7 @@ void Simulation::advance(std::uint64_t steps, const std::string& phase, double t
   take_snapshot_if_due();
   for (std::uint64_t s = 0; s < steps; ++s) {
     const bool sample = (engine_->step_count() + 1) % every == 0;
-    if ((sample && obs && with_contacts) || (fields_stress_.is_open() && fields_due_next_step()))
+    if ((sample && obs && with_contacts) || (fields_stress_.is_open() && fields_due(1)))
       engine_->request_contacts();
     engine_->step();
     take_snapshot_if_due();

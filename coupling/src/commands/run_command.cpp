@@ -375,7 +375,8 @@ int run_dem_case(const Case& c, const fs::path& out, const RunOptions& o) {
                                          "face, x - {} d), tau_b and sigma_b in rho_p g d, S_face, momentum_flux "
                                          "and S_hydrostatic in rho_p g d^2 (docs/dem-protocols.md, \"Stresses "
                                          "along the slope\")",
-                                         c.name, c.source, code_version(), 0.5 * c.output.fields_bin_over_d),
+                                         c.name, c.source, code_version(),
+                                         0.5 * sim.L() / static_cast<double>(field_bins) / c.particles.d),
                              /*continue_existing=*/resumed);
   }
   // The energy ledger is read only while averaging (the base energy budget): not summed in the

@@ -333,8 +333,8 @@ class Simulation {
   std::vector<double> fields_scratch_;
   SeriesWriter fields_stress_;
   std::vector<double> fields_stress_scratch_;
-  bool fields_due() const;
-  bool fields_due_next_step() const;
+  // fields.csv rows are due at the step steps_ahead steps from now (0: the current one)
+  bool fields_due(std::uint64_t steps_ahead = 0) const;
   void write_fields_rows();
   void write_fields_stress_rows();
   SnapshotSpec snapshot_spec_;
