@@ -11,7 +11,6 @@
 #include <fmt/format.h>
 
 #include "basalt/continuum/profile.hpp"
-#include "basalt/coupling/profile_reader.hpp"
 
 namespace basalt::coupling {
 namespace fs = std::filesystem;
@@ -26,65 +25,86 @@ std::vector<std::string> split(const std::string& line) {
   return v;
 }
 
-}  // namespace
-
-FieldsSeries read_fields_csv(const fs::path& path) {
+// The named columns of a CSV file of numbers ('#' lines skipped, the first other line the
+// header): one vector per name, rows in file order, with each row's line number; an optional
+// column the file lacks stays empty. A missing required column, a row of another width and a
+// value that is not a finite number are refused naming the file, the line and the column.
+struct Columns {
+  std::vector<std::vector<double>> values;
+  std::vector<int> line;
+};
+Columns read_columns(const fs::path& path, const std::vector<std::string>& required,
+                     const std::vector<std::string>& optional, const std::string& what) {
   std::ifstream in(path);
   if (!in) throw std::runtime_error("cannot read " + path.string());
-  FieldsSeries s;
+  std::vector<std::string> names = required;
+  names.insert(names.end(), optional.begin(), optional.end());
+  std::vector<int> col(names.size(), -1);
+  Columns c;
+  c.values.resize(names.size());
   std::string line;
-  int n = 0, ct = -1, cx = -1, ch = -1, cu = -1, cm = -1;
-  std::size_t columns = 0;
+  int n = 0;
+  std::size_t width = 0;
   while (std::getline(in, line)) {
     ++n;
     if (line.empty() || line[0] == '#') continue;
     const auto f = split(line);
-    if (cx < 0) {  // the header
-      for (std::size_t i = 0; i < f.size(); ++i) {
-        if (f[i] == "t") ct = static_cast<int>(i);
-        if (f[i] == "x_over_d") cx = static_cast<int>(i);
-        if (f[i] == "h_over_d") ch = static_cast<int>(i);
-        if (f[i] == "u_mean") cu = static_cast<int>(i);
-        if (f[i] == "hold_up_over_d") cm = static_cast<int>(i);
+    if (width == 0) {  // the header
+      for (std::size_t q = 0; q < names.size(); ++q) {
+        const auto it = std::find(f.begin(), f.end(), names[q]);
+        if (it != f.end()) col[q] = static_cast<int>(it - f.begin());
+        else if (q < required.size())
+          throw std::runtime_error(fmt::format("{}:{}: no column {} ({})", path.string(), n, names[q], what));
       }
-      if (cx < 0 || ch < 0 || cu < 0)
-        throw std::runtime_error(fmt::format("{}:{}: not a fields file (need columns x_over_d, h_over_d, u_mean)",
-                                             path.string(), n));
-      columns = f.size();
+      width = f.size();
       continue;
     }
-    if (f.size() != columns)
-      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), columns));
-    double v[5] = {0, 0, 0, 0, -1};
-    const int cols[5] = {ct, cx, ch, cu, cm};
-    for (int k = 0; k < 5; ++k) {
-      if (cols[k] < 0) continue;
+    if (f.size() != width)
+      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", path.string(), n, f.size(), width));
+    for (std::size_t q = 0; q < names.size(); ++q) {
+      if (col[q] < 0) continue;
+      const std::string& field = f[static_cast<std::size_t>(col[q])];
       std::size_t used = 0;
+      double v = 0;
       try {
-        v[k] = std::stod(f[static_cast<std::size_t>(cols[k])], &used);
+        v = std::stod(field, &used);
       } catch (const std::exception&) {
         used = 0;
       }
-      if (used == 0 || !std::isfinite(v[k]))
-        throw std::runtime_error(fmt::format("{}:{}: '{}' is not a finite number", path.string(), n,
-                                             f[static_cast<std::size_t>(cols[k])]));
+      if (used == 0 || !std::isfinite(v))
+        throw std::runtime_error(fmt::format("{}:{}: {} = {} is not finite", path.string(), n, names[q], field));
+      c.values[q].push_back(v);
     }
-    if (s.t.empty() || v[0] != s.t.back()) {
-      if (!s.t.empty() && v[0] < s.t.back())
+    c.line.push_back(n);
+  }
+  return c;
+}
+
+}  // namespace
+
+FieldsSeries read_fields_csv(const fs::path& path) {
+  const Columns c = read_columns(path, {"x_over_d", "h_over_d", "u_mean"}, {"t", "hold_up_over_d"},
+                                 "a fields file needs x_over_d, h_over_d and u_mean");
+  const auto &x = c.values[0], &h = c.values[1], &u = c.values[2], &t = c.values[3], &m = c.values[4];
+  FieldsSeries s;
+  for (std::size_t r = 0; r < x.size(); ++r) {
+    const double tr = t.empty() ? 0.0 : t[r];
+    if (s.t.empty() || tr != s.t.back()) {
+      if (!s.t.empty() && tr < s.t.back())
         throw std::runtime_error(fmt::format("{}:{}: time {} after {}: rows must be in time order", path.string(),
-                                             n, v[0], s.t.back()));
-      s.t.push_back(v[0]);
+                                             c.line[r], tr, s.t.back()));
+      s.t.push_back(tr);
       s.x.emplace_back();
       s.h.emplace_back();
       s.u.emplace_back();
       s.hold_up.emplace_back();
     }
-    if (!s.x.back().empty() && !(v[1] > s.x.back().back()))
-      throw std::runtime_error(fmt::format("{}:{}: x = {} not after the previous bin", path.string(), n, v[1]));
-    s.x.back().push_back(v[1]);
-    s.h.back().push_back(v[2]);
-    s.u.back().push_back(v[3]);
-    s.hold_up.back().push_back(v[4]);
+    if (!s.x.back().empty() && !(x[r] > s.x.back().back()))
+      throw std::runtime_error(fmt::format("{}:{}: x = {} not after the previous bin", path.string(), c.line[r], x[r]));
+    s.x.back().push_back(x[r]);
+    s.h.back().push_back(h[r]);
+    s.u.back().push_back(u[r]);
+    s.hold_up.back().push_back(m.empty() ? -1.0 : m[r]);
   }
   if (s.t.empty()) throw std::runtime_error(path.string() + ": no rows");
   return s;
@@ -119,43 +139,9 @@ std::vector<double> implied_basal_friction(const std::vector<double>& m, const s
 }
 
 StressMeans read_fields_stress_mean(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw std::runtime_error("cannot read " + file.string());
-  StressMeans s;
-  std::string line;
-  std::vector<std::string> header;
-  std::size_t row = 0;
-  const char* need[] = {"x_over_d", "tau_b", "tau_b_err", "sigma_b", "S_face", "momentum_flux", "S_hydrostatic"};
-  std::vector<double>* into[] = {&s.x, &s.tau_b, &s.tau_b_err, &s.sigma_b, &s.S_face, &s.momentum_flux, &s.S_hydrostatic};
-  std::size_t col[7] = {};
-  while (std::getline(in, line)) {
-    ++row;
-    if (line.empty() || line[0] == '#') continue;
-    const auto f = split_csv(line);
-    if (header.empty()) {
-      header = f;
-      for (int q = 0; q < 7; ++q) {
-        const auto it = std::find(header.begin(), header.end(), need[q]);
-        if (it == header.end())
-          throw std::runtime_error(file.string() + ": no column " + need[q] + " (a fields_stress_mean.csv of basalt run)");
-        col[q] = static_cast<std::size_t>(it - header.begin());
-      }
-      continue;
-    }
-    if (f.size() != header.size())
-      throw std::runtime_error(fmt::format("{}:{}: {} fields, the header has {}", file.string(), row, f.size(), header.size()));
-    for (int q = 0; q < 7; ++q) {
-      double v = 0;
-      try {
-        v = std::stod(f[col[q]]);
-      } catch (const std::exception&) {
-        throw std::runtime_error(fmt::format("{}:{}: {} = '{}' is not a number", file.string(), row, need[q], f[col[q]]));
-      }
-      if (!std::isfinite(v))
-        throw std::runtime_error(fmt::format("{}:{}: {} = {} is not finite", file.string(), row, need[q], f[col[q]]));
-      into[q]->push_back(v);
-    }
-  }
+  const Columns c = read_columns(file, {"x_over_d", "tau_b", "tau_b_err", "sigma_b", "S_face", "momentum_flux", "S_hydrostatic"},
+                                 {}, "a fields_stress_mean.csv of basalt run");
+  StressMeans s{c.values[0], c.values[1], c.values[2], c.values[3], c.values[4], c.values[5], c.values[6]};
   if (s.x.size() < 2) throw std::runtime_error(file.string() + ": fewer than 2 bins");
   return s;
 }
