@@ -55,6 +55,9 @@ TEST(FieldsCompare, IdenticalFieldsHaveNoError) {
   }
   EXPECT_EQ(compare_fields_command(a, a, out, 0.5), 0);
   EXPECT_TRUE(fs::exists(out / "errors.csv") && fs::exists(out / "errors.md"));
+  std::ifstream md(out / "errors.md");
+  const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("| front, error / travel | 0.000 |"), std::string::npos) << text;  // 20 d of travel: counted
   fs::remove_all(a);
   fs::remove_all(out);
 }
@@ -105,6 +108,9 @@ TEST(FieldsCompare, ASteadyChuteIsComparedOnTheModelsLastOutput) {
   const std::string text((std::istreambuf_iterator<char>(md)), std::istreambuf_iterator<char>());
   EXPECT_NE(text.find("| h (d) | 0.100 |"), std::string::npos) << text;
   EXPECT_NE(text.find("| u (sqrt(g d)) | 0.200 |"), std::string::npos) << text;
+  // the reference never moves its front: no front error is reported, rather than a 0 that was never measured
+  EXPECT_NE(text.find("| front, error / travel | – (the reference front never travelled 5 bins) |"), std::string::npos)
+      << text;
   fs::remove_all(r);
   fs::remove_all(m);
   fs::remove_all(out);

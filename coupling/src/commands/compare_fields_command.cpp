@@ -194,6 +194,7 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
   // spans 5 bins (before, the binning alone makes it a large fraction).
   const double min_travel = ref.x[0].size() > 1 ? 5 * (ref.x[0][1] - ref.x[0][0]) : 5.0;
   double h_max = 0, u_max = 0, front_max = 0;
+  bool front_counted = false;  // a layer without a front (periodic, wet from end to end) never counts one
   std::vector<FieldsErrors> all;
   double front0 = -1;
   for (std::size_t k = 0; k < ref.t.size(); ++k) {
@@ -208,6 +209,7 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
     h_max = std::max(h_max, e.h_l2);
     u_max = std::max(u_max, e.u_l2);
     front_max = std::max(front_max, std::abs(front_err));
+    front_counted = front_counted || counted;
     all.push_back(e);
   }
   write_file_atomically(out / "errors.csv", csv);
@@ -216,9 +218,10 @@ int compare_fields_command(const fs::path& reference, const fs::path& model, con
       "# Depth-averaged fields: {} against {}\n\n"
       "| quantity | largest over the {} reference times | at the last ({:.4g} sqrt(d/g)) |\n|---|---|---|\n"
       "| h, relative L2 | {:.3f} | {:.3f} |\n| u, relative L2 (wet bins) | {:.3f} | {:.3f} |\n"
-      "| front, error / travel | {:.3f} | front {:.2f} d (reference {:.2f} d) |\n"
+      "| front, error / travel | {} | front {:.2f} d (reference {:.2f} d) |\n"
       "| deposit length | | model {:.2f} d, reference {:.2f} d |\n\nPer time: errors.csv.\n",
-      model.string(), reference.string(), ref.t.size(), last.t, h_max, last.h_l2, u_max, last.u_l2, front_max,
+      model.string(), reference.string(), ref.t.size(), last.t, h_max, last.h_l2, u_max, last.u_l2,
+      front_counted ? fmt::format("{:.3f}", front_max) : std::string("– (the reference front never travelled 5 bins)"),
       last.front_model, last.front_ref, last.front_model - last.rear_model, last.front_ref - last.rear_ref);
   if (fs::exists(reference / "fields_mean.csv")) md += steady_comparison(reference, model, out, mod, wet_h);
   write_file_atomically(out / "errors.md", md);
