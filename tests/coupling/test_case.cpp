@@ -149,6 +149,7 @@ TEST(CaseFiles, MeasuredBasalFrictionIsTheOneTheShallowCasesUse) {
       {"slope_roughness_step_dem.toml", {"pouliquen_Ra0.75.toml", "pouliquen_Ra0.25.toml"}},
       {"slope_finite_release_dem_hstop.toml", {"pouliquen_Ra0.75_hstop.toml"}},
       {"slope_finite_release_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml"}},
+      {"slope_release_block_start_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml"}},
       {"slope_roughness_step_spread0.15_dem.toml", {"pouliquen_Ra0.75_spread0.15.toml", "pouliquen_Ra0.25.toml"}},
       {"slope_roughness_step_spread0.15_dem_both.toml",
        {"pouliquen_Ra0.75_spread0.15.toml", "pouliquen_Ra0.25_spread0.15.toml"}},
