@@ -136,7 +136,9 @@ const CalibratedWallTable& calibrated_wall_table() {
       // (R1) the lowest layer's slip coefficient C = tan(theta) sqrt(T_b)/u_b on each node's lowest bin
       {0.0375011, 0.0610896, 0.0844335, 0.115584, 0.181013, 0.295723, 0.292151, 0.306003},
       // (W4) the layer's extra shear work dissipated in place: on the nodes whose base does not slip
-      {0, 0, 0, 0, 0, 1, 1, 1}};
+      {0, 0, 0, 0, 0, 1, 1, 1},
+      // (R2) the lowest layer's temperature over the column's at 2.5 d, on each node's lowest bin
+      {5.25648, 5.11308, 4.30408, 2.50425, 1.41813, 0.914448, 0.865238, 0.642175}};
   return table;
 }
 
@@ -194,6 +196,7 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   const double dilation =
       std::max(0.0, piecewise_linear_held(t.R_a, t.dilation, R_a) + softness_dilation(t, R_a, softness));
   require_one_per_node(t, t.base_slip_coefficient, "base_slip_coefficient");
+  require_one_per_node(t, t.lowest_layer_temperature_ratio, "lowest_layer_temperature_ratio");
   if (!t.layer_work_dissipated.empty()) {
     require_one_per_node(t, t.layer_work_dissipated, "layer_work_dissipated");
     for (const double x : t.layer_work_dissipated)
@@ -214,7 +217,24 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& t, double R
   return {dilation, std::exp((1.0 - w) * std::log(a) + w * std::log(b)), chi};
 }
 
-double lowest_layer_temperature(const CalibratedWallTable& t, double R_a, double u_b, double tan_theta) {
+double lowest_layer_temperature_from_interior(const CalibratedWallTable& t, double R_a, double T_interior) {
+  if (t.lowest_layer_temperature_ratio.empty()) return std::numeric_limits<double>::quiet_NaN();
+  require_one_per_node(t, t.lowest_layer_temperature_ratio, "lowest_layer_temperature_ratio");
+  for (const double r : t.lowest_layer_temperature_ratio)
+    if (!(r > 0.0 && std::isfinite(r)))
+      throw std::invalid_argument("calibrated wall table: lowest_layer_temperature_ratio values must be finite and > 0");
+  if (!(T_interior > 0.0 && std::isfinite(T_interior)))
+    throw std::invalid_argument("lowest_layer_temperature_from_interior: the interior's T must be finite and > 0");
+  // (R2) the layer below is agitated by the interior above it: its temperature in units of the
+  // interior's, a property of the base, spans a decade over the series (hot over slipping bases,
+  // colder than the interior over the bases that hold their lowest grains), so its logarithm is
+  // interpolated.
+  std::vector<double> log_r;
+  for (const double r : t.lowest_layer_temperature_ratio) log_r.push_back(std::log(r));
+  return T_interior * std::exp(piecewise_linear_held(t.R_a, log_r, R_a));
+}
+
+double lowest_layer_temperature_from_slip(const CalibratedWallTable& t, double R_a, double u_b, double tan_theta) {
   if (t.base_slip_coefficient.empty()) return std::numeric_limits<double>::quiet_NaN();
   require_one_per_node(t, t.base_slip_coefficient, "base_slip_coefficient");
   for (const double C : t.base_slip_coefficient)

@@ -113,9 +113,15 @@ ModelResult assemble_result(ColumnProblem& col) {
   if (ph.wall_dirichlet) {  // the calibrated wall (W1): its dilation and the softness that moved it
     e["wall_dilation"] = ph.wall_dilation;
     if (std::isfinite(ph.wall_softness)) e["wall_softness"] = ph.wall_softness;  // NaN: stiffness not known
-    // (R1) the lowest layer's own temperature (the column's T there is the interior's extrapolation)
-    const double T_layer = lowest_layer_temperature(opt.wall_table, ph.R_a, r.summary.u_b, ph.tan_t);
-    if (std::isfinite(T_layer)) e["T_lowest_layer"] = T_layer;
+    // The lowest layer's own temperature (the column's T there is the interior's extrapolation):
+    // (R2) from the interior's T where it is the DEM's, the one judged; (R1) from the slip relation.
+    if (depth > kInteriorReferenceHeight) {
+      const double T_layer =
+          lowest_layer_temperature_from_interior(opt.wall_table, ph.R_a, interpolate(p.z, p.T, kInteriorReferenceHeight));
+      if (std::isfinite(T_layer)) e["T_lowest_layer"] = T_layer;
+    }
+    const double T_slip = lowest_layer_temperature_from_slip(opt.wall_table, ph.R_a, r.summary.u_b, ph.tan_t);
+    if (std::isfinite(T_slip)) e["T_lowest_layer_from_slip"] = T_slip;
   }
   e["gammadot_wall"] = gam[N - 1];
   e["Q_base"] = u[2 * N - 1];

@@ -396,35 +396,68 @@ TEST(CalibratedWall, ImposesTheWallStateAndLeavesTheInteriorIndependentOfTheSlip
 TEST(CalibratedWall, TheLowestLayerTemperatureFollowsTheBaseSlipRelation) {
   // (R1) tan(theta) = C(R_a) u_b/sqrt(T_b): T_b = (C u_b/tan(theta))^2, C piecewise linear in R_a
   CalibratedWallTable t{{0.2, 0.6}, {0.2, 0.1}, {0.5, 0.1}};
-  EXPECT_TRUE(std::isnan(lowest_layer_temperature(t, 0.3, 2.0, 0.5)));  // not in the table: not modelled
+  EXPECT_TRUE(std::isnan(lowest_layer_temperature_from_slip(t, 0.3, 2.0, 0.5)));  // not in the table: not modelled
   t.base_slip_coefficient = {0.1, 0.3};
-  EXPECT_NEAR(lowest_layer_temperature(t, 0.2, 2.0, 0.5), 0.16, 1e-15);
-  EXPECT_NEAR(lowest_layer_temperature(t, 0.4, 2.0, 0.5), 0.64, 1e-15);   // C = 0.2 halfway
-  EXPECT_NEAR(lowest_layer_temperature(t, 0.9, 2.0, 0.5), 1.44, 1e-15);   // held above the last node
+  EXPECT_NEAR(lowest_layer_temperature_from_slip(t, 0.2, 2.0, 0.5), 0.16, 1e-15);
+  EXPECT_NEAR(lowest_layer_temperature_from_slip(t, 0.4, 2.0, 0.5), 0.64, 1e-15);  // C = 0.2 halfway
+  EXPECT_NEAR(lowest_layer_temperature_from_slip(t, 0.9, 2.0, 0.5), 1.44, 1e-15);  // held above the last node
   // a steeper slope transmits more stress at the same velocity: the layer is colder
-  EXPECT_NEAR(lowest_layer_temperature(t, 0.2, 2.0, 1.0) / lowest_layer_temperature(t, 0.2, 2.0, 0.5), 0.25, 1e-15);
-  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.0), std::invalid_argument);
+  EXPECT_NEAR(lowest_layer_temperature_from_slip(t, 0.2, 2.0, 1.0) / lowest_layer_temperature_from_slip(t, 0.2, 2.0, 0.5),
+              0.25, 1e-15);
+  EXPECT_THROW(lowest_layer_temperature_from_slip(t, 0.2, 2.0, 0.0), std::invalid_argument);
   t.base_slip_coefficient = {0.1};
-  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.5), std::invalid_argument);
+  EXPECT_THROW(lowest_layer_temperature_from_slip(t, 0.2, 2.0, 0.5), std::invalid_argument);
   EXPECT_THROW(calibrated_wall_state(t, 0.2), std::invalid_argument);
   t.base_slip_coefficient = {0.1, 0.0};
-  EXPECT_THROW(lowest_layer_temperature(t, 0.2, 2.0, 0.5), std::invalid_argument);
-  // the column reports the layer's temperature from its own velocity at 0.5 d
+  EXPECT_THROW(lowest_layer_temperature_from_slip(t, 0.2, 2.0, 0.5), std::invalid_argument);
+}
+
+TEST(CalibratedWall, TheLowestLayerTemperatureFollowsTheInteriorsAboveIt) {
+  // (R2) T_b = r(R_a) T_interior, ln r piecewise linear in R_a, held outside the nodes
+  CalibratedWallTable t{{0.2, 0.6}, {0.2, 0.1}, {0.5, 0.1}};
+  EXPECT_TRUE(std::isnan(lowest_layer_temperature_from_interior(t, 0.3, 0.5)));  // not in the table: not modelled
+  t.lowest_layer_temperature_ratio = {4.0, 1.0};
+  EXPECT_NEAR(lowest_layer_temperature_from_interior(t, 0.2, 0.5), 2.0, 1e-15);
+  EXPECT_NEAR(lowest_layer_temperature_from_interior(t, 0.4, 0.5), 1.0, 1e-14);  // r = 2 halfway: the geometric mean
+  EXPECT_NEAR(lowest_layer_temperature_from_interior(t, 0.9, 0.5), 0.5, 1e-15);  // held above the last node
+  EXPECT_NEAR(lowest_layer_temperature_from_interior(t, 0.0, 0.5), 2.0, 1e-15);  // and below the first
+  EXPECT_THROW(lowest_layer_temperature_from_interior(t, 0.2, 0.0), std::invalid_argument);
+  t.lowest_layer_temperature_ratio = {4.0};
+  EXPECT_THROW(lowest_layer_temperature_from_interior(t, 0.2, 0.5), std::invalid_argument);
+  EXPECT_THROW(calibrated_wall_state(t, 0.2), std::invalid_argument);
+  t.lowest_layer_temperature_ratio = {4.0, -1.0};
+  EXPECT_THROW(lowest_layer_temperature_from_interior(t, 0.2, 0.5), std::invalid_argument);
+}
+
+TEST(CalibratedWall, TheColumnReportsItsLowestLayersTemperatureByBothRelations) {
   ContinuumScene s = main_case();
   s.kinetic.phi_c = 0.591649;
   ColumnOptions o;
   o.base_condition = BaseCondition::calibrated_wall;
   o.wall_table = {{0.0}, {0.12}, {0.2}};
-  EXPECT_EQ(solve_column(s, o).extras.count("T_lowest_layer"), 0u);
+  const ModelResult bare = solve_column(s, o);
+  EXPECT_EQ(bare.extras.count("T_lowest_layer"), 0u);
+  EXPECT_EQ(bare.extras.count("T_lowest_layer_from_slip"), 0u);
   o.wall_table.base_slip_coefficient = {0.09};
+  o.wall_table.lowest_layer_temperature_ratio = {1.7};
   const ModelResult r = solve_column(s, o);
+  // (R1) from its own velocity at 0.5 d, (R2) from its own temperature at 2.5 d
   const double u_b = interpolate(r.profile.z, r.profile.u, kLowestLayerCentre);
   const double tan_t = std::tan(s.theta_deg * std::numbers::pi / 180.0);
-  EXPECT_NEAR(r.extras.at("T_lowest_layer"), std::pow(0.09 * u_b / tan_t, 2), 1e-12 * r.extras.at("T_lowest_layer"));
-  // the shipped table: the smoother the base, the hotter its lowest layer at a given velocity
+  EXPECT_NEAR(r.extras.at("T_lowest_layer_from_slip"), std::pow(0.09 * u_b / tan_t, 2),
+              1e-12 * r.extras.at("T_lowest_layer_from_slip"));
+  const double T_interior = interpolate(r.profile.z, r.profile.T, kInteriorReferenceHeight);
+  EXPECT_NEAR(r.extras.at("T_lowest_layer"), 1.7 * T_interior, 1e-12 * T_interior);
+  // neither feeds back into the solve: the profile is the bare table's
+  EXPECT_EQ(r.summary.u_s, bare.summary.u_s);
+  // the shipped table: the smoother the base, the hotter its lowest layer at a given velocity, and
+  // against the interior above it, hotter than it over the bases that slip, colder over those that do not
   const auto& shipped = calibrated_wall_table();
   ASSERT_EQ(shipped.base_slip_coefficient.size(), shipped.R_a.size());
   EXPECT_GT(shipped.base_slip_coefficient.back(), 5.0 * shipped.base_slip_coefficient.front());
+  ASSERT_EQ(shipped.lowest_layer_temperature_ratio.size(), shipped.R_a.size());
+  EXPECT_GT(shipped.lowest_layer_temperature_ratio.front(), 2.0);
+  EXPECT_LT(shipped.lowest_layer_temperature_ratio.back(), 1.0);
 }
 
 // A 12 d hold-up on roughness R_a with the calibrated bulk, on a wall table of one node.

@@ -38,6 +38,7 @@ continuum::ModelResult solve_with_wall(const TrainingRun& run, const continuum::
   t.softness_R_a.clear();  // the dilation as given, whatever the run's softness
   t.dilation_per_softness.clear();
   t.base_slip_coefficient.clear();  // the interior only
+  t.lowest_layer_temperature_ratio.clear();
   return solve_on_wall(run, scene, std::move(t));
 }
 
@@ -59,6 +60,7 @@ double window_T_rms(const TrainingRun& run, const continuum::Profile& p) {
 
 struct WallNode {
   double dilation, slip_factor, T_rms, slip_needed, layer_work_dissipated;
+  double T_interior;  // the column's T at continuum::kInteriorReferenceHeight, for (R2)
 };
 
 // (W4) 1 where the run's base holds its lowest grains (the paper's no-slip regime), 0 where they slip.
@@ -113,7 +115,8 @@ WallNode measure_wall(const TrainingRun& run, const continuum::CalibratedWallTab
   if (!std::isfinite(slip_needed))
     throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} gives no finite slip", run.name));
   // An interior faster than the DEM's with no slip at all: the wall does not slip.
-  return {dilation, std::max(slip_needed, 0.0), T_rms, slip_needed, chi};
+  return {dilation, std::max(slip_needed, 0.0), T_rms, slip_needed, chi,
+          continuum::interpolate(m.profile.z, m.profile.T, continuum::kInteriorReferenceHeight)};
 }
 
 // (W3) measured on the runs whose base slips (calibrate_command.hpp).
@@ -186,6 +189,16 @@ std::pair<double, double> measure_base_slip_coefficient(const TrainingRun& run) 
   const double C = tan_t * std::sqrt(run.lowest_T) / run.lowest_u;
   const double rel_err = std::hypot(0.5 * run.lowest_T_err / run.lowest_T, run.lowest_u_err / run.lowest_u);
   return {C, C * rel_err};
+}
+
+// (R2) on the run's lowest bin: r = T_b / T_interior, with its standard error from the bin's (the
+// column's T at the reference height is the node's, fitted on many bins).
+std::pair<double, double> measure_lowest_layer_temperature_ratio(const TrainingRun& run, double T_interior) {
+  if (!(run.lowest_T > 0.0) || !(T_interior > 0.0))
+    throw std::runtime_error(fmt::format("calibrate --model column_wall: run {} has no positive T in its lowest bin "
+                                         "or none in its column at {} d", run.name, continuum::kInteriorReferenceHeight));
+  const double r = run.lowest_T / T_interior;
+  return {r, r * run.lowest_T_err / run.lowest_T};
 }
 
 }  // namespace
@@ -263,6 +276,9 @@ ColumnWallCalibration calibrate_column_wall(const std::vector<TrainingRun>& runs
     const auto [C, C_err] = measure_base_slip_coefficient(runs[r]);
     c.table.base_slip_coefficient.push_back(C);
     c.base_slip_coefficient_err.push_back(C_err);
+    const auto [ratio, ratio_err] = measure_lowest_layer_temperature_ratio(runs[r], w.T_interior);
+    c.table.lowest_layer_temperature_ratio.push_back(ratio);
+    c.lowest_layer_temperature_ratio_err.push_back(ratio_err);
   }
   return c;
 }

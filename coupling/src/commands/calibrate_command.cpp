@@ -387,6 +387,9 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
                      t.wall_layer_viscosity, t.wall_layer_mass);
   out += "# (R1) the lowest layer: tan(theta) = C u_b/sqrt(T_b) on each node's lowest bin (0.5 d)\n";
   out += fmt::format("base_slip_coefficient = {}\n", toml_number_array(t.base_slip_coefficient));
+  out += fmt::format("# (R2) the lowest layer: T_b = r T(column, {} d) on each node's lowest bin (0.5 d)\n",
+                     continuum::kInteriorReferenceHeight);
+  out += fmt::format("lowest_layer_temperature_ratio = {}\n", toml_number_array(t.lowest_layer_temperature_ratio));
   out += fmt::format("# (W4) the share of the layer's extra shear work dissipated in place: 1 where the DEM's\n"
                      "# surface velocity is below {} u_s (the base holds its lowest grains)\n",
                      kNoSlipSurfaceVelocity);
@@ -423,9 +426,9 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
          "# it asked for (negative: the interior alone is faster than the DEM; the node then does not slip)\n[nodes]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i)
     out += fmt::format("\"{}\" = {{ R_a = {:.6g}, T_rms_log = {:.4f}, slip_needed = {:.4g}, "
-                       "base_slip_coefficient_err = {:.3g} }}\n",
+                       "base_slip_coefficient_err = {:.3g}, lowest_layer_temperature_ratio_err = {:.3g} }}\n",
                        runs[cal.run_of_node[i]].name, t.R_a[i], cal.T_rms[i], cal.slip_needed[i],
-                       cal.base_slip_coefficient_err[i]);
+                       cal.base_slip_coefficient_err[i], cal.lowest_layer_temperature_ratio_err[i]);
   out += "\n# (model - DEM)/DEM of each training run with the table; u_b_over_u_s is (model - DEM)/u_s\n[training]\n";
   for (std::size_t i = 0; i < t.R_a.size(); ++i) {
     const auto& run = runs[cal.run_of_node[i]];
@@ -441,6 +444,7 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
       others.slip_factor.clear();
       others.base_slip_coefficient.clear();
       others.layer_work_dissipated.clear();
+      others.lowest_layer_temperature_ratio.clear();
       for (std::size_t k = 0; k < t.R_a.size(); ++k)
         if (k != i) {
           others.R_a.push_back(t.R_a[k]);
@@ -448,6 +452,7 @@ int write_column_wall(const CalibrateRequest& req, const std::vector<TrainingRun
           others.slip_factor.push_back(t.slip_factor[k]);
           others.base_slip_coefficient.push_back(t.base_slip_coefficient[k]);
           others.layer_work_dissipated.push_back(t.layer_work_dissipated[k]);
+          others.lowest_layer_temperature_ratio.push_back(t.lowest_layer_temperature_ratio[k]);
         }
       const auto& run = runs[cal.run_of_node[i]];
       std::string line;

@@ -224,6 +224,8 @@ std::string describe_case(const Case& c) {
   line(out, "column.wall_layer_mass", g(wall.wall_layer_mass), "mass of the wall layer (d)");
   line(out, "column.wall_base_slip_coefficient", toml_number_array(wall.base_slip_coefficient),
        "(R1) tan(theta) = C u_b/sqrt(T_b) in the lowest layer");
+  line(out, "column.wall_lowest_layer_temperature_ratio", toml_number_array(wall.lowest_layer_temperature_ratio),
+       "(R2) T_b = r T(2.5 d) in the lowest layer");
   line(out, "column.wall_layer_work_dissipated", toml_number_array(wall.layer_work_dissipated),
        "(W4) share of the layer's extra shear work dissipated in place");
   line(out, "column.wall_softness_R_a", toml_number_array(wall.softness_R_a), "where the softness slope was measured");

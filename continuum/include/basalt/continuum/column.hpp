@@ -122,11 +122,13 @@ enum class BaseCondition {
 // softness of the runs the nodes were measured on. Empty: the dilation does not depend on it.
 //
 // The lowest layer (the DEM's lowest bin, z < d) is not a kinetic-theory state, so its
-// temperature is not the column's T there: it follows the base's slip relation (R1)
-// mu = C(R_a) u_b/sqrt(T_b), with mu = tan(theta) in steady flow, u_b the velocity at 0.5 d and
-// C = base_slip_coefficient at each node (piecewise linear in R_a, held outside); see
-// lowest_layer_temperature and docs/column-calibrated-wall.md, "The lowest layer's temperature".
-// Empty: not modelled.
+// temperature is not the column's T there. Two measured relations give it (docs/column-calibrated-wall.md,
+// "The lowest layer's temperature"): (R2) T_b = r(R_a) T(kInteriorReferenceHeight), the layer's
+// temperature in units of the interior's where the column's T is the DEM's, r =
+// lowest_layer_temperature_ratio at each node (its logarithm piecewise linear in R_a, held
+// outside); and the base's slip relation (R1) mu = C(R_a) u_b/sqrt(T_b), with mu = tan(theta) in
+// steady flow, u_b the velocity at 0.5 d and C = base_slip_coefficient at each node (piecewise
+// linear in R_a, held outside). Empty: not modelled.
 //
 // (W4) Where the base holds its lowest grains, the wall layer's extra shear work (1 - omega) S
 // gammadot (the work beyond what kinetic theory's viscosity produces at that shear rate) is
@@ -140,6 +142,7 @@ struct CalibratedWallTable {
   double reference_softness = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> base_slip_coefficient{};
   std::vector<double> layer_work_dissipated{};
+  std::vector<double> lowest_layer_temperature_ratio{};
 };
 // The logistic edge of the wall layer, in units of d of mass: a smooth step for Newton, narrow
 // against the layer (its mass 0.6-1 d).
@@ -158,10 +161,18 @@ CalibratedWallState calibrated_wall_state(const CalibratedWallTable& table, doub
                                           double softness = std::numeric_limits<double>::quiet_NaN());
 // The centre of the lowest layer, where (R1) holds: the middle of the DEM's lowest bin of d.
 inline constexpr double kLowestLayerCentre = 0.5;
+// The lowest height at which the calibrated column's T is the DEM's: the centre of the lowest bin
+// of the window the wall's dilation is fitted on (the layers below are the wall layer's).
+inline constexpr double kInteriorReferenceHeight = 2.5;
+// (R2) the lowest layer's temperature from the interior's: T_b = r(R_a) T_interior, T_interior the
+// column's T at kInteriorReferenceHeight. NaN when the table has no lowest_layer_temperature_ratio.
+// Throws std::invalid_argument for ratios that are not one per node, finite and > 0, or a
+// T_interior that is not finite and > 0.
+double lowest_layer_temperature_from_interior(const CalibratedWallTable& table, double R_a, double T_interior);
 // (R1) solved for the lowest layer's temperature: T_b = (C(R_a) u_b / tan(theta))^2, u_b the
 // velocity at kLowestLayerCentre. NaN when the table has no base_slip_coefficient. Throws
 // std::invalid_argument for coefficients that are not one per node and > 0, or tan(theta) <= 0.
-double lowest_layer_temperature(const CalibratedWallTable& table, double R_a, double u_b, double tan_theta);
+double lowest_layer_temperature_from_slip(const CalibratedWallTable& table, double R_a, double u_b, double tan_theta);
 
 // Verification only: the method of manufactured solutions adds sources to the two ODEs and
 // prescribes the end fluxes. With it set the solve is a pure numerical test.

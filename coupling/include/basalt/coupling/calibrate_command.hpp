@@ -81,7 +81,7 @@ KineticCalibration calibrate_kinetic(const std::vector<TrainingRun>& runs);
 // (above the DEM's wall layer, where the closures hold; golden-section search); the slip factor
 // then shifts the column's velocity onto the DEM's bins from kWallWindowLow up (all but the top
 // bin, mean difference of bin averages). Throws std::runtime_error when a run's column fails.
-inline constexpr double kWallWindowLow = 2.5, kWallWindowHigh = 6.5;
+inline constexpr double kWallWindowLow = continuum::kInteriorReferenceHeight, kWallWindowHigh = 6.5;
 // The wall layer (W3) is measured first, from the training runs whose base slips (base_slips):
 // its viscosity factor is their mean wall_layer_shear_ratio, its
 // mass their mean wall_layer_mass. On a base that does not slip the lowest bins are a cold layer
@@ -93,6 +93,7 @@ struct ColumnWallCalibration {
   std::vector<double> T_rms;             // each node's rms of ln(T_column/T_DEM) in the window
   std::vector<double> slip_needed;       // the slip factor each node asked for (< 0: none fits)
   std::vector<double> base_slip_coefficient_err;  // standard error of each node's C in (R1)
+  std::vector<double> lowest_layer_temperature_ratio_err;  // standard error of each node's r in (R2)
   std::vector<std::size_t> layer_runs;   // the runs that measured the wall layer
   double wall_layer_viscosity_sd = 0;    // their standard deviation about the mean
 };
