@@ -51,11 +51,16 @@ run_one() {
   bash "$root/scripts/unpark.sh" "$kind" "$name" "$dir"
   echo "[$name] started $(date -u +%FT%TZ)"
   local rc=0
-  echo "== $(date -u +%FT%TZ) $(tail -1 "$work/bin/REVISION")" >>"$dir/log.txt"
+  local current
+  current=$(tail -1 "$work/bin/REVISION")
+  echo "== $(date -u +%FT%TZ) $current" >>"$dir/log.txt"
+  # the binaries that ran this case, one line each: the campaign's REVISION lists every binary
+  # it ever had, most of which never touched this case
+  [ "$(tail -1 "$dir/REVISION" 2>/dev/null)" = "$current" ] || echo "$current" >>"$dir/REVISION"
   nice -n 5 "$bin" compare "$case" --out "$dir" --resume --quiet >>"$dir/log.txt" 2>&1 || rc=$?
   [ -f "$work/STOP" ] && { echo "[$name] stopped, resumes on the next start"; return 0; }
   if [ $rc -ne 0 ]; then echo "[$name] basalt compare exited $rc (see $dir/log.txt)"; return 0; fi
-  bash "$root/scripts/store_run.sh" "$case" "$dir" "$work/bin/REVISION"
+  bash "$root/scripts/store_run.sh" "$case" "$dir" "$dir/REVISION" "$work/bin"
 }
 export -f run_one
 export root work bin

@@ -48,7 +48,9 @@ for ck in out/*/*/dem/checkpoint.bin; do  # campaign.sh: WORK/<case>/dem/
   name=$(basename "$dir")
   kind=validation  # the folder of its case file: validation, sensitivity, ...
   for k in cases/*/; do [ -f "$k$name.toml" ] && kind=$(basename "$k"); done
-  park_one "$kind" "$name" "$dir" "$(dirname "$dir")/bin/REVISION"
+  revision=$dir/REVISION  # the binaries that ran this case (campaign.sh); older runs: the campaign's
+  [ -f "$revision" ] || revision=$(dirname "$dir")/bin/REVISION
+  park_one "$kind" "$name" "$dir" "$revision"
 done
 for ck in out/*/*/checkpoint.bin; do  # slope_run.sh: WORK/<name>/
   dir=${ck%/checkpoint.bin}

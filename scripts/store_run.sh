@@ -1,16 +1,17 @@
 #!/usr/bin/env bash
 # Store a finished `basalt compare` run in the repository with its provenance:
-#   bash scripts/store_run.sh CASE.toml RUN_DIR REVISION_FILE
+#   bash scripts/store_run.sh CASE.toml RUN_DIR REVISION_FILE [BIN_DIR]
 # CASE.toml is cases/<kind>/<name>.toml (kind: validation, sensitivity, ...); RUN_DIR the
 # --out directory of `basalt compare CASE.toml --out RUN_DIR --resume`; REVISION_FILE the lines
-# naming the executables that ran it (one per binary, as scripts/campaign.sh writes them).
+# naming the executables that ran it (one per binary, as scripts/campaign.sh writes them);
+# BIN_DIR the folder of the executable that ran it last (default: REVISION_FILE's folder).
 # The outputs (profiles, summaries, series, error tables, figures; no checkpoints, no particle
 # data) go to cases/reference/<kind>/<name>/ with PROVENANCE.md (code, case, seed, machine,
 # wall time); the run's parked archive, if any, is removed. The copy is made beside the
 # destination and moved into place, so a stored directory is whole or absent.
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
-case=$1 dir=$2 revision=$3
+case=$1 dir=$2 revision=$3 bindir=${4:-$(dirname "$3")}
 name=$(basename "$case" .toml)
 kind=$(basename "$(dirname "$case")")
 dest=$root/cases/reference/$kind/$name
@@ -56,5 +57,5 @@ rm -rf "$dest" && mv "$dest.tmp" "$dest"
 rm -f "$root/cases/in_progress/$kind/$name.tar.xz"
 # the comparison again from the stored copy by the binary that ran it, so that the outputs name
 # the DEM run by its path in the checkout
-bash "$root/scripts/recompare.sh" "$(dirname "$revision")" "cases/reference/$kind/$name" >/dev/null
+bash "$root/scripts/recompare.sh" "$bindir" "cases/reference/$kind/$name" >/dev/null
 echo "[$name] stored in cases/reference/$kind/$name $(date -u +%FT%TZ)"
