@@ -14,16 +14,10 @@ basal friction of the moving bins, -sum tau_b / sum sigma_b. A single row is one
 contact forces, noisy bin by bin; the sums over faces are what the table reports.
 """
 import argparse
-import csv
 import os
 import sys
 
-
-def read(path):
-    with open(path) as f:
-        rows = [r for r in csv.reader(line for line in f if not line.startswith("#"))]
-    header, body = rows[0], rows[1:]
-    return [dict(zip(header, map(float, r))) for r in body]
+from fields_csv import read_rows
 
 
 def by_time(rows):
@@ -45,7 +39,7 @@ def main():
     for f in (fields_csv, stress_csv):
         if not os.path.isfile(f):
             sys.exit(f"release_stress.py: no {f} (a release run with output.fields_stress = true)")
-    fields, stress = by_time(read(fields_csv)), by_time(read(stress_csv))
+    fields, stress = by_time(read_rows(fields_csv)), by_time(read_rows(stress_csv))
     print("| t (sqrt(d/g)) | K, wet faces | K, moving | K, resting | mu_b, moving bins | wet faces |")
     print("|---|---|---|---|---|---|")
     for i, t in enumerate(sorted(stress)):

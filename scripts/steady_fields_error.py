@@ -11,16 +11,11 @@ L2 errors of h and u, and the mean u of both. A model that carries a travelling 
 its mean state this way, not on one phase of the wave. Prints one line.
 """
 import argparse
-import csv
 import math
 import os
 import sys
 
-
-def read(path):
-    with open(path) as f:
-        rows = list(csv.reader(line for line in f if not line.startswith("#")))
-    return [dict(zip(rows[0], map(float, r))) for r in rows[1:]]
+from fields_csv import read_rows
 
 
 def interpolate(xs, ys, x):
@@ -47,7 +42,7 @@ def main():
             sys.exit(f"steady_fields_error.py: no {f}")
     if not a.last > 0:
         sys.exit("steady_fields_error.py: --last must be > 0")
-    dem, model = read(dem_file), read(model_file)
+    dem, model = read_rows(dem_file), read_rows(model_file)
     t_end = max(r["t"] for r in model)
     sums = {}
     for r in model:
