@@ -28,6 +28,7 @@
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
+#include "basalt/coupling/shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
@@ -250,6 +251,10 @@ int main(int argc, char** argv) {
   compare_fields->add_option("--out", out, "output directory")->required();
   compare_fields->add_option("--wet-h", wet_h, "depth (d) above which a bin holds material (default 0.5)")
       ->check(CLI::PositiveNumber);
+  auto* shear = app.add_subcommand("shear", "DEM rheometer: homogeneous simple shear at constant volume (docs/dem-simple-shear.md)");
+  shear->add_option("case", case_path, "rheometer case file (TOML: name, [particles], [shear])")->required();
+  shear->add_option("--out", out, "output directory")->required();
+  shear->add_flag("--quiet", quiet, "no progress lines");
   auto* shallow = app.add_subcommand("shallow", "depth-averaged flow along the slope (docs/shallow.md)");
   shallow->add_option("case", case_path, "depth-averaged case file (TOML)")->required();
   shallow->add_option("--out", out, "output directory")->required();
@@ -362,6 +367,7 @@ int main(int argc, char** argv) {
       return coupling::compare_command(coupling::load_case(case_path), out, req);
     }
     if (*compare_fields) return coupling::compare_fields_command(fields_ref, fields_model, out, wet_h);
+    if (*shear) return coupling::shear_command(coupling::load_shear_case(case_path), out, quiet);
     if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
     if (*shallow_closures) {
       closures_req.out = closures_out;

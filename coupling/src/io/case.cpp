@@ -484,6 +484,8 @@ Case::Series read_series(const Section& s) {
 
 }  // namespace
 
+Case::Particles case_sections::read_particles_section(const Section& s) { return read_particles(s); }
+
 namespace {
 
 // Puts an override (dotted key, TOML value text) into the parsed file, creating its tables.
