@@ -15,3 +15,4 @@ basalt_add_test(test_dem_slope_scenes SOURCES test_slope_scenes.cpp LIBS basalt_
 basalt_add_test(test_dem_simd SOURCES test_simd.cpp LIBS basalt_dem)
 basalt_add_test(test_dem_simd_flow SOURCES test_simd_flow.cpp LIBS basalt_dem LABEL slow)
 basalt_add_test(test_dem_simd_select SOURCES test_simd_select.cpp LIBS basalt_dem)
+basalt_add_test(test_dem_simple_shear SOURCES test_simple_shear.cpp LIBS basalt_dem)

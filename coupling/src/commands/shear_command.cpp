@@ -119,7 +119,7 @@ ShearCase load_shear_case(const std::string& path) {
 }
 
 const std::vector<std::string>& shear_quantity_names() {
-  static const std::vector<std::string> names{"P", "tau", "T", "mu", "I", "alpha", "P_over_rho_T", "viscosity",
+  static const std::vector<std::string> names{"P", "p_mean", "tau", "T", "mu", "I", "alpha", "P_over_rho_T", "viscosity",
                                               "N1", "N2", "asymmetry", "contacts", "sliding", "spin_over_T"};
   return names;
 }
@@ -139,8 +139,11 @@ ShearRheology shear_rheology(const dem::Material& material, const dem::SimpleShe
   const double rho = material.density, d = result.mean_diameter, gd = spec.shear_rate;
   ShearRheology r;
   r.estimate = avg.estimate([&](std::span<const double> m) {
-    const double P = (m[0] + m[4] + m[8]) / 3.0, tau = -m[2], T = m[9];
+    // P is the normal stress on the planes of constant z, as in the chute's profiles (sigma_zz)
+    // and the column (N = f1 T); p_mean the trace's third
+    const double P = m[8], p_mean = (m[0] + m[4] + m[8]) / 3.0, tau = -m[2], T = m[9];
     return std::vector<double>{P,
+                               p_mean,
                                tau,
                                T,
                                tau / P,
@@ -207,11 +210,11 @@ int shear_command(const ShearCase& c, const fs::path& out, bool quiet) {
 
   std::string csv = fmt::format("# case: {}\n# model: dem_simple_shear\n# source: {}\n# code: basalt {}\n", c.name,
                                 c.source, code_version());
-  csv += "strain,P,tau,T,mu,contacts,sliding,max_overlap\n";
+  csv += "strain,S_xx,S_yy,P,tau,T,mu,contacts,sliding,max_overlap\n";
   for (const auto& s : result.samples) {
-    const double P = (s.S[0] + s.S[4] + s.S[8]) / 3.0, tau = -s.S[2];
-    csv += fmt::format("{:.6g},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.6g}\n", s.strain, P, tau, s.T, tau / P,
-                       s.contacts_per_particle, s.sliding_fraction, s.max_overlap);
+    const double P = s.S[8], tau = -s.S[2];
+    csv += fmt::format("{:.6g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.8g},{:.6g},{:.6g},{:.6g}\n", s.strain, s.S[0],
+                       s.S[4], P, tau, s.T, tau / P, s.contacts_per_particle, s.sliding_fraction, s.max_overlap);
   }
   write_file_atomically(out / "series.csv", csv);
   if (!quiet) {
@@ -219,7 +222,7 @@ int shear_command(const ShearCase& c, const fs::path& out, bool quiet) {
     const auto& e = r.estimate.error;
     std::cout << fmt::format("shear {}: phi = {:.4f}  mu = {:.4f} +- {:.4f}  I = {:.4f} +- {:.4f}  alpha = {:.4f} +- "
                              "{:.4f}  P/(rho T) = {:.2f}  ({:.0f} s) -> {}\n",
-                             c.name, r.solid_fraction, v[3], e[3], v[4], e[4], v[5], e[5], v[6], wall, out.string());
+                             c.name, r.solid_fraction, v[4], e[4], v[5], e[5], v[6], e[6], v[7], wall, out.string());
   }
   return 0;
 }

@@ -35,7 +35,8 @@ struct ShearRheology {
   BlockedEstimate estimate;
   double solid_fraction = 0, box_over_d = 0, mean_diameter = 0;
 };
-// P, tau, T [SI]; mu = tau/P; I = gammadot d/sqrt(P/rho); alpha = sqrt(T)/(gammadot d);
+// P = S_zz, the normal stress on the planes of constant z (the chute profiles' and the column's
+// P), p_mean = trace(S)/3, tau, T [SI]; mu = tau/P; I = gammadot d/sqrt(P/rho); alpha = sqrt(T)/(gammadot d);
 // P_over_rho_T = P/(rho T) (kinetic theory's f1); viscosity = tau/(rho d sqrt(T) gammadot) (f2);
 // N1 = (S_xx - S_zz)/P, N2 = (S_zz - S_yy)/P (normal stress differences over P, S = -sigma, x the
 // flow, z the gradient direction); asymmetry = (S_zx - S_xz)/(2 tau); contacts (per particle),
