@@ -564,6 +564,33 @@ export_writes_the_lammps_deck)
   [[ -x $work/deck/contacts_to_basalt.py ]] || fail "converter not executable"
   python3 -m py_compile "$work/deck/contacts_to_basalt.py" || fail "converter does not compile"
   ;;
+shear_writes_the_rheology)
+  # a short rheometer run of a shipped case: every quantity with a finite value and error, the series
+  sed -e 's/^particles = 2000/particles = 300/' -e 's/^strain_develop = 8.0/strain_develop = 1.0/' \
+      -e 's/^strain_average = 30.0/strain_average = 3.0/' "$src/cases/rheometer/phi0.560.toml" >"$work/s.toml"
+  "$basalt" shear "$work/s.toml" --out "$work/o" --quiet || fail "exit $?"
+  [[ -f $work/o/shear.json && -f $work/o/series.csv ]] || fail "files missing"
+  for k in P p_mean tau T mu I alpha P_over_rho_T viscosity N1 N2 asymmetry contacts sliding spin_over_T; do
+    grep -Eq "\"$k\": [0-9.e+-]+,$" "$work/o/shear.json" || fail "no finite $k: $(grep "\"$k\"" "$work/o/shear.json")"
+    grep -Eq "\"${k}_err\": [0-9.e+-]+,$" "$work/o/shear.json" || fail "no finite ${k}_err"
+  done
+  grep -q '"solid_fraction": 0.56,' "$work/o/shear.json" || fail "solid fraction"
+  grep -q '^strain,S_xx,S_yy,P,tau,T,mu,contacts,sliding,max_overlap$' "$work/o/series.csv" || fail "series header"
+  # samples fall on whole steps, every round(0.05/(gammadot dt)) = 256 steps (a strain of 0.0499)
+  n=$(grep -c '^[0-9]' "$work/o/series.csv")
+  (( n >= 59 && n <= 61 )) || fail "$n samples over a strain of 3 every 0.05"
+  ;;
+shear_refuses_bad_case)
+  sed 's/^solid_fraction = 0.560/solid_fraction = 0.7/' "$src/cases/rheometer/phi0.560.toml" >"$work/b.toml"
+  "$basalt" shear "$work/b.toml" --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc, want 2"
+  grep -q "b.toml:[0-9]*: shear.solid_fraction = 0.7: must be in (0.05, 0.66)" "$work/err" || fail "message: $(cat "$work/err")"
+  printf 'name = "x"\n[particles]\nd = 0.005\ndensity = 2650.0\nyoungs_modulus = 5e7\npoisson_ratio = 0.4\nrestitution = 0.8\nfriction = 0.5\n[shear]\nsolid_fraction = 0.5\nshear_rat = 10\n' >"$work/c.toml"
+  "$basalt" shear "$work/c.toml" --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc, want 2"
+  grep -q "shear.shear_rat = 10: unknown key in \[shear\]; did you mean 'shear.shear_rate'?" "$work/err" || fail "message: $(cat "$work/err")"
+  [[ ! -e $work/o/shear.json ]] || fail "wrote a result for a refused case"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"
