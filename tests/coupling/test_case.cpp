@@ -20,6 +20,7 @@
 #include "basalt/coupling/case.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
+#include "basalt/coupling/shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
@@ -93,6 +94,10 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
     }
     if (e.path().parent_path().filename() == "shallow") {  // depth-averaged scenes (docs/shallow.md)
       ASSERT_NO_THROW(load_shallow_case(e.path().string())) << e.path();
+      continue;
+    }
+    if (e.path().parent_path().filename() == "rheometer") {  // the rheometer's (docs/dem-simple-shear.md)
+      ASSERT_NO_THROW(load_shear_case(e.path().string())) << e.path();
       continue;
     }
     Case c;
