@@ -99,15 +99,7 @@ constexpr std::size_t kChannels = 13;
 }  // namespace
 
 ShearCase parse_shear_case(std::string_view text, const std::string& source_name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
-                    static_cast<int>(e.source().begin.column), "", "",
-                    fmt::format("TOML syntax error: {}", e.description()));
-  }
-  return read_shear(root, source_name, text);
+  return read_shear(toml_input::parse_document(text, source_name), source_name, text);
 }
 
 ShearCase load_shear_case(const std::string& path) {

@@ -250,14 +250,7 @@ SweepAxis read_axis(const SweepSpec& s, const Table& a) {
 }  // namespace
 
 SweepSpec parse_sweep(std::string_view text, const std::string& path) {
-  toml::table root;
-  try {
-    root = toml::parse(text, path);
-  } catch (const toml::parse_error& e) {
-    throw CaseError(path, static_cast<int>(e.source().begin.line),
-                    static_cast<int>(e.source().begin.column), "", "",
-                    std::string("TOML syntax error: ") + std::string(e.description()));
-  }
+  const toml::table root = toml_input::parse_document(text, path);
   // Read like every basalt file (toml_section.hpp): the same messages, the same "did you mean".
   const toml_input::Doc doc{path, toml_input::split_lines(text)};
   const Table top(doc, &root, "", 1);

@@ -554,14 +554,7 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
 Case parse_case(std::string_view toml_text, const std::string& source_name,
                 const std::vector<CaseOverride>& overrides) {
   Doc doc{source_name, split_lines(toml_text)};
-  toml::table root;
-  try {
-    root = toml::parse(toml_text, std::string_view(source_name));
-  } catch (const toml::parse_error& e) {
-    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
-                    static_cast<int>(e.source().begin.column), "", "",
-                    fmt::format("TOML syntax error: {}", e.description()));
-  }
+  toml::table root = parse_document(toml_text, source_name);
   for (const auto& o : overrides) apply_override(root, source_name, o);
   try {
     return read_case(root, doc, source_name);

@@ -307,14 +307,7 @@ ShallowCase read(const toml::table& root, const std::string& file, std::string_v
 }  // namespace
 
 ShallowCase parse_shallow_case(std::string_view text, const std::string& source_name) {
-  toml::table root;
-  try {
-    root = toml::parse(text, source_name);
-  } catch (const toml::parse_error& e) {
-    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
-                    static_cast<int>(e.source().begin.column), "", "", std::string(e.description()));
-  }
-  return read(root, source_name, text);
+  return read(toml_input::parse_document(text, source_name), source_name, text);
 }
 
 ShallowCase load_shallow_case(const std::string& path) {

@@ -304,6 +304,17 @@ inline std::int64_t integer_in(const Section& s, std::string_view key, std::int6
   return i->get();
 }
 
+// The TOML document of a file, or a CaseError at the syntax error's line and column.
+inline toml::table parse_document(std::string_view text, const std::string& source_name) {
+  try {
+    return toml::parse(text, std::string_view(source_name));
+  } catch (const toml::parse_error& e) {
+    throw CaseError(source_name, static_cast<int>(e.source().begin.line),
+                    static_cast<int>(e.source().begin.column), "", "",
+                    fmt::format("TOML syntax error: {}", e.description()));
+  }
+}
+
 inline std::vector<std::string> split_lines(std::string_view text) {
   std::vector<std::string> lines;
   std::size_t start = 0;
