@@ -83,7 +83,11 @@ def main():
                      f"{r['mu']:.4f} ± {r['mu_err']:.4f} | {r['I']:.4f} ± {r['I_err']:.4f} | "
                      f"{r['alpha']:.4f} ± {r['alpha_err']:.4f} | {r['P_over_rho_T']:.1f} | {r['viscosity']:.2f} | "
                      f"{r['N1']:+.3f} | {r['N2']:+.3f} | {r['contacts']:.2f} | {r['sliding']:.2f} |")
-    rate = sorted((r for r in runs if "rate" not in r["name"]), key=lambda r: r["I"])
+    # the series: one run per solid fraction at the campaign's pressure; the others (another
+    # pressure, box or size spread: a suffix after the solid fraction) are checks of it
+    rate = sorted((r for r in runs if "_" not in r["name"]), key=lambda r: r["I"])
+    if len(rate) < 4:
+        raise SystemExit(f"rheometer_report: {len(rate)} runs of the series under {args.rheometer}; the fits need 4")
     Is = np.array([r["I"] for r in rate])
     mus = np.array([r["mu"] for r in rate])
     alphas = np.array([r["alpha"] for r in rate])
@@ -111,6 +115,21 @@ def main():
         mu = math.tan(math.radians(th))
         inv = lambda a, b, c: c * (mu - a) / (b - mu)  # noqa: E731
         lines.append(f"| {th} | {mu:.4f} | {inv(ms, m2, i0):.4f} | {inv(*paper):.4f} |")
+    # phi(I) = phi_max - b I (the paper's eq. 4.2, linear), unweighted
+    phis = np.array([r["solid_fraction"] for r in rate])
+    b, a = np.polyfit(Is, phis, 1)
+    lines += ["", f"phi(I) = phi_max - b I (the paper's eq. 4.2) through the same runs: phi_max = {a:.4f}, b = {-b:.4f} "
+              f"(rms residual {np.sqrt(np.mean((phis - (a + b * Is)) ** 2)):.4f}); the paper's 0.58 and 0.14."]
+    checks = [r for r in runs if "_" in r["name"]]
+    if checks:
+        lines += ["", "## Checks of the series", "",
+                  "Each against the series interpolated (linearly in I) to its own I: the change of mu, and of the",
+                  "solid fraction at that I.", "",
+                  "| run | phi | I | mu | mu of the series at that I | phi of the series at that I |", "|---|---|---|---|---|---|"]
+        for r in checks:
+            lines.append(f"| {r['name']} | {r['solid_fraction']:.3f} | {r['I']:.4f} ± {r['I_err']:.4f} | "
+                         f"{r['mu']:.4f} ± {r['mu_err']:.4f} | {float(np.interp(r['I'], Is, mus)):.4f} | "
+                         f"{float(np.interp(r['I'], Is, phis)):.4f} |")
     lines += ["", "## The chute's bulk at the same friction", "",
               "The chute's steady layers have mu = tan(theta) at every depth; the rheometer's I and alpha at that",
               "mu are interpolated (linearly in mu) between its runs; the closures' homogeneous shear at that mu",
@@ -139,7 +158,7 @@ def main():
     if plt is not None:
         fig, ax = plt.subplots(1, 3, figsize=(13, 4))
         for r in runs:
-            mk = "s" if "rate" in r["name"] else "o"
+            mk = "s" if "_" in r["name"] else "o"
             ax[0].errorbar(r["I"], r["mu"], xerr=r["I_err"], yerr=r["mu_err"], fmt=mk, color="k", ms=4)
             ax[1].errorbar(r["I"], r["alpha"], xerr=r["I_err"], yerr=r["alpha_err"], fmt=mk, color="k", ms=4)
             ax[2].plot(r["solid_fraction"], r["P_over_rho_T"], mk, color="k", ms=4)
@@ -156,7 +175,7 @@ def main():
         from matplotlib.lines import Line2D
         ax[0].legend([Line2D([], [], color="C0"), Line2D([], [], marker="o", ls="", color="k"),
                       Line2D([], [], marker="s", ls="", color="k"), Line2D([], [], marker="^", ls="", color="C1")],
-                     ["column's closures, homogeneous shear", "rheometer, P near 700 Pa", "rheometer, 4x the pressure",
+                     ["column's closures, homogeneous shear", "rheometer, P near 700 Pa", "rheometer, checks (pressure, box, sizes)",
                       "chute, middle half (H = 20 d)"], fontsize=7)
         fig.tight_layout()
         fig.savefig(os.path.join(args.figures, "rheometer_vs_chute.png"), dpi=110)
