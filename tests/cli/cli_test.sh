@@ -590,6 +590,10 @@ shear_refuses_bad_case)
   [[ $rc == 2 ]] || fail "exit $rc, want 2"
   grep -q "shear.shear_rat = 10: unknown key in \[shear\]; did you mean 'shear.shear_rate'?" "$work/err" || fail "message: $(cat "$work/err")"
   [[ ! -e $work/o/shear.json ]] || fail "wrote a result for a refused case"
+  sed 's/^dt = 1.0e-5/dt = 5.0e-5/' "$src/cases/rheometer/phi0.560.toml" >"$work/d.toml"
+  "$basalt" shear "$work/d.toml" --out "$work/o" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "exit $rc, want 2 for a dt that does not resolve a contact"
+  grep -q "d.toml:[0-9]*: shear.dt = 5.0e-5: resolves a collision of the smallest grains at 5 gammadot d = 0.487 m/s in [0-9.]* steps; it needs at least 20" "$work/err" || fail "message: $(cat "$work/err")"
   ;;
 *) fail "unknown test" ;;
 esac

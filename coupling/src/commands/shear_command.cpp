@@ -15,6 +15,7 @@
 #include "../io/toml_section.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
+#include "basalt/dem/contact_law.hpp"
 
 namespace basalt::coupling {
 
@@ -22,6 +23,8 @@ namespace fs = std::filesystem;
 using toml_input::Section;
 
 namespace {
+
+constexpr double kMinStepsPerContact = 20.0;  // as the chute cases' time-step check asks
 
 ShearCase read_shear(const toml::table& root, const std::string& file, std::string_view text) {
   const toml_input::Doc doc{file, toml_input::split_lines(text)};
@@ -84,6 +87,19 @@ ShearCase read_shear(const toml::table& root, const std::string& file, std::stri
   if (!(p.shear_rate * p.dt <= 1e-3))
     s.fail("shear_rate", fmt::format("times dt = {} s is {}; it must be <= 1e-3 (at least 1000 steps per unit of "
                                      "strain)", p.dt, p.shear_rate * p.dt));
+  // The contacts must be resolved: a head-on collision of two of the smallest grains at five times
+  // the shear's velocity difference across a grain, gammadot d (5 to 10 times the velocity
+  // fluctuations sqrt(T) = (0.5 - 1.1) gammadot d of the stored runs), lasts kMinStepsPerContact
+  // steps at least
+  const auto& m = c.particles;
+  const double r = 0.5 * m.d * (1.0 - m.size_spread), mass = m.density * 4.0 / 3.0 * 3.141592653589793 * r * r * r;
+  const double E_star = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
+  const double v = 5.0 * p.shear_rate * m.d;
+  const double steps = dem::hertz_contact_time(0.5 * mass, 0.5 * r, E_star, v) / p.dt;
+  if (!(steps >= kMinStepsPerContact))
+    s.fail(s.has("dt") ? "dt" : "shear_rate",
+           fmt::format("resolves a collision of the smallest grains at 5 gammadot d = {:.3g} m/s in {:.1f} steps; it "
+                       "needs at least {} (a smaller dt or shear rate)", v, steps, kMinStepsPerContact));
   return c;
 }
 
