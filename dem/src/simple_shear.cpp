@@ -8,6 +8,7 @@
 #include <random>
 #include <stdexcept>
 #include <string>
+#include <utility>
 
 #include "basalt/dem/contact_law.hpp"
 
@@ -26,6 +27,56 @@ int lees_edwards_separation(const double a[3], const double b[3], double B, doub
   sep[1] = dy;
   sep[2] = dz;
   return iz;
+}
+
+std::vector<std::pair<std::uint32_t, std::uint32_t>> lees_edwards_pairs(
+    const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
+    const std::vector<double>& r, double B, double delta, double skin, double r_max) {
+  // Cells of side >= the largest pair cutoff 2 r_max + skin: a partner lies in the neighbouring
+  // cells, across z in those the shifted image's reach covers along x.
+  const int nc = std::max(3, static_cast<int>(std::floor(B / (2.0 * r_max + skin))));
+  const double h = B / nc;
+  const std::size_t N = x.size(), ncell = static_cast<std::size_t>(nc) * nc * nc;
+  auto index = [&](double v) { return std::min(nc - 1, std::max(0, static_cast<int>(std::floor(v / h)))); };
+  auto wrap = [nc](int c) { return ((c % nc) + nc) % nc; };
+  std::vector<std::uint32_t> start(ncell + 1, 0), items(N), cell(N);
+  for (std::size_t i = 0; i < N; ++i) {
+    cell[i] = static_cast<std::uint32_t>((index(z[i]) * nc + index(y[i])) * nc + index(x[i]));
+    ++start[cell[i] + 1];
+  }
+  for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (std::size_t i = 0; i < N; ++i) items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+  }
+  std::vector<std::pair<std::uint32_t, std::uint32_t>> pairs;
+  std::vector<std::uint32_t> near;
+  for (std::uint32_t i = 0; i < N; ++i) {
+    near.clear();
+    const int cz = static_cast<int>(cell[i] / (static_cast<std::uint32_t>(nc) * nc)), cy = static_cast<int>(cell[i] / nc) % nc;
+    for (int dz = -1; dz <= 1; ++dz) {
+      // the box above sits delta further along x, the box below delta less: the x cells of j
+      // whose image (x_j + shift) lies within h of x_i
+      const double shift = cz + dz >= nc ? delta : (cz + dz < 0 ? -delta : 0.0);
+      const int x_lo = static_cast<int>(std::floor((x[i] - h - shift) / h)), x_hi = static_cast<int>(std::floor((x[i] + h - shift) / h));
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int qx = x_lo; qx <= x_hi; ++qx) {
+          const std::size_t q = static_cast<std::size_t>((wrap(cz + dz) * nc + wrap(cy + dy)) * nc + wrap(qx));
+          for (std::uint32_t k = start[q]; k < start[q + 1]; ++k)
+            if (items[k] > i) near.push_back(items[k]);
+        }
+    }
+    std::sort(near.begin(), near.end());
+    const double a[3] = {x[i], y[i], z[i]};
+    for (const std::uint32_t j : near) {
+      const double b[3] = {x[j], y[j], z[j]};
+      double sep[3];
+      lees_edwards_separation(a, b, B, delta, sep);
+      const double rc = r[i] + r[j] + skin;
+      if (sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2] < rc * rc) pairs.emplace_back(i, j);
+    }
+  }
+  return pairs;
 }
 
 namespace {
@@ -223,22 +274,13 @@ class Rheometer {
 
   void rebuild() {
     PairList fresh;
-    const std::size_t N = g_.size();
-    std::size_t old = 0;  // the old list is sorted by (i, j): carry each history over by a merge
-    for (std::uint32_t i = 0; i < N; ++i) {
-      const double a[3] = {g_.x[i], g_.y[i], g_.z[i]};
-      for (std::uint32_t j = i + 1; j < N; ++j) {
-        const double b[3] = {g_.x[j], g_.y[j], g_.z[j]};
-        double sep[3];
-        lees_edwards_separation(a, b, B_, offset_, sep);
-        const double rc = g_.r[i] + g_.r[j] + skin_;
-        if (sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2] >= rc * rc) continue;
-        fresh.i.push_back(i);
-        fresh.j.push_back(j);
-        while (old < list_.i.size() && (list_.i[old] < i || (list_.i[old] == i && list_.j[old] < j))) ++old;
-        const bool kept = old < list_.i.size() && list_.i[old] == i && list_.j[old] == j;
-        fresh.hist.push_back(kept ? list_.hist[old] : TangentialHistory{});
-      }
+    std::size_t old = 0;  // both lists are sorted by (i, j): carry each history over by a merge
+    for (const auto& [i, j] : lees_edwards_pairs(g_.x, g_.y, g_.z, g_.r, B_, offset_, skin_, r_max_)) {
+      fresh.i.push_back(i);
+      fresh.j.push_back(j);
+      while (old < list_.i.size() && (list_.i[old] < i || (list_.i[old] == i && list_.j[old] < j))) ++old;
+      const bool kept = old < list_.i.size() && list_.i[old] == i && list_.j[old] == j;
+      fresh.hist.push_back(kept ? list_.hist[old] : TangentialHistory{});
     }
     list_ = std::move(fresh);
     std::fill(px_.begin(), px_.end(), 0.0);

@@ -3,6 +3,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <random>
+#include <utility>
+#include <vector>
 
 #include "basalt/dem/simple_shear.hpp"
 
@@ -62,6 +65,30 @@ TEST(LeesEdwards, TheImageAcrossTheTopIsShiftedByTheOffset) {
   EXPECT_NEAR(s[0], 0.8, 1e-12);
   EXPECT_NEAR(s[1], -0.3, 1e-12);
   EXPECT_NEAR(s[2], -0.5, 1e-12);
+}
+
+// The cell search finds exactly the pairs of a search over every pair, for shifts of the box
+// above that are and are not whole cells, and for boxes of three cells and more per side.
+TEST(LeesEdwards, TheCellSearchFindsEveryPairWithinReach) {
+  std::mt19937_64 rng(7);
+  for (const double B : {4.3, 7.9, 12.0}) {
+    std::uniform_real_distribution<double> pos(0.0, B), rad(0.45, 0.55);
+    std::vector<double> x(400), y(400), z(400), r(400);
+    for (std::size_t i = 0; i < x.size(); ++i) { x[i] = pos(rng); y[i] = pos(rng); z[i] = pos(rng); r[i] = rad(rng); }
+    for (const double delta : {0.0, 0.37, 1.4, B - 0.01}) {
+      std::vector<std::pair<std::uint32_t, std::uint32_t>> all;
+      for (std::uint32_t i = 0; i < x.size(); ++i)
+        for (std::uint32_t j = i + 1; j < x.size(); ++j) {
+          const double a[3] = {x[i], y[i], z[i]}, b[3] = {x[j], y[j], z[j]};
+          double s[3];
+          lees_edwards_separation(a, b, B, delta, s);
+          const double rc = r[i] + r[j] + 0.3;
+          if (s[0] * s[0] + s[1] * s[1] + s[2] * s[2] < rc * rc) all.emplace_back(i, j);
+        }
+      ASSERT_GT(all.size(), 100u);
+      EXPECT_EQ(lees_edwards_pairs(x, y, z, r, B, delta, 0.3, 0.55), all) << "B " << B << " delta " << delta;
+    }
+  }
 }
 
 TEST(SimpleShear, ConservesPeculiarMomentumAndShearsAgainstTheFlow) {

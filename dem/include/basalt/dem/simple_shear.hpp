@@ -7,8 +7,8 @@
 // tau/(rho d sqrt(T) gammadot)) independently of the chute flows the continuum models predict.
 //
 // The contact laws are the chute engine's (contact_law.hpp: Hertz with viscoelastic damping,
-// Mindlin with history and Coulomb sliding), evaluated one contact at a time; the pair loop is
-// a plain half list, which is enough for the few thousand grains a rheometer needs.
+// Mindlin with history and Coulomb sliding), evaluated one contact at a time over a half list
+// found through cells: enough for the few thousand grains a rheometer needs.
 //
 // The box is a cube of side B, periodic in x and y. Across z the image of the box above is
 // displaced by delta(t) = gammadot B t (mod B) in x and moves at +gammadot B in x: a grain that
@@ -16,6 +16,7 @@
 // streaming velocity is u_x(z) = gammadot (z - B/2); "peculiar" means relative to it.
 #include <cstdint>
 #include <functional>
+#include <utility>
 #include <vector>
 
 #include "basalt/dem/params.hpp"
@@ -73,5 +74,12 @@ SimpleShearResult run_simple_shear(const Material& material, const SimpleShearSp
 /// writes a - b(image) to sep and returns the image row iz of b (-1, 0, +1: the box below, the
 /// box itself, the box above). Exposed for the tests.
 int lees_edwards_separation(const double a[3], const double b[3], double B, double delta, double sep[3]);
+
+/// Every pair i < j of grains (centres x, y, z, radii r, all smaller than r_max) closer than
+/// r_i + r_j + skin in that box, in increasing (i, j), found through cells of side at least
+/// 2 r_max + skin. Exposed for the tests.
+std::vector<std::pair<std::uint32_t, std::uint32_t>> lees_edwards_pairs(
+    const std::vector<double>& x, const std::vector<double>& y, const std::vector<double>& z,
+    const std::vector<double>& r, double B, double delta, double skin, double r_max);
 
 }  // namespace basalt::dem
