@@ -26,7 +26,7 @@ from . import _basalt
 
 __all__ = [
     "Case", "CaseError", "NoSteadyFlow", "Result", "load_case", "solve", "sweep", "closures",
-    "read_profile", "read_summary", "run", "import_dumps", "fit", "version", "MODELS",
+    "read_profile", "read_summary", "run", "shear", "import_dumps", "fit", "version", "MODELS",
 ]
 
 CaseError = _basalt.CaseError
@@ -201,6 +201,17 @@ def fit(profiles: Sequence[str | os.PathLike], out: str | os.PathLike, plot: boo
     if rc != 0:
         raise RuntimeError(f"basalt fit exited {rc}")
     return read_summary(Path(out) / "fits.json")
+
+
+def shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = False) -> dict:
+    """Runs the DEM rheometer case at path (name, [particles], [shear]; docs/dem-simple-shear.md)
+    into out, as `basalt shear`, and returns its shear.json as a dict (P, tau, T, mu, I, alpha,
+    P_over_rho_T, viscosity, ... each with _err). Releases the GIL. Raises CaseError for a bad case,
+    before anything runs."""
+    rc = _basalt.shear_case(os.fspath(path), os.fspath(out), bool(progress))
+    if rc != 0:
+        raise RuntimeError(f"basalt shear exited {rc}")
+    return read_summary(Path(out) / "shear.json")
 
 
 def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any = True,

@@ -19,6 +19,7 @@
 #include "basalt/coupling/profile_reader.hpp"
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
+#include "basalt/coupling/shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 #include "basalt/dem/engine.hpp"
@@ -269,6 +270,12 @@ PYBIND11_MODULE(_basalt, m) {
     std::vector<std::filesystem::path> files(profiles.begin(), profiles.end());
     py::gil_scoped_release release;
     return coupling::fit_command(files, out, plot);
+  });
+
+  m.def("shear_case", [](const std::string& path, const std::string& out, bool progress) {
+    auto c = coupling::load_shear_case(path);  // refusals raise CaseError before anything runs
+    py::gil_scoped_release release;
+    return coupling::shear_command(c, out, !progress);
   });
 
   m.def("run_dem",

@@ -295,3 +295,23 @@ def test_fit_is_basalt_fit(tmp_path):
     ref = json.loads((tmp_path / "cli" / "fits.json").read_text())
     drop = lambda d: {k: v for k, v in d.items() if k not in ("code_version", "wall_time_s")}
     assert drop(fits) == drop(ref)
+
+
+# ---- the rheometer -------------------------------------------------------------------------
+def test_shear_is_the_cli_and_refuses_a_bad_case(tmp_path):
+    src = (ROOT / "cases" / "rheometer" / "phi0.560.toml").read_text()
+    short = (src.replace("particles = 2000", "particles = 300").replace("strain_develop = 8.0", "strain_develop = 1.0")
+             .replace("strain_average = 30.0", "strain_average = 2.0"))
+    case = tmp_path / "short.toml"
+    case.write_text(short)
+    r = basalt.shear(case, tmp_path / "py")
+    cli("shear", case, "--out", tmp_path / "cli", "--quiet")
+    c = json.loads((tmp_path / "cli" / "shear.json").read_text())
+    assert strip_timing(r) == strip_timing(c)  # the same run, bitwise
+    assert 0.3 < r["mu"] < 0.8 and r["I"] > 0 and r["mu_err"] > 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(short.replace("solid_fraction = 0.560", "solid_fraction = 0.7"))
+    with pytest.raises(basalt.CaseError) as e:
+        basalt.shear(bad, tmp_path / "bad")
+    assert e.value.key == "shear.solid_fraction" and e.value.value == "0.7"
+    assert not (tmp_path / "bad" / "shear.json").exists()
