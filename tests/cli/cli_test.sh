@@ -581,6 +581,9 @@ shear_writes_the_rheology)
   (( n >= 59 && n <= 61 )) || fail "$n samples over a strain of 3 every 0.05"
   ;;
 shear_refuses_bad_case)
+  "$basalt" check "$src/cases/rheometer/phi0.560.toml" 2>"$work/err"; rc=$?
+  [[ $rc == 2 ]] || fail "basalt check of a rheometer case: exit $rc, want 2"
+  grep -q "phi0.560.toml:[0-9]*: shear = (table): this is a rheometer case" "$work/err" || fail "message: $(cat "$work/err")"
   sed 's/^solid_fraction = 0.560/solid_fraction = 0.7/' "$src/cases/rheometer/phi0.560.toml" >"$work/b.toml"
   "$basalt" shear "$work/b.toml" --out "$work/o" 2>"$work/err"; rc=$?
   [[ $rc == 2 ]] || fail "exit $rc, want 2"

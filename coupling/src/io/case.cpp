@@ -521,6 +521,9 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
     throw CaseError(source_name, 1, 0, "name", "(missing)",
                     "the case file is empty; a case needs at least name, [particles], [base] and "
                     "[flow] (see docs/case-format.md)");
+  if (top.has("shear") && !top.has("flow"))
+    top.fail("shear", "this is a rheometer case (docs/dem-simple-shear.md): `basalt shear` reads it; a chute case "
+                      "has [base] and [flow] instead");
   top.only({"name", "particles", "base", "flow", "dem", "continuum", "output", "hstop", "series"});
 
   Case c;
