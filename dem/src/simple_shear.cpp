@@ -138,12 +138,25 @@ class Rheometer {
         if (!std::isfinite(s.S[0]) || !std::isfinite(s.T))
           throw std::runtime_error("simple shear: the stress or the temperature is not finite at strain " +
                                    std::to_string(strain));
-        if (strain >= keep_from - 1e-12) res.samples.push_back(s);
+        if (strain >= keep_from - 1e-12) {
+          res.samples.push_back(s);
+          add_to_slabs();
+        }
         if (progress) progress(strain);
       }
     }
     res.steps = steps;
     res.rebuilds = rebuilds_;
+    const std::size_t nb = slab_mass_.size();
+    const double kept = static_cast<double>(res.samples.size()), slab_volume = B_ * B_ * B_ / static_cast<double>(nb);
+    for (std::size_t b = 0; b < nb; ++b) {
+      res.slab_z.push_back((static_cast<double>(b) + 0.5) * B_ / static_cast<double>(nb));
+      res.slab_phi.push_back(kept > 0 ? slab_volume_of_grains_[b] / (kept * slab_volume) : 0.0);
+      const double m = slab_mass_[b];
+      const double u = m > 0 ? slab_momentum_[b] / m : 0.0;
+      res.slab_u.push_back(u);
+      res.slab_T.push_back(m > 0 ? std::max(0.0, slab_energy_[b] / (3.0 * m) - u * u / 3.0) : 0.0);
+    }
     return res;
   }
 
@@ -156,6 +169,8 @@ class Rheometer {
   double B_ = 0, mean_d_ = 0, r_max_ = 0, skin_ = 0, s0_ = 1, s_now_ = 1;
   double offset_ = 0;              // delta(t), in [0, B)
   std::vector<double> px_, py_, pz_;  // peculiar displacements since the last rebuild
+  // sums over the kept samples per slab of z: grain volume, mass, mass x peculiar v_x, mass |v'|^2
+  std::vector<double> slab_volume_of_grains_, slab_mass_, slab_momentum_, slab_energy_;
   double time_since_rebuild_ = 0, s_at_rebuild_ = 0;
   std::uint64_t rebuilds_ = 0;
   double virial_[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
@@ -200,6 +215,8 @@ class Rheometer {
     require(B_ > 3.0 * (2.0 * r_max_ + skin_),
             "the box (side " + std::to_string(B_ / mat_.d) + " d) must exceed 3 neighbour distances; use more particles");
     s0_ = std::cbrt(s.insert_fraction / s.solid_fraction);
+    const std::size_t slabs = std::max<std::size_t>(4, static_cast<std::size_t>(std::lround(B_ / mean_d_)));
+    for (auto* v : {&slab_volume_of_grains_, &slab_mass_, &slab_momentum_, &slab_energy_}) v->assign(slabs, 0.0);
     // random sequential insertion of the shrunk grains
     std::uniform_real_distribution<double> u01(0.0, 1.0);
     for (std::size_t i = 0; i < N; ++i) {
@@ -230,6 +247,18 @@ class Rheometer {
     const double f = spec_.strain_grow > 0 ? std::min(1.0, strain / spec_.strain_grow) : 1.0;
     s_now_ = s0_ + (1.0 - s0_) * f;
     for (std::size_t i = 0; i < g_.size(); ++i) g_.r[i] = s_now_ * g_.R[i];
+  }
+
+  void add_to_slabs() {
+    const std::size_t nb = slab_mass_.size();
+    for (std::size_t i = 0; i < g_.size(); ++i) {
+      const std::size_t b = std::min(nb - 1, static_cast<std::size_t>(g_.z[i] / B_ * static_cast<double>(nb)));
+      const double m = g_.m[i], ux = g_.vx[i] - streaming(g_.z[i]);
+      slab_volume_of_grains_[b] += 4.0 / 3.0 * std::numbers::pi * g_.R[i] * g_.R[i] * g_.R[i];
+      slab_mass_[b] += m;
+      slab_momentum_[b] += m * ux;
+      slab_energy_[b] += m * (ux * ux + g_.vy[i] * g_.vy[i] + g_.vz[i] * g_.vz[i]);
+    }
   }
 
   void kick(double dt) {

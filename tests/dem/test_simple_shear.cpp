@@ -105,6 +105,15 @@ TEST(SimpleShear, ConservesPeculiarMomentumAndShearsAgainstTheFlow) {
   EXPECT_LT(mu, 0.8);               // and below a grain's own friction plus its rolling lock
   // the stress is symmetric: the torques on the grains balance on average
   EXPECT_LT(std::abs(m.S_zx - m.S_xz), 0.05 * m.tau);
+  // the slabs hold every grain, and none moves as a band would
+  ASSERT_GE(r.slab_z.size(), 4u);
+  double phi = 0;
+  for (std::size_t b = 0; b < r.slab_z.size(); ++b) {
+    phi += r.slab_phi[b] / static_cast<double>(r.slab_z.size());
+    EXPECT_LT(std::abs(r.slab_u[b]), 0.05 * 20.0 * r.box) << "slab " << b;
+    EXPECT_GT(r.slab_T[b], 0.0);
+  }
+  EXPECT_NEAR(phi, 0.56, 1e-12);
 }
 
 TEST(SimpleShear, IsBitwiseReproducibleForASeedAndDiffersForAnother) {

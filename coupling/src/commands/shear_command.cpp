@@ -212,6 +212,9 @@ int shear_command(const ShearCase& c, const fs::path& out, bool quiet) {
     max_overlap = std::max(max_overlap, s.max_overlap);
     for (double p : s.mean_peculiar_momentum) max_momentum = std::max(max_momentum, std::abs(p));
   }
+  double deviation = 0;  // the largest slab's mean peculiar velocity over the streaming range
+  for (double u : result.slab_u) deviation = std::max(deviation, std::abs(u) / (c.spec.shear_rate * result.box));
+  j.set("profile_deviation", deviation);
   j.set("max_overlap_over_radius", max_overlap)
       .set("max_mean_peculiar_velocity_over_gammadot_d", max_momentum / (c.spec.shear_rate * r.mean_diameter));
   write_file_atomically(out / "shear.json", j.str());
@@ -225,6 +228,15 @@ int shear_command(const ShearCase& c, const fs::path& out, bool quiet) {
                        s.S[4], P, tau, s.T, tau / P, s.contacts_per_particle, s.sliding_fraction, s.max_overlap);
   }
   write_file_atomically(out / "series.csv", csv);
+  std::string slabs = fmt::format("# case: {}\n# model: dem_simple_shear\n# source: {}\n# code: basalt {}\n", c.name,
+                                  c.source, code_version());
+  slabs += "# units: z/d; u the mean peculiar velocity along x over gammadot d; T over (gammadot d)^2\n";
+  slabs += "z_over_d,phi,u_over_gammadot_d,T_over_gammadot_d2\n";
+  const double gd_d = c.spec.shear_rate * r.mean_diameter;
+  for (std::size_t b = 0; b < result.slab_z.size(); ++b)
+    slabs += fmt::format("{:.6g},{:.6g},{:.6g},{:.6g}\n", result.slab_z[b] / r.mean_diameter, result.slab_phi[b],
+                         result.slab_u[b] / gd_d, result.slab_T[b] / (gd_d * gd_d));
+  write_file_atomically(out / "slabs.csv", slabs);
   if (!quiet) {
     const auto& v = r.estimate.value;
     const auto& e = r.estimate.error;

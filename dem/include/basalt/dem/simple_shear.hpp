@@ -61,6 +61,11 @@ struct SimpleShearResult {
   std::uint64_t steps = 0;
   std::uint64_t rebuilds = 0;
   std::vector<ShearSample> samples;  ///< the kept samples, strain measured from the start of the run
+  /// Over the kept samples, in slabs of constant z (about one mean diameter thick, the box's
+  /// height split evenly): the slab's centre [m], its solid fraction (grains counted at their
+  /// centres), the mass-weighted mean peculiar velocity along x [m/s] (0 where the shear is
+  /// homogeneous: a band would show as a profile) and the granular temperature [m^2/s^2].
+  std::vector<double> slab_z, slab_phi, slab_u, slab_T;
 };
 
 /// Runs the rheometer. `progress` (may be empty) is called with the strain reached at every
