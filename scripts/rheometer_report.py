@@ -74,15 +74,18 @@ def main():
 
     lines = ["# Bulk rheology: the rheometer, the chute's bulk and the column's closures", "",
              "Made by `scripts/rheometer_report.py` (docs/dem-simple-shear.md). P is the normal stress on",
-             "the planes of constant z (sigma_zz) in all three; errors are block-averaging standard errors.", "",
+             "the planes of constant z (sigma_zz) in all three; errors are block-averaging standard errors.",
+             "The profile deviation is the largest slab's mean peculiar velocity over gammadot B (slabs.csv):",
+             "small where the shear stayed homogeneous.", "",
              "## The rheometer", "",
-             "| case | phi | shear rate (1/s) | P (Pa) | mu | I | alpha = sqrt(T)/(gammadot d) | P/(rho T) | tau/(rho d sqrt(T) gammadot) | N1 | N2 | contacts | sliding |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "| case | phi | shear rate (1/s) | P (Pa) | mu | I | alpha = sqrt(T)/(gammadot d) | P/(rho T) | tau/(rho d sqrt(T) gammadot) | N1 | N2 | contacts | sliding | profile deviation |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for r in runs:
         lines.append(f"| {r['name']} | {r['solid_fraction']:.3f} | {r['shear_rate']:g} | {r['P']:.0f} | "
                      f"{r['mu']:.4f} ± {r['mu_err']:.4f} | {r['I']:.4f} ± {r['I_err']:.4f} | "
                      f"{r['alpha']:.4f} ± {r['alpha_err']:.4f} | {r['P_over_rho_T']:.1f} | {r['viscosity']:.2f} | "
-                     f"{r['N1']:+.3f} | {r['N2']:+.3f} | {r['contacts']:.2f} | {r['sliding']:.2f} |")
+                     f"{r['N1']:+.3f} | {r['N2']:+.3f} | {r['contacts']:.2f} | {r['sliding']:.2f} | "
+                     f"{r.get('profile_deviation', float('nan')):.4f} |")
     # the series: one run per solid fraction at the campaign's pressure; the others (another
     # pressure, box or size spread: a suffix after the solid fraction) are checks of it
     rate = sorted((r for r in runs if "_" not in r["name"]), key=lambda r: r["I"])
