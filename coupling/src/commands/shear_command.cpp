@@ -24,8 +24,6 @@ using toml_input::Section;
 
 namespace {
 
-constexpr double kMinStepsPerContact = 20.0;  // as the chute cases' time-step check asks
-
 ShearCase read_shear(const toml::table& root, const std::string& file, std::string_view text) {
   const toml_input::Doc doc{file, toml_input::split_lines(text)};
   const Section top(doc, &root, "", 1);
@@ -90,7 +88,7 @@ ShearCase read_shear(const toml::table& root, const std::string& file, std::stri
   // The contacts must be resolved: a head-on collision of two of the smallest grains at five times
   // the shear's velocity difference across a grain, gammadot d (5 to 10 times the velocity
   // fluctuations sqrt(T) = (0.5 - 1.1) gammadot d of the stored runs), lasts kMinStepsPerContact
-  // steps at least
+  // steps at least, the chute cases' rule (case.hpp)
   const auto& m = c.particles;
   const double r = 0.5 * m.d * (1.0 - m.size_spread), mass = m.density * 4.0 / 3.0 * 3.141592653589793 * r * r * r;
   const double E_star = m.youngs_modulus / (2.0 * (1.0 - m.poisson_ratio * m.poisson_ratio));
