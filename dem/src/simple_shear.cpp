@@ -86,12 +86,12 @@ void require(bool ok, const std::string& what) {
 }
 
 // The grains, structure of arrays; r is the current radius (scaled during the growth), R the
-// grain's own.
+// grain's own and V its volume.
 struct Grains {
-  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, r, R, m, inertia;
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, r, R, V, m, inertia;
   std::size_t size() const { return x.size(); }
   void resize(std::size_t n) {
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &r, &R, &m, &inertia})
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &r, &R, &V, &m, &inertia})
       v->assign(n, 0.0);
   }
 };
@@ -114,9 +114,7 @@ class Rheometer {
     SimpleShearResult res;
     res.box = B_;
     res.mean_diameter = mean_d_;
-    double vol = 0;
-    for (double R : g_.R) vol += 4.0 / 3.0 * std::numbers::pi * R * R * R;
-    res.solid_fraction = vol / (B_ * B_ * B_);
+    res.solid_fraction = grain_volume_ / (B_ * B_ * B_);
     const double gd = spec_.shear_rate, dt = spec_.dt;
     const double strain_end = spec_.strain_grow + spec_.strain_develop + spec_.strain_average;
     const double keep_from = spec_.strain_grow + spec_.strain_develop;
@@ -167,6 +165,7 @@ class Rheometer {
   Grains g_;
   PairList list_;
   double B_ = 0, mean_d_ = 0, r_max_ = 0, skin_ = 0, s0_ = 1, s_now_ = 1;
+  double grain_volume_ = 0;       // the grains' own volumes summed
   double offset_ = 0;              // delta(t), in [0, B)
   std::vector<double> px_, py_, pz_;  // peculiar displacements since the last rebuild
   // sums over the kept samples per slab of z: grain volume, mass, mass x peculiar v_x, mass |v'|^2
@@ -205,10 +204,12 @@ class Rheometer {
       g_.R[i] = R;
       g_.m[i] = mat_.density * 4.0 / 3.0 * std::numbers::pi * R * R * R;
       g_.inertia[i] = 0.4 * g_.m[i] * R * R;
-      vol += 4.0 / 3.0 * std::numbers::pi * R * R * R;
+      g_.V[i] = 4.0 / 3.0 * std::numbers::pi * R * R * R;
+      vol += g_.V[i];
       dsum += 2.0 * R;
     }
     mean_d_ = dsum / static_cast<double>(N);
+    grain_volume_ = vol;
     r_max_ = 0.5 * mat_.d * (1.0 + mat_.size_spread);
     skin_ = s.skin_over_d * mat_.d;
     B_ = std::cbrt(vol / s.solid_fraction);
@@ -254,7 +255,7 @@ class Rheometer {
     for (std::size_t i = 0; i < g_.size(); ++i) {
       const std::size_t b = std::min(nb - 1, static_cast<std::size_t>(g_.z[i] / B_ * static_cast<double>(nb)));
       const double m = g_.m[i], ux = g_.vx[i] - streaming(g_.z[i]);
-      slab_volume_of_grains_[b] += 4.0 / 3.0 * std::numbers::pi * g_.R[i] * g_.R[i] * g_.R[i];
+      slab_volume_of_grains_[b] += g_.V[i];
       slab_mass_[b] += m;
       slab_momentum_[b] += m * ux;
       slab_energy_[b] += m * (ux * ux + g_.vy[i] * g_.vy[i] + g_.vz[i] * g_.vz[i]);
