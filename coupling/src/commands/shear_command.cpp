@@ -101,12 +101,6 @@ ShearCase read_shear(const toml::table& root, const std::string& file, std::stri
   return c;
 }
 
-dem::Material material_of(const Case::Particles& p) {
-  Case c;
-  c.particles = p;
-  return dem_material(c);
-}
-
 // Channels: S (9), T, spin, contacts, sliding.
 constexpr std::size_t kChannels = 13;
 
@@ -173,7 +167,7 @@ ShearRheology shear_rheology(const dem::Material& material, const dem::SimpleShe
 int shear_command(const ShearCase& c, const fs::path& out, bool quiet) {
   fs::create_directories(out);
   OutputDirLock lock(out);
-  const dem::Material material = material_of(c.particles);
+  const dem::Material material = dem_material(c.particles);
   const auto t0 = std::chrono::steady_clock::now();
   double next_report = 0;
   const double total = c.spec.strain_grow + c.spec.strain_develop + c.spec.strain_average;

@@ -63,17 +63,19 @@ continuum::NonlocalModelParameters nonlocal_parameters(const Case& c) {
   return p;
 }
 
-dem::Material dem_material(const Case& c) {
+dem::Material dem_material(const Case::Particles& p) {
   dem::Material m;
-  m.d = c.particles.d;
-  m.size_spread = c.particles.size_spread;
-  m.density = c.particles.density;
-  m.youngs_modulus = c.particles.youngs_modulus;
-  m.poisson_ratio = c.particles.poisson_ratio;
-  m.restitution = c.particles.restitution;
-  m.friction = c.particles.friction;
+  m.d = p.d;
+  m.size_spread = p.size_spread;
+  m.density = p.density;
+  m.youngs_modulus = p.youngs_modulus;
+  m.poisson_ratio = p.poisson_ratio;
+  m.restitution = p.restitution;
+  m.friction = p.friction;
   return m;
 }
+
+dem::Material dem_material(const Case& c) { return dem_material(c.particles); }
 
 dem::BaseSpec dem_base(const Case& c) {
   dem::BaseSpec b;

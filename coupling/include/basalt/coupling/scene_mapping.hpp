@@ -28,6 +28,7 @@ continuum::NonlocalModelParameters nonlocal_parameters(const Case& c);
 // The DEM's parameter types. dem_run puts checkpoints into out/checkpoint.bin and applies the
 // case check's time-step rule (kMinStepsPerContact at dem.max_impact_speed), so one rule holds.
 dem::Material dem_material(const Case& c);
+dem::Material dem_material(const Case::Particles& p);  // the material of [particles] alone
 dem::BaseSpec dem_base(const Case& c);
 dem::FlowSpec dem_flow(const Case& c);
 dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out);
