@@ -12,6 +12,7 @@ target_sources(basalt_coupling PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/sweep_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/shallow_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/shear_command.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/src/commands/wall_shear_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/shallow_closures_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_command.cpp
   ${CMAKE_CURRENT_LIST_DIR}/src/commands/calibrate_column_wall.cpp

@@ -19,6 +19,7 @@ add_library(basalt_dem STATIC
   src/steady_state.cpp
   src/hstop.cpp
   src/simple_shear.cpp
+  src/wall_shear.cpp
 )
 target_include_directories(basalt_dem PUBLIC include)
 target_link_libraries(basalt_dem PUBLIC OpenMP::OpenMP_CXX basalt_geometry PRIVATE basalt_warnings

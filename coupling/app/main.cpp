@@ -29,6 +29,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/shear_command.hpp"
+#include "basalt/coupling/wall_shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
@@ -255,6 +256,11 @@ int main(int argc, char** argv) {
   shear->add_option("case", case_path, "rheometer case file (TOML: name, [particles], [shear])")->required();
   shear->add_option("--out", out, "output directory")->required();
   shear->add_flag("--quiet", quiet, "no progress lines");
+  auto* wall_shear = app.add_subcommand(
+      "wall-shear", "DEM rheometer with walls: plane shear between two bumpy walls at imposed stresses (docs/dem-wall-shear.md)");
+  wall_shear->add_option("case", case_path, "case file (TOML: name, [particles], [base], [wall_shear])")->required();
+  wall_shear->add_option("--out", out, "output directory")->required();
+  wall_shear->add_flag("--quiet", quiet, "no progress lines");
   auto* shallow = app.add_subcommand("shallow", "depth-averaged flow along the slope (docs/shallow.md)");
   shallow->add_option("case", case_path, "depth-averaged case file (TOML)")->required();
   shallow->add_option("--out", out, "output directory")->required();
@@ -368,6 +374,7 @@ int main(int argc, char** argv) {
     }
     if (*compare_fields) return coupling::compare_fields_command(fields_ref, fields_model, out, wet_h);
     if (*shear) return coupling::shear_command(coupling::load_shear_case(case_path), out, quiet);
+    if (*wall_shear) return coupling::wall_shear_command(coupling::load_wall_shear_case(case_path), out, quiet);
     if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
     if (*shallow_closures) {
       closures_req.out = closures_out;

@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "basalt/dem/contact_law.hpp"
+#include "sphere_contact.hpp"
 
 namespace basalt::dem {
 
@@ -329,50 +330,30 @@ class Rheometer {
     touching_ = sliding_ = 0;
     max_overlap_ = 0;
     const double jump = spec_.shear_rate * B_;
-    TangentialEnergy unused;
     for (std::size_t k = 0; k < list_.i.size(); ++k) {
       const std::uint32_t i = list_.i[k], j = list_.j[k];
-      const double a[3] = {g_.x[i], g_.y[i], g_.z[i]}, b[3] = {g_.x[j], g_.y[j], g_.z[j]};
+      const double xi[3] = {g_.x[i], g_.y[i], g_.z[i]}, xj[3] = {g_.x[j], g_.y[j], g_.z[j]};
       double sep[3];
-      const int iz = lees_edwards_separation(a, b, B_, offset_, sep);
-      const double ri = g_.r[i], rj = g_.r[j], rs = ri + rj;
-      const double dist2 = sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2];
-      TangentialHistory& h = list_.hist[k];
-      if (dist2 >= rs * rs) { h = TangentialHistory{}; continue; }  // apart: the spring is gone
-      const double dist = std::sqrt(dist2), delta = rs - dist;
-      const double n[3] = {sep[0] / dist, sep[1] / dist, sep[2] / dist};
-      const double ai = ri - 0.5 * delta, aj = rj - 0.5 * delta;
-      const double R_star = ri * rj / rs, m_star = g_.m[i] * g_.m[j] / (g_.m[i] + g_.m[j]);
-      // relative velocity of i against j's image (which moves iz gammadot B faster along x)
-      const double v[3] = {g_.vx[i] - g_.vx[j] - iz * jump, g_.vy[i] - g_.vy[j], g_.vz[i] - g_.vz[j]};
-      const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
-      const NormalForce fn = hertz_normal(pair_, delta, vn, R_star, m_star);
-      // contact points: v_i - v_j - (a_i w_i + a_j w_j) x n, its tangential part
-      const double sx = ai * g_.wx[i] + aj * g_.wx[j], sy = ai * g_.wy[i] + aj * g_.wy[j], sz = ai * g_.wz[i] + aj * g_.wz[j];
-      const double vr[3] = {v[0] - (sy * n[2] - sz * n[1]), v[1] - (sz * n[0] - sx * n[2]), v[2] - (sx * n[1] - sy * n[0])};
-      const double vrn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
-      const double vt[3] = {vr[0] - vrn * n[0], vr[1] - vrn * n[1], vr[2] - vrn * n[2]};
-      double ft[3] = {0, 0, 0};
-      if (pair_.frictional())
-        mindlin_tangential<false>(pair_, n, vt, fn.sqrt_Rd, fn.sqrt_Sm, fn.total, spec_.dt, h.xi, h.k_t, ft, unused);
-      const double F[3] = {fn.total * n[0] + ft[0], fn.total * n[1] + ft[1], fn.total * n[2] + ft[2]};
-      g_.fx[i] += F[0]; g_.fy[i] += F[1]; g_.fz[i] += F[2];
-      g_.fx[j] -= F[0]; g_.fy[j] -= F[1]; g_.fz[j] -= F[2];
-      // torque on each body: -lever n x F_t
-      const double nxf[3] = {n[1] * ft[2] - n[2] * ft[1], n[2] * ft[0] - n[0] * ft[2], n[0] * ft[1] - n[1] * ft[0]};
-      g_.tx[i] -= ai * nxf[0]; g_.ty[i] -= ai * nxf[1]; g_.tz[i] -= ai * nxf[2];
-      g_.tx[j] -= aj * nxf[0]; g_.ty[j] -= aj * nxf[1]; g_.tz[j] -= aj * nxf[2];
-      const double over = delta / std::min(ri, rj);
-      if (over > 0.2)
-        throw std::runtime_error("simple shear: an overlap reached " + std::to_string(over) +
+      const int iz = lees_edwards_separation(xi, xj, B_, offset_, sep);
+      // relative velocity of i against j's image, which moves iz gammadot B faster along x
+      const sphere_contact::Pair b{g_.r[i], g_.r[j], {g_.vx[i] - g_.vx[j] - iz * jump, g_.vy[i] - g_.vy[j], g_.vz[i] - g_.vz[j]},
+                                   {g_.wx[i], g_.wy[i], g_.wz[i]}, {g_.wx[j], g_.wy[j], g_.wz[j]}};
+      const double m_star = g_.m[i] * g_.m[j] / (g_.m[i] + g_.m[j]);
+      sphere_contact::Forces c;
+      if (!sphere_contact::evaluate(pair_, sep, b, m_star, spec_.dt, list_.hist[k], c)) continue;
+      g_.fx[i] += c.F[0]; g_.fy[i] += c.F[1]; g_.fz[i] += c.F[2];
+      g_.fx[j] -= c.F[0]; g_.fy[j] -= c.F[1]; g_.fz[j] -= c.F[2];
+      g_.tx[i] += c.torque_i[0]; g_.ty[i] += c.torque_i[1]; g_.tz[i] += c.torque_i[2];
+      g_.tx[j] += c.torque_j[0]; g_.ty[j] += c.torque_j[1]; g_.tz[j] += c.torque_j[2];
+      if (c.overlap > 0.2)
+        throw std::runtime_error("simple shear: an overlap reached " + std::to_string(c.overlap) +
                                  " of a radius; lower the shear rate or the time step");
       if (sample) {
         for (int row = 0; row < 3; ++row)
-          for (int col = 0; col < 3; ++col) virial_[3 * row + col] += sep[row] * F[col];
+          for (int col = 0; col < 3; ++col) virial_[3 * row + col] += sep[row] * c.F[col];
         ++touching_;
-        const double ft2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
-        if (pair_.frictional() && ft2 >= (1.0 - 1e-9) * pair_.mu * pair_.mu * fn.total * fn.total && ft2 > 0) ++sliding_;
-        max_overlap_ = std::max(max_overlap_, over);
+        if (c.sliding) ++sliding_;
+        max_overlap_ = std::max(max_overlap_, c.overlap);
       }
     }
   }

@@ -26,7 +26,7 @@ from . import _basalt
 
 __all__ = [
     "Case", "CaseError", "NoSteadyFlow", "Result", "load_case", "solve", "sweep", "closures",
-    "read_profile", "read_summary", "run", "shear", "import_dumps", "fit", "version", "MODELS",
+    "read_profile", "read_summary", "run", "shear", "wall_shear", "import_dumps", "fit", "version", "MODELS",
 ]
 
 CaseError = _basalt.CaseError
@@ -212,6 +212,17 @@ def shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = Fals
     if rc != 0:
         raise RuntimeError(f"basalt shear exited {rc}")
     return read_summary(Path(out) / "shear.json")
+
+
+def wall_shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = False) -> dict:
+    """Runs the case of the rheometer with walls at path (name, [particles], [base], [wall_shear];
+    docs/dem-wall-shear.md) into out, as `basalt wall-shear`, and returns its wall_shear.json as a
+    dict (wall_speed, gap_over_d, the stresses on both walls, bulk_I, and each wall's u_b, T_b, phi_b,
+    l_s, ... each with _err). Releases the GIL. Raises CaseError for a bad case, before anything runs."""
+    rc = _basalt.wall_shear_case(os.fspath(path), os.fspath(out), bool(progress))
+    if rc != 0:
+        raise RuntimeError(f"basalt wall-shear exited {rc}")
+    return read_summary(Path(out) / "wall_shear.json")
 
 
 def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any = True,

@@ -20,6 +20,7 @@
 #include "basalt/coupling/run_command.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shear_command.hpp"
+#include "basalt/coupling/wall_shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 #include "basalt/dem/engine.hpp"
@@ -276,6 +277,12 @@ PYBIND11_MODULE(_basalt, m) {
     auto c = coupling::load_shear_case(path);  // refusals raise CaseError before anything runs
     py::gil_scoped_release release;
     return coupling::shear_command(c, out, !progress);
+  });
+
+  m.def("wall_shear_case", [](const std::string& path, const std::string& out, bool progress) {
+    auto c = coupling::load_wall_shear_case(path);  // refusals raise CaseError before anything runs
+    py::gil_scoped_release release;
+    return coupling::wall_shear_command(c, out, !progress);
   });
 
   m.def("run_dem",

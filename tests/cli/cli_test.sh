@@ -596,6 +596,39 @@ shear_refuses_bad_case)
   refused "d.toml:[0-9]*: shear.dt = 5.0e-5: resolves a collision of the smallest grains at 5 gammadot d = 0.487 m/s in [0-9.]* steps; it needs at least 10" \
     "$basalt" shear "$work/d.toml" --out "$work/o"
   ;;
+wall_shear_writes_the_walls_state)
+  # a short run of a shipped case: the stresses on both walls, the bulk, each wall's state with its
+  # error, the two profiles in the chute's schema and the series
+  sed -e 's/^particles = 1600 .*/particles = 300/' -e 's/^L_over_d = 10.0/L_over_d = 5.0/' -e 's/^W_over_d = 10.0/W_over_d = 5.0/' \
+      -e 's/^t_develop = 3.0/t_develop = 0.35/' -e 's/^t_average = 5.0/t_average = 0.1/' -e 's/^sample_interval = 0.005/sample_interval = 0.002/' \
+      "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/w.toml"
+  "$basalt" wall-shear "$work/w.toml" --out "$work/o" --quiet || fail "exit $?"
+  for f in wall_shear.json profile_bottom.csv profile_top.csv series.csv; do [[ -s $work/o/$f ]] || fail "no $f"; done
+  for k in wall_speed gap_over_d P_lid P_bottom mu_lid mu_bottom bulk_I bulk_phi bottom_u_b bottom_T_b bottom_phi_b \
+           bottom_l_s top_u_b top_T_b top_l_s wall_u_b wall_T_b wall_l_s wall_u_b_over_sqrt_T_b; do
+    grep -Eq "\"$k\": [0-9.e+-]+,$" "$work/o/wall_shear.json" || fail "no finite $k: $(grep "\"$k\"" "$work/o/wall_shear.json")"
+    grep -Eq "\"${k}_err\": [0-9.e+-]+,$" "$work/o/wall_shear.json" || fail "no finite ${k}_err"
+  done
+  grep -q '"R_a": 0.55' "$work/o/wall_shear.json" || fail "R_a"
+  grep -q '^z_over_d,phi,phi_err,u,u_err,gammadot' "$work/o/profile_top.csv" || fail "profile schema"
+  grep -q '^t,wall_speed,gap_over_d,lid_fx,lid_fz,bottom_fx,bottom_fz,kinetic_energy,max_overlap$' "$work/o/series.csv" || fail "series header"
+  n=$(grep -c '^[0-9]' "$work/o/series.csv")
+  (( n >= 224 && n <= 226 )) || fail "$n samples over 0.45 s every 0.002 s"
+  ;;
+wall_shear_refuses_bad_case)
+  refused "Ra0.55_mu25.toml:[0-9]*: wall_shear = (table): this is a case of the rheometer with walls" \
+    "$basalt" check "$src/cases/wall_shear/Ra0.55_mu25.toml"
+  sed 's/^kind = "lattice"/kind = "random"\nroughness = 0.3/; /^spacing/d' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/b.toml"
+  refused 'b.toml:[0-9]*: base.kind = "random": must be "lattice"' "$basalt" wall-shear "$work/b.toml" --out "$work/o"
+  sed 's/^mu = 0.466308 .*/mu = 2.5/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/c.toml"
+  refused "c.toml:[0-9]*: wall_shear.mu = 2.5: must be in (0, 2)" "$basalt" wall-shear "$work/c.toml" --out "$work/o"
+  sed 's/^t_hold = 0.3/t_hold = 5.0/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/d.toml"
+  refused "d.toml:[0-9]*: wall_shear.t_hold = 5.0: t_hold = 5 s must not exceed t_develop = 3 s" "$basalt" wall-shear "$work/d.toml" --out "$work/o"
+  sed 's/^dt = 1.0e-5/dt = 5.0e-5/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/e.toml"
+  refused "e.toml:[0-9]*: wall_shear.dt = 5.0e-5: dt = 5e-05 s resolves a collision of the smallest grains at 3 m/s" \
+    "$basalt" wall-shear "$work/e.toml" --out "$work/o"
+  [[ ! -e $work/o/wall_shear.json ]] || fail "wrote a result for a refused case"
+  ;;
 *) fail "unknown test" ;;
 esac
 echo "ok $name"

@@ -1,6 +1,7 @@
 basalt_add_test(test_coupling
   SOURCES test_case.cpp test_output.cpp test_export.cpp test_fields_compare.cpp
           test_effective_roughness.cpp test_calibrate_pouliquen.cpp test_calibrate_development.cpp
+          test_wall_shear_profiles.cpp
   LIBS basalt_coupling)
 # Sweep files read through toml_section.hpp: the shipped sweeps' specs, the refusals' messages.
 basalt_add_test(test_sweep_input

@@ -21,6 +21,7 @@
 #include "basalt/coupling/scene_mapping.hpp"
 #include "basalt/coupling/shallow_case.hpp"
 #include "basalt/coupling/shear_command.hpp"
+#include "basalt/coupling/wall_shear_command.hpp"
 #include "basalt/coupling/solve_command.hpp"
 #include "basalt/coupling/sweep_command.hpp"
 
@@ -98,6 +99,10 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
     }
     if (e.path().parent_path().filename() == "rheometer") {  // the rheometer's (docs/dem-simple-shear.md)
       ASSERT_NO_THROW(load_shear_case(e.path().string())) << e.path();
+      continue;
+    }
+    if (e.path().parent_path().filename() == "wall_shear") {  // the rheometer with walls (docs/dem-wall-shear.md)
+      ASSERT_NO_THROW(load_wall_shear_case(e.path().string())) << e.path();
       continue;
     }
     Case c;

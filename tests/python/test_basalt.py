@@ -315,3 +315,23 @@ def test_shear_is_the_cli_and_refuses_a_bad_case(tmp_path):
         basalt.shear(bad, tmp_path / "bad")
     assert e.value.key == "shear.solid_fraction" and e.value.value == "0.7"
     assert not (tmp_path / "bad" / "shear.json").exists()
+
+
+def test_wall_shear_is_the_cli_and_refuses_a_bad_case(tmp_path):
+    src = (ROOT / "cases" / "wall_shear" / "Ra0.55_mu25.toml").read_text()
+    short = (src.replace("particles = 1600", "particles = 250").replace("L_over_d = 10.0", "L_over_d = 5.0")
+             .replace("W_over_d = 10.0", "W_over_d = 5.0").replace("t_develop = 3.0", "t_develop = 0.35")
+             .replace("t_average = 5.0", "t_average = 0.1").replace("sample_interval = 0.005", "sample_interval = 0.002"))
+    case = tmp_path / "short.toml"
+    case.write_text(short)
+    r = basalt.wall_shear(case, tmp_path / "py")
+    cli("wall-shear", case, "--out", tmp_path / "cli", "--quiet")
+    c = json.loads((tmp_path / "cli" / "wall_shear.json").read_text())
+    assert strip_timing(r) == strip_timing(c)  # the same run, bitwise
+    assert r["wall_speed"] > 0 and r["P_lid"] > 0 and r["wall_u_b_err"] > 0
+    bad = tmp_path / "bad.toml"
+    bad.write_text(short.replace("mu = 0.466308", "mu = 2.5"))
+    with pytest.raises(basalt.CaseError) as e:
+        basalt.wall_shear(bad, tmp_path / "bad")
+    assert e.value.key == "wall_shear.mu" and e.value.value == "2.5"
+    assert not (tmp_path / "bad" / "wall_shear.json").exists()

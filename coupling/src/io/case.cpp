@@ -485,6 +485,7 @@ Case::Series read_series(const Section& s) {
 }  // namespace
 
 Case::Particles case_sections::read_particles_section(const Section& s) { return read_particles(s); }
+Case::Base case_sections::read_base_section(const Section& s) { return read_base(s); }
 
 namespace {
 
@@ -524,6 +525,9 @@ Case read_case(const toml::table& root, const Doc& doc, const std::string& sourc
   if (top.has("shear") && !top.has("flow"))
     top.fail("shear", "this is a rheometer case (docs/dem-simple-shear.md): `basalt shear` reads it; a chute case "
                       "has [base] and [flow] instead");
+  if (top.has("wall_shear") && !top.has("flow"))
+    top.fail("wall_shear", "this is a case of the rheometer with walls (docs/dem-wall-shear.md): `basalt wall-shear` "
+                           "reads it; a chute case has [flow] instead");
   top.only({"name", "particles", "base", "flow", "dem", "continuum", "output", "hstop", "series"});
 
   Case c;

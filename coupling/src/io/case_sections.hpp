@@ -7,6 +7,8 @@ namespace basalt::coupling::case_sections {
 
 // [particles] (case.cpp), for the other inputs made of the flow material (the rheometer's case).
 Case::Particles read_particles_section(const toml_input::Section& s);
+// [base] (case.cpp), for the rheometer with walls, whose walls are a chute case's base.
+Case::Base read_base_section(const toml_input::Section& s);
 
 // [dem] (case_dem.cpp); particles_section is where a default time step's fault is pointed to.
 Case::Dem read_dem(const toml_input::Section& s, const toml_input::Section& particles_section,

@@ -77,27 +77,29 @@ dem::Material dem_material(const Case::Particles& p) {
 
 dem::Material dem_material(const Case& c) { return dem_material(c.particles); }
 
-dem::BaseSpec dem_base(const Case& c) {
+dem::BaseSpec dem_base(const Case& c) { return dem_base(c.base); }
+
+dem::BaseSpec dem_base(const Case::Base& base) {
   dem::BaseSpec b;
-  switch (c.base.kind) {
+  switch (base.kind) {
     case BaseKind::flat: b.kind = dem::BaseKind::flat; break;
     case BaseKind::lattice: b.kind = dem::BaseKind::lattice; break;
     case BaseKind::random: b.kind = dem::BaseKind::random; break;
   }
-  b.size_ratio = c.base.size_ratio > 0 ? c.base.size_ratio : 1.0;
-  if (c.base.kind == BaseKind::lattice) b.spacing = c.base.spacing;
-  if (c.base.kind == BaseKind::random) {
-    b.roughness = c.base.roughness;
+  b.size_ratio = base.size_ratio > 0 ? base.size_ratio : 1.0;
+  if (base.kind == BaseKind::lattice) b.spacing = base.spacing;
+  if (base.kind == BaseKind::random) {
+    b.roughness = base.roughness;
     // areal density per d_b^2 -> covered area fraction N pi d_b^2/4 / A
-    b.areal_fraction = c.base.areal_density * std::numbers::pi / 4.0;
+    b.areal_fraction = base.areal_density * std::numbers::pi / 4.0;
   }
-  b.wall_friction = c.base.wall_friction;
+  b.wall_friction = base.wall_friction;
   // docs/case-format.md: base.wall_friction is the friction of every flow-base contact, the
   // flat plane's and the base particles' alike.
-  b.particle_friction = c.base.wall_friction;
-  b.restitution = c.base.restitution;
-  b.second_from_over_d = c.base.second_from_over_d;
-  b.second_roughness = c.base.second_roughness;
+  b.particle_friction = base.wall_friction;
+  b.restitution = base.restitution;
+  b.second_from_over_d = base.second_from_over_d;
+  b.second_roughness = base.second_roughness;
   return b;
 }
 

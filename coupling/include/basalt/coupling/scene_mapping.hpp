@@ -30,6 +30,7 @@ continuum::NonlocalModelParameters nonlocal_parameters(const Case& c);
 dem::Material dem_material(const Case& c);
 dem::Material dem_material(const Case::Particles& p);  // the material of [particles] alone
 dem::BaseSpec dem_base(const Case& c);
+dem::BaseSpec dem_base(const Case::Base& b);  // the base of [base] alone
 dem::FlowSpec dem_flow(const Case& c);
 dem::RunSpec dem_run(const Case& c, const std::filesystem::path& out);
 // What makes one DEM run a different run from another (particles, base, slope, box, dt, seed;

@@ -1,0 +1,70 @@
+#pragma once
+// One contact between two spheres through the chute engine's laws (contact_law.hpp), for the
+// rheometers (simple_shear.cpp, wall_shear.cpp), which evaluate their few thousand grains one
+// contact at a time. The chute engine's own passes (contact_gather.hpp) do the same geometry in
+// lanes.
+#include <algorithm>
+#include <cmath>
+
+#include "basalt/dem/contact_law.hpp"
+
+namespace basalt::dem::sphere_contact {
+
+/// The two bodies at the contact: radii, the relative velocity of i's centre against j's
+/// (j's image's, a wall sphere's translation) and the spins (a wall sphere has none).
+struct Pair {
+  double ri, rj;
+  double v[3];
+  double wi[3], wj[3];
+};
+
+/// The forces of one touching contact: F on i (on j: -F), the torques on i and j.
+struct Forces {
+  double F[3];
+  double torque_i[3], torque_j[3];
+  double normal;       ///< |F_n| (>= 0)
+  double overlap;      ///< delta / min(r_i, r_j)
+  bool sliding = false;  ///< the tangential force at the Coulomb limit
+};
+
+/// sep = x_i - x_j (the image of j nearest i), m_star the reduced mass (m_i against a wall
+/// sphere of infinite mass). Returns false and clears the history when the spheres do not touch.
+inline bool evaluate(const PairParams& p, const double sep[3], const Pair& b, double m_star, double dt,
+                     TangentialHistory& h, Forces& out) {
+  const double rs = b.ri + b.rj;
+  const double dist2 = sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2];
+  if (dist2 >= rs * rs) {
+    h = TangentialHistory{};  // apart: the spring is gone
+    return false;
+  }
+  const double dist = std::sqrt(dist2), delta = rs - dist;
+  const double n[3] = {sep[0] / dist, sep[1] / dist, sep[2] / dist};
+  // levers from each centre to the contact point, the overlap shared equally
+  const double ai = b.ri - 0.5 * delta, aj = b.rj - 0.5 * delta;
+  const double R_star = b.ri * b.rj / rs;
+  const double* v = b.v;
+  const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+  const NormalForce fn = hertz_normal(p, delta, vn, R_star, m_star);
+  // the contact points' relative velocity v_i - v_j - (a_i w_i + a_j w_j) x n, its tangential part
+  const double sx = ai * b.wi[0] + aj * b.wj[0], sy = ai * b.wi[1] + aj * b.wj[1], sz = ai * b.wi[2] + aj * b.wj[2];
+  const double vr[3] = {v[0] - (sy * n[2] - sz * n[1]), v[1] - (sz * n[0] - sx * n[2]), v[2] - (sx * n[1] - sy * n[0])};
+  const double vrn = vr[0] * n[0] + vr[1] * n[1] + vr[2] * n[2];
+  const double vt[3] = {vr[0] - vrn * n[0], vr[1] - vrn * n[1], vr[2] - vrn * n[2]};
+  double ft[3] = {0, 0, 0};
+  TangentialEnergy unused;
+  if (p.frictional()) mindlin_tangential<false>(p, n, vt, fn.sqrt_Rd, fn.sqrt_Sm, fn.total, dt, h.xi, h.k_t, ft, unused);
+  for (int k = 0; k < 3; ++k) out.F[k] = fn.total * n[k] + ft[k];
+  // torque on each body: -lever n x F_t (on j the lever and the force both change sign)
+  const double nxf[3] = {n[1] * ft[2] - n[2] * ft[1], n[2] * ft[0] - n[0] * ft[2], n[0] * ft[1] - n[1] * ft[0]};
+  for (int k = 0; k < 3; ++k) {
+    out.torque_i[k] = -ai * nxf[k];
+    out.torque_j[k] = -aj * nxf[k];
+  }
+  out.normal = fn.total;
+  out.overlap = delta / std::min(b.ri, b.rj);
+  const double ft2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
+  out.sliding = p.frictional() && ft2 > 0 && ft2 >= (1.0 - 1e-9) * p.mu * p.mu * fn.total * fn.total;
+  return true;
+}
+
+}  // namespace basalt::dem::sphere_contact

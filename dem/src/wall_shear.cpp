@@ -1,0 +1,471 @@
+// The rheometer with walls of wall_shear.hpp: grains sheared between the chute's lattice base
+// and the same lattice as a lid, under imposed normal and shear stresses (docs/dem-wall-shear.md).
+#include "basalt/dem/wall_shear.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <stdexcept>
+#include <string>
+#include <utility>
+
+#include "basalt/dem/base.hpp"
+#include "basalt/dem/contact_law.hpp"
+#include "basalt/dem/engine.hpp"
+#include "sphere_contact.hpp"
+
+namespace basalt::dem {
+
+namespace {
+
+void require(bool ok, const std::string& what) {
+  if (!ok) throw std::invalid_argument("wall shear: " + what);
+}
+
+// The image of a separation along a periodic length L nearest zero.
+double nearest_image(double dv, double L) { return dv - L * std::round(dv / L); }
+
+struct Grains {
+  std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, r, m, inertia;
+  std::vector<double> px, py, pz;  // displacements since the last rebuild, less the affine field k z t
+  std::size_t size() const { return x.size(); }
+  void resize(std::size_t n) {
+    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &r, &m, &inertia, &px, &py, &pz})
+      v->assign(n, 0.0);
+  }
+};
+
+// Grain pairs i < j and grain-wall pairs, listed within the skin at the last rebuild, each with
+// its tangential history, sorted so that a rebuild carries the histories over by a merge.
+struct GrainPairs {
+  std::vector<std::uint32_t> i, j;
+  std::vector<TangentialHistory> hist;
+};
+struct WallPairs {
+  std::vector<std::uint32_t> i, k;  // grain, wall sphere
+  std::vector<TangentialHistory> hist;
+};
+
+template <class Fresh, class Old>
+void carry_histories(Fresh& fresh, const Old& old, const std::vector<std::uint32_t>& old_second,
+                     const std::vector<std::uint32_t>& fresh_second) {
+  std::size_t o = 0;
+  fresh.hist.resize(fresh.i.size());
+  for (std::size_t n = 0; n < fresh.i.size(); ++n) {
+    const std::uint32_t a = fresh.i[n], b = fresh_second[n];
+    while (o < old.i.size() && (old.i[o] < a || (old.i[o] == a && old_second[o] < b))) ++o;
+    const bool kept = o < old.i.size() && old.i[o] == a && old_second[o] == b;
+    fresh.hist[n] = kept ? old.hist[o] : TangentialHistory{};
+  }
+}
+
+class WallCell {
+ public:
+  WallCell(const Material& mat, const BaseSpec& base, const WallShearSpec& spec) : mat_(mat), spec_(spec) {
+    check(base);
+    pair_grain_ = mix_pair(mat, mat.restitution, mat.friction, spec.damping);
+    const double mu_wall = base.particle_friction >= 0 ? base.particle_friction : mat.friction;
+    pair_wall_ = mix_pair(mat, base.restitution, mu_wall, spec.damping);
+    const double d_b = mat.d / base.size_ratio;
+    const LatticeFit fit = make_lattice_base(d_b, base.spacing, spec.L_over_d * mat.d, spec.W_over_d * mat.d);
+    wall_ = fit.layer;
+    L_ = fit.L;
+    W_ = fit.W;
+    Rb_ = wall_.radius;
+    roughness_ = lattice_roughness(base.spacing, base.size_ratio);
+    insert();
+    set_overlap_bounds();
+  }
+
+  WallShearResult run(const std::function<void(const WallShearFrame&)>& sample,
+                      const std::function<void(double)>& progress) {
+    WallShearResult res;
+    res.L = L_;
+    res.W = W_;
+    res.wall_sphere_diameter = 2.0 * Rb_;
+    res.roughness = roughness_;
+    res.mean_diameter = mean_d_;
+    res.grain_mass = grain_mass_;
+    res.lid_mass = lid_mass_;
+    const double dt = spec_.dt;
+    const auto steps = static_cast<std::uint64_t>(std::ceil((spec_.t_develop + spec_.t_average) / dt));
+    const auto sample_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec_.sample_interval / dt)));
+    rebuild();
+    forces(false);
+    for (std::uint64_t n = 1; n <= steps; ++n) {
+      const double t = static_cast<double>(n) * dt;
+      t_ = t;
+      lid_free_ = released();  // for the whole step: both half kicks alike
+      kick(dt);
+      drift(dt);
+      if (needs_rebuild()) rebuild();
+      const bool at_sample = n % sample_every == 0;
+      const bool keep = at_sample && t >= spec_.t_develop - 0.5 * dt;
+      forces(keep && sample);
+      kick(dt);
+      if (at_sample) {
+        const WallShearRow row = measure(t);
+        if (!std::isfinite(row.kinetic_energy) || !std::isfinite(U_) || !std::isfinite(Z_))
+          throw std::runtime_error("wall shear: the state stopped being finite at t = " + std::to_string(t) + " s");
+        res.series.push_back(row);
+        if (keep && sample) sample(frame(t));
+        if (progress) progress(t);
+      }
+    }
+    res.steps = steps;
+    res.rebuilds = rebuilds_;
+    return res;
+  }
+
+ private:
+  const Material mat_;
+  const WallShearSpec spec_;
+  PairParams pair_grain_{}, pair_wall_{};
+  BaseLayer wall_;  // the bottom's spheres; the lid's are the same at (x + X, y, Z + Rb)
+  double L_ = 0, W_ = 0, Rb_ = 0, roughness_ = 0;
+  Grains g_;
+  GrainPairs grain_pairs_;
+  WallPairs bottom_pairs_, lid_pairs_;
+  double mean_d_ = 0, r_max_ = 0, skin_ = 0, grain_mass_ = 0, lid_mass_ = 0;
+  double X_ = 0, Z_ = 0, U_ = 0, Zdot_ = 0;  // the lid
+  double lid_force_[3] = {0, 0, 0}, bottom_force_[3] = {0, 0, 0}, max_overlap_ = 0;
+  double affine_closing_ = 0, Z_at_rebuild_ = 0, t_ = 0;
+  std::uint64_t rebuilds_ = 0;
+  bool packed_ = false, lid_free_ = false;
+  double overlap_bound_[2] = {0.2, 0.2};  // grain pairs, grain-wall pairs: at least the chute's 0.2
+  std::vector<WallShearContact> contacts_;
+
+  double area() const { return L_ * W_; }
+  // The lid follows the stresses after t_hold once the grains have carried P (a loose start
+  // would let it run away).
+  bool released() const { return packed_ && t_ > spec_.t_hold; }
+
+  void check(const BaseSpec& base) const {
+    const WallShearSpec& s = spec_;
+    require(base.kind == BaseKind::lattice && base.spacing >= 0 && base.size_ratio > 0,
+            "the walls are lattices of base spheres (kind lattice with its spacing resolved)");
+    require(s.pressure > 0 && std::isfinite(s.pressure), "pressure must be > 0");
+    require(s.friction_ratio > 0 && s.friction_ratio < 2, "friction_ratio must be in (0, 2)");
+    require(s.particles >= 50 && s.particles <= 200000, "particles = " + std::to_string(s.particles) + " must be in [50, 200000]");
+    require(s.insert_fraction > 0 && s.insert_fraction <= 0.35, "insert_fraction must be in (0, 0.35]");
+    require(s.initial_wall_speed >= 0 && std::isfinite(s.initial_wall_speed), "initial_wall_speed must be >= 0");
+    require(s.lid_mass_over_grains > 0 && s.lid_mass_over_grains <= 100, "lid_mass_over_grains must be in (0, 100]");
+    require(s.servo_speed > 0 && std::isfinite(s.servo_speed), "servo_speed must be > 0");
+    require(s.t_hold >= 0 && s.t_develop >= s.t_hold, "t_hold must be in [0, t_develop]");
+    require(s.t_develop >= 0 && s.t_average > 0 && s.sample_interval > 0 && s.sample_interval <= s.t_average,
+            "times: t_develop >= 0, t_average > 0, 0 < sample_interval <= t_average");
+    require(s.max_impact_speed > 0 && std::isfinite(s.max_impact_speed), "max_impact_speed must be > 0");
+    require(s.dt > 0 && s.skin_over_d > 0 && s.skin_over_d <= 1, "dt > 0 and skin_over_d in (0, 1]");
+  }
+
+  void insert() {
+    const WallShearSpec& s = spec_;
+    const std::size_t N = static_cast<std::size_t>(s.particles);
+    g_.resize(N);
+    std::mt19937_64 rng(s.seed);
+    std::uniform_real_distribution<double> diam(mat_.d * (1.0 - mat_.size_spread), mat_.d * (1.0 + mat_.size_spread));
+    double volume = 0, dsum = 0;
+    for (std::size_t i = 0; i < N; ++i) {
+      const double R = 0.5 * diam(rng);
+      g_.r[i] = R;
+      g_.m[i] = mat_.density * 4.0 / 3.0 * std::numbers::pi * R * R * R;
+      g_.inertia[i] = 0.4 * g_.m[i] * R * R;
+      volume += 4.0 / 3.0 * std::numbers::pi * R * R * R;
+      dsum += 2.0 * R;
+      grain_mass_ += g_.m[i];
+    }
+    mean_d_ = dsum / static_cast<double>(N);
+    r_max_ = 0.5 * mat_.d * (1.0 + mat_.size_spread);
+    skin_ = s.skin_over_d * mat_.d;
+    lid_mass_ = s.lid_mass_over_grains * grain_mass_;
+    require(std::min(L_, W_) > 3.0 * (2.0 * r_max_ + skin_),
+            "the box (" + std::to_string(L_ / mat_.d) + " d x " + std::to_string(W_ / mat_.d) +
+                " d) must exceed 3 neighbour distances across; make L_over_d and W_over_d larger");
+    // the loose start: centres between the walls' surfaces, a radius clear of each
+    Z_ = volume / (s.insert_fraction * area()) + 2.0 * r_max_;
+    std::uniform_real_distribution<double> u01(0.0, 1.0);
+    for (std::size_t i = 0; i < N; ++i) {
+      const double ri = g_.r[i];
+      for (int attempt = 0;; ++attempt) {
+        if (attempt > 100000) throw std::runtime_error("wall shear: could not insert the grains");
+        const double p[3] = {L_ * u01(rng), W_ * u01(rng), ri + (Z_ - 2.0 * ri) * u01(rng)};
+        bool free = true;
+        for (std::size_t k = 0; k < i && free; ++k) {
+          const double dx = nearest_image(p[0] - g_.x[k], L_), dy = nearest_image(p[1] - g_.y[k], W_), dz = p[2] - g_.z[k];
+          const double rs = ri + g_.r[k];
+          free = dx * dx + dy * dy + dz * dz >= rs * rs;
+        }
+        if (free) {
+          g_.x[i] = p[0];
+          g_.y[i] = p[1];
+          g_.z[i] = p[2];
+          break;
+        }
+      }
+    }
+    U_ = s.initial_wall_speed;
+    for (std::size_t i = 0; i < N; ++i) g_.vx[i] = U_ * g_.z[i] / Z_;  // the linear profile to the lid
+  }
+
+  // The chute engine's rule (Engine::overlap_bound): an overlap a head-on impact at the declared
+  // speed can make, with the margin for the neighbours pressing on, is not a failure; against a
+  // wall sphere the largest grains overlap most.
+  void set_overlap_bounds() {
+    const double r_lo = 0.5 * mat_.d * (1.0 - mat_.size_spread), v = spec_.max_impact_speed;
+    for (double r : {r_lo, r_max_}) {
+      const double m = mat_.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
+      const double grain = hertz_peak_overlap(0.5 * m, 0.5 * r, pair_grain_.E_star, v) / r;
+      const double wall = hertz_peak_overlap(m, r * Rb_ / (r + Rb_), pair_wall_.E_star, v) / std::min(r, Rb_);
+      overlap_bound_[0] = std::max(overlap_bound_[0], Engine::kOverlapLoadMargin * grain);
+      overlap_bound_[1] = std::max(overlap_bound_[1], Engine::kOverlapLoadMargin * wall);
+    }
+  }
+
+  void kick(double dt) {
+    for (std::size_t i = 0; i < g_.size(); ++i) {
+      const double a = 0.5 * dt / g_.m[i], b = 0.5 * dt / g_.inertia[i];
+      g_.vx[i] += a * g_.fx[i]; g_.vy[i] += a * g_.fy[i]; g_.vz[i] += a * g_.fz[i];
+      g_.wx[i] += b * g_.tx[i]; g_.wy[i] += b * g_.ty[i]; g_.wz[i] += b * g_.tz[i];
+    }
+    // the lid, pulled by mu P A and held back by the grains, once the grains are packed
+    if (lid_free_) U_ += 0.5 * dt * (spec_.friction_ratio * spec_.pressure * area() + lid_force_[0]) / lid_mass_;
+  }
+
+  void drift(double dt) {
+    // The affine field k z (k = U/Z) takes the grains from the bottom's speed to the lid's; the
+    // displacements beyond it bound how far a pair or a grain and a wall have closed in.
+    const double k = U_ / Z_;
+    for (std::size_t i = 0; i < g_.size(); ++i) {
+      g_.px[i] += (g_.vx[i] - k * g_.z[i]) * dt;
+      g_.py[i] += g_.vy[i] * dt;
+      g_.pz[i] += g_.vz[i] * dt;
+      g_.x[i] += g_.vx[i] * dt;
+      g_.y[i] += g_.vy[i] * dt;
+      g_.z[i] += g_.vz[i] * dt;
+      g_.x[i] -= L_ * std::floor(g_.x[i] / L_);
+      g_.y[i] -= W_ * std::floor(g_.y[i] / W_);
+    }
+    affine_closing_ += std::abs(k) * (2.0 * r_max_ + skin_) * dt;
+    // the servo: the lid moves at servo_speed per P A of imbalance between the grains' push and P A
+    const double PA = spec_.pressure * area();
+    Zdot_ = spec_.servo_speed * (lid_force_[2] - PA) / PA;
+    X_ = std::fmod(X_ + U_ * dt, L_);
+    Z_ += Zdot_ * dt;
+  }
+
+  // A pair (or grain and wall sphere) unlisted at the rebuild had a gap above the skin. Its gap
+  // closes at most by the two displacements beyond the affine field, the affine field's own
+  // difference across the pair's height difference (< 2 r_max + skin while the gap is below the
+  // skin; at a wall the field differs from the wall's speed by less over its reach) and, at the
+  // lid, the lid's own normal motion.
+  bool needs_rebuild() const {
+    double d2 = 0;
+    for (std::size_t i = 0; i < g_.size(); ++i) d2 = std::max(d2, g_.px[i] * g_.px[i] + g_.py[i] * g_.py[i] + g_.pz[i] * g_.pz[i]);
+    return 2.0 * std::sqrt(d2) + affine_closing_ + std::abs(Z_ - Z_at_rebuild_) > skin_;
+  }
+
+  void rebuild() {
+    rebuild_grain_pairs();
+    rebuild_wall_pairs(false, bottom_pairs_);
+    rebuild_wall_pairs(true, lid_pairs_);
+    std::fill(g_.px.begin(), g_.px.end(), 0.0);
+    std::fill(g_.py.begin(), g_.py.end(), 0.0);
+    std::fill(g_.pz.begin(), g_.pz.end(), 0.0);
+    affine_closing_ = 0;
+    Z_at_rebuild_ = Z_;
+    ++rebuilds_;
+  }
+
+  // Cells of side >= 2 r_max + skin, periodic in x and y, from below the bottom's surface to
+  // above the lid's in z.
+  void rebuild_grain_pairs() {
+    const double reach = 2.0 * r_max_ + skin_;
+    const int nx = std::max(3, static_cast<int>(std::floor(L_ / reach))), ny = std::max(3, static_cast<int>(std::floor(W_ / reach)));
+    const double hx = L_ / nx, hy = W_ / ny, z_lo = -2.0 * Rb_;
+    const int nz = std::max(1, static_cast<int>(std::ceil((Z_ + 2.0 * Rb_ - z_lo) / reach)));
+    const std::size_t N = g_.size(), ncell = static_cast<std::size_t>(nx) * ny * nz;
+    auto clamp = [](int c, int n) { return std::min(n - 1, std::max(0, c)); };
+    std::vector<std::uint32_t> start(ncell + 1, 0), items(N), cell(N);
+    for (std::size_t i = 0; i < N; ++i) {
+      const int cx = clamp(static_cast<int>(g_.x[i] / hx), nx), cy = clamp(static_cast<int>(g_.y[i] / hy), ny);
+      const int cz = clamp(static_cast<int>(std::floor((g_.z[i] - z_lo) / reach)), nz);
+      cell[i] = static_cast<std::uint32_t>((cz * ny + cy) * nx + cx);
+      ++start[cell[i] + 1];
+    }
+    for (std::size_t c = 0; c < ncell; ++c) start[c + 1] += start[c];
+    {
+      std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+      for (std::size_t i = 0; i < N; ++i) items[fill[cell[i]]++] = static_cast<std::uint32_t>(i);
+    }
+    GrainPairs fresh;
+    std::vector<std::uint32_t> near;
+    for (std::uint32_t i = 0; i < N; ++i) {
+      near.clear();
+      const int cx = static_cast<int>(cell[i] % nx), cy = static_cast<int>(cell[i] / nx) % ny,
+                cz = static_cast<int>(cell[i] / (static_cast<std::uint32_t>(nx) * ny));
+      for (int dz = -1; dz <= 1; ++dz) {
+        if (cz + dz < 0 || cz + dz >= nz) continue;
+        for (int dy = -1; dy <= 1; ++dy)
+          for (int dx = -1; dx <= 1; ++dx) {
+            const std::size_t q = static_cast<std::size_t>(((cz + dz) * ny + (cy + dy + ny) % ny) * nx + (cx + dx + nx) % nx);
+            for (std::uint32_t k = start[q]; k < start[q + 1]; ++k)
+              if (items[k] > i) near.push_back(items[k]);
+          }
+      }
+      std::sort(near.begin(), near.end());
+      for (const std::uint32_t j : near) {
+        const double sx = nearest_image(g_.x[i] - g_.x[j], L_), sy = nearest_image(g_.y[i] - g_.y[j], W_), sz = g_.z[i] - g_.z[j];
+        const double rc = g_.r[i] + g_.r[j] + skin_;
+        if (sx * sx + sy * sy + sz * sz < rc * rc) {
+          fresh.i.push_back(i);
+          fresh.j.push_back(j);
+        }
+      }
+    }
+    carry_histories(fresh, grain_pairs_, grain_pairs_.j, fresh.j);
+    grain_pairs_ = std::move(fresh);
+  }
+
+  // The wall sphere k's centre as seen from grain i (its nearest image).
+  void wall_separation(bool lid, std::uint32_t i, std::uint32_t k, double sep[3]) const {
+    sep[0] = nearest_image(g_.x[i] - wall_.x[k] - (lid ? X_ : 0.0), L_);
+    sep[1] = nearest_image(g_.y[i] - wall_.y[k], W_);
+    sep[2] = g_.z[i] - (lid ? Z_ + Rb_ : -Rb_);
+  }
+
+  void rebuild_wall_pairs(bool lid, WallPairs& list) {
+    WallPairs fresh;
+    for (std::uint32_t i = 0; i < g_.size(); ++i) {
+      const bool close = lid ? g_.z[i] > Z_ - r_max_ - skin_ : g_.z[i] < r_max_ + skin_;
+      if (!close) continue;
+      for (std::uint32_t k = 0; k < wall_.size(); ++k) {
+        double sep[3];
+        wall_separation(lid, i, k, sep);
+        const double rc = g_.r[i] + Rb_ + skin_;
+        if (sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2] < rc * rc) {
+          fresh.i.push_back(i);
+          fresh.k.push_back(k);
+        }
+      }
+    }
+    carry_histories(fresh, list, list.k, fresh.k);
+    list = std::move(fresh);
+  }
+
+  void add(std::uint32_t i, WallShearPartner partner, const sphere_contact::Forces& c) {
+    g_.fx[i] += c.F[0]; g_.fy[i] += c.F[1]; g_.fz[i] += c.F[2];
+    g_.tx[i] += c.torque_i[0]; g_.ty[i] += c.torque_i[1]; g_.tz[i] += c.torque_i[2];
+    if (c.overlap > overlap_bound_[partner == WallShearPartner::grain ? 0 : 1]) {
+      static const char* const kinds[] = {"two grains", "a grain and the bottom", "a grain and the lid"};
+      throw std::runtime_error("wall shear: an overlap of " + std::string(kinds[static_cast<int>(partner)]) + " reached " +
+                               std::to_string(c.overlap) + " of a radius at t = " + std::to_string(t_) +
+                               " s, above the bound of an impact at max_impact_speed = " +
+                               std::to_string(spec_.max_impact_speed) + " m/s; lower the time step or the pressure, or "
+                               "declare a larger max_impact_speed");
+    }
+    max_overlap_ = std::max(max_overlap_, c.overlap);
+  }
+
+  void record(bool keep, std::uint32_t i, WallShearPartner partner, const sphere_contact::Forces& c, const double sep[3]) {
+    if (!keep) return;
+    WallShearContact w;
+    w.i = i;
+    w.partner = partner;
+    for (int a = 0; a < 3; ++a) {
+      w.force[a] = c.F[a];
+      w.branch[a] = sep[a];
+    }
+    contacts_.push_back(w);
+  }
+
+  void forces(bool keep) {
+    for (auto* v : {&g_.fx, &g_.fy, &g_.fz, &g_.tx, &g_.ty, &g_.tz}) std::fill(v->begin(), v->end(), 0.0);
+    for (int a = 0; a < 3; ++a) lid_force_[a] = bottom_force_[a] = 0.0;
+    max_overlap_ = 0;
+    contacts_.clear();
+    const double dt = spec_.dt;
+    for (std::size_t n = 0; n < grain_pairs_.i.size(); ++n) {
+      const std::uint32_t i = grain_pairs_.i[n], j = grain_pairs_.j[n];
+      const double sep[3] = {nearest_image(g_.x[i] - g_.x[j], L_), nearest_image(g_.y[i] - g_.y[j], W_), g_.z[i] - g_.z[j]};
+      const sphere_contact::Pair b{g_.r[i], g_.r[j], {g_.vx[i] - g_.vx[j], g_.vy[i] - g_.vy[j], g_.vz[i] - g_.vz[j]},
+                                   {g_.wx[i], g_.wy[i], g_.wz[i]}, {g_.wx[j], g_.wy[j], g_.wz[j]}};
+      sphere_contact::Forces c;
+      if (!sphere_contact::evaluate(pair_grain_, sep, b, g_.m[i] * g_.m[j] / (g_.m[i] + g_.m[j]), dt, grain_pairs_.hist[n], c))
+        continue;
+      add(i, WallShearPartner::grain, c);
+      g_.fx[j] -= c.F[0]; g_.fy[j] -= c.F[1]; g_.fz[j] -= c.F[2];
+      g_.tx[j] += c.torque_j[0]; g_.ty[j] += c.torque_j[1]; g_.tz[j] += c.torque_j[2];
+      record(keep, i, WallShearPartner::grain, c, sep);
+    }
+    wall_forces(false, bottom_pairs_, bottom_force_, keep);
+    wall_forces(true, lid_pairs_, lid_force_, keep);
+    packed_ = packed_ || lid_force_[2] >= spec_.pressure * area();
+  }
+
+  // The grains against one wall's spheres (infinite mass: m* = m_i; the lid translates at (U, 0, dZ/dt)).
+  void wall_forces(bool lid, WallPairs& list, double on_wall[3], bool keep) {
+    const double wall_v[3] = {lid ? U_ : 0.0, 0.0, lid ? Zdot_ : 0.0};
+    for (std::size_t n = 0; n < list.i.size(); ++n) {
+      const std::uint32_t i = list.i[n];
+      double sep[3];
+      wall_separation(lid, i, list.k[n], sep);
+      const sphere_contact::Pair b{g_.r[i], Rb_, {g_.vx[i] - wall_v[0], g_.vy[i] - wall_v[1], g_.vz[i] - wall_v[2]},
+                                   {g_.wx[i], g_.wy[i], g_.wz[i]}, {0.0, 0.0, 0.0}};
+      sphere_contact::Forces c;
+      if (!sphere_contact::evaluate(pair_wall_, sep, b, g_.m[i], spec_.dt, list.hist[n], c)) continue;
+      add(i, lid ? WallShearPartner::lid : WallShearPartner::bottom, c);
+      for (int a = 0; a < 3; ++a) on_wall[a] -= c.F[a];
+      record(keep, i, lid ? WallShearPartner::lid : WallShearPartner::bottom, c, sep);
+    }
+  }
+
+  WallShearRow measure(double t) const {
+    WallShearRow row;
+    row.t = t;
+    row.lid_speed = U_;
+    row.lid_z = Z_;
+    row.released = lid_free_;
+    for (int a = 0; a < 3; ++a) {
+      row.bottom_force[a] = bottom_force_[a];
+      row.lid_force[a] = lid_force_[a];
+    }
+    double ke = 0;
+    for (std::size_t i = 0; i < g_.size(); ++i) {
+      ke += g_.m[i] * (g_.vx[i] * g_.vx[i] + g_.vy[i] * g_.vy[i] + g_.vz[i] * g_.vz[i]);
+      row.momentum[0] += g_.m[i] * g_.vx[i];
+      row.momentum[1] += g_.m[i] * g_.vy[i];
+      row.momentum[2] += g_.m[i] * g_.vz[i];
+    }
+    row.kinetic_energy = 0.5 * ke;
+    row.max_overlap = max_overlap_;
+    return row;
+  }
+
+  WallShearFrame frame(double t) const {
+    WallShearFrame f;
+    f.t = t;
+    f.L = L_;
+    f.W = W_;
+    f.lid_z = Z_;
+    f.lid_speed = U_;
+    f.lid_z_speed = Zdot_;
+    f.x = g_.x; f.y = g_.y; f.z = g_.z;
+    f.vx = g_.vx; f.vy = g_.vy; f.vz = g_.vz;
+    f.radius = g_.r;
+    f.mass = g_.m;
+    f.contacts = contacts_;
+    return f;
+  }
+};
+
+}  // namespace
+
+WallShearResult run_wall_shear(const Material& material, const BaseSpec& base, const WallShearSpec& spec,
+                               const std::function<void(const WallShearFrame&)>& sample,
+                               const std::function<void(double)>& progress) {
+  WallCell cell(material, base, spec);
+  return cell.run(sample, progress);
+}
+
+}  // namespace basalt::dem
