@@ -74,6 +74,11 @@ class WallCell {
     W_ = fit.W;
     Rb_ = wall_.radius;
     roughness_ = lattice_roughness(base.spacing, base.size_ratio);
+    if (spec.gravity_deg >= 0) {
+      const double th = spec.gravity_deg * std::numbers::pi / 180.0;
+      gravity_[0] = 9.81 * std::sin(th);
+      gravity_[2] = -9.81 * std::cos(th);
+    }
     insert();
     set_overlap_bounds();
   }
@@ -133,6 +138,7 @@ class WallCell {
   double affine_closing_ = 0, Z_at_rebuild_ = 0, t_ = 0;
   std::uint64_t rebuilds_ = 0;
   bool packed_ = false, lid_free_ = false;
+  double gravity_[3] = {0, 0, 0};
   double overlap_bound_[2] = {0.2, 0.2};  // grain pairs, grain-wall pairs: at least the chute's 0.2
   std::vector<WallShearContact> contacts_;
 
@@ -146,6 +152,7 @@ class WallCell {
     require(base.kind == BaseKind::lattice && base.spacing >= 0 && base.size_ratio > 0,
             "the walls are lattices of base spheres (kind lattice with its spacing resolved)");
     require(s.pressure > 0 && std::isfinite(s.pressure), "pressure must be > 0");
+    require(std::isfinite(s.gravity_deg) && s.gravity_deg <= 60, "gravity_deg must be < 0 (none) or in [0, 60]");
     require(s.friction_ratio > 0 && s.friction_ratio < 2, "friction_ratio must be in (0, 2)");
     require(s.particles >= 50 && s.particles <= 200000, "particles = " + std::to_string(s.particles) + " must be in [50, 200000]");
     require(s.insert_fraction > 0 && s.insert_fraction <= 0.35, "insert_fraction must be in (0, 0.35]");
@@ -225,7 +232,7 @@ class WallCell {
   void kick(double dt) {
     for (std::size_t i = 0; i < g_.size(); ++i) {
       const double a = 0.5 * dt / g_.m[i], b = 0.5 * dt / g_.inertia[i];
-      g_.vx[i] += a * g_.fx[i]; g_.vy[i] += a * g_.fy[i]; g_.vz[i] += a * g_.fz[i];
+      g_.vx[i] += a * g_.fx[i] + 0.5 * dt * gravity_[0]; g_.vy[i] += a * g_.fy[i]; g_.vz[i] += a * g_.fz[i] + 0.5 * dt * gravity_[2];
       g_.wx[i] += b * g_.tx[i]; g_.wy[i] += b * g_.ty[i]; g_.wz[i] += b * g_.tz[i];
     }
     // the lid, pulled by mu P A and held back by the grains, once the grains are packed

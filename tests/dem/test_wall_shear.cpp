@@ -45,12 +45,14 @@ double mean_of(const WallShearResult& r, double t_from, double (*f)(const WallSh
 }  // namespace
 
 // Velocity Verlet changes the grains' momentum by dt (F_n + F_n+1)/2 a step, where the grains'
-// forces sum to minus the forces they put on the two walls (their own pairs cancel); the lid's
-// speed changes by dt (mu P A + F_lid,x)/M_lid, a half step with each step's force once it is
-// released. Every step is sampled, so both hold over the run to round-off: a wall force
-// accounted with the wrong sign, once, or on the wrong body fails.
+// forces sum to their weight minus the forces they put on the two walls (their own pairs cancel);
+// the lid's speed changes by dt (mu P A + F_lid,x)/M_lid, a half step with each step's force once
+// it is released. Every step is sampled, so both hold over the run to round-off: a wall force
+// accounted with the wrong sign, once, or on the wrong body, or gravity applied other than once,
+// fails. Gravity is tilted as on a 25 deg incline (the cell as a chute layer under a lid).
 TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) {
   WallShearSpec s = small_cell(200, 0.466, 2.0);
+  s.gravity_deg = 25.0;
   s.insert_fraction = 0.35;
   s.servo_speed = 0.5;  // packed within a few hundredths of a second
   s.t_hold = 0.01;
@@ -60,12 +62,14 @@ TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) {
   const WallShearResult r = run_wall_shear(campaign_grains(), lattice(0.299), s);
   ASSERT_GT(r.series.size(), 4000u);
   const double A = r.L * r.W, pull = s.friction_ratio * s.pressure * A;
+  const double weight[3] = {r.grain_mass * 9.81 * std::sin(25.0 * M_PI / 180.0), 0.0,
+                            -r.grain_mass * 9.81 * std::cos(25.0 * M_PI / 180.0)};
   double impulse[3] = {0, 0, 0}, lid_impulse = 0, scale = 0;
   std::size_t released = 0;
   for (std::size_t n = 1; n < r.series.size(); ++n) {
     const WallShearRow &a = r.series[n - 1], &b = r.series[n];
     for (int k = 0; k < 3; ++k)
-      impulse[k] -= 0.5 * s.dt * (a.bottom_force[k] + a.lid_force[k] + b.bottom_force[k] + b.lid_force[k]);
+      impulse[k] += s.dt * weight[k] - 0.5 * s.dt * (a.bottom_force[k] + a.lid_force[k] + b.bottom_force[k] + b.lid_force[k]);
     scale += s.dt * (std::abs(a.bottom_force[2]) + std::abs(a.lid_force[2]));
     if (b.released) {  // both half kicks of the step to b follow the force
       if (released == 0) released = n - 1;
@@ -147,6 +151,9 @@ TEST(WallShear, RefusesWallsAndSpecsOutsideItsRanges) {
   s.L_over_d = 3.0;  // fewer than 3 neighbour distances across
   EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s), std::invalid_argument);
   s = small_cell(100, 2.5, 1.0);
+  EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s), std::invalid_argument);
+  s = small_cell(100, 0.4, 1.0);
+  s.gravity_deg = 75.0;
   EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s), std::invalid_argument);
   s = small_cell(100, 0.4, 1.0);
   s.pressure = 0;

@@ -41,7 +41,7 @@ WallShearCase read_wall_shear(const toml::table& root, const std::string& file, 
     base.fail("kind", "must be \"lattice\": both walls are a lattice of base spheres");
   if (base.has("stretch")) base.fail("stretch", "not allowed: the walls are one lattice each");
   const Section s = top.table("wall_shear", true, "table [wall_shear] with pressure and mu");
-  s.only({"pressure", "mu", "particles", "L_over_d", "W_over_d", "insert_fraction", "initial_wall_speed", "t_hold",
+  s.only({"pressure", "mu", "gravity_deg", "particles", "L_over_d", "W_over_d", "insert_fraction", "initial_wall_speed", "t_hold",
           "lid_mass_over_grains", "servo_speed", "t_develop", "t_average", "sample_interval", "dt", "max_impact_speed",
           "skin_over_d", "seed"});
   dem::WallShearSpec& p = c.spec;
@@ -58,6 +58,10 @@ WallShearCase read_wall_shear(const toml::table& root, const std::string& file, 
   if (auto i = s.integer("particles")) {
     if (*i < 50 || *i > 200000) s.fail("particles", "must be an integer in [50, 200000]");
     p.particles = static_cast<int>(*i);
+  }
+  if (auto x = s.number("gravity_deg")) {
+    if (!(*x >= 0 && *x <= 60)) s.fail("gravity_deg", "must be in [0, 60] (the slope gravity is tilted by; leave it out for none)");
+    p.gravity_deg = *x;
   }
   in("L_over_d", p.L_over_d, 0, 1000, "(mean diameters)");
   in("W_over_d", p.W_over_d, 0, 1000, "(mean diameters)");
@@ -267,6 +271,7 @@ int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet) 
                                 "basal state: velocities in sqrt(g d), gammadot in sqrt(g/d), T in g d (g = 9.81 "
                                 "m/s^2, a unit: the cell has no gravity)"));
   j.set("pressure", c.spec.pressure).set("mu", c.spec.friction_ratio)
+      .set("gravity_deg", c.spec.gravity_deg >= 0 ? c.spec.gravity_deg : std::nan(""))
       .set("pressure_over_rho_g_d", c.spec.pressure / (rho * 9.81 * d))
       .set("particles", static_cast<long long>(c.spec.particles)).set("L_over_d", result.L / d)
       .set("W_over_d", result.W / d).set("R_a", result.roughness).set("size_ratio", c.base.size_ratio)

@@ -25,6 +25,10 @@ namespace basalt::dem {
 
 struct WallShearSpec {
   double pressure = 1400.0;       ///< P [Pa] held on the lid
+  /// Gravity of 9.81 m/s^2 tilted as on an incline of this slope, (sin, 0, -cos) (deg; < 0: none, the
+  /// default). With it and mu = tan(theta) the cell is a chute layer under a lid: tau/P = tan(theta)
+  /// on every plane, P growing from the lid's to the lid's plus the grains' weight at the bottom.
+  double gravity_deg = -1.0;
   double friction_ratio = 0.466;  ///< mu = tau/P pulling the lid
   int particles = 2000;           ///< N
   double L_over_d = 10.0, W_over_d = 10.0;  ///< the box, adjusted to the lattice's period
