@@ -198,22 +198,16 @@ class Rheometer {
     py_.assign(N, 0.0);
     pz_.assign(N, 0.0);
     std::mt19937_64 rng(s.seed);
-    std::uniform_real_distribution<double> diam(mat_.d * (1.0 - mat_.size_spread), mat_.d * (1.0 + mat_.size_spread));
-    double vol = 0, dsum = 0;
-    for (std::size_t i = 0; i < N; ++i) {
-      const double R = 0.5 * diam(rng);
-      g_.R[i] = R;
-      g_.m[i] = mat_.density * 4.0 / 3.0 * std::numbers::pi * R * R * R;
-      g_.inertia[i] = 0.4 * g_.m[i] * R * R;
-      g_.V[i] = 4.0 / 3.0 * std::numbers::pi * R * R * R;
-      vol += g_.V[i];
-      dsum += 2.0 * R;
-    }
-    mean_d_ = dsum / static_cast<double>(N);
-    grain_volume_ = vol;
+    sphere_contact::DrawnGrains drawn = sphere_contact::draw_grains(mat_, N, rng);
+    g_.R = std::move(drawn.R);
+    g_.m = std::move(drawn.m);
+    g_.inertia = std::move(drawn.inertia);
+    g_.V = std::move(drawn.V);
+    mean_d_ = drawn.mean_diameter;
+    grain_volume_ = drawn.volume;
     r_max_ = 0.5 * mat_.d * (1.0 + mat_.size_spread);
     skin_ = s.skin_over_d * mat_.d;
-    B_ = std::cbrt(vol / s.solid_fraction);
+    B_ = std::cbrt(grain_volume_ / s.solid_fraction);
     require(B_ > 3.0 * (2.0 * r_max_ + skin_),
             "the box (side " + std::to_string(B_ / mat_.d) + " d) must exceed 3 neighbour distances; use more particles");
     s0_ = std::cbrt(s.insert_fraction / s.solid_fraction);

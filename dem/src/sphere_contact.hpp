@@ -5,10 +5,38 @@
 // lanes.
 #include <algorithm>
 #include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
 
 #include "basalt/dem/contact_law.hpp"
 
 namespace basalt::dem::sphere_contact {
+
+/// N grains of the material: diameters uniform in [(1 - s) d, (1 + s) d] drawn in turn from rng,
+/// their masses, moments of inertia (solid spheres) and volumes.
+struct DrawnGrains {
+  std::vector<double> R, m, inertia, V;
+  double mean_diameter = 0, volume = 0, mass = 0;
+};
+inline DrawnGrains draw_grains(const Material& mat, std::size_t N, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> diam(mat.d * (1.0 - mat.size_spread), mat.d * (1.0 + mat.size_spread));
+  DrawnGrains g;
+  double dsum = 0;
+  for (std::size_t i = 0; i < N; ++i) {
+    const double R = 0.5 * diam(rng);
+    const double V = 4.0 / 3.0 * std::numbers::pi * R * R * R, m = mat.density * 4.0 / 3.0 * std::numbers::pi * R * R * R;
+    g.R.push_back(R);
+    g.m.push_back(m);
+    g.inertia.push_back(0.4 * m * R * R);
+    g.V.push_back(V);
+    g.volume += V;
+    g.mass += m;
+    dsum += 2.0 * R;
+  }
+  g.mean_diameter = dsum / static_cast<double>(N);
+  return g;
+}
 
 /// The two bodies at the contact: radii, the relative velocity of i's centre against j's
 /// (j's image's, a wall sphere's translation) and the spins (a wall sphere has none).

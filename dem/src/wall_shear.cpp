@@ -171,18 +171,13 @@ class WallCell {
     const std::size_t N = static_cast<std::size_t>(s.particles);
     g_.resize(N);
     std::mt19937_64 rng(s.seed);
-    std::uniform_real_distribution<double> diam(mat_.d * (1.0 - mat_.size_spread), mat_.d * (1.0 + mat_.size_spread));
-    double volume = 0, dsum = 0;
-    for (std::size_t i = 0; i < N; ++i) {
-      const double R = 0.5 * diam(rng);
-      g_.r[i] = R;
-      g_.m[i] = mat_.density * 4.0 / 3.0 * std::numbers::pi * R * R * R;
-      g_.inertia[i] = 0.4 * g_.m[i] * R * R;
-      volume += 4.0 / 3.0 * std::numbers::pi * R * R * R;
-      dsum += 2.0 * R;
-      grain_mass_ += g_.m[i];
-    }
-    mean_d_ = dsum / static_cast<double>(N);
+    sphere_contact::DrawnGrains drawn = sphere_contact::draw_grains(mat_, N, rng);
+    g_.r = std::move(drawn.R);
+    g_.m = std::move(drawn.m);
+    g_.inertia = std::move(drawn.inertia);
+    const double volume = drawn.volume;
+    grain_mass_ = drawn.mass;
+    mean_d_ = drawn.mean_diameter;
     r_max_ = 0.5 * mat_.d * (1.0 + mat_.size_spread);
     skin_ = s.skin_over_d * mat_.d;
     lid_mass_ = s.lid_mass_over_grains * grain_mass_;

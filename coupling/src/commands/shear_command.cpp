@@ -111,11 +111,7 @@ ShearCase parse_shear_case(std::string_view text, const std::string& source_name
 }
 
 ShearCase load_shear_case(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_shear_case(ss.str(), path);
+  return parse_shear_case(toml_input::read_input_file(path), path);
 }
 
 const std::vector<std::string>& shear_quantity_names() {

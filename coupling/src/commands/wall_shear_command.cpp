@@ -165,11 +165,7 @@ WallShearCase parse_wall_shear_case(std::string_view text, const std::string& so
 }
 
 WallShearCase load_wall_shear_case(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_wall_shear_case(ss.str(), path);
+  return parse_wall_shear_case(toml_input::read_input_file(path), path);
 }
 
 namespace {

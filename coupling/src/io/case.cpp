@@ -575,12 +575,7 @@ Case parse_case(std::string_view toml_text, const std::string& source_name,
 }
 
 Case load_case(const std::string& path, const std::vector<CaseOverride>& overrides) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) throw CaseError(path, 0, 0, "", "", "cannot read the case file");
-  return parse_case(text.str(), path, overrides);
+  return parse_case(toml_input::read_input_file(path), path, overrides);
 }
 
 

@@ -311,11 +311,7 @@ ShallowCase parse_shallow_case(std::string_view text, const std::string& source_
 }
 
 ShallowCase load_shallow_case(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw CaseError(path, 0, 0, "", "", "cannot read the file");
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return parse_shallow_case(ss.str(), path);
+  return parse_shallow_case(toml_input::read_input_file(path), path);
 }
 
 shallow::Scene shallow_scene(const ShallowCase& c) {

@@ -8,9 +8,11 @@
 #include <cctype>
 #include <cmath>
 #include <cstdint>
+#include <fstream>
 #include <initializer_list>
 #include <limits>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -302,6 +304,16 @@ inline std::int64_t integer_in(const Section& s, std::string_view key, std::int6
   const auto* i = n ? n->as_integer() : nullptr;
   if (!i || i->get() < lo || i->get() > hi) s.fail(key, what);
   return i->get();
+}
+
+// The text of an input file, or a CaseError naming it when it cannot be opened or read.
+inline std::string read_input_file(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw CaseError(path, 0, 0, "", "", "cannot open the case file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) throw CaseError(path, 0, 0, "", "", "cannot read the case file");
+  return text.str();
 }
 
 // The TOML document of a file, or a CaseError at the syntax error's line and column.
