@@ -1,6 +1,8 @@
 add_library(basalt_continuum
   src/closures.cpp
   src/local_model.cpp
+  src/measured_wall.cpp
+  src/measured_wall_cells.cpp
   src/nonlocal_model.cpp
   src/profile.cpp
   src/shallow_closure_tabulation.cpp

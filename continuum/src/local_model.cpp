@@ -66,9 +66,9 @@ BasalLayer split_slip(const BagnoldCore& core, double u_b1, double s, double alp
 
 // The paper's slip law (eqs. 3.4-3.5) adds its own limit to the onset rules of every model.
 void require_steady_flow(const ContinuumScene& scene, const LocalModelParameters& p, double mu,
-                         double h) {
+                         double h, bool paper_slip = true) {
   require_onset(scene, p.mu_I, p.hstop, h);
-  if (scene.R_a < p.slip.R_a_cr && mu / scene.mu_pw >= p.slip.c)
+  if (paper_slip && scene.R_a < p.slip.R_a_cr && mu / scene.mu_pw >= p.slip.c)
     throw NoSteadyFlow("no steady flow: tan(theta)/mu_pw = " + fmt(mu / scene.mu_pw) +
                        " >= c = " + fmt(p.slip.c) +
                        ": the slip length of eq. 3.5 diverges, the flow accelerates on this base");
@@ -126,14 +126,21 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   // h follows from the hold-up: int_0^h phi dz = M. For local phi is constant (h = M/phi); for
   // local_basal the dilated basal layer needs a few sweeps of h <- h + (M - mass)/phi_bulk.
   double h = scene.hold_up / phi_bulk;
-  require_steady_flow(scene, p, mu, h);
+  // local's base: the effective slip the rheometer with walls measured for this base and slope
+  // under the layer's weight P_b = phi cos(theta) h (docs/local_model.md, "The measured wall")
+  MeasuredSlip wall;
+  if (!basal && p.wall == LocalWall::measured)
+    wall = measured_effective_slip(scene.R_a, mu, std::cos(theta) * phi_bulk * h, p.mu_I,
+                                   p.cells ? *p.cells : stored_wall_cells());
+  require_steady_flow(scene, p, mu, h, !wall.measured);
   const double l_s = slip_length(scene.R_a, mu, scene.mu_pw, p.slip);  // eqs. 3.4-3.5
   BasalLayer layer;
   double s_ratio = nan, u_b1 = 0.0, phi_b = phi_bulk;
   bool has_layer = false, split_consistent = true;
   for (int sweep = 0; sweep < 100; ++sweep) {
     const BagnoldCore core{I_bulk * std::sqrt(phi_bulk * std::cos(theta)), h};
-    u_b1 = l_s * core.shear(z_b) - core.rise(z_b);  // (i) alone: eq. 3.1 through u(z_b)
+    // eq. 3.1 through u(z_b), or the measured wall's velocity at z = 0
+    u_b1 = wall.measured ? wall.u_eff : l_s * core.shear(z_b) - core.rise(z_b);
     layer = BasalLayer{u_b1, 0.0, z_c};
     has_layer = false;
     if (basal && l_s > 0.0) {
@@ -195,6 +202,7 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
               {"z_c", has_layer ? z_c : nan},
               {"slip_ratio_base", s_ratio},
               {"basal_split_consistent", basal ? (split_consistent ? 1.0 : 0.0) : nan},
+              {"wall_measured", basal ? nan : (wall.measured ? 1.0 : 0.0)},
               {"alpha", p.alpha},
               {"h_stop", hstop_over_d(scene.theta_deg, p.hstop)},
               {"hold_up", scene.hold_up}};

@@ -1,5 +1,5 @@
 basalt_add_test(test_continuum
-  SOURCES test_closures.cpp test_local_model.cpp test_nonlocal_model.cpp
+  SOURCES test_closures.cpp test_local_model.cpp test_nonlocal_model.cpp test_measured_wall.cpp
   LIBS basalt_continuum)
 # The depth-averaged solver's verification (docs/shallow-numerics.md, "Verification").
 basalt_add_test(test_shallow

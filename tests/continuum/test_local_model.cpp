@@ -34,8 +34,16 @@ TEST(LocalBagnold, RoughBaseIsBagnoldThroughRestAtTheLowestLayer) {
   }
 }
 
+namespace {
+LocalModelParameters paper_slip() {  // local with the paper's Navier slip law (eqs. 3.4-3.5)
+  LocalModelParameters p;
+  p.wall = LocalWall::paper;
+  return p;
+}
+}  // namespace
+
 TEST(LocalBagnold, NavierSlipHoldsAtTheLowestLayer) {
-  const LocalModelParameters p;
+  const LocalModelParameters p = paper_slip();
   for (double Ra : {0.0, 0.15, 0.25, 0.45}) {
     const auto r = solve_local(scene(25, Ra), p, LocalVariant::bagnold);
     const double ls = slip_length(Ra, std::tan(25 * deg), 0.5, p.slip);
@@ -88,7 +96,7 @@ TEST(LocalBasal, WhereTheSlipLawsAgreeTheLayerSatisfiesBoth) {
     // Dilated and sheared faster than Bagnold at the base.
     EXPECT_LT(pr.phi.front(), r.extras.at("phi_bulk"));
     // The bulk is eq. 3.1 with the same effective slip: far from the base only Bagnold remains.
-    const auto bag = solve_local(scene(27, Ra), p, LocalVariant::bagnold);
+    const auto bag = solve_local(scene(27, Ra), paper_slip(), LocalVariant::bagnold);
     EXPECT_NEAR(bag.extras.at("u_b1"), u_b1, 0.05 * u_b1);
   }
 }

@@ -14,6 +14,8 @@ add_test(NAME scripts.flow_rule_report
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_flow_rule_report.py ${CMAKE_SOURCE_DIR})
 add_test(NAME scripts.rheometer_report
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_rheometer_report.py ${CMAKE_SOURCE_DIR})
+add_test(NAME scripts.wall_cells_table
+         COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_wall_cells_table.py ${CMAKE_SOURCE_DIR})
 # the campaign stores each case with the executables that ran it and no other
 add_test(NAME scripts.campaign_provenance
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/test_campaign_provenance.sh ${CMAKE_SOURCE_DIR})
@@ -28,7 +30,7 @@ add_test(NAME scripts.check_docs
          COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/test_check_docs.py ${CMAKE_SOURCE_DIR})
 set_tests_properties(docs.references scripts.check_docs PROPERTIES LABELS "unit;scripts")
 set_tests_properties(scripts.validation_report scripts.basal_order scripts.plot_sweep scripts.flow_rule_report
-                     scripts.rheometer_report
+                     scripts.rheometer_report scripts.wall_cells_table
                      scripts.release_stress scripts.steady_fields_error scripts.campaign_provenance
                      scripts.check_references PROPERTIES LABELS scripts)
 # its stored-run tests need the compiled module (skipped without it)

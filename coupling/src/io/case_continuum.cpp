@@ -89,7 +89,8 @@ continuum::NonlocalClosure read_nonlocal(const Section& s) {
 }  // namespace
 
 Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
-  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "column", "nonlocal"});
+  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "local_wall", "column",
+          "nonlocal"});
   Case::Continuum c;
   const std::initializer_list<std::string_view> names = {"local", "local_basal", "column", "nonlocal"};
   std::string allowed;  // "local", "local_basal", ... as to_string() spells them
@@ -124,6 +125,12 @@ Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
   if (auto x = s.number("alpha")) c.alpha = positive(s, "alpha", *x, "");
   if (auto x = s.number("beta")) c.beta = positive(s, "beta", *x, "");
   if (auto b = s.boolean("berzi_lambda")) c.berzi_lambda = *b;
+  if (auto w = s.string("local_wall")) {
+    if (*w == "measured") c.local_wall = continuum::LocalWall::measured;
+    else if (*w == "paper") c.local_wall = continuum::LocalWall::paper;
+    else s.fail("local_wall", "must be \"measured\" (the rheometer with walls' effective slip, docs/local_model.md) or "
+                              "\"paper\" (the paper's slip law, eqs. 3.4-3.5)");
+  }
   if (auto x = s.number("kinetic_phi_c")) {
     if (!(*x > 0.5 && *x < 0.64))
       s.fail("kinetic_phi_c", "must be in (0.5, 0.64): the jamming volume fraction of the kinetic-theory "

@@ -54,6 +54,7 @@ continuum::LocalModelParameters local_parameters(const Case& c) {
   p.alpha = c.continuum.alpha;
   p.beta = c.continuum.beta;
   p.slip_height = 0.5 * c.output.bin_over_d;  // centre of the lowest bin, where u_b is read
+  p.wall = c.continuum.local_wall;
   return p;
 }
 

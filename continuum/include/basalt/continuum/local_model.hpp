@@ -7,10 +7,16 @@
 #include <string>
 
 #include "basalt/continuum/closures.hpp"
+#include "basalt/continuum/measured_wall.hpp"
 #include "basalt/continuum/profile.hpp"
 #include "basalt/continuum/scene.hpp"
 
 namespace basalt::continuum {
+
+// Where `local` takes its base from: the effective slip measured by the rheometer with walls
+// (measured_wall.hpp; the paper's slip law where the cells do not cover the base or the slope), or
+// the paper's Navier slip law (eqs. 3.4-3.5) everywhere. local_basal always uses the paper's laws.
+enum class LocalWall { measured, paper };
 
 struct LocalModelParameters {
   MuIParameters mu_I{};
@@ -21,6 +27,8 @@ struct LocalModelParameters {
   double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n) (section 3.5)
   double slip_height = 0.5;   // z_b/d where the slip law is applied (the paper's lowest bin)
   int nodes = 201;            // mesh nodes from z = 0 to z = h
+  LocalWall wall = LocalWall::measured;
+  const std::vector<WallCellRun>* cells = nullptr;  // the wall cells; nullptr: stored_wall_cells()
 };
 
 // Thrown when the scene has no steady flow in the model (below onset, or accelerating).

@@ -169,6 +169,8 @@ struct Case {
     double alpha = 0.72;        // sqrt(T) = alpha gammadot d
     double beta = 1.42;         // h_b = beta d / sqrt(1 - e_n)
     bool berzi_lambda = true;   // the paper's extra factor on J
+    // local's base: the effective slip measured by the rheometer with walls, or the paper's slip law
+    continuum::LocalWall local_wall = continuum::LocalWall::measured;
     // phi_c of the kinetic-theory closures (the pole of g0), for every model that uses them
     double kinetic_phi_c = continuum::kCalibratedKineticPhiC;
     ColumnNumerics column;
