@@ -32,7 +32,7 @@ double pressure_exponent(const Node& n, const MuIParameters& mu_I) {
       if (!same(c->mu, a->mu)) continue;
       const double v = slip_per_sqrt_pressure(*c, mu_I);
       if (!(v > 0)) return std::nan("");
-      const double x = std::log(c->P), y = std::log(v);
+      const double x = std::log(c->P / c->stiffness), y = std::log(v);
       sx += x, sy += y, sxx += x * x, sxy += x * y, ++k;
       lo = std::min(lo, x), hi = std::max(hi, x);
     }
@@ -53,9 +53,13 @@ std::string str(double x) {
 
 }  // namespace
 
-MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, const MuIParameters& mu_I,
+MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double stiffness, const MuIParameters& mu_I,
                                      const std::vector<WallCellRun>& cells) {
   MeasuredSlip out;
+  if (!(stiffness > 0)) {
+    out.why = "the grains' stiffness is not known (the cells' slip depends on their softness P/E*)";
+    return out;
+  }
   std::vector<Node> nodes;
   for (const WallCellRun& c : cells) {
     auto it = std::find_if(nodes.begin(), nodes.end(), [&](const Node& n) { return std::abs(n.R_a - c.R_a) < 1e-3; });
@@ -92,7 +96,8 @@ MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, const Mu
     std::map<double, std::pair<double, int>> by_mu;
     for (const WallCellRun* c : nodes[i].cells) {
       auto it = std::find_if(by_mu.begin(), by_mu.end(), [&](const auto& e) { return same(e.first, c->mu); });
-      const double corrected = slip_per_sqrt_pressure(*c, mu_I) * std::pow(P_b / c->P, beta[i]);
+      const double corrected =
+          slip_per_sqrt_pressure(*c, mu_I) * std::pow((P_b / stiffness) / (c->P / c->stiffness), beta[i]);
       if (it == by_mu.end()) by_mu[c->mu] = {corrected, 1};
       else it->second.first += corrected, ++it->second.second;
     }

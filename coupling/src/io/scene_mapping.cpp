@@ -46,6 +46,8 @@ continuum::ContinuumScene continuum_scene(const Case& c) {
   const double E_star = dem::mix_pair(dem_material(c), c.particles.restitution, c.particles.friction,
                                       dem::DampingModel::closed_form).E_star;  // flow-flow pair
   s.stiffness = E_star / (c.particles.density * 9.81 * c.particles.d);  // the engine's g
+  s.size_spread = c.particles.size_spread;
+  if (c.base.kind != BaseKind::flat) s.size_ratio = c.base.size_ratio;
   return s;
 }
 

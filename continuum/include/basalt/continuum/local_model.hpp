@@ -28,7 +28,9 @@ struct LocalModelParameters {
   double slip_height = 0.5;   // z_b/d where the slip law is applied (the paper's lowest bin)
   int nodes = 201;            // mesh nodes from z = 0 to z = h
   LocalWall wall = LocalWall::measured;
-  const std::vector<WallCellRun>* cells = nullptr;  // the wall cells; nullptr: stored_wall_cells()
+  // the wall cells and their material; nullptr: stored_wall_cells(), stored_wall_cell_material()
+  const std::vector<WallCellRun>* cells = nullptr;
+  WallCellMaterial cell_material{0.1, 0.8, 0.5, 0.8, 0.5, 2.0};
 };
 
 // Thrown when the scene has no steady flow in the model (below onset, or accelerating).

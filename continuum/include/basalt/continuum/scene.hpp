@@ -26,6 +26,11 @@ struct ContinuumScene {
   // kinetic theory is a rigid-particle theory; only the calibrated wall reads it (its dilation
   // depends on the grains' softness under the wall's load). NaN: not known.
   double stiffness = std::numeric_limits<double>::quiet_NaN();
+  // The grains' diameters uniform in d (1 +- size_spread), the base spheres' d_b = d/size_ratio
+  // (a lattice's or random base's; NaN: not known). Only the measured wall reads them: its cells
+  // are of one material.
+  double size_spread = std::numeric_limits<double>::quiet_NaN();
+  double size_ratio = std::numeric_limits<double>::quiet_NaN();
 };
 
 // The grains' softness under a pressure P: the Hertz overlap scale kappa = (P/E*)^(2/3) (a sphere
