@@ -100,10 +100,13 @@ closures_json)
   "$basalt" closures --phi 0.7 2>/dev/null; [[ $? == 2 ]] || fail "phi = 0.7 accepted"
   ;;
 fit_recovers_local_model_laws)
-  # Profiles of the local model are built from mu(I), phi(I), sqrt(T) = alpha gammadot d and
-  # the Navier slip law; basalt fit must give those laws back.
+  # Profiles of the local model with the paper's slip law (local_wall = "paper") are built from
+  # mu(I), phi(I), sqrt(T) = alpha gammadot d and the Navier slip law; basalt fit must give those
+  # laws back.
   mk() {  # theta R_a dir
-    default_case | sed -e "s/^theta_deg = .*/theta_deg = $1/" -e "s/^H_over_d = .*/H_over_d = 40.0/" >"$work/c.toml"
+    default_case | sed -e "s/^theta_deg = .*/theta_deg = $1/" -e "s/^H_over_d = .*/H_over_d = 40.0/" \
+      -e 's/^\[continuum\]$/[continuum]\nlocal_wall = "paper"/' >"$work/c.toml"
+    grep -q '^local_wall = "paper"$' "$work/c.toml" || fail "no [continuum] table to set local_wall in"
     if [[ $2 == 0 ]]; then
       /usr/bin/python3 - "$work/c.toml" <<'PY'
 import re, sys
