@@ -147,7 +147,7 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   // under the layer's weight P_b = phi cos(theta) h (docs/local_model.md, "The measured wall")
   MeasuredSlip wall;
   if (!basal && p.wall == LocalWall::measured) {
-    const std::string other = other_material(scene, p.cells ? p.cell_material : stored_wall_cell_material());
+    const std::string other = other_material(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
     if (other.empty())
       wall = measured_effective_slip(scene.R_a, mu, std::cos(theta) * phi_bulk * h, scene.stiffness, p.mu_I,
                                      p.cells ? *p.cells : stored_wall_cells());

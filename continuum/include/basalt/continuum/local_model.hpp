@@ -30,7 +30,7 @@ struct LocalModelParameters {
   LocalWall wall = LocalWall::measured;
   // the wall cells and their material; nullptr: stored_wall_cells(), stored_wall_cell_material()
   const std::vector<WallCellRun>* cells = nullptr;
-  WallCellMaterial cell_material{0.1, 0.8, 0.5, 0.8, 0.5, 2.0};
+  const WallCellMaterial* cell_material = nullptr;
 };
 
 // Thrown when the scene has no steady flow in the model (below onset, or accelerating).
