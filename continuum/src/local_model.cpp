@@ -64,6 +64,32 @@ BasalLayer split_slip(const BagnoldCore& core, double u_b1, double s, double alp
   return layer;
 }
 
+// u_b2 and du from the measured wall (docs/local_model.md, "On the measured wall"): the
+// layer has the cell's decay length z_c, the bulk leaves the base at the cell's effective slip,
+// u_b2 + du = u_eff, and the layer passes through the walls' own slip where the cell measured it,
+// u(z_b) = u_b at the lowest slab's centre z_b:
+//   u_b2 + du (1 - exp(-z_b/z_c)) + rise(z_b) = u_b.
+// A wall that would have to move backwards (u_b2 < 0) is held at rest; it then passes above u_b.
+BasalLayer measured_split(const BagnoldCore& core, const MeasuredSlip& wall) {
+  const double z_b = kLowestSlabCentre, a = 1.0 - std::exp(-z_b / wall.z_c);
+  BasalLayer layer;
+  layer.z_c = wall.z_c;
+  layer.u_b2 = std::max((wall.u_b - core.rise(z_b) - a * wall.u_eff) / (1.0 - a), 0.0);
+  layer.delta_u = wall.u_eff - layer.u_b2;
+  return layer;
+}
+
+// The temperature of local_basal's layer on the measured wall: eq. 3.2 holds for the bulk's shear,
+// not for the layer's (the cells' lowest slab is 2-5 times colder than (alpha gammadot_b)^2), so the
+// layer adds to the bulk's (alpha gammadot_B)^2 an excess that decays over the layer's z_c and
+// meets the walls' measured T_b at z_b.
+double measured_layer_temperature(const BagnoldCore& core, const BasalLayer& layer, const MeasuredSlip& wall,
+                                  double alpha, double z) {
+  const double z_b = kLowestSlabCentre;
+  const double excess = std::max(wall.T_b - std::pow(alpha * core.shear(z_b), 2), 0.0);
+  return std::pow(alpha * core.shear(z), 2) + excess * std::exp(-(z - z_b) / layer.z_c);
+}
+
 // Why the stored cells do not stand for this scene's grains and base (empty when they do): the
 // measured wall is of one material.
 std::string other_material(const ContinuumScene& s, const WallCellMaterial& m) {
@@ -143,13 +169,14 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   // h follows from the hold-up: int_0^h phi dz = M. For local phi is constant (h = M/phi); for
   // local_basal the dilated basal layer needs a few sweeps of h <- h + (M - mass)/phi_bulk.
   double h = scene.hold_up / phi_bulk;
-  // local's base: the effective slip the rheometer with walls measured for this base and slope
-  // under the layer's weight P_b = phi cos(theta) h (docs/local_model.md, "The measured wall")
+  // The base: the effective slip (and, for local_basal, the walls' own slip) the rheometer with
+  // walls measured for this base and slope under the layer's weight P_b = cos(theta) M
+  // (docs/local_model.md, "The measured wall")
   MeasuredSlip wall;
-  if (!basal && p.wall == LocalWall::measured) {
+  if (p.wall == LocalWall::measured) {
     const std::string other = other_material(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
     if (other.empty())
-      wall = measured_effective_slip(scene.R_a, mu, std::cos(theta) * phi_bulk * h, scene.stiffness, p.mu_I,
+      wall = measured_effective_slip(scene.R_a, mu, std::cos(theta) * scene.hold_up, scene.stiffness, p.mu_I,
                                      p.cells ? *p.cells : stored_wall_cells());
     else
       wall.why = other;
@@ -165,7 +192,15 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
     u_b1 = wall.measured ? wall.u_eff : l_s * core.shear(z_b) - core.rise(z_b);
     layer = BasalLayer{u_b1, 0.0, z_c};
     has_layer = false;
-    if (basal && l_s > 0.0) {
+    if (basal && wall.measured) {
+      const BasalLayer split = measured_split(core, wall);
+      // no layer where a cell has none, or where the wall would slip faster than the bulk leaves it
+      split_consistent = std::isfinite(wall.z_c) && split.delta_u >= 0.0;
+      if (split_consistent) {
+        layer = split;
+        has_layer = true;
+      }
+    } else if (basal && l_s > 0.0) {
       s_ratio = basal_slip_ratio(scene, phi_b, mu, kin);
       const BasalLayer split = split_slip(core, u_b1, s_ratio, p.alpha, z_c);
       // A basal layer slower than the bulk's extrapolation (du > 0, the paper's fig. 4a) is
@@ -187,7 +222,8 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
       // Below the lowest layer the laws say nothing; a base at rest is not overtaken backwards.
       prof.u[i] = std::max(layer.velocity(z) + core.rise(z), 0.0);
       prof.gammadot[i] = layer.shear(z) + core.shear(z);
-      prof.T[i] = std::pow(p.alpha * prof.gammadot[i], 2);  // eq. 3.2
+      prof.T[i] = has_layer && wall.measured ? measured_layer_temperature(core, layer, wall, p.alpha, z)
+                                             : std::pow(p.alpha * prof.gammadot[i], 2);  // eq. 3.2
       // Hydrostatic pressure with the bulk phi (appendix B); local_basal then reads phi off
       // the cubic law (eq. 4.3) at the local I = gammadot/sqrt(P).
       prof.P[i] = std::cos(theta) * phi_bulk * (h - z);
@@ -214,17 +250,17 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   }
   const double top = prof.z.back();
   r.summary = summarize(prof, top, z_b);
-  r.h_b = has_layer ? h_b : nan;
+  r.h_b = has_layer ? 3.0 * layer.z_c : nan;  // h_b = 3 z_c (section 3.5)
   r.extras = {{"I_bulk", I_bulk},
               {"phi_bulk", phi_bulk},
               {"l_s_law", l_s},
               {"u_b1", has_layer ? layer.u_b2 + layer.delta_u : u_b1},
               {"u_b2", has_layer ? layer.u_b2 : nan},
               {"delta_u", has_layer ? layer.delta_u : nan},
-              {"z_c", has_layer ? z_c : nan},
+              {"z_c", has_layer ? layer.z_c : nan},
               {"slip_ratio_base", s_ratio},
               {"basal_split_consistent", basal ? (split_consistent ? 1.0 : 0.0) : nan},
-              {"wall_measured", basal ? nan : (wall.measured ? 1.0 : 0.0)},
+              {"wall_measured", wall.measured ? 1.0 : 0.0},
               {"alpha", p.alpha},
               {"h_stop", hstop_over_d(scene.theta_deg, p.hstop)},
               {"hold_up", scene.hold_up}};

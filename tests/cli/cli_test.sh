@@ -464,24 +464,27 @@ calibrate_column_wall_reproduces_the_shipped_table)
   ;;
 sweep_nonlocal_matches_solve)
   # A roughness sweep of the algebraic models: every row is the model it names, the same numbers
-  # `basalt solve` gives for that scene (local and nonlocal differ; nonlocal is not local_basal).
+  # `basalt solve` gives for that scene and model.
   abs=$(cd "$src" && pwd)/cases/default.toml
   printf 'case = "%s"\nmodels = ["nonlocal", "local", "local_basal"]\n[[axis]]\nparameter = "R_a"\nvalues = [0.15, 0.6]\n' "$abs" >"$work/s.toml"
   "$basalt" sweep "$work/s.toml" --out "$work/o" --no-plot >/dev/null 2>"$work/err" || fail "sweep exit $?: $(cat "$work/err")"
-  default_case | sed -e 's/^spacing = .*/roughness = 0.6/' >"$work/c.toml"
-  "$basalt" solve "$work/c.toml" --model nonlocal --out "$work/n" --no-plot >/dev/null || fail "solve exit $?"
-  /usr/bin/python3 - "$work/o/table.csv" "$work/n/summary.json" <<'PY' || fail "table: $(cat "$work/o/table.csv")"
+  for ra in 0.15 0.6; do
+    default_case | sed -e "s/^spacing = .*/roughness = $ra/" >"$work/c$ra.toml"
+    for m in nonlocal local local_basal; do
+      "$basalt" solve "$work/c$ra.toml" --model $m --out "$work/$m$ra" --no-plot >/dev/null || fail "solve $m $ra exit $?"
+    done
+  done
+  /usr/bin/python3 - "$work/o/table.csv" "$work" <<'PY' || fail "table: $(cat "$work/o/table.csv")"
 import csv, json, sys
 rows = list(csv.DictReader(l for l in open(sys.argv[1]) if not l.startswith("#")))
 by = {(r["model"], round(float(r["R_a"]), 6)): r for r in rows}
 assert set(m for m, _ in by) == {"nonlocal", "local", "local_basal"}, by.keys()
 assert all(r["status"] == "converged" for r in rows), [r["status"] for r in rows]
-solved = json.load(open(sys.argv[2]))
-for k in ("u_s", "u_mean", "u_b"):
-    a, b = float(by[("nonlocal", 0.6)][k]), solved[k]
-    assert abs(a - b) <= 1e-7 * abs(b), (k, a, b)  # the table prints 8 digits
-for ra in (0.15, 0.6):
-    assert abs(float(by[("nonlocal", ra)]["u_s"]) / float(by[("local_basal", ra)]["u_s"]) - 1) > 0.05, ra
+for (m, ra), row in by.items():
+    solved = json.load(open(f"{sys.argv[2]}/{m}{ra:g}/summary.json"))
+    for k in ("u_s", "u_mean", "u_b"):
+        a, b = float(row[k]), solved[k]
+        assert abs(a - b) <= 1e-7 * abs(b), (m, ra, k, a, b)  # the table prints 8 digits
 PY
   ;;
 run_starts_from_the_nonlocal_model)

@@ -78,7 +78,7 @@ TEST(LocalBagnold, HoldUpIsConserved) {
 TEST(LocalBasal, WhereTheSlipLawsAgreeTheLayerSatisfiesBoth) {
   // At 27 deg the Navier and kinetic-theory slip laws are compatible for 0.15 <= R_a <= 0.45
   // (docs/local_model.md): the layer carries du > 0 and meets both conditions.
-  const LocalModelParameters p;
+  const LocalModelParameters p = paper_slip();
   const double mu = std::tan(27 * deg);
   const auto k = KineticConstants::from(KineticParameters{});
   for (double Ra : {0.15, 0.25, 0.35}) {
@@ -104,7 +104,7 @@ TEST(LocalBasal, WhereTheSlipLawsAgreeTheLayerSatisfiesBoth) {
 TEST(LocalBasal, WhereTheSlipLawsContradictEachOtherTheModelSaysSo) {
   // At 25 deg, R_a = 0.05 the kinetic-theory slip ratio (14.4) times alpha exceeds the Navier
   // slip length: a layer would need du < 0. The model keeps eq. 3.1 and flags it.
-  const auto r = solve_local(scene(25, 0.05), LocalModelParameters{}, LocalVariant::bagnold_basal);
+  const auto r = solve_local(scene(25, 0.05), paper_slip(), LocalVariant::bagnold_basal);
   EXPECT_EQ(r.extras.at("basal_split_consistent"), 0.0);
   EXPECT_TRUE(std::isnan(r.h_b));
   EXPECT_TRUE(std::isnan(r.extras.at("delta_u")));
@@ -115,13 +115,13 @@ TEST(LocalBasal, WhereTheSlipLawsContradictEachOtherTheModelSaysSo) {
 }
 
 TEST(LocalBasal, FlatBaseUsesTheWallFrictionLaw) {
-  const auto r = solve_local(scene(25, 0.0), LocalModelParameters{}, LocalVariant::bagnold_basal);
+  const auto r = solve_local(scene(25, 0.0), paper_slip(), LocalVariant::bagnold_basal);
   const auto x = breard_argument_for_friction(std::tan(25 * deg), 0.5, BreardParameters::monodisperse());
   EXPECT_NEAR(r.extras.at("slip_ratio_base"), 1.0 / x, 1e-12);
 }
 
 TEST(LocalBasal, NoSlipRegimeHasNoBasalLayer) {
-  const auto a = solve_local(scene(25, 0.7), LocalModelParameters{}, LocalVariant::bagnold_basal);
+  const auto a = solve_local(scene(25, 0.7), paper_slip(), LocalVariant::bagnold_basal);
   EXPECT_TRUE(std::isnan(a.h_b));
   EXPECT_NEAR(a.summary.u_b, 0.0, 1e-12);
 }

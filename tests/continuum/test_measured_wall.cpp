@@ -9,6 +9,7 @@
 
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/continuum/measured_wall.hpp"
+#include "scene_helpers.hpp"
 
 using namespace basalt::continuum;
 
@@ -20,9 +21,13 @@ const double kTan23 = std::tan(23.0 * M_PI / 180.0), kTan25 = std::tan(25.0 * M_
 
 const double kStiffness = 2.0e5;  // E*/(rho_p g d) of the cells' grains
 
-// A cell whose effective slip is v sqrt(P): U = 2 v sqrt(P) + I(mu) sqrt(P) G.
-WallCellRun cell(double R_a, double mu, double P, double v, double gap = 16.0) {
-  return {R_a, mu, P, 2.0 * v * std::sqrt(P) + I_of_mu(mu, kMuI) * std::sqrt(P) * gap, gap, kStiffness};
+// A cell whose effective slip is v sqrt(P), U = 2 v sqrt(P) + I(mu) sqrt(P) G, whose walls slip at
+// w sqrt(P) (by default 0.6 v), with a basal layer of decay length z_c: gammadot_b is the bulk's
+// I(mu) sqrt(P) plus what the layer u = u_eff - du exp(-z/z_c) + I sqrt(P) z has at z = 0.5 through u_b.
+WallCellRun cell(double R_a, double mu, double P, double v, double gap = 16.0, double w = -1.0, double z_c = 2.0) {
+  const double bulk = I_of_mu(mu, kMuI) * std::sqrt(P), u_b = (w < 0.0 ? 0.6 * v : w) * std::sqrt(P);
+  const double gammadot_b = bulk + (v * std::sqrt(P) + 0.5 * bulk - u_b) / z_c;
+  return {R_a, mu, P, 2.0 * v * std::sqrt(P) + bulk * gap, gap, kStiffness, u_b, gammadot_b};
 }
 
 }  // namespace
@@ -120,4 +125,47 @@ TEST(MeasuredWall, LocalLeavesTheBaseAtTheMeasuredVelocity) {
   const ModelResult paper = solve_local(scene, p, LocalVariant::bagnold);
   EXPECT_EQ(paper.extras.at("wall_measured"), 0.0);
   EXPECT_LT(paper.profile.u[0], 0.5 * r.profile.u[0]);  // the paper's law slips far less here
+}
+
+// local_basal on the measured wall: its basal layer has the cell's decay length, its bulk leaves the
+// base at the cell's effective slip (the velocity local starts from, u_b2 + du = u_eff) and the
+// layer passes through the walls' own slip at the lowest slab's centre z_b = 0.5 d; on a wall that
+// grips (slip below what the layer can reach) the wall is held at rest.
+TEST(MeasuredWall, LocalBasalPassesThroughTheWallsSlipAndLeavesItAtTheEffectiveSlip) {
+  const std::vector<WallCellRun> cells{cell(0.25, kTan25, 10.9, 4.8, 16.0, 2.5, 1.6),
+                                       cell(0.55, kTan25, 10.9, 0.9, 16.0, 0.05, 2.6)};
+  ContinuumScene scene;
+  scene.theta_deg = 25.0;
+  scene.hold_up = 12.0;
+  scene.R_a = 0.25;
+  scene.stiffness = kStiffness;
+  scene.size_spread = 0.1;
+  scene.size_ratio = 2.0;
+  LocalModelParameters p;
+  p.cells = &cells;
+  const double P_b = std::cos(25.0 * M_PI / 180.0) * scene.hold_up;
+  const ModelResult r = solve_local(scene, p, LocalVariant::bagnold_basal);
+  EXPECT_EQ(r.extras.at("wall_measured"), 1.0);
+  EXPECT_EQ(r.extras.at("basal_split_consistent"), 1.0);
+  EXPECT_NEAR(r.extras.at("u_b2") + r.extras.at("delta_u"), 4.8 * std::sqrt(P_b), 1e-9);
+  EXPECT_NEAR(r.summary.u_b, 2.5 * std::sqrt(P_b), 1e-3 * r.summary.u_b);  // interpolation on the mesh
+  EXPECT_GT(r.extras.at("delta_u"), 0.0);
+  EXPECT_NEAR(r.extras.at("z_c"), 1.6, 1e-9);  // the cell's layer
+  EXPECT_NEAR(r.h_b, 3.0 * 1.6, 1e-9);
+  EXPECT_NEAR(test_support::mass(r.profile), scene.hold_up, 1e-8);
+  // the same effective slip as local: far from the base the two differ by the cubic phi(I) only
+  const ModelResult bag = solve_local(scene, p, LocalVariant::bagnold);
+  EXPECT_NEAR(r.extras.at("u_b1"), bag.profile.u[0], 1e-9);
+  scene.R_a = 0.55;
+  const ModelResult grip = solve_local(scene, p, LocalVariant::bagnold_basal);
+  EXPECT_EQ(grip.extras.at("u_b2"), 0.0);
+  EXPECT_NEAR(grip.profile.u[0], 0.0, 1e-12);
+  EXPECT_NEAR(grip.extras.at("delta_u"), 0.9 * std::sqrt(P_b), 1e-9);
+  EXPECT_GT(grip.summary.u_b, 0.05 * std::sqrt(P_b));
+  // without cells of these grains: the paper's laws
+  scene.R_a = 0.25;
+  scene.size_spread = 0.15;
+  const ModelResult other = solve_local(scene, p, LocalVariant::bagnold_basal);
+  EXPECT_EQ(other.extras.at("wall_measured"), 0.0);
+  EXPECT_TRUE(std::isfinite(other.extras.at("slip_ratio_base")));
 }

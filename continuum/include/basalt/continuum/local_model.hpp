@@ -13,9 +13,10 @@
 
 namespace basalt::continuum {
 
-// Where `local` takes its base from: the effective slip measured by the rheometer with walls
-// (measured_wall.hpp; the paper's slip law where the cells do not cover the base or the slope), or
-// the paper's Navier slip law (eqs. 3.4-3.5) everywhere. local_basal always uses the paper's laws.
+// Where the local models take their base from: the rheometer with walls (measured_wall.hpp; the
+// effective slip for `local`, the effective slip and the walls' own slip for `local_basal`; the
+// paper's slip laws where the cells do not cover the base or the slope), or the paper's slip laws
+// everywhere (the Navier law 3.4-3.5, and for local_basal the kinetic-theory slip ratio 3.6-3.7).
 enum class LocalWall { measured, paper };
 
 struct LocalModelParameters {
