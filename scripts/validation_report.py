@@ -241,7 +241,7 @@ def within_ten_percent(cases, training):
     return "\n".join(rows)
 
 
-def target_table(cases, training, models=("column", "nonlocal")):
+def target_table(cases, training, models=("local_basal", "column", "nonlocal")):
     """Every target of a continuum model that predicts the DEM, case by case: |u_s| and |u_mean|
     within 10 %; u_b within 20 %, or, where the DEM does not slip, within 0.05 u_s of the DEM's;
     T_b (the lowest row's T) within 30 %; the DEM's regime. A miss is printed in bold."""
