@@ -55,21 +55,11 @@ struct Forces {
   bool sliding = false;  ///< the tangential force at the Coulomb limit
 };
 
-/// sep = x_i - x_j (the image of j nearest i), m_star the reduced mass (m_i against a wall
-/// sphere of infinite mass). Returns false and clears the history when the spheres do not touch.
-inline bool evaluate(const PairParams& p, const double sep[3], const Pair& b, double m_star, double dt,
-                     TangentialHistory& h, Forces& out) {
-  const double rs = b.ri + b.rj;
-  const double dist2 = sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2];
-  if (dist2 >= rs * rs) {
-    h = TangentialHistory{};  // apart: the spring is gone
-    return false;
-  }
-  const double dist = std::sqrt(dist2), delta = rs - dist;
-  const double n[3] = {sep[0] / dist, sep[1] / dist, sep[2] / dist};
-  // levers from each centre to the contact point, the overlap shared equally
-  const double ai = b.ri - 0.5 * delta, aj = b.rj - 0.5 * delta;
-  const double R_star = b.ri * b.rj / rs;
+/// The laws at one touching contact of known geometry: the unit normal n from the partner to i,
+/// the overlap delta, the levers ai, aj from each centre to the contact point, R*, m* and the
+/// smaller radius (for the reported overlap).
+inline void contact_forces(const PairParams& p, const double n[3], double delta, double ai, double aj, double R_star,
+                           const Pair& b, double m_star, double r_min, double dt, TangentialHistory& h, Forces& out) {
   const double* v = b.v;
   const double vn = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
   const NormalForce fn = hertz_normal(p, delta, vn, R_star, m_star);
@@ -89,9 +79,41 @@ inline bool evaluate(const PairParams& p, const double sep[3], const Pair& b, do
     out.torque_j[k] = -aj * nxf[k];
   }
   out.normal = fn.total;
-  out.overlap = delta / std::min(b.ri, b.rj);
+  out.overlap = delta / r_min;
   const double ft2 = ft[0] * ft[0] + ft[1] * ft[1] + ft[2] * ft[2];
   out.sliding = p.frictional() && ft2 > 0 && ft2 >= (1.0 - 1e-9) * p.mu * p.mu * fn.total * fn.total;
+}
+
+/// sep = x_i - x_j (the image of j nearest i), m_star the reduced mass (m_i against a wall
+/// sphere of infinite mass). Returns false and clears the history when the spheres do not touch.
+inline bool evaluate(const PairParams& p, const double sep[3], const Pair& b, double m_star, double dt,
+                     TangentialHistory& h, Forces& out) {
+  const double rs = b.ri + b.rj;
+  const double dist2 = sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2];
+  if (dist2 >= rs * rs) {
+    h = TangentialHistory{};  // apart: the spring is gone
+    return false;
+  }
+  const double dist = std::sqrt(dist2), delta = rs - dist;
+  const double n[3] = {sep[0] / dist, sep[1] / dist, sep[2] / dist};
+  // levers from each centre to the contact point, the overlap shared equally
+  const double ai = b.ri - 0.5 * delta, aj = b.rj - 0.5 * delta;
+  contact_forces(p, n, delta, ai, aj, b.ri * b.rj / rs, b, m_star, std::min(b.ri, b.rj), dt, h, out);
+  return true;
+}
+
+/// A sphere against a plane (infinite mass, as the chute's flat wall, contact_kinds.hpp): height
+/// the distance of i's centre from the plane, the normal +z (a plane below i) or -z (above);
+/// the lever is the height, R* the sphere's radius. b.v is i's velocity against the plane's, b.rj
+/// and b.wj are not used. Returns false and clears the history when the sphere does not touch.
+inline bool evaluate_plane(const PairParams& p, double height, bool below, const Pair& b, double m, double dt,
+                           TangentialHistory& h, Forces& out) {
+  if (height >= b.ri) {
+    h = TangentialHistory{};
+    return false;
+  }
+  const double n[3] = {0.0, 0.0, below ? 1.0 : -1.0};
+  contact_forces(p, n, b.ri - height, height, 0.0, b.ri, b, m, b.ri, dt, h, out);
   return true;
 }
 

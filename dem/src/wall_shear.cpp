@@ -1,5 +1,6 @@
-// The rheometer with walls of wall_shear.hpp: grains sheared between the chute's lattice base
-// and the same lattice as a lid, under imposed normal and shear stresses (docs/dem-wall-shear.md).
+// The rheometer with walls of wall_shear.hpp: grains sheared between the chute's base (a lattice,
+// a random base on its floor, or the flat plane) and the same base turned over as a lid, under
+// imposed normal and shear stresses (docs/dem-wall-shear.md).
 #include "basalt/dem/wall_shear.hpp"
 
 #include <algorithm>
@@ -46,6 +47,10 @@ struct WallPairs {
   std::vector<std::uint32_t> i, k;  // grain, wall sphere
   std::vector<TangentialHistory> hist;
 };
+struct PlanePairs {  // grains within the skin of a wall's plane
+  std::vector<std::uint32_t> i;
+  std::vector<TangentialHistory> hist;
+};
 
 template <class Fresh, class Old>
 void carry_histories(Fresh& fresh, const Old& old, const std::vector<std::uint32_t>& old_second,
@@ -67,13 +72,28 @@ class WallCell {
     pair_grain_ = mix_pair(mat, mat.restitution, mat.friction, spec.damping);
     const double mu_wall = base.particle_friction >= 0 ? base.particle_friction : mat.friction;
     pair_wall_ = mix_pair(mat, base.restitution, mu_wall, spec.damping);
-    const double d_b = mat.d / base.size_ratio;
-    const LatticeFit fit = make_lattice_base(d_b, base.spacing, spec.L_over_d * mat.d, spec.W_over_d * mat.d);
-    wall_ = fit.layer;
-    L_ = fit.L;
-    W_ = fit.W;
-    Rb_ = wall_.radius;
-    roughness_ = lattice_roughness(base.spacing, base.size_ratio);
+    // The walls are the chute's base, built as the chute builds it: a lattice, a random base on
+    // the floor it stands on, or the flat plane; the plane under spheres is of their material,
+    // alone it has the wall's own friction mu_pw (as in Engine::setup_pair_types).
+    FlowSpec box;
+    box.L_over_d = spec.L_over_d;
+    box.W_over_d = spec.W_over_d;
+    ChuteBase chute = build_chute_base(mat, base, box, spec.seed);
+    wall_ = std::move(chute.layer);
+    L_ = chute.L;
+    W_ = chute.W;
+    Rb_ = base.kind == BaseKind::flat ? 0.0 : 0.5 * mat.d / base.size_ratio;
+    plane_ = chute.flat;
+    plane_z_ = chute.wall_z;
+    pair_plane_ = wall_.x.empty() ? mix_pair(mat, base.restitution, base.wall_friction, spec.damping) : pair_wall_;
+    // a lattice's R_a^i are all equal: its R_a is eq. 2.1's, exactly
+    if (base.kind == BaseKind::lattice) {
+      const double eps = base.spacing >= 0 ? base.spacing : lattice_spacing_for_roughness(base.roughness, base.size_ratio);
+      roughness_ = lattice_roughness(eps, base.size_ratio);
+    } else {
+      roughness_ = chute.roughness.mean;
+    }
+    roughness_stddev_ = base.kind == BaseKind::lattice ? 0.0 : chute.roughness.stddev;
     if (spec.gravity_deg >= 0) {
       const double th = spec.gravity_deg * std::numbers::pi / 180.0;
       gravity_[0] = 9.81 * std::sin(th);
@@ -90,6 +110,7 @@ class WallCell {
     res.W = W_;
     res.wall_sphere_diameter = 2.0 * Rb_;
     res.roughness = roughness_;
+    res.roughness_stddev = roughness_stddev_;
     res.mean_diameter = mean_d_;
     res.grain_mass = grain_mass_;
     res.lid_mass = lid_mass_;
@@ -126,12 +147,15 @@ class WallCell {
  private:
   const Material mat_;
   const WallShearSpec spec_;
-  PairParams pair_grain_{}, pair_wall_{};
+  PairParams pair_grain_{}, pair_wall_{}, pair_plane_{};
   BaseLayer wall_;  // the bottom's spheres; the lid's are the same at (x + X, y, Z + Rb)
-  double L_ = 0, W_ = 0, Rb_ = 0, roughness_ = 0;
+  double L_ = 0, W_ = 0, Rb_ = 0, roughness_ = 0, roughness_stddev_ = 0;
+  bool plane_ = false;  // a plane at z = plane_z_ under the bottom (the lid's at Z - plane_z_)
+  double plane_z_ = 0;
   Grains g_;
   GrainPairs grain_pairs_;
   WallPairs bottom_pairs_, lid_pairs_;
+  PlanePairs bottom_plane_, lid_plane_;
   double mean_d_ = 0, r_max_ = 0, skin_ = 0, grain_mass_ = 0, lid_mass_ = 0;
   double X_ = 0, Z_ = 0, U_ = 0, Zdot_ = 0;  // the lid
   double lid_force_[3] = {0, 0, 0}, bottom_force_[3] = {0, 0, 0}, max_overlap_ = 0;
@@ -139,7 +163,7 @@ class WallCell {
   std::uint64_t rebuilds_ = 0;
   bool packed_ = false, lid_free_ = false;
   double gravity_[3] = {0, 0, 0};
-  double overlap_bound_[2] = {0.2, 0.2};  // grain pairs, grain-wall pairs: at least the chute's 0.2
+  double overlap_bound_[3] = {0.2, 0.2, 0.2};  // grain pairs, grain-wall spheres, grain-plane: at least the chute's 0.2
   std::vector<WallShearContact> contacts_;
 
   double area() const { return L_ * W_; }
@@ -149,8 +173,7 @@ class WallCell {
 
   void check(const BaseSpec& base) const {
     const WallShearSpec& s = spec_;
-    require(base.kind == BaseKind::lattice && base.spacing >= 0 && base.size_ratio > 0,
-            "the walls are lattices of base spheres (kind lattice with its spacing resolved)");
+    require(base.second_from_over_d <= 0, "the walls are one base each (no second stretch)");
     require(s.pressure > 0 && std::isfinite(s.pressure), "pressure must be > 0");
     require(std::isfinite(s.gravity_deg) && s.gravity_deg <= 60, "gravity_deg must be < 0 (none) or in [0, 60]");
     require(s.friction_ratio > 0 && s.friction_ratio < 2, "friction_ratio must be in (0, 2)");
@@ -218,9 +241,15 @@ class WallCell {
     for (double r : {r_lo, r_max_}) {
       const double m = mat_.density * 4.0 / 3.0 * std::numbers::pi * r * r * r;
       const double grain = hertz_peak_overlap(0.5 * m, 0.5 * r, pair_grain_.E_star, v) / r;
-      const double wall = hertz_peak_overlap(m, r * Rb_ / (r + Rb_), pair_wall_.E_star, v) / std::min(r, Rb_);
       overlap_bound_[0] = std::max(overlap_bound_[0], Engine::kOverlapLoadMargin * grain);
-      overlap_bound_[1] = std::max(overlap_bound_[1], Engine::kOverlapLoadMargin * wall);
+      if (!wall_.x.empty()) {
+        const double wall = hertz_peak_overlap(m, r * Rb_ / (r + Rb_), pair_wall_.E_star, v) / std::min(r, Rb_);
+        overlap_bound_[1] = std::max(overlap_bound_[1], Engine::kOverlapLoadMargin * wall);
+      }
+      if (plane_) {
+        const double plane = hertz_peak_overlap(m, r, pair_plane_.E_star, v) / r;
+        overlap_bound_[2] = std::max(overlap_bound_[2], Engine::kOverlapLoadMargin * plane);
+      }
     }
   }
 
@@ -271,6 +300,8 @@ class WallCell {
     rebuild_grain_pairs();
     rebuild_wall_pairs(false, bottom_pairs_);
     rebuild_wall_pairs(true, lid_pairs_);
+    rebuild_plane_pairs(false, bottom_plane_);
+    rebuild_plane_pairs(true, lid_plane_);
     std::fill(g_.px.begin(), g_.px.end(), 0.0);
     std::fill(g_.py.begin(), g_.py.end(), 0.0);
     std::fill(g_.pz.begin(), g_.pz.end(), 0.0);
@@ -355,10 +386,27 @@ class WallCell {
     list = std::move(fresh);
   }
 
-  void add(std::uint32_t i, WallShearPartner partner, const sphere_contact::Forces& c) {
+  // The height of grain i's centre above the bottom's plane, or below the lid's.
+  double plane_height(bool lid, std::uint32_t i) const { return lid ? Z_ - plane_z_ - g_.z[i] : g_.z[i] - plane_z_; }
+
+  void rebuild_plane_pairs(bool lid, PlanePairs& list) {
+    PlanePairs fresh;
+    if (plane_)
+      for (std::uint32_t i = 0; i < g_.size(); ++i)
+        if (plane_height(lid, i) < g_.r[i] + skin_) fresh.i.push_back(i);
+    fresh.hist.resize(fresh.i.size());
+    std::size_t o = 0;
+    for (std::size_t n = 0; n < fresh.i.size(); ++n) {
+      while (o < list.i.size() && list.i[o] < fresh.i[n]) ++o;
+      if (o < list.i.size() && list.i[o] == fresh.i[n]) fresh.hist[n] = list.hist[o];
+    }
+    list = std::move(fresh);
+  }
+
+  void add(std::uint32_t i, WallShearPartner partner, const sphere_contact::Forces& c, bool plane = false) {
     g_.fx[i] += c.F[0]; g_.fy[i] += c.F[1]; g_.fz[i] += c.F[2];
     g_.tx[i] += c.torque_i[0]; g_.ty[i] += c.torque_i[1]; g_.tz[i] += c.torque_i[2];
-    if (c.overlap > overlap_bound_[partner == WallShearPartner::grain ? 0 : 1]) {
+    if (c.overlap > overlap_bound_[partner == WallShearPartner::grain ? 0 : plane ? 2 : 1]) {
       static const char* const kinds[] = {"two grains", "a grain and the bottom", "a grain and the lid"};
       throw std::runtime_error("wall shear: an overlap of " + std::string(kinds[static_cast<int>(partner)]) + " reached " +
                                std::to_string(c.overlap) + " of a radius at t = " + std::to_string(t_) +
@@ -402,6 +450,8 @@ class WallCell {
     }
     wall_forces(false, bottom_pairs_, bottom_force_, keep);
     wall_forces(true, lid_pairs_, lid_force_, keep);
+    plane_forces(false, bottom_plane_, bottom_force_, keep);
+    plane_forces(true, lid_plane_, lid_force_, keep);
     packed_ = packed_ || lid_force_[2] >= spec_.pressure * area();
   }
 
@@ -419,6 +469,25 @@ class WallCell {
       add(i, lid ? WallShearPartner::lid : WallShearPartner::bottom, c);
       for (int a = 0; a < 3; ++a) on_wall[a] -= c.F[a];
       record(keep, i, lid ? WallShearPartner::lid : WallShearPartner::bottom, c, sep);
+    }
+  }
+
+  // The grains against one wall's plane (infinite mass; the contact point at the plane, so the
+  // branch is the centre's height along the normal, as the chute records its flat wall's).
+  void plane_forces(bool lid, PlanePairs& list, double on_wall[3], bool keep) {
+    const double wall_v[3] = {lid ? U_ : 0.0, 0.0, lid ? Zdot_ : 0.0};
+    for (std::size_t n = 0; n < list.i.size(); ++n) {
+      const std::uint32_t i = list.i[n];
+      const double height = plane_height(lid, i);
+      const sphere_contact::Pair b{g_.r[i], 0.0, {g_.vx[i] - wall_v[0], g_.vy[i] - wall_v[1], g_.vz[i] - wall_v[2]},
+                                   {g_.wx[i], g_.wy[i], g_.wz[i]}, {0.0, 0.0, 0.0}};
+      sphere_contact::Forces c;
+      if (!sphere_contact::evaluate_plane(pair_plane_, height, !lid, b, g_.m[i], spec_.dt, list.hist[n], c)) continue;
+      const WallShearPartner partner = lid ? WallShearPartner::lid : WallShearPartner::bottom;
+      add(i, partner, c, true);
+      for (int a = 0; a < 3; ++a) on_wall[a] -= c.F[a];
+      const double branch[3] = {0.0, 0.0, lid ? -height : height};
+      record(keep, i, partner, c, branch);
     }
   }
 

@@ -624,8 +624,9 @@ wall_shear_writes_the_walls_state)
 wall_shear_refuses_bad_case)
   refused "Ra0.55_mu25.toml:[0-9]*: wall_shear = (table): this is a case of the rheometer with walls" \
     "$basalt" check "$src/cases/wall_shear/Ra0.55_mu25.toml"
-  sed 's/^kind = "lattice"/kind = "random"\nroughness = 0.3/; /^spacing/d' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/b.toml"
-  refused 'b.toml:[0-9]*: base.kind = "random": must be "lattice"' "$basalt" wall-shear "$work/b.toml" --out "$work/o"
+  sed 's/^wall_friction = .*/&\nstretch = { from_x_over_d = 5.0, roughness = 0.25 }/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/b.toml"
+  grep -q '^stretch' "$work/b.toml" || fail "the test's case has no stretch"
+  refused 'b.toml:[0-9]*: base.stretch = .*not allowed: the walls are one base each' "$basalt" wall-shear "$work/b.toml" --out "$work/o"
   sed 's/^mu = 0.466308 .*/mu = 2.5/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/c.toml"
   refused "c.toml:[0-9]*: wall_shear.mu = 2.5: must be in (0, 2)" "$basalt" wall-shear "$work/c.toml" --out "$work/o"
   sed 's/^t_hold = 0.3/t_hold = 5.0/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/d.toml"

@@ -42,15 +42,7 @@ double mean_of(const WallShearResult& r, double t_from, double (*f)(const WallSh
   return s / n;
 }
 
-}  // namespace
-
-// Velocity Verlet changes the grains' momentum by dt (F_n + F_n+1)/2 a step, where the grains'
-// forces sum to their weight minus the forces they put on the two walls (their own pairs cancel);
-// the lid's speed changes by dt (mu P A + F_lid,x)/M_lid, a half step with each step's force once
-// it is released. Every step is sampled, so both hold over the run to round-off: a wall force
-// accounted with the wrong sign, once, or on the wrong body, or gravity applied other than once,
-// fails. Gravity is tilted as on a 25 deg incline (the cell as a chute layer under a lid).
-TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) {
+void check_momentum_balance(const BaseSpec& base) {
   WallShearSpec s = small_cell(200, 0.466, 2.0);
   s.gravity_deg = 25.0;
   s.insert_fraction = 0.35;
@@ -59,7 +51,13 @@ TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) {
   s.t_develop = 0.01;
   s.t_average = 0.15;
   s.sample_interval = s.dt;  // every step a row
-  const WallShearResult r = run_wall_shear(campaign_grains(), lattice(0.299), s);
+  double lowest = 1e300, highest = -1e300;  // the grains' lowest bottom, highest top above the lid
+  const WallShearResult r = run_wall_shear(campaign_grains(), base, s, [&](const WallShearFrame& f) {
+    for (std::size_t i = 0; i < f.z.size(); ++i) {
+      lowest = std::min(lowest, f.z[i] - f.radius[i]);
+      highest = std::max(highest, f.z[i] + f.radius[i] - f.lid_z);
+    }
+  });
   ASSERT_GT(r.series.size(), 4000u);
   const double A = r.L * r.W, pull = s.friction_ratio * s.pressure * A;
   const double weight[3] = {r.grain_mass * 9.81 * std::sin(25.0 * M_PI / 180.0), 0.0,
@@ -84,6 +82,34 @@ TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) {
   EXPECT_LT(released, 3 * r.series.size() / 4);
   EXPECT_GT(std::abs(last.lid_speed - r.series[released].lid_speed), 0.01);  // the lid's speed did change
   EXPECT_NEAR(r.lid_mass * (last.lid_speed - r.series[released].lid_speed), lid_impulse, 1e-9 * pull * s.t_average);
+  // no grain passed a wall: at most an overlap below the bottom's floor (the flat plane, the
+  // random base's floor at -d_b, a lattice's spheres' centres at -d_b/2) and above the lid's
+  const double d = campaign_grains().d, floor = base.kind == BaseKind::flat ? 0.0 : -0.5 * d;
+  EXPECT_GT(lowest, floor - 0.05 * d);
+  EXPECT_LT(highest, -floor + 0.05 * d);
+}
+
+}  // namespace
+
+// Velocity Verlet changes the grains' momentum by dt (F_n + F_n+1)/2 a step, where the grains'
+// forces sum to their weight minus the forces they put on the two walls (their own pairs cancel);
+// the lid's speed changes by dt (mu P A + F_lid,x)/M_lid, a half step with each step's force once
+// it is released. Every step is sampled, so both hold over the run to round-off: a wall force
+// accounted with the wrong sign, once, or on the wrong body, or gravity applied other than once,
+// fails. Gravity is tilted as on a 25 deg incline (the cell as a chute layer under a lid).
+TEST(WallShear, TheWallsGiveTheGrainsTheirMomentumAndTheLidItsSpeed) { check_momentum_balance(lattice(0.299)); }
+
+// The same on the chute's other bases: the flat plane (its own friction mu_pw), and a random base
+// standing on its floor, where the spheres and the floor both push back.
+TEST(WallShear, OnTheFlatPlaneAndOnARandomBaseTheBalancesHoldToo) {
+  BaseSpec flat;
+  flat.kind = BaseKind::flat;
+  flat.wall_friction = 0.5;
+  check_momentum_balance(flat);
+  BaseSpec random = lattice(-1.0);
+  random.kind = BaseKind::random;
+  random.roughness = 0.34;
+  check_momentum_balance(random);
 }
 
 // In steady shear the shear stress is the same on every plane parallel to the walls: the bottom,
@@ -141,9 +167,10 @@ TEST(WallShear, IsBitwiseReproducibleForASeedAndDiffersForAnother) {
 }
 
 TEST(WallShear, RefusesWallsAndSpecsOutsideItsRanges) {
-  BaseSpec random = lattice(0.299);
-  random.kind = BaseKind::random;
-  EXPECT_THROW(run_wall_shear(campaign_grains(), random, small_cell(100, 0.4, 1.0)), std::invalid_argument);
+  BaseSpec striped = lattice(0.299);  // two lattice stretches: not one base
+  striped.second_from_over_d = 5.0;
+  striped.second_roughness = 0.5;
+  EXPECT_THROW(run_wall_shear(campaign_grains(), striped, small_cell(100, 0.4, 1.0)), std::invalid_argument);
   WallShearSpec s = small_cell(100, 0.4, 1.0);
   s.t_hold = s.t_develop + 1.0;
   EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s), std::invalid_argument);

@@ -35,11 +35,9 @@ WallShearCase read_wall_shear(const toml::table& root, const std::string& file, 
   c.name = *name;
   const Section particles = top.table("particles", true, "table [particles] (d, density, ...)");
   c.particles = case_sections::read_particles_section(particles);
-  const Section base = top.table("base", true, "table [base]: the lattice both walls are made of");
+  const Section base = top.table("base", true, "table [base]: the base both walls are made of");
   c.base = case_sections::read_base_section(base);
-  if (c.base.kind != BaseKind::lattice)
-    base.fail("kind", "must be \"lattice\": both walls are a lattice of base spheres");
-  if (base.has("stretch")) base.fail("stretch", "not allowed: the walls are one lattice each");
+  if (base.has("stretch")) base.fail("stretch", "not allowed: the walls are one base each");
   const Section s = top.table("wall_shear", true, "table [wall_shear] with pressure and mu");
   s.only({"pressure", "mu", "gravity_deg", "particles", "L_over_d", "W_over_d", "insert_fraction", "initial_wall_speed", "t_hold",
           "lid_mass_over_grains", "servo_speed", "t_develop", "t_average", "sample_interval", "dt", "max_impact_speed",
@@ -270,7 +268,8 @@ int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet) 
       .set("gravity_deg", c.spec.gravity_deg >= 0 ? c.spec.gravity_deg : std::nan(""))
       .set("pressure_over_rho_g_d", c.spec.pressure / (rho * 9.81 * d))
       .set("particles", static_cast<long long>(c.spec.particles)).set("L_over_d", result.L / d)
-      .set("W_over_d", result.W / d).set("R_a", result.roughness).set("size_ratio", c.base.size_ratio)
+      .set("W_over_d", result.W / d).set("base_kind", std::string(to_string(c.base.kind)))
+      .set("R_a", result.roughness).set("R_a_stddev", result.roughness_stddev).set("size_ratio", c.base.size_ratio)
       .set("wall_friction", c.base.wall_friction).set("wall_restitution", c.base.restitution)
       .set("initial_wall_speed", c.spec.initial_wall_speed).set("t_hold", c.spec.t_hold)
       .set("t_develop", c.spec.t_develop).set("t_average", c.spec.t_average)

@@ -7,9 +7,10 @@
 // the layer's depth and without the chute runs the continuum models predict.
 //
 // Geometry (x along the shear, z across the gap, periodic in x and y): the bottom wall is the
-// chute's lattice base (spheres of diameter d_b centred at z = -d_b/2, so z = 0 is its apparent
-// surface) and stays at rest; the lid is the same lattice turned over, centred at Z + d_b/2 and
-// translated by X along x. The lid is a rigid body: along x it obeys M_lid dU/dt = mu P A + F_x
+// chute's base (a lattice's spheres of diameter d_b centred at z = -d_b/2, so z = 0 is its
+// apparent surface; a random base's the same on a floor at z = -d_b; or the flat plane z = 0) and
+// stays at rest; the lid is the same base turned over, its spheres centred at Z + d_b/2, its
+// plane at Z + d_b (Z for the flat plane), translated by X along x. The lid is a rigid body: along x it obeys M_lid dU/dt = mu P A + F_x
 // (F the grains' force on it, F_x < 0 resisting), so the wall speed U is what the flow gives at
 // the imposed stress;
 // along z a servo moves it at dZ/dt = servo_speed (F_z - P A)/(P A), so that the grains carry P
@@ -89,7 +90,9 @@ struct WallShearRow {
 struct WallShearResult {
   double L = 0, W = 0;            ///< adjusted box [m]
   double wall_sphere_diameter = 0;
-  double roughness = 0;           ///< R_a of the lattice, (4/3)((1+eps)/(1+r))^2
+  double roughness = 0;           ///< R_a of the walls: a lattice's (4/3)((1+eps)/(1+r))^2, a random base's
+                                  ///< measured mean, 0 for the flat plane
+  double roughness_stddev = 0;    ///< the standard deviation of its R_a^i (0 for a lattice)
   double mean_diameter = 0;       ///< of the grains drawn [m]
   double grain_mass = 0;          ///< [kg]
   double lid_mass = 0;            ///< [kg]
@@ -97,7 +100,8 @@ struct WallShearResult {
   std::vector<WallShearRow> series;
 };
 
-/// Runs the cell on a lattice base (BaseSpec::kind lattice, its spacing resolved). `sample` (may
+/// Runs the cell on a base as the chute builds it (build_chute_base: a lattice with its spacing
+/// resolved, a random base on its floor, the flat plane; not a two-stretch base). `sample` (may
 /// be empty) is called at every kept sample (t >= t_develop); `progress` at every sample.
 /// Throws std::invalid_argument for a spec outside its ranges, std::runtime_error when an overlap
 /// exceeds the chute engine's bound for its kind (Engine::overlap_bound: max(0.2, 1.5 x the Hertz
