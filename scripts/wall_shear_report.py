@@ -6,7 +6,8 @@ stands for (docs/dem-wall-shear.md, "Results").
         --chute cases/reference/validation --out docs/dem-wall-shear-results.md --figures docs/figures
 
 Reads every <cells>/<case>/wall_shear.json with its profile_bottom.csv and profile_top.csv, and
-pairs it with the chute run <chute>/<run>/dem/ of the same lattice (R_a within 0.005), the same
+pairs it with the chute run <chute>/<run>/dem/ of the same kind of base (lattice, random, flat; the
+chute's case.toml says which) and R_a (within 0.005; a random base's mean within 0.02), the same
 slope (tan theta = mu within 1e-4) and the base pressure P_base within 3 % (the pressure the
 grains put on the cell's bottom wall, in rho_p g d: the lid's P, plus the grains' weight in a cell
 with gravity). Writes the tables as Markdown: each wall's state against the chute base's, and the
@@ -20,6 +21,7 @@ import json
 import math
 import os
 import sys
+import tomllib
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from fields_csv import read_rows  # noqa: E402
@@ -56,6 +58,8 @@ def chute_runs(folder):
             s = json.load(f)
         s["name"] = os.path.basename(os.path.dirname(d))
         s["profile"] = profile(os.path.join(d, "profile.csv"))
+        with open(os.path.join(os.path.dirname(d), "case.toml"), "rb") as f:
+            s["base_kind"] = tomllib.load(f)["base"].get("kind", "lattice")
         out.append(s)
     return out
 
@@ -75,8 +79,10 @@ def wall(cell):
 
 
 def partner(cell, runs):
+    kind = cell.get("base_kind", "lattice")
+    tolerance = 0.02 if kind == "random" else 0.005
     for r in runs:
-        if (abs(r["R_a"] - cell["R_a"]) < 0.005 and abs(math.tan(math.radians(r["theta_deg"])) - cell["mu"]) < 1e-4
+        if (r["base_kind"] == kind and abs(r["R_a"] - cell["R_a"]) < tolerance and abs(math.tan(math.radians(r["theta_deg"])) - cell["mu"]) < 1e-4
                 and abs(r["P_base"] / bottom_pressure(cell) - 1.0) < 0.03):
             return r
     return None

@@ -103,7 +103,8 @@ std::string other_material(const ContinuumScene& s, const WallCellMaterial& m) {
   note(off(s.kinetic.mu_p, m.mu_p), "friction " + fmt(s.kinetic.mu_p) + " (cells " + fmt(m.mu_p) + ")");
   note(off(s.e_n_base, m.e_n_base), "base restitution " + fmt(s.e_n_base) + " (cells " + fmt(m.e_n_base) + ")");
   note(off(s.mu_pw, m.mu_pw), "wall friction " + fmt(s.mu_pw) + " (cells " + fmt(m.mu_pw) + ")");
-  note(off(s.size_ratio, m.size_ratio), "size ratio " + fmt(s.size_ratio) + " (cells " + fmt(m.size_ratio) + ")");
+  if (s.base != BaseGeometry::flat)  // the plane has no spheres
+    note(off(s.size_ratio, m.size_ratio), "size ratio " + fmt(s.size_ratio) + " (cells " + fmt(m.size_ratio) + ")");
   return why.empty() ? why : "the wall cells are of other grains or another base: " + why;
 }
 
@@ -176,8 +177,9 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   if (p.wall == LocalWall::measured) {
     const std::string other = other_material(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
     if (other.empty())
-      wall = measured_effective_slip(scene.R_a, mu, std::cos(theta) * scene.hold_up, scene.stiffness, p.mu_I,
-                                     p.cells ? *p.cells : stored_wall_cells());
+      wall = measured_effective_slip(scene.base == BaseGeometry::random ? scene.R_a_mean : scene.R_a, mu,
+                                     std::cos(theta) * scene.hold_up, scene.stiffness, p.mu_I,
+                                     p.cells ? *p.cells : stored_wall_cells(), scene.base);
     else
       wall.why = other;
   }

@@ -70,29 +70,46 @@ std::string str(double x) {
   return s.str();
 }
 
-// The value of one measured quantity at (R_a, mu, P_b) (measured_wall.hpp), in the units the value
-// function gives it; NaN, and why, where the cells do not reach.
-double interpolate(const std::vector<Node>& nodes, double R_a, double mu, double P_b, double stiffness,
-                   const MuIParameters& mu_I, CellValue value, std::string& why) {
+// The cells of one kind of base as nodes of equal R_a (within 1e-3), in increasing R_a.
+std::vector<Node> nodes_of(const std::vector<WallCellRun>& cells, BaseGeometry base) {
+  std::vector<Node> nodes;
+  for (const WallCellRun& c : cells) {
+    if (c.base != base) continue;
+    auto it = std::find_if(nodes.begin(), nodes.end(), [&](const Node& n) { return std::abs(n.R_a - c.R_a) < 1e-3; });
+    if (it == nodes.end()) nodes.push_back({c.R_a, {&c}});
+    else it->cells.push_back(&c);
+  }
+  std::sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) { return a.R_a < b.R_a; });
+  return nodes;
+}
+
+// beta at R_a from the lattices' pressure series: linear between the lattices that have one, held
+// beyond them; 0 where none has.
+double beta_at(const std::vector<Node>& lattices, double R_a, const MuIParameters& mu_I, CellValue value) {
+  std::vector<std::pair<double, double>> series;  // (R_a, beta)
+  for (const Node& n : lattices) {
+    const double b = pressure_exponent(n, mu_I, value);
+    if (std::isfinite(b)) series.emplace_back(n.R_a, b);
+  }
+  if (series.empty()) return 0.0;
+  if (R_a <= series.front().first) return series.front().second;
+  if (R_a >= series.back().first) return series.back().second;
+  const auto hi = std::find_if(series.begin(), series.end(), [&](const auto& e) { return e.first > R_a; });
+  const auto lo = hi - 1;
+  const double w = (R_a - lo->first) / (hi->first - lo->first);
+  return (1.0 - w) * lo->second + w * hi->second;
+}
+
+// The value of one measured quantity at (R_a, mu, P_b) over the nodes of one kind of base
+// (measured_wall.hpp), in the units the value function gives it; NaN, and why, where the cells
+// do not reach. A node with its own pressure series has its own beta, the others the lattices'.
+double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& lattices, double R_a, double mu, double P_b,
+                   double stiffness, const MuIParameters& mu_I, CellValue value, std::string& why) {
   const double none = std::nan("");
-  // beta per node, filled between the nodes that have a pressure series, held beyond them
   std::vector<double> beta(nodes.size());
-  std::vector<std::size_t> series;
   for (std::size_t i = 0; i < nodes.size(); ++i) {
     beta[i] = pressure_exponent(nodes[i], mu_I, value);
-    if (std::isfinite(beta[i])) series.push_back(i);
-  }
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    if (std::isfinite(beta[i])) continue;
-    if (series.empty()) { beta[i] = 0.0; continue; }
-    const auto hi = std::find_if(series.begin(), series.end(), [&](std::size_t j) { return nodes[j].R_a > nodes[i].R_a; });
-    if (hi == series.begin()) beta[i] = beta[series.front()];
-    else if (hi == series.end()) beta[i] = beta[series.back()];
-    else {
-      const std::size_t a = *(hi - 1), b = *hi;
-      const double w = (nodes[i].R_a - nodes[a].R_a) / (nodes[b].R_a - nodes[a].R_a);
-      beta[i] = (1.0 - w) * beta[a] + w * beta[b];
-    }
+    if (!std::isfinite(beta[i])) beta[i] = beta_at(lattices, nodes[i].R_a, mu_I, value);
   }
   // v of one node at (mu, P_b): the cells at each mu corrected to P_b and averaged, linear in mu
   auto node_value = [&](std::size_t i, double& v) -> bool {
@@ -105,7 +122,7 @@ double interpolate(const std::vector<Node>& nodes, double R_a, double mu, double
     }
     const double lo = by_mu.begin()->first, hi = by_mu.rbegin()->first;
     if (mu < lo - 1e-6 || mu > hi + 1e-6) {  // the case files give mu to 6 digits
-      why = "mu = " + str(mu) + " is outside the slopes measured on the R_a = " + str(nodes[i].R_a) + " lattice (" +
+      why = "mu = " + str(mu) + " is outside the slopes measured on the R_a = " + str(nodes[i].R_a) + " base (" +
             str(lo) + " to " + str(hi) + ")";
       return false;
     }
@@ -135,31 +152,39 @@ double interpolate(const std::vector<Node>& nodes, double R_a, double mu, double
   return v;
 }
 
+const char* name_of(BaseGeometry b) {
+  return b == BaseGeometry::flat ? "flat plane" : b == BaseGeometry::random ? "random base" : "lattice";
+}
+
 }  // namespace
 
 MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double stiffness, const MuIParameters& mu_I,
-                                     const std::vector<WallCellRun>& cells) {
+                                     const std::vector<WallCellRun>& cells, BaseGeometry base) {
   MeasuredSlip out;
   if (!(stiffness > 0)) {
     out.why = "the grains' stiffness is not known (the cells' slip depends on their softness P/E*)";
     return out;
   }
-  std::vector<Node> nodes;
-  for (const WallCellRun& c : cells) {
-    auto it = std::find_if(nodes.begin(), nodes.end(), [&](const Node& n) { return std::abs(n.R_a - c.R_a) < 1e-3; });
-    if (it == nodes.end()) nodes.push_back({c.R_a, {&c}});
-    else it->cells.push_back(&c);
-  }
-  std::sort(nodes.begin(), nodes.end(), [](const Node& a, const Node& b) { return a.R_a < b.R_a; });
-  if (nodes.empty() || R_a < nodes.front().R_a - 1e-9 || R_a > nodes.back().R_a + 1e-9) {
-    out.why = "R_a = " + str(R_a) + " is outside the measured lattices" +
-              (nodes.empty() ? std::string() : " (" + str(nodes.front().R_a) + " to " + str(nodes.back().R_a) + ")");
+  const std::vector<Node> lattices = nodes_of(cells, BaseGeometry::lattice);
+  const std::vector<Node> nodes = base == BaseGeometry::lattice ? lattices : nodes_of(cells, base);
+  if (nodes.empty()) {
+    out.why = std::string("no cell of a ") + name_of(base);
     return out;
   }
-  const double v_eff = interpolate(nodes, R_a, mu, P_b, stiffness, mu_I, slip_per_sqrt_pressure, out.why);
-  const double v_b = interpolate(nodes, R_a, mu, P_b, stiffness, mu_I, wall_slip_per_sqrt_pressure, out.why);
-  const double t_b = interpolate(nodes, R_a, mu, P_b, stiffness, mu_I, wall_temperature_per_pressure, out.why);
-  const double z_c = interpolate(nodes, R_a, mu, P_b, stiffness, mu_I, decay_length, out.why);
+  // the flat plane is its one node; a random base's realisation may differ from the cells' by
+  // kRandomBaseScatter in mean R_a
+  const double tolerance = base == BaseGeometry::random ? kRandomBaseScatter : 1e-9;
+  if (base == BaseGeometry::flat) R_a = nodes.front().R_a;
+  if (R_a < nodes.front().R_a - tolerance || R_a > nodes.back().R_a + tolerance) {
+    out.why = "R_a = " + str(R_a) + " is outside the measured " + name_of(base) + "s (" + str(nodes.front().R_a) +
+              " to " + str(nodes.back().R_a) + ")";
+    return out;
+  }
+  R_a = std::clamp(R_a, nodes.front().R_a, nodes.back().R_a);
+  const double v_eff = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, slip_per_sqrt_pressure, out.why);
+  const double v_b = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, wall_slip_per_sqrt_pressure, out.why);
+  const double t_b = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, wall_temperature_per_pressure, out.why);
+  const double z_c = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, decay_length, out.why);
   if (std::isfinite(v_eff) && std::isfinite(v_b) && std::isfinite(t_b)) {
     out.u_eff = v_eff * std::sqrt(P_b);
     out.u_b = v_b * std::sqrt(P_b);

@@ -169,3 +169,39 @@ TEST(MeasuredWall, LocalBasalPassesThroughTheWallsSlipAndLeavesItAtTheEffectiveS
   EXPECT_EQ(other.extras.at("wall_measured"), 0.0);
   EXPECT_TRUE(std::isfinite(other.extras.at("slip_ratio_base")));
 }
+
+// Each kind of base is measured by cells of that kind: the flat plane by its own cells alone (no
+// lattice of small R_a stands in for it), a random base by the random cells at its mean R_a (held
+// within a realisation's scatter beyond them, refused further), both at the lattices' pressure
+// exponent where they have no series of their own.
+TEST(MeasuredWall, EachKindOfBaseIsMeasuredByItsOwnCells) {
+  auto of = [](WallCellRun c, BaseGeometry b) { return c.base = b, c; };
+  auto v = [](double v0, double beta, double P) { return v0 * std::pow(P, beta); };
+  const std::vector<WallCellRun> cells{cell(0.15, kTan25, 4.0, v(6.0, 0.2, 4.0 / kStiffness)),
+                                       cell(0.15, kTan25, 20.0, v(6.0, 0.2, 20.0 / kStiffness)),
+                                       of(cell(0.0, kTan25, 10.0, 12.0), BaseGeometry::flat),
+                                       of(cell(0.24, kTan25, 10.0, 3.0), BaseGeometry::random),
+                                       of(cell(0.34, kTan25, 10.0, 1.0), BaseGeometry::random)};
+  const double sq = std::sqrt(10.0);
+  const MeasuredSlip flat = measured_effective_slip(0.0, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::flat);
+  ASSERT_TRUE(flat.measured) << flat.why;
+  EXPECT_NEAR(flat.u_eff, 12.0 * sq, 1e-10);
+  EXPECT_FALSE(measured_effective_slip(0.0, kTan25, 10.0, kStiffness, kMuI, cells).measured);  // no lattice at 0
+  EXPECT_FALSE(measured_effective_slip(0.0, kTan23, 10.0, kStiffness, kMuI, cells, BaseGeometry::flat).measured);
+  // the flat cell under another pressure: the lattices' beta (0.2), in the softness P/E*
+  const MeasuredSlip flat_deep = measured_effective_slip(0.0, kTan25, 40.0, kStiffness, kMuI, cells, BaseGeometry::flat);
+  EXPECT_NEAR(flat_deep.u_eff, 12.0 * std::pow(4.0, 0.2) * std::sqrt(40.0), 1e-9);
+  const MeasuredSlip mid = measured_effective_slip(0.29, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::random);
+  ASSERT_TRUE(mid.measured) << mid.why;
+  EXPECT_NEAR(mid.u_eff, 2.0 * sq, 1e-10);
+  const MeasuredSlip near_end = measured_effective_slip(0.355, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::random);
+  ASSERT_TRUE(near_end.measured) << near_end.why;
+  EXPECT_NEAR(near_end.u_eff, 1.0 * sq, 1e-10);
+  const MeasuredSlip beyond = measured_effective_slip(0.40, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::random);
+  EXPECT_FALSE(beyond.measured);
+  EXPECT_NE(beyond.why.find("outside the measured random bases"), std::string::npos) << beyond.why;
+  // the lattice at 0.15 is not moved by the random and flat cells
+  const MeasuredSlip lattice = measured_effective_slip(0.15, kTan25, 4.0, kStiffness, kMuI, cells);
+  ASSERT_TRUE(lattice.measured) << lattice.why;
+  EXPECT_NEAR(lattice.u_eff, v(6.0, 0.2, 4.0 / kStiffness) * 2.0, 1e-10);
+}

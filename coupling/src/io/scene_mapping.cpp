@@ -40,6 +40,9 @@ continuum::ContinuumScene continuum_scene(const Case& c) {
   s.R_a_mean = ra.mean;
   s.R_a_spread = ra.stddev;
   s.R_a = continuum::effective_roughness(ra.mean, ra.stddev);
+  s.base = c.base.kind == BaseKind::flat     ? continuum::BaseGeometry::flat
+           : c.base.kind == BaseKind::random ? continuum::BaseGeometry::random
+                                             : continuum::BaseGeometry::lattice;
   s.mu_pw = c.base.wall_friction;
   s.e_n_base = c.base.restitution;
   s.kinetic = kinetic_parameters(c);

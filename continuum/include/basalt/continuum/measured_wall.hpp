@@ -22,17 +22,20 @@
 #include <vector>
 
 #include "basalt/continuum/closures.hpp"
+#include "basalt/continuum/scene.hpp"
 
 namespace basalt::continuum {
 
 /// Where the cell (and the chute's summary) reads a wall's state: the centre of its lowest slab (d).
 inline constexpr double kLowestSlabCentre = 0.5;
 
-/// One stored cell: lattice R_a, mu, P (rho_p g d), U (sqrt(g d)), gap G (d), the grains'
-/// stiffness E*/(rho_p g d), and the walls' state at kLowestSlabCentre, the mean of the two walls':
-/// slip u_b (sqrt(g d)), shear rate gammadot_b (sqrt(g/d)) and granular temperature T_b (g d).
+/// One stored cell: R_a (a lattice's, a random base's measured mean, 0 for the flat plane), mu,
+/// P (rho_p g d), U (sqrt(g d)), gap G (d), the grains' stiffness E*/(rho_p g d), the walls'
+/// state at kLowestSlabCentre, the mean of the two walls': slip u_b (sqrt(g d)), shear rate
+/// gammadot_b (sqrt(g/d)) and granular temperature T_b (g d); and what the walls are made of.
 struct WallCellRun {
   double R_a, mu, P, U, gap, stiffness, u_b, gammadot_b, T_b;
+  BaseGeometry base = BaseGeometry::lattice;
 };
 
 /// The material every stored cell is made of (the validation campaign's): diameters d (1 +- spread),
@@ -59,14 +62,19 @@ struct MeasuredSlip {
 };
 
 /// u_eff of a base (R_a, mu) under P_b for grains of the given stiffness (E*/(rho_p g d)), for the
-/// bulk law mu_I. At each R_a node (the cells' lattices) v is corrected to the scene's softness
+/// bulk law mu_I, from the cells of the same kind of base. At each R_a node (the cells' lattices) v is corrected to the scene's softness
 /// P_b/stiffness with the node's beta (the slope of ln v against ln (P/E*) over its
 /// cells at one mu, where it has cells at several P; elsewhere linear in R_a between such nodes,
 /// held beyond them), averaged over cells at one mu and interpolated linearly in mu between the
 /// node's slopes; then linearly in R_a between the two nodes around it. u_b the same way, with
 /// its own beta, T_b as T_b/P, and z_c (its beta that of ln z_c). Outside the nodes' R_a or a node's mu range,
-/// measured = false.
+/// measured = false. The random bases' nodes are their cells' measured mean R_a (a scene's base
+/// within kRandomBaseScatter of the end nodes takes the end node's value: two realisations of one
+/// target differ by about that), and the flat plane's its one node; the bases without a pressure
+/// series take the lattices' beta at their R_a.
+inline constexpr double kRandomBaseScatter = 0.02;
 MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double stiffness, const MuIParameters& mu_I,
-                                     const std::vector<WallCellRun>& cells = stored_wall_cells());
+                                     const std::vector<WallCellRun>& cells = stored_wall_cells(),
+                                     BaseGeometry base = BaseGeometry::lattice);
 
 }  // namespace basalt::continuum

@@ -10,6 +10,10 @@
 
 namespace basalt::continuum {
 
+// What the base is made of: the flat frictional plane, a lattice of spheres, or spheres at random
+// on a floor (the chute's bases, dem/include/basalt/dem/base.hpp).
+enum class BaseGeometry { flat, lattice, random };
+
 struct ContinuumScene {
   double theta_deg = 25.0;
   // Hold-up M: particle volume per unit base area, in units of d. It fixes the amount of
@@ -19,6 +23,7 @@ struct ContinuumScene {
   // frictional plane. R_a_mean and R_a_spread record what it came from (for a report).
   double R_a = 0.25;
   double R_a_mean = 0.25, R_a_spread = 0.0;
+  BaseGeometry base = BaseGeometry::lattice;  // only the measured wall reads it
   double mu_pw = 0.5;           // particle-wall friction of a flat base
   double e_n_base = 0.8;        // restitution of flow-base contacts
   KineticParameters kinetic{};  // flow-flow e_n, mu_p, phi_c, the Lambda switch
