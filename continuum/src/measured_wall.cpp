@@ -100,6 +100,18 @@ double beta_at(const std::vector<Node>& lattices, double R_a, const MuIParameter
   return (1.0 - w) * lo->second + w * hi->second;
 }
 
+// Between two measured values, at the fraction w of the way: geometric (ln v linear), as every
+// measured quantity here is positive and grows or falls roughly exponentially with the slope and
+// the roughness: leaving out the middle slope (tan 25 deg) of the lattices measured at three, the
+// geometric interpolation of the other two misses the cells' u_eff by -4 ... +23 %, the linear one
+// by -3 ... +47 %; leaving out a lattice at tan 25 deg, by -16 ... +40 % against -16 ... +42 %,
+// within 5 % on the slipping ones against 17-27 % (docs/local_model.md, "From the stored cells").
+// Linear where a value is not positive.
+double between(double a, double b, double w) {
+  if (a > 0 && b > 0) return std::exp((1.0 - w) * std::log(a) + w * std::log(b));
+  return (1.0 - w) * a + w * b;
+}
+
 // The value of one measured quantity at (R_a, mu, P_b) over the nodes of one kind of base
 // (measured_wall.hpp), in the units the value function gives it; NaN, and why, where the cells
 // do not reach. A node with its own pressure series has its own beta, the others the lattices'.
@@ -111,7 +123,7 @@ double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& latt
     beta[i] = pressure_exponent(nodes[i], mu_I, value);
     if (!std::isfinite(beta[i])) beta[i] = beta_at(lattices, nodes[i].R_a, mu_I, value);
   }
-  // v of one node at (mu, P_b): the cells at each mu corrected to P_b and averaged, linear in mu
+  // v of one node at (mu, P_b): the cells at each mu corrected to P_b and averaged, between slopes
   auto node_value = [&](std::size_t i, double& v) -> bool {
     std::map<double, std::pair<double, int>> by_mu;
     for (const WallCellRun* c : nodes[i].cells) {
@@ -134,7 +146,7 @@ double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& latt
     }
     auto lower = std::prev(upper);
     const double w = (mu - lower->first) / (upper->first - lower->first);
-    v = (1.0 - w) * lower->second.first / lower->second.second + w * upper->second.first / upper->second.second;
+    v = between(lower->second.first / lower->second.second, upper->second.first / upper->second.second, w);
     return true;
   };
   std::size_t j = 0;
@@ -146,8 +158,7 @@ double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& latt
   } else {
     double va = 0, vb = 0;
     if (!node_value(j, va) || !node_value(j + 1, vb)) return none;
-    const double w = (R_a - nodes[j].R_a) / (nodes[j + 1].R_a - nodes[j].R_a);
-    v = (1.0 - w) * va + w * vb;
+    v = between(va, vb, (R_a - nodes[j].R_a) / (nodes[j + 1].R_a - nodes[j].R_a));
   }
   return v;
 }

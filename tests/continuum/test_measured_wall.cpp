@@ -41,16 +41,19 @@ TEST(MeasuredWall, OnACellItIsThatCellsEffectiveSlip) {
   }
 }
 
-TEST(MeasuredWall, IsLinearBetweenLatticesAndBetweenSlopes) {
+// Between lattices and between slopes the measured values are interpolated geometrically (their
+// logarithm linear): halfway, the geometric mean.
+TEST(MeasuredWall, IsGeometricBetweenLatticesAndBetweenSlopes) {
   const std::vector<WallCellRun> cells{cell(0.25, kTan23, 10.9, 3.0), cell(0.25, kTan27, 10.9, 7.0),
                                        cell(0.55, kTan23, 10.9, 1.0), cell(0.55, kTan27, 10.9, 2.0)};
   const double mid_mu = 0.5 * (kTan23 + kTan27), sq = std::sqrt(10.9);
   const MeasuredSlip a = measured_effective_slip(0.25, mid_mu, 10.9, kStiffness, kMuI, cells);
   ASSERT_TRUE(a.measured) << a.why;
-  EXPECT_NEAR(a.u_eff, 5.0 * sq, 1e-12);
+  EXPECT_NEAR(a.u_eff, std::sqrt(3.0 * 7.0) * sq, 1e-12);
+  EXPECT_NEAR(a.u_b, 0.6 * std::sqrt(3.0 * 7.0) * sq, 1e-12);
   const MeasuredSlip b = measured_effective_slip(0.40, mid_mu, 10.9, kStiffness, kMuI, cells);
   ASSERT_TRUE(b.measured) << b.why;
-  EXPECT_NEAR(b.u_eff, 0.5 * (5.0 + 1.5) * sq, 1e-12);
+  EXPECT_NEAR(b.u_eff, std::sqrt(std::sqrt(3.0 * 7.0) * std::sqrt(1.0 * 2.0)) * sq, 1e-12);
 }
 
 // Along a pressure series v = v0 P^beta is followed exactly; a lattice without a series takes
@@ -193,7 +196,7 @@ TEST(MeasuredWall, EachKindOfBaseIsMeasuredByItsOwnCells) {
   EXPECT_NEAR(flat_deep.u_eff, 12.0 * std::pow(4.0, 0.2) * std::sqrt(40.0), 1e-9);
   const MeasuredSlip mid = measured_effective_slip(0.29, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::random);
   ASSERT_TRUE(mid.measured) << mid.why;
-  EXPECT_NEAR(mid.u_eff, 2.0 * sq, 1e-10);
+  EXPECT_NEAR(mid.u_eff, std::sqrt(3.0 * 1.0) * sq, 1e-10);
   const MeasuredSlip near_end = measured_effective_slip(0.355, kTan25, 10.0, kStiffness, kMuI, cells, BaseGeometry::random);
   ASSERT_TRUE(near_end.measured) << near_end.why;
   EXPECT_NEAR(near_end.u_eff, 1.0 * sq, 1e-10);

@@ -65,8 +65,8 @@ struct MeasuredSlip {
 /// bulk law mu_I, from the cells of the same kind of base. At each R_a node (the cells' lattices) v is corrected to the scene's softness
 /// P_b/stiffness with the node's beta (the slope of ln v against ln (P/E*) over its
 /// cells at one mu, where it has cells at several P; elsewhere linear in R_a between such nodes,
-/// held beyond them), averaged over cells at one mu and interpolated linearly in mu between the
-/// node's slopes; then linearly in R_a between the two nodes around it. u_b the same way, with
+/// held beyond them), averaged over cells at one mu and interpolated geometrically (ln v linear) in
+/// mu between the node's slopes; then geometrically in R_a between the two nodes around it. u_b the same way, with
 /// its own beta, T_b as T_b/P, and z_c (its beta that of ln z_c). Outside the nodes' R_a or a node's mu range,
 /// measured = false. The random bases' nodes are their cells' measured mean R_a (a scene's base
 /// within kRandomBaseScatter of the end nodes takes the end node's value: two realisations of one
