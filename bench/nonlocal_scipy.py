@@ -84,7 +84,7 @@ def main():
                         f'density = 2650.0\nyoungs_modulus = 5.0e7\npoisson_ratio = 0.4\n'
                         f'restitution = 0.8\nfriction = 0.5\n[base]\n{base}wall_friction = 0.5\n'
                         f'[flow]\ntheta_deg = {a.theta!r}\nH_over_d = 20.0\n'
-                        f'[continuum]\nmodels = ["nonlocal"]\nhold_up_over_d = {a.M!r}\n')
+                        f'[continuum]\nmodels = ["nonlocal"]\nhold_up_over_d = {a.M!r}\nnonlocal_wall = "calibrated"\n')
         subprocess.run([a.basalt, "solve", str(case), "--out", str(Path(tmp) / "o"), "--no-plot"],
                        check=True, capture_output=True, text=True)
         b = json.loads((Path(tmp) / "o" / "summary.json").read_text())

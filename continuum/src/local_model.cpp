@@ -90,24 +90,6 @@ double measured_layer_temperature(const BagnoldCore& core, const BasalLayer& lay
   return std::pow(alpha * core.shear(z), 2) + excess * std::exp(-(z - z_b) / layer.z_c);
 }
 
-// Why the stored cells do not stand for this scene's grains and base (empty when they do): the
-// measured wall is of one material.
-std::string other_material(const ContinuumScene& s, const WallCellMaterial& m) {
-  auto off = [](double a, double b) { return !(std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b))); };
-  std::string why;
-  auto note = [&](bool differs, const std::string& what) {
-    if (differs) why += (why.empty() ? "" : ", ") + what;
-  };
-  note(off(s.size_spread, m.size_spread), "size_spread " + fmt(s.size_spread) + " (cells " + fmt(m.size_spread) + ")");
-  note(off(s.kinetic.e_n, m.e_n), "restitution " + fmt(s.kinetic.e_n) + " (cells " + fmt(m.e_n) + ")");
-  note(off(s.kinetic.mu_p, m.mu_p), "friction " + fmt(s.kinetic.mu_p) + " (cells " + fmt(m.mu_p) + ")");
-  note(off(s.e_n_base, m.e_n_base), "base restitution " + fmt(s.e_n_base) + " (cells " + fmt(m.e_n_base) + ")");
-  note(off(s.mu_pw, m.mu_pw), "wall friction " + fmt(s.mu_pw) + " (cells " + fmt(m.mu_pw) + ")");
-  if (s.base != BaseGeometry::flat)  // the plane has no spheres
-    note(off(s.size_ratio, m.size_ratio), "size ratio " + fmt(s.size_ratio) + " (cells " + fmt(m.size_ratio) + ")");
-  return why.empty() ? why : "the wall cells are of other grains or another base: " + why;
-}
-
 // The paper's slip law (eqs. 3.4-3.5) adds its own limit to the onset rules of every model.
 void require_steady_flow(const ContinuumScene& scene, const LocalModelParameters& p, double mu,
                          double h, bool paper_slip = true) {
@@ -175,7 +157,7 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
   // (docs/local_model.md, "The measured wall")
   MeasuredSlip wall;
   if (p.wall == LocalWall::measured) {
-    const std::string other = other_material(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
+    const std::string other = cells_material_mismatch(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
     if (other.empty())
       wall = measured_effective_slip(scene.base == BaseGeometry::random ? scene.R_a_mean : scene.R_a, mu,
                                      std::cos(theta) * scene.hold_up, scene.stiffness, p.mu_I,

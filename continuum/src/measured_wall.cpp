@@ -18,7 +18,6 @@ struct Node {
 // What a cell measured, interpolated over the cells: the effective slip u_eff/sqrt(P) of the header,
 // the walls' own slip u_b/sqrt(P) and temperature T_b/P (their lowest slab's, as the chute's
 // summary reads its base), and the basal layer's decay length z_c (d).
-using CellValue = double (*)(const WallCellRun&, const MuIParameters&);
 
 double slip_per_sqrt_pressure(const WallCellRun& c, const MuIParameters& mu_I) {
   return (c.U - I_of_mu(c.mu, mu_I) * std::sqrt(c.P) * c.gap) / (2.0 * std::sqrt(c.P));
@@ -42,14 +41,14 @@ bool same(double a, double b) { return std::abs(a - b) < 1e-6; }
 
 // beta of a node: the least-squares slope of ln v against ln P over its cells at the one mu where
 // it has the widest pressure range (at least a factor 1.5); NaN where it has no such series.
-double pressure_exponent(const Node& n, const MuIParameters& mu_I, CellValue value) {
+double pressure_exponent(const Node& n, const CellMeasure& value) {
   double best = std::nan(""), range = std::log(1.5);
   for (const WallCellRun* a : n.cells) {
     double sx = 0, sy = 0, sxx = 0, sxy = 0, lo = 1e300, hi = -1e300;
     int k = 0;
     for (const WallCellRun* c : n.cells) {
       if (!same(c->mu, a->mu)) continue;
-      const double v = value(*c, mu_I);
+      const double v = value(*c);
       if (!(v > 0)) return std::nan("");
       const double x = std::log(c->P / c->stiffness), y = std::log(v);
       sx += x, sy += y, sxx += x * x, sxy += x * y, ++k;
@@ -85,10 +84,10 @@ std::vector<Node> nodes_of(const std::vector<WallCellRun>& cells, BaseGeometry b
 
 // beta at R_a from the lattices' pressure series: linear between the lattices that have one, held
 // beyond them; 0 where none has.
-double beta_at(const std::vector<Node>& lattices, double R_a, const MuIParameters& mu_I, CellValue value) {
+double beta_at(const std::vector<Node>& lattices, double R_a, const CellMeasure& value) {
   std::vector<std::pair<double, double>> series;  // (R_a, beta)
   for (const Node& n : lattices) {
-    const double b = pressure_exponent(n, mu_I, value);
+    const double b = pressure_exponent(n, value);
     if (std::isfinite(b)) series.emplace_back(n.R_a, b);
   }
   if (series.empty()) return 0.0;
@@ -116,19 +115,19 @@ double between(double a, double b, double w) {
 // (measured_wall.hpp), in the units the value function gives it; NaN, and why, where the cells
 // do not reach. A node with its own pressure series has its own beta, the others the lattices'.
 double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& lattices, double R_a, double mu, double P_b,
-                   double stiffness, const MuIParameters& mu_I, CellValue value, std::string& why) {
+                   double stiffness, const CellMeasure& value, std::string& why) {
   const double none = std::nan("");
   std::vector<double> beta(nodes.size());
   for (std::size_t i = 0; i < nodes.size(); ++i) {
-    beta[i] = pressure_exponent(nodes[i], mu_I, value);
-    if (!std::isfinite(beta[i])) beta[i] = beta_at(lattices, nodes[i].R_a, mu_I, value);
+    beta[i] = pressure_exponent(nodes[i], value);
+    if (!std::isfinite(beta[i])) beta[i] = beta_at(lattices, nodes[i].R_a, value);
   }
   // v of one node at (mu, P_b): the cells at each mu corrected to P_b and averaged, between slopes
   auto node_value = [&](std::size_t i, double& v) -> bool {
     std::map<double, std::pair<double, int>> by_mu;
     for (const WallCellRun* c : nodes[i].cells) {
       auto it = std::find_if(by_mu.begin(), by_mu.end(), [&](const auto& e) { return same(e.first, c->mu); });
-      const double corrected = value(*c, mu_I) * std::pow((P_b / stiffness) / (c->P / c->stiffness), beta[i]);
+      const double corrected = value(*c) * std::pow((P_b / stiffness) / (c->P / c->stiffness), beta[i]);
       if (it == by_mu.end()) by_mu[c->mu] = {corrected, 1};
       else it->second.first += corrected, ++it->second.second;
     }
@@ -169,33 +168,41 @@ const char* name_of(BaseGeometry b) {
 
 }  // namespace
 
-MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double stiffness, const MuIParameters& mu_I,
-                                     const std::vector<WallCellRun>& cells, BaseGeometry base) {
-  MeasuredSlip out;
+double interpolate_cells(const CellMeasure& value, double R_a, double mu, double P_b, double stiffness,
+                         const std::vector<WallCellRun>& cells, BaseGeometry base, std::string& why) {
+  const double none = std::nan("");
   if (!(stiffness > 0)) {
-    out.why = "the grains' stiffness is not known (the cells' slip depends on their softness P/E*)";
-    return out;
+    why = "the grains' stiffness is not known (the cells' slip depends on their softness P/E*)";
+    return none;
   }
   const std::vector<Node> lattices = nodes_of(cells, BaseGeometry::lattice);
   const std::vector<Node> nodes = base == BaseGeometry::lattice ? lattices : nodes_of(cells, base);
   if (nodes.empty()) {
-    out.why = std::string("no cell of a ") + name_of(base);
-    return out;
+    why = std::string("no cell of a ") + name_of(base);
+    return none;
   }
   // the flat plane is its one node; a random base's realisation may differ from the cells' by
   // kRandomBaseScatter in mean R_a
   const double tolerance = base == BaseGeometry::random ? kRandomBaseScatter : 1e-9;
   if (base == BaseGeometry::flat) R_a = nodes.front().R_a;
   if (R_a < nodes.front().R_a - tolerance || R_a > nodes.back().R_a + tolerance) {
-    out.why = "R_a = " + str(R_a) + " is outside the measured " + name_of(base) + "s (" + str(nodes.front().R_a) +
-              " to " + str(nodes.back().R_a) + ")";
-    return out;
+    why = "R_a = " + str(R_a) + " is outside the measured " + name_of(base) + "s (" + str(nodes.front().R_a) + " to " +
+          str(nodes.back().R_a) + ")";
+    return none;
   }
   R_a = std::clamp(R_a, nodes.front().R_a, nodes.back().R_a);
-  const double v_eff = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, slip_per_sqrt_pressure, out.why);
-  const double v_b = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, wall_slip_per_sqrt_pressure, out.why);
-  const double t_b = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, wall_temperature_per_pressure, out.why);
-  const double z_c = interpolate(nodes, lattices, R_a, mu, P_b, stiffness, mu_I, decay_length, out.why);
+  return interpolate(nodes, lattices, R_a, mu, P_b, stiffness, value, why);
+}
+
+MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double stiffness, const MuIParameters& mu_I,
+                                     const std::vector<WallCellRun>& cells, BaseGeometry base) {
+  MeasuredSlip out;
+  auto at = [&](double (*f)(const WallCellRun&, const MuIParameters&)) {
+    return interpolate_cells([&](const WallCellRun& c) { return f(c, mu_I); }, R_a, mu, P_b, stiffness, cells, base,
+                             out.why);
+  };
+  const double v_eff = at(slip_per_sqrt_pressure), v_b = at(wall_slip_per_sqrt_pressure);
+  const double t_b = at(wall_temperature_per_pressure), z_c = at(decay_length);
   if (std::isfinite(v_eff) && std::isfinite(v_b) && std::isfinite(t_b)) {
     out.u_eff = v_eff * std::sqrt(P_b);
     out.u_b = v_b * std::sqrt(P_b);
@@ -204,6 +211,24 @@ MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double s
     out.measured = true;
   }
   return out;
+}
+
+// Why the stored cells do not stand for this scene's grains and base (empty when they do): the
+// measured wall is of one material.
+std::string cells_material_mismatch(const ContinuumScene& s, const WallCellMaterial& m) {
+  auto off = [](double a, double b) { return !(std::abs(a - b) <= 1e-6 * std::max(1.0, std::abs(b))); };
+  std::string why;
+  auto note = [&](bool differs, const std::string& what) {
+    if (differs) why += (why.empty() ? "" : ", ") + what;
+  };
+  note(off(s.size_spread, m.size_spread), "size_spread " + str(s.size_spread) + " (cells " + str(m.size_spread) + ")");
+  note(off(s.kinetic.e_n, m.e_n), "restitution " + str(s.kinetic.e_n) + " (cells " + str(m.e_n) + ")");
+  note(off(s.kinetic.mu_p, m.mu_p), "friction " + str(s.kinetic.mu_p) + " (cells " + str(m.mu_p) + ")");
+  note(off(s.e_n_base, m.e_n_base), "base restitution " + str(s.e_n_base) + " (cells " + str(m.e_n_base) + ")");
+  note(off(s.mu_pw, m.mu_pw), "wall friction " + str(s.mu_pw) + " (cells " + str(m.mu_pw) + ")");
+  if (s.base != BaseGeometry::flat)  // the plane has no spheres
+    note(off(s.size_ratio, m.size_ratio), "size ratio " + str(s.size_ratio) + " (cells " + str(m.size_ratio) + ")");
+  return why.empty() ? why : "the wall cells are of other grains or another base: " + why;
 }
 
 }  // namespace basalt::continuum

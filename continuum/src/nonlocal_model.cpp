@@ -43,6 +43,18 @@ std::vector<double> solve_fluidity(const std::vector<double>& g_loc, double dz, 
 
 }  // namespace
 
+CellFluidityWall fluidity_wall_of_cell(const WallCellRun& c, double A, const MuIParameters& mu_I) {
+  const double gd_loc = I_of_mu(c.mu, mu_I) * std::sqrt(c.P);  // mu g_loc
+  const double xi = A / std::sqrt(c.mu - mu_I.mu_s), half = 0.5 * c.gap, z_b = kLowestSlabCentre;
+  const double u_eff = 0.5 * (c.U - gd_loc * c.gap);  // u_w + mu (G - 1) g_loc xi tanh(half/xi)
+  const double t = std::tanh(half / xi);
+  const double s = (std::sinh((z_b - half) / xi) + std::sinh(half / xi)) / std::cosh(half / xi);
+  // u(z_b) = u_w + gammadot_loc z_b + mu (G - 1) g_loc xi s
+  const double excess = (u_eff - c.u_b + gd_loc * z_b) / (gd_loc * xi * (t - s));  // G - 1
+  const double u_w = u_eff - gd_loc * excess * xi * t;
+  return {1.0 + excess, u_w / std::sqrt(c.P)};
+}
+
 NonlocalWall nonlocal_wall(const ContinuumScene& scene, const NonlocalClosure& c,
                            const SlipLawParameters& slip_law) {
   // The slip indicator (1 - R_a/R_c)_+ is 1 on the flat base and 0 from R_c on: a base whose
@@ -84,7 +96,29 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
   // Cooperativity length (Henann & Kamrin 2013): xi = A d / sqrt(|mu - mu_s|), finite here
   // because the onset rules keep mu above mu_s.
   const double xi = c.A / std::sqrt(mu - p.mu_I.mu_s);
-  const NonlocalWall wall = nonlocal_wall(scene, c, p.slip);
+  // The base closures: measured by the cells (under the layer's weight P_b = cos(theta) M), or
+  // the calibrated (N6), which also applies where the cells do not reach.
+  double measured_G = nan, measured_slip = nan;
+  if (p.wall == NonlocalWallSource::measured) {
+    std::string why = cells_material_mismatch(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
+    if (why.empty()) {
+      const std::vector<WallCellRun>& cells = p.cells ? *p.cells : stored_wall_cells();
+      const double R_a = scene.base == BaseGeometry::random ? scene.R_a_mean : scene.R_a;
+      const double P_b = std::cos(theta) * scene.hold_up;
+      auto at = [&](auto field) {
+        return interpolate_cells([&](const WallCellRun& cell) { return field(fluidity_wall_of_cell(cell, c.A, p.mu_I)); },
+                                 R_a, mu, P_b, scene.stiffness, cells, scene.base, why);
+      };
+      const double G = at([](const CellFluidityWall& w) { return w.fluidity_ratio; });
+      const double v = at([](const CellFluidityWall& w) { return w.slip_per_sqrt_pressure; });
+      if (std::isfinite(G) && G > 0.0 && std::isfinite(v)) {
+        measured_G = G;
+        measured_slip = std::max(v, 0.0) * std::sqrt(P_b);  // a wall at rest is not overtaken backwards
+      }
+    }
+  }
+  const bool wall_measured = std::isfinite(measured_G);
+  const NonlocalWall wall = wall_measured ? NonlocalWall{nan, measured_G} : nonlocal_wall(scene, c, p.slip);
 
   const std::size_t n = static_cast<std::size_t>(p.nodes);
   const double dz = h / static_cast<double>(n - 1);
@@ -117,7 +151,8 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
   r.model = "nonlocal";
   Profile& prof = r.profile;
   prof.resize(n);
-  const double u_wall = wall.slip_length * mu * g[0];  // Navier slip on the wall's shear rate
+  // Navier slip on the wall's shear rate, or the measured wall's slip
+  const double u_wall = wall_measured ? measured_slip : wall.slip_length * mu * g[0];
   double u = u_wall;
   for (std::size_t i = 0; i < n; ++i) {
     if (i > 0) u += 0.5 * dz * mu * (g[i] + g[i - 1]);
@@ -138,7 +173,8 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
               {"xi", xi},
               {"A", c.A},
               {"u_wall", u_wall},
-              {"wall_slip_length", wall.slip_length},
+              {"wall_slip_length", wall_measured ? u_wall / (mu * g[0]) : wall.slip_length},
+              {"wall_measured", wall_measured ? 1.0 : 0.0},
               {"wall_fluidity_ratio", wall.fluidity_ratio},
               {"g_wall", g[0]},
               {"g_loc_base", g_loc[0]},

@@ -9,6 +9,7 @@
 
 #include "basalt/continuum/local_model.hpp"
 #include "basalt/continuum/measured_wall.hpp"
+#include "basalt/continuum/nonlocal_model.hpp"
 #include "scene_helpers.hpp"
 
 using namespace basalt::continuum;
@@ -207,4 +208,46 @@ TEST(MeasuredWall, EachKindOfBaseIsMeasuredByItsOwnCells) {
   const MeasuredSlip lattice = measured_effective_slip(0.15, kTan25, 4.0, kStiffness, kMuI, cells);
   ASSERT_TRUE(lattice.measured) << lattice.why;
   EXPECT_NEAR(lattice.u_eff, v(6.0, 0.2, 4.0 / kStiffness) * 2.0, 1e-10);
+}
+
+// The nonlocal model's measured wall: a cell sheared as the model itself would shear it (its
+// fluidity profile between two walls of fluidity ratio G slipping at u_w, integrated numerically
+// here) gives back that G and u_w; the model on that base under the cell's pressure then has
+// them as its wall, and falls back on its calibrated closure for other grains.
+TEST(MeasuredWall, TheNonlocalWallIsTheModelsOwnSolutionInTheCell) {
+  const NonlocalClosure closure;
+  const double mu = kTan25, P = 10.9, gap = 16.0, G = 5.0, v_w = 0.8;
+  const double g_loc = I_of_mu(mu, kMuI) * std::sqrt(P) / mu, xi = closure.A / std::sqrt(mu - kMuI.mu_s);
+  auto g = [&](double z) { return g_loc * (1.0 + (G - 1.0) * std::cosh((z - 0.5 * gap) / xi) / std::cosh(0.5 * gap / xi)); };
+  auto u = [&](double z) {  // u_w + int_0^z mu g, trapezoids
+    const int n = 200000;
+    double s = 0.0;
+    for (int k = 0; k < n; ++k) s += 0.5 * (g(z * k / n) + g(z * (k + 1) / n)) * z / n;
+    return v_w * std::sqrt(P) + mu * s;
+  };
+  WallCellRun c{0.25, mu, P, u(gap) + v_w * std::sqrt(P), gap, kStiffness, u(kLowestSlabCentre), 1.0, 1.0};
+  const CellFluidityWall w = fluidity_wall_of_cell(c, closure.A, kMuI);
+  EXPECT_NEAR(w.fluidity_ratio, G, 1e-6);
+  EXPECT_NEAR(w.slip_per_sqrt_pressure, v_w, 1e-6);
+
+  const std::vector<WallCellRun> cells{c, [&] { WallCellRun d = c; d.R_a = 0.55; return d; }()};
+  ContinuumScene scene;
+  scene.theta_deg = 25.0;
+  scene.R_a = 0.25;
+  scene.hold_up = P / std::cos(25.0 * M_PI / 180.0);  // the layer's weight is the cell's P
+  scene.stiffness = kStiffness;
+  scene.size_spread = 0.1;
+  scene.size_ratio = 2.0;
+  NonlocalModelParameters p;
+  p.wall = NonlocalWallSource::measured;
+  p.cells = &cells;
+  const ModelResult r = solve_nonlocal(scene, p);
+  EXPECT_EQ(r.extras.at("wall_measured"), 1.0);
+  EXPECT_NEAR(r.extras.at("wall_fluidity_ratio"), G, 1e-6);
+  EXPECT_NEAR(r.extras.at("u_wall"), v_w * std::sqrt(P), 1e-6);
+  EXPECT_NEAR(r.profile.u[0], v_w * std::sqrt(P), 1e-6);
+  scene.size_spread = 0.15;  // other grains: the calibrated closure
+  const ModelResult q = solve_nonlocal(scene, p);
+  EXPECT_EQ(q.extras.at("wall_measured"), 0.0);
+  EXPECT_NEAR(q.extras.at("wall_fluidity_ratio"), nonlocal_wall(scene, closure).fluidity_ratio, 1e-12);
 }

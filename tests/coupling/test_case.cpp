@@ -251,6 +251,7 @@ TEST(CaseFiles, DefaultsOfOptionalKeys) {
   EXPECT_DOUBLE_EQ(c.continuum.beta, 1.42);
   EXPECT_TRUE(c.continuum.berzi_lambda);
   EXPECT_EQ(c.continuum.local_wall, basalt::continuum::LocalWall::measured);
+  EXPECT_EQ(c.continuum.nonlocal_wall, basalt::continuum::NonlocalWallSource::measured);
   EXPECT_DOUBLE_EQ(c.output.bin_over_d, 1.0);
   EXPECT_EQ(c.output.snapshot_format, SnapshotFormat::vtu);
   EXPECT_TRUE(c.output.snapshot_base);
@@ -300,6 +301,7 @@ alpha = 0.7
 beta = 1.5
 berzi_lambda = false
 local_wall = "paper"
+nonlocal_wall = "calibrated"
 [continuum.column]
 mesh_density = 2.0
 max_nodes = 800
@@ -336,6 +338,7 @@ note = "n"
   EXPECT_DOUBLE_EQ(c.continuum.hold_up_over_d, 7.5);
   EXPECT_FALSE(c.continuum.berzi_lambda);
   EXPECT_EQ(c.continuum.local_wall, basalt::continuum::LocalWall::paper);
+  EXPECT_EQ(c.continuum.nonlocal_wall, basalt::continuum::NonlocalWallSource::calibrated);
   EXPECT_EQ(c.continuum.column.max_nodes, 800);
   EXPECT_DOUBLE_EQ(c.continuum.column.m_eps, 1e-5);
   EXPECT_EQ(c.continuum.column.base_condition, basalt::continuum::BaseCondition::energy_flux);
@@ -422,6 +425,8 @@ std::vector<Malformed> malformed_cases() {
        "continuum.berzi_lambda", "\"yes\"", "must be a boolean"},
       {"UnknownLocalWall", append("[continuum]\nlocal_wall = \"cells\"\n"), "local_wall", "continuum.local_wall",
        "\"cells\"", "must be \"measured\""},
+      {"UnknownNonlocalWall", append("[continuum]\nnonlocal_wall = \"fitted\"\n"), "nonlocal_wall",
+       "continuum.nonlocal_wall", "\"fitted\"", "must be \"measured\""},
       {"NumberForName", edit("name = \"probe\"", "name = 5"), "name", "name", "5",
        "must be a string, got an integer"},
       {"IntegerInModels", append("[continuum]\nmodels = [\"local\", 3]\n"), "models",

@@ -29,6 +29,7 @@ continuum::NonlocalClosure to_closure(std::span<const double> p) {
 continuum::ModelResult solve(const TrainingRun& run, const continuum::NonlocalClosure& c) {
   auto params = nonlocal_parameters(run.scene);
   params.closure = c;
+  params.wall = continuum::NonlocalWallSource::calibrated;  // the closure (N6) is what is fitted
   return continuum::solve_nonlocal(continuum_scene(run.scene), params);
 }
 

@@ -89,7 +89,7 @@ continuum::NonlocalClosure read_nonlocal(const Section& s) {
 }  // namespace
 
 Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
-  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "local_wall", "column",
+  s.only({"models", "hold_up_over_d", "alpha", "beta", "berzi_lambda", "kinetic_phi_c", "local_wall", "nonlocal_wall", "column",
           "nonlocal"});
   Case::Continuum c;
   const std::initializer_list<std::string_view> names = {"local", "local_basal", "column", "nonlocal"};
@@ -130,6 +130,12 @@ Case::Continuum read_continuum(const Section& s, const Case::Flow& flow) {
     else if (*w == "paper") c.local_wall = continuum::LocalWall::paper;
     else s.fail("local_wall", "must be \"measured\" (the rheometer with walls' effective slip, docs/local_model.md) or "
                               "\"paper\" (the paper's slip law, eqs. 3.4-3.5)");
+  }
+  if (auto w = s.string("nonlocal_wall")) {
+    if (*w == "measured") c.nonlocal_wall = continuum::NonlocalWallSource::measured;
+    else if (*w == "calibrated") c.nonlocal_wall = continuum::NonlocalWallSource::calibrated;
+    else s.fail("nonlocal_wall", "must be \"measured\" (the rheometer with walls, docs/nonlocal_model.md) or "
+                                 "\"calibrated\" (the closure fitted to the 25 deg chute runs)");
   }
   if (auto x = s.number("kinetic_phi_c")) {
     if (!(*x > 0.5 && *x < 0.64))

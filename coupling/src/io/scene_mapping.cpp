@@ -66,6 +66,7 @@ continuum::LocalModelParameters local_parameters(const Case& c) {
 continuum::NonlocalModelParameters nonlocal_parameters(const Case& c) {
   continuum::NonlocalModelParameters p;
   p.closure = c.continuum.nonlocal;  // T from the kinetic theory's alpha at the slope (NaN)
+  p.wall = c.continuum.nonlocal_wall;
   return p;
 }
 

@@ -20,6 +20,7 @@
 
 #include "basalt/continuum/closures.hpp"
 #include "basalt/continuum/local_model.hpp"  // NoSteadyFlow
+#include "basalt/continuum/measured_wall.hpp"
 #include "basalt/continuum/profile.hpp"
 #include "basalt/continuum/scene.hpp"
 
@@ -36,6 +37,12 @@ struct NonlocalClosure {
   double wall_fluidity_slip = 7.81878;  // G_1: the excess that comes with the slip
 };
 
+// Where the base closures come from: the calibrated closure (N6) above, or the rheometer with
+// walls (measured_wall.hpp): each cell's G and wall slip are those of this model's own solution in
+// the cell (fluidity_wall_of_cell), interpolated over the cells as local's effective slip is; the
+// calibrated closure where the cells do not reach the base, the slope or the grains.
+enum class NonlocalWallSource { calibrated, measured };
+
 struct NonlocalModelParameters {
   MuIParameters mu_I{};
   PhiIParameters phi_I{};
@@ -47,7 +54,22 @@ struct NonlocalModelParameters {
   // closures (0.73, 0.67, 0.61 at 23, 25, 27 deg with the calibrated phi_c); a number: that alpha.
   double alpha = std::numeric_limits<double>::quiet_NaN();
   int nodes = 1601;        // uniform mesh from z = 0 to h (second-order finite differences)
+  NonlocalWallSource wall = NonlocalWallSource::calibrated;
+  // the wall cells and their material; nullptr: stored_wall_cells(), stored_wall_cell_material()
+  const std::vector<WallCellRun>* cells = nullptr;
+  const WallCellMaterial* cell_material = nullptr;
 };
+
+// The model in a cell of the rheometer with walls (no gravity: mu, P, g_loc and xi uniform; both
+// walls alike): g = g_loc [1 + (G - 1) cosh((z - G_gap/2)/xi) / cosh(G_gap/(2 xi))], and the lid
+// moves at U = 2 u_w + gammadot_loc G_gap + 2 mu (G - 1) g_loc xi tanh(G_gap/(2 xi)). The cell's U
+// and its walls' slip u_b at z_b = kLowestSlabCentre fix the two wall closures: G and the slip
+// u_w, returned as u_w/sqrt(P) (negative where the cell's wall grips harder than this profile can
+// follow to z = 0).
+struct CellFluidityWall {
+  double fluidity_ratio, slip_per_sqrt_pressure;
+};
+CellFluidityWall fluidity_wall_of_cell(const WallCellRun& c, double A, const MuIParameters& mu_I);
 
 // The base closures of a scene: the wall slip length l_w/d and the wall fluidity ratio G.
 // Throws NoSteadyFlow where the base slips (R_a < R_c) and l_s0 diverges (tan(theta)/mu_pw >= c).

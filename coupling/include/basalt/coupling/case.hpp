@@ -171,6 +171,7 @@ struct Case {
     bool berzi_lambda = true;   // the paper's extra factor on J
     // local's base: the effective slip measured by the rheometer with walls, or the paper's slip law
     continuum::LocalWall local_wall = continuum::LocalWall::measured;
+    continuum::NonlocalWallSource nonlocal_wall = continuum::NonlocalWallSource::measured;
     // phi_c of the kinetic-theory closures (the pole of g0), for every model that uses them
     double kinetic_phi_c = continuum::kCalibratedKineticPhiC;
     ColumnNumerics column;
