@@ -39,7 +39,11 @@ std::string nonlocal_constants(const continuum::NonlocalClosure& c) {
 }  // namespace
 
 int shallow_closures_command(const ShallowClosuresRequest& r) {
-  const Case c = load_case(r.case_path);
+  // The table needs closures smooth over its whole (theta, R_a, h) grid: the nonlocal model on its
+  // calibrated closure (N6), not on the measured wall, whose cells stand at three slopes and the
+  // campaign's bases and which falls back on the closure outside them (docs/shallow-closures.md).
+  Case c = load_case(r.case_path);
+  c.continuum.nonlocal_wall = continuum::NonlocalWallSource::calibrated;
   const auto& names = continuum_model_names();
   if (std::find(names.begin(), names.end(), r.model) == names.end())
     throw CaseError("(command line)", 0, 0, "--model", r.model, "must be one of " + continuum_model_list());
