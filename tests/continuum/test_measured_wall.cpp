@@ -31,6 +31,18 @@ WallCellRun cell(double R_a, double mu, double P, double v, double gap = 16.0, d
   return {R_a, mu, P, 2.0 * v * std::sqrt(P) + bulk * gap, gap, kStiffness, u_b, gammadot_b};
 }
 
+// A layer of the cells' grains on the R_a = 0.25 lattice at 25 deg, of hold-up M.
+ContinuumScene scene_of_the_cells_grains(double M) {
+  ContinuumScene scene;
+  scene.theta_deg = 25.0;
+  scene.hold_up = M;
+  scene.R_a = 0.25;
+  scene.stiffness = kStiffness;
+  scene.size_spread = 0.1;
+  scene.size_ratio = 2.0;
+  return scene;
+}
+
 }  // namespace
 
 TEST(MeasuredWall, OnACellItIsThatCellsEffectiveSlip) {
@@ -103,13 +115,7 @@ TEST(MeasuredWall, SaysWhereItWasNotMeasured) {
 // and says so.
 TEST(MeasuredWall, LocalLeavesTheBaseAtTheMeasuredVelocity) {
   const std::vector<WallCellRun> cells{cell(0.25, kTan25, 10.9, 4.8), cell(0.55, kTan25, 10.9, 0.9)};
-  ContinuumScene scene;
-  scene.theta_deg = 25.0;
-  scene.hold_up = 12.0;
-  scene.R_a = 0.25;
-  scene.stiffness = kStiffness;
-  scene.size_spread = 0.1;
-  scene.size_ratio = 2.0;
+  ContinuumScene scene = scene_of_the_cells_grains(12.0);
   LocalModelParameters p;
   p.cells = &cells;
   const ModelResult r = solve_local(scene, p, LocalVariant::bagnold);
@@ -138,13 +144,7 @@ TEST(MeasuredWall, LocalLeavesTheBaseAtTheMeasuredVelocity) {
 TEST(MeasuredWall, LocalBasalPassesThroughTheWallsSlipAndLeavesItAtTheEffectiveSlip) {
   const std::vector<WallCellRun> cells{cell(0.25, kTan25, 10.9, 4.8, 16.0, 2.5, 1.6),
                                        cell(0.55, kTan25, 10.9, 0.9, 16.0, 0.05, 2.6)};
-  ContinuumScene scene;
-  scene.theta_deg = 25.0;
-  scene.hold_up = 12.0;
-  scene.R_a = 0.25;
-  scene.stiffness = kStiffness;
-  scene.size_spread = 0.1;
-  scene.size_ratio = 2.0;
+  ContinuumScene scene = scene_of_the_cells_grains(12.0);
   LocalModelParameters p;
   p.cells = &cells;
   const double P_b = std::cos(25.0 * M_PI / 180.0) * scene.hold_up;
@@ -231,13 +231,7 @@ TEST(MeasuredWall, TheNonlocalWallIsTheModelsOwnSolutionInTheCell) {
   EXPECT_NEAR(w.slip_per_sqrt_pressure, v_w, 1e-6);
 
   const std::vector<WallCellRun> cells{c, [&] { WallCellRun d = c; d.R_a = 0.55; return d; }()};
-  ContinuumScene scene;
-  scene.theta_deg = 25.0;
-  scene.R_a = 0.25;
-  scene.hold_up = P / std::cos(25.0 * M_PI / 180.0);  // the layer's weight is the cell's P
-  scene.stiffness = kStiffness;
-  scene.size_spread = 0.1;
-  scene.size_ratio = 2.0;
+  ContinuumScene scene = scene_of_the_cells_grains(P / std::cos(25.0 * M_PI / 180.0));  // its weight: the cell's P
   NonlocalModelParameters p;
   p.wall = NonlocalWallSource::measured;
   p.cells = &cells;
