@@ -260,7 +260,7 @@ ClosureTable tabulate_closures(const TabulationGrid& g, const SteadySolve& solve
   auto worker = [&] {
     for (std::size_t c = next++; c < n; c = next++) {
       try {
-        RowSampler sampler{g, solve, g.R_a[c / nh], g.h[c % nh]};
+        RowSampler sampler{g, solve, g.R_a[c / nh], g.h[c % nh], {}};
         cells[c].row = sampler.sample(t.s, cells[c].why);
         cells[c].edge_solve_failures = sampler.edge_solve_failures;
       } catch (...) {
