@@ -98,7 +98,7 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
   const double xi = c.A / std::sqrt(mu - p.mu_I.mu_s);
   // The base closures: measured by the cells (under the layer's weight P_b = cos(theta) M), or
   // the calibrated (N6), which also applies where the cells do not reach.
-  double measured_G = nan, measured_slip = nan;
+  double measured_G = nan, measured_slip = nan, measured_T = nan;
   if (p.wall == NonlocalWallSource::measured) {
     std::string why = cells_material_mismatch(scene, p.cell_material ? *p.cell_material : stored_wall_cell_material());
     if (why.empty()) {
@@ -111,9 +111,12 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
       };
       const double G = at([](const CellFluidityWall& w) { return w.fluidity_ratio; });
       const double v = at([](const CellFluidityWall& w) { return w.slip_per_sqrt_pressure; });
-      if (std::isfinite(G) && G > 0.0 && std::isfinite(v)) {
+      const double t = interpolate_cells([](const WallCellRun& cell) { return cell.T_b / cell.P; }, R_a, mu, P_b,
+                                         scene.stiffness, cells, scene.base, why);
+      if (std::isfinite(G) && G > 0.0 && std::isfinite(v) && std::isfinite(t) && t > 0.0) {
         measured_G = G;
         measured_slip = std::max(v, 0.0) * std::sqrt(P_b);  // a wall at rest is not overtaken backwards
+        measured_T = t * P_b;
       }
     }
   }
@@ -160,11 +163,23 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
     prof.phi[i] = phi;
     prof.u[i] = u;
     prof.gammadot[i] = mu * g[i];
-    prof.T[i] = std::pow(alpha * prof.gammadot[i], 2);
+    prof.T[i] = std::pow(alpha * prof.gammadot[i], 2);  // corrected near a measured wall below
     prof.P[i] = P[i];
     prof.tau[i] = mu * P[i];
     prof.mu[i] = P[i] > 0.0 ? mu : nan;
     prof.I[i] = P[i] > 0.0 ? prof.gammadot[i] / std::sqrt(P[i]) : nan;
+  }
+  // On the measured wall the lowest slab has the cells' temperature, T(z_b) = T_b: alpha is the
+  // bulk's ratio, and the cells' lowest slab is 2-6 times colder than (alpha gammadot_b)^2. The
+  // wall's factor r_b = T_b/(alpha gammadot(z_b))^2 fades over the wall's own length xi,
+  // T = (alpha gammadot)^2 r_b^exp(-(z - z_b)/xi) (positive everywhere, the bulk's far from the wall).
+  double wall_temperature_ratio = nan;
+  if (wall_measured) {
+    const double z_b = kLowestSlabCentre;
+    const double T_loc = std::pow(alpha * interpolate(prof.z, prof.gammadot, z_b), 2);
+    wall_temperature_ratio = measured_T / T_loc;
+    for (std::size_t i = 0; i < n; ++i)
+      prof.T[i] *= std::pow(wall_temperature_ratio, std::exp(-(prof.z[i] - z_b) / xi));
   }
   r.summary = summarize(prof, h);
   r.h_b = 3.0 * xi;  // the excess fluidity decays as exp(-z/xi): the paper's h_b = 3 z_c
@@ -175,6 +190,7 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
               {"u_wall", u_wall},
               {"wall_slip_length", wall_measured ? u_wall / (mu * g[0]) : wall.slip_length},
               {"wall_measured", wall_measured ? 1.0 : 0.0},
+              {"wall_temperature_ratio", wall_temperature_ratio},
               {"wall_fluidity_ratio", wall.fluidity_ratio},
               {"g_wall", g[0]},
               {"g_loc_base", g_loc[0]},

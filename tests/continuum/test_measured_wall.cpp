@@ -213,7 +213,8 @@ TEST(MeasuredWall, EachKindOfBaseIsMeasuredByItsOwnCells) {
 // The nonlocal model's measured wall: a cell sheared as the model itself would shear it (its
 // fluidity profile between two walls of fluidity ratio G slipping at u_w, integrated numerically
 // here) gives back that G and u_w; the model on that base under the cell's pressure then has
-// them as its wall, and falls back on its calibrated closure for other grains.
+// them as its wall and the cell's temperature in its lowest slab, and falls back on its
+// calibrated closure for other grains.
 TEST(MeasuredWall, TheNonlocalWallIsTheModelsOwnSolutionInTheCell) {
   const NonlocalClosure closure;
   const double mu = kTan25, P = 10.9, gap = 16.0, G = 5.0, v_w = 0.8;
@@ -240,6 +241,14 @@ TEST(MeasuredWall, TheNonlocalWallIsTheModelsOwnSolutionInTheCell) {
   EXPECT_NEAR(r.extras.at("wall_fluidity_ratio"), G, 1e-6);
   EXPECT_NEAR(r.extras.at("u_wall"), v_w * std::sqrt(P), 1e-6);
   EXPECT_NEAR(r.profile.u[0], v_w * std::sqrt(P), 1e-6);
+  // the lowest slab at the cell's temperature (T_b = 1 at the cell's P, this layer's P_b), the
+  // bulk's (alpha gammadot)^2 far from the wall
+  EXPECT_NEAR(r.summary.T_b, 1.0, 1e-3);
+  const double alpha = r.extras.at("alpha");
+  const std::size_t far = 3 * r.profile.size() / 4;  // some 8 xi above the wall
+  EXPECT_GT(r.profile.z[far], 8.0 * r.extras.at("xi"));
+  EXPECT_NEAR(r.profile.T[far], std::pow(alpha * r.profile.gammadot[far], 2), 1e-3 * r.profile.T[far]);
+  EXPECT_LT(r.profile.T[0], 0.5 * std::pow(alpha * r.profile.gammadot[0], 2));  // the cell's wall is colder
   scene.size_spread = 0.15;  // other grains: the calibrated closure
   const ModelResult q = solve_nonlocal(scene, p);
   EXPECT_EQ(q.extras.at("wall_measured"), 0.0);
