@@ -79,17 +79,6 @@ BasalLayer measured_split(const BagnoldCore& core, const MeasuredSlip& wall) {
   return layer;
 }
 
-// The temperature of local_basal's layer on the measured wall: eq. 3.2 holds for the bulk's shear,
-// not for the layer's (the cells' lowest slab is 2-5 times colder than (alpha gammadot_b)^2), so the
-// layer adds to the bulk's (alpha gammadot_B)^2 an excess that decays over the layer's z_c and
-// meets the walls' measured T_b at z_b.
-double measured_layer_temperature(const BagnoldCore& core, const BasalLayer& layer, const MeasuredSlip& wall,
-                                  double alpha, double z) {
-  const double z_b = kLowestSlabCentre;
-  const double excess = std::max(wall.T_b - std::pow(alpha * core.shear(z_b), 2), 0.0);
-  return std::pow(alpha * core.shear(z), 2) + excess * std::exp(-(z - z_b) / layer.z_c);
-}
-
 // The paper's slip law (eqs. 3.4-3.5) adds its own limit to the onset rules of every model.
 void require_steady_flow(const ContinuumScene& scene, const LocalModelParameters& p, double mu,
                          double h, bool paper_slip = true) {
@@ -206,8 +195,13 @@ ModelResult solve_local(const ContinuumScene& scene, const LocalModelParameters&
       // Below the lowest layer the laws say nothing; a base at rest is not overtaken backwards.
       prof.u[i] = std::max(layer.velocity(z) + core.rise(z), 0.0);
       prof.gammadot[i] = layer.shear(z) + core.shear(z);
-      prof.T[i] = has_layer && wall.measured ? measured_layer_temperature(core, layer, wall, p.alpha, z)
-                                             : std::pow(p.alpha * prof.gammadot[i], 2);  // eq. 3.2
+      // eq. 3.2; on the measured wall eq. 3.2 of the bulk's shear, carried to the cells' T_b over
+      // the layer (near_wall_temperature)
+      prof.T[i] = has_layer && wall.measured
+                      ? near_wall_temperature(std::pow(p.alpha * core.shear(z), 2),
+                                              wall.T_b / std::pow(p.alpha * core.shear(kLowestSlabCentre), 2), z,
+                                              layer.z_c)
+                      : std::pow(p.alpha * prof.gammadot[i], 2);
       // Hydrostatic pressure with the bulk phi (appendix B); local_basal then reads phi off
       // the cubic law (eq. 4.3) at the local I = gammadot/sqrt(P).
       prof.P[i] = std::cos(theta) * phi_bulk * (h - z);

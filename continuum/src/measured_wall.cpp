@@ -203,7 +203,7 @@ MeasuredSlip measured_effective_slip(double R_a, double mu, double P_b, double s
   };
   const double v_eff = at(slip_per_sqrt_pressure), v_b = at(wall_slip_per_sqrt_pressure);
   const double t_b = at(wall_temperature_per_pressure), z_c = at(decay_length);
-  if (std::isfinite(v_eff) && std::isfinite(v_b) && std::isfinite(t_b)) {
+  if (std::isfinite(v_eff) && std::isfinite(v_b) && std::isfinite(t_b) && t_b > 0.0) {
     out.u_eff = v_eff * std::sqrt(P_b);
     out.u_b = v_b * std::sqrt(P_b);
     out.T_b = t_b * P_b;

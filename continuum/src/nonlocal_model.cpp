@@ -169,17 +169,13 @@ ModelResult solve_nonlocal(const ContinuumScene& scene, const NonlocalModelParam
     prof.mu[i] = P[i] > 0.0 ? mu : nan;
     prof.I[i] = P[i] > 0.0 ? prof.gammadot[i] / std::sqrt(P[i]) : nan;
   }
-  // On the measured wall the lowest slab has the cells' temperature, T(z_b) = T_b: alpha is the
-  // bulk's ratio, and the cells' lowest slab is 2-6 times colder than (alpha gammadot_b)^2. The
-  // wall's factor r_b = T_b/(alpha gammadot(z_b))^2 fades over the wall's own length xi,
-  // T = (alpha gammadot)^2 r_b^exp(-(z - z_b)/xi) (positive everywhere, the bulk's far from the wall).
+  // On the measured wall the lowest slab has the cells' temperature (near_wall_temperature, the
+  // wall's factor fading over the wall's own length xi).
   double wall_temperature_ratio = nan;
   if (wall_measured) {
-    const double z_b = kLowestSlabCentre;
-    const double T_loc = std::pow(alpha * interpolate(prof.z, prof.gammadot, z_b), 2);
-    wall_temperature_ratio = measured_T / T_loc;
+    wall_temperature_ratio = measured_T / std::pow(alpha * interpolate(prof.z, prof.gammadot, kLowestSlabCentre), 2);
     for (std::size_t i = 0; i < n; ++i)
-      prof.T[i] *= std::pow(wall_temperature_ratio, std::exp(-(prof.z[i] - z_b) / xi));
+      prof.T[i] = near_wall_temperature(prof.T[i], wall_temperature_ratio, prof.z[i], xi);
   }
   r.summary = summarize(prof, h);
   r.h_b = 3.0 * xi;  // the excess fluidity decays as exp(-z/xi): the paper's h_b = 3 z_c

@@ -394,12 +394,7 @@ class WallCell {
     if (plane_)
       for (std::uint32_t i = 0; i < g_.size(); ++i)
         if (plane_height(lid, i) < g_.r[i] + skin_) fresh.i.push_back(i);
-    fresh.hist.resize(fresh.i.size());
-    std::size_t o = 0;
-    for (std::size_t n = 0; n < fresh.i.size(); ++n) {
-      while (o < list.i.size() && list.i[o] < fresh.i[n]) ++o;
-      if (o < list.i.size() && list.i[o] == fresh.i[n]) fresh.hist[n] = list.hist[o];
-    }
+    carry_histories(fresh, list, list.i, fresh.i);  // one contact per grain: the grain is the key
     list = std::move(fresh);
   }
 

@@ -24,11 +24,12 @@ const double kStiffness = 2.0e5;  // E*/(rho_p g d) of the cells' grains
 
 // A cell whose effective slip is v sqrt(P), U = 2 v sqrt(P) + I(mu) sqrt(P) G, whose walls slip at
 // w sqrt(P) (by default 0.6 v), with a basal layer of decay length z_c: gammadot_b is the bulk's
-// I(mu) sqrt(P) plus what the layer u = u_eff - du exp(-z/z_c) + I sqrt(P) z has at z = 0.5 through u_b.
+// I(mu) sqrt(P) plus what the layer u = u_eff - du exp(-z/z_c) + I sqrt(P) z has at z = 0.5 through
+// u_b; its walls' temperature T_b = 0.3 P.
 WallCellRun cell(double R_a, double mu, double P, double v, double gap = 16.0, double w = -1.0, double z_c = 2.0) {
   const double bulk = I_of_mu(mu, kMuI) * std::sqrt(P), u_b = (w < 0.0 ? 0.6 * v : w) * std::sqrt(P);
   const double gammadot_b = bulk + (v * std::sqrt(P) + 0.5 * bulk - u_b) / z_c;
-  return {R_a, mu, P, 2.0 * v * std::sqrt(P) + bulk * gap, gap, kStiffness, u_b, gammadot_b};
+  return {R_a, mu, P, 2.0 * v * std::sqrt(P) + bulk * gap, gap, kStiffness, u_b, gammadot_b, 0.3 * P};
 }
 
 // A layer of the cells' grains on the R_a = 0.25 lattice at 25 deg, of hold-up M.
@@ -153,6 +154,7 @@ TEST(MeasuredWall, LocalBasalPassesThroughTheWallsSlipAndLeavesItAtTheEffectiveS
   EXPECT_EQ(r.extras.at("basal_split_consistent"), 1.0);
   EXPECT_NEAR(r.extras.at("u_b2") + r.extras.at("delta_u"), 4.8 * std::sqrt(P_b), 1e-9);
   EXPECT_NEAR(r.summary.u_b, 2.5 * std::sqrt(P_b), 1e-3 * r.summary.u_b);  // interpolation on the mesh
+  EXPECT_NEAR(r.summary.T_b, 0.3 * P_b, 1e-3 * r.summary.T_b);              // the cells' temperature
   EXPECT_GT(r.extras.at("delta_u"), 0.0);
   EXPECT_NEAR(r.extras.at("z_c"), 1.6, 1e-9);  // the cell's layer
   EXPECT_NEAR(r.h_b, 3.0 * 1.6, 1e-9);

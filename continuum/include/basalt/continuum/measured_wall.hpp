@@ -18,6 +18,7 @@
 // chute's summary reads its base): what a model with a basal layer needs besides u_eff.
 #pragma once
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -46,6 +47,16 @@ struct WallCellMaterial {
   double size_spread, e_n, mu_p, e_n_base, mu_pw, size_ratio;
 };
 const WallCellMaterial& stored_wall_cell_material();
+
+/// The temperature next to a measured wall. A model's own T, T_model(z) (a bulk law such as
+/// (alpha gammadot)^2), does not hold at a wall: the cells' lowest slab is 2-6 times colder than
+/// (alpha gammadot_b)^2. So the lowest slab takes the cells' T_b, the wall's factor
+/// r_b = T_b / T_model(kLowestSlabCentre) fading over the wall's length (a layer's z_c, a
+/// cooperativity length): T = T_model(z) r_b^exp(-(z - z_b)/length), positive everywhere and
+/// T_model far from the wall.
+inline double near_wall_temperature(double T_model, double r_b, double z, double length) {
+  return T_model * std::pow(r_b, std::exp(-(z - kLowestSlabCentre) / length));
+}
 
 /// Why the cells of material m do not stand for this scene's grains and base (empty when they do):
 /// the measured wall is of one material.
