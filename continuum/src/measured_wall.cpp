@@ -9,7 +9,7 @@
 namespace basalt::continuum {
 namespace {
 
-// Cells of one lattice, by mu (within 1e-6).
+// The cells of one base (one R_a).
 struct Node {
   double R_a;
   std::vector<const WallCellRun*> cells;
@@ -117,17 +117,14 @@ double between(double a, double b, double w) {
 double interpolate(const std::vector<Node>& nodes, const std::vector<Node>& lattices, double R_a, double mu, double P_b,
                    double stiffness, const CellMeasure& value, std::string& why) {
   const double none = std::nan("");
-  std::vector<double> beta(nodes.size());
-  for (std::size_t i = 0; i < nodes.size(); ++i) {
-    beta[i] = pressure_exponent(nodes[i], value);
-    if (!std::isfinite(beta[i])) beta[i] = beta_at(lattices, nodes[i].R_a, value);
-  }
   // v of one node at (mu, P_b): the cells at each mu corrected to P_b and averaged, between slopes
   auto node_value = [&](std::size_t i, double& v) -> bool {
+    double beta = pressure_exponent(nodes[i], value);
+    if (!std::isfinite(beta)) beta = beta_at(lattices, nodes[i].R_a, value);
     std::map<double, std::pair<double, int>> by_mu;
     for (const WallCellRun* c : nodes[i].cells) {
       auto it = std::find_if(by_mu.begin(), by_mu.end(), [&](const auto& e) { return same(e.first, c->mu); });
-      const double corrected = value(*c) * std::pow((P_b / stiffness) / (c->P / c->stiffness), beta[i]);
+      const double corrected = value(*c) * std::pow((P_b / stiffness) / (c->P / c->stiffness), beta);
       if (it == by_mu.end()) by_mu[c->mu] = {corrected, 1};
       else it->second.first += corrected, ++it->second.second;
     }
