@@ -317,14 +317,31 @@ int main(int argc, char** argv) {
       double ke_t = 0;  // translational, as the peers' `compute ke`
       for (std::size_t i = 0; i < e.size(); ++i)
         ke_t += 0.5 * e.mass()[i] * (e.vx()[i] * e.vx()[i] + e.vy()[i] * e.vy()[i] + e.vz()[i] * e.vz()[i]);
+      // where the steps' time went: phases on the calling thread, passes per thread
+      auto per_thread = [&](const double* now, const double* before) {
+        std::string v = "[";
+        for (int t = 0; t < std::min(threads, dem::PerformanceCounters::kTimedThreads); ++t) {
+          char b[32];
+          std::snprintf(b, sizeof b, "%s%.4f", t ? ", " : "", now[t] - before[t]);
+          v += b;
+        }
+        return v + "]";
+      };
+      char phases[512];
+      std::snprintf(phases, sizeof phases,
+                    "\"phases_s\": {\"drift\": %.4f, \"rebuild\": %.4f, \"forces\": %.4f}, "
+                    "\"per_thread_s\": {\"contacts\": %s, \"wait\": %s, \"reduce\": %s}",
+                    p1.drift_s - p0.drift_s, p1.rebuild_s - p0.rebuild_s, p1.forces_s - p0.forces_s,
+                    per_thread(p1.contacts_s, p0.contacts_s).c_str(), per_thread(p1.wait_s, p0.wait_s).c_str(),
+                    per_thread(p1.reduce_s, p0.reduce_s).c_str());
       std::printf("{\"engine\": \"basalt\", \"simd\": \"%s\", \"threads\": %d, \"energy\": %d, \"n_flow\": %zu, "
                   "\"n_base\": %zu, \"steps\": %ld, \"wall_s\": %.6f, \"cpu_s\": %.6f, "
                   "\"particle_steps_per_s\": %.6g, \"particle_steps_per_cpu_s\": %.6g, "
                   "\"rebuilds\": %llu, \"contacts\": %zu, \"t_end\": %.6f, \"ke_translational_end\": %.6g, "
-                  "\"gravity_work\": %.17g, \"dissipation\": %.17g}\n",
+                  "\"gravity_work\": %.17g, \"dissipation\": %.17g, %s}\n",
                   dem::simd_level_name(e.simd_level()), threads, energy ? 1 : 0, sim.n_flow(), sim.n_base(), steps, wall, cpu, ps / wall, ps / cpu,
                   static_cast<unsigned long long>(p1.rebuilds - p0.rebuilds),
-                  e.contact_count(), e.time(), ke_t, e.energy().gravity_work, e.energy().dissipation());
+                  e.contact_count(), e.time(), ke_t, e.energy().gravity_work, e.energy().dissipation(), phases);
       return 0;
     }
     if (mode == "levels") {

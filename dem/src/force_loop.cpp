@@ -40,6 +40,7 @@ struct alignas(64) ThreadAccum {
   double e[9] = {0, 0, 0, 0, 0, 0, 0, 0, 0};
   double max_overlap[3] = {0, 0, 0};  // largest overlap / (min radius x overlap_bound), per kind
   double max_approach = 0;  // largest normal approach speed -v_n over the contacts
+  double contacts_s = 0, wait_s = 0, reduce_s = 0;  // this evaluation's phases on this thread
 };
 
 /// Passes 3-5 for one kind's batch, the laws at the engine's level (RunSpec::simd). e: the kind's energy channels (ThreadAccum::e or e + 4);
@@ -126,6 +127,7 @@ void Engine::force_loop(bool kick) {
     ContactBatches& tb = touch_[static_cast<std::size_t>(t)];
     const SelectionPass pass1{P, ff, fb, wl, wall, selection_of(tb.ff), selection_of(tb.fb),
                               selection_of(tb.wall), sff, sfb, swl};
+    const double t_contacts = omp_get_wtime();
     const std::uint32_t i_end = thread_begin_[static_cast<std::size_t>(t) + 1];
     for (std::uint32_t i = thread_begin_[static_cast<std::size_t>(t)]; i < i_end;) {
       // pass 1 over a block of particles: as many as the batches hold
@@ -144,18 +146,28 @@ void Engine::force_loop(bool kick) {
       evaluate_contacts<Friction, Energy, Record, FlatWallContacts>(laws, tb.wall, nwl, pw, swl.history,
                                                                     dt_hist, a.e + 4, F, rec);
     }
-    acc[t] = a;
+    const double t_wait = omp_get_wtime();
+    a.contacts_s = t_wait - t_contacts;
     // the j-contributions of every thread must be in before the reduction
     if (T > 1) {
 #pragma omp barrier
     }
+    const double t_reduce = omp_get_wtime();
+    a.wait_s = t_reduce - t_wait;
     reduce_and_kick<Friction>(t, kick);
+    a.reduce_s = omp_get_wtime() - t_reduce;
+    acc[t] = a;
   }
   facc_primed_ = true;
   double max_overlap[3] = {0, 0, 0};
   for (int t = 0; t < T; ++t) {
     for (int k = 0; k < 3; ++k) max_overlap[k] = std::max(max_overlap[k], acc[t].max_overlap[k]);
     perf_.max_approach_speed = std::max(perf_.max_approach_speed, acc[t].max_approach);
+    if (kick && t < PerformanceCounters::kTimedThreads) {  // (a re-evaluation is the drift's)
+      perf_.contacts_s[t] += acc[t].contacts_s;
+      perf_.wait_s[t] += acc[t].wait_s;
+      perf_.reduce_s[t] += acc[t].reduce_s;
+    }
     if constexpr (Energy) {
       ledger_.normal_damping_ff += acc[t].e[0];
       ledger_.tangential_damping_ff += acc[t].e[1];

@@ -4,7 +4,6 @@
 #include <omp.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <limits>
 #include <string>
@@ -16,7 +15,7 @@
 namespace basalt::dem {
 
 void Engine::step() {
-  const auto wall0 = std::chrono::steady_clock::now();
+  const double wall0 = omp_get_wtime();
   if (!lists_valid_) rebuild_lists();
   if (!forces_valid_) {
     refresh_jdata();
@@ -67,12 +66,18 @@ void Engine::step() {
   time_ += dt;
   ++step_;
   if (!finite) fail("non-finite position at t = " + std::to_string(time_));
+  const double wall_drift = omp_get_wtime();
   // Verlet skin: the lists stay valid while no unlisted pair can have come into contact.
   if (lists_need_rebuild(max_low2)) rebuild_lists();
+  const double wall_rebuild = omp_get_wtime();
   compute_forces(true);  // forces at t_{n+1}, then the second half kick
+  const double wall_forces = omp_get_wtime();
   ++perf_.steps;
   perf_.particle_steps += N;
-  perf_.wall_time_s += std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
+  perf_.drift_s += wall_drift - wall0;
+  perf_.rebuild_s += wall_rebuild - wall_drift;
+  perf_.forces_s += wall_forces - wall_rebuild;
+  perf_.wall_time_s += wall_forces - wall0;
   if (step_ % static_cast<std::uint64_t>(run_.check_every) == 0) check_health();
   if (run_.checkpoint_interval > 0 && !run_.checkpoint_path.empty()) {
     const auto every = static_cast<std::uint64_t>(std::max(1.0, std::round(run_.checkpoint_interval / dt)));

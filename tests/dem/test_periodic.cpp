@@ -92,3 +92,25 @@ TEST(OpenTop, ParticleFarAboveThePackCostsNoMemory) {
   EXPECT_NEAR(eng.z()[k], z_expected, 1e-9 * z_expected);
   EXPECT_GT(eng.contact_count(), 0u);
 }
+
+TEST(PerformanceCounters, ThePhasesAddUpToTheStepsWallTime) {
+  // The profile bench/dem_steps.cpp prints: drift + rebuild + force loop is the steps' wall time,
+  // and on each thread the contact passes, the wait and the reduction fit inside the force loop.
+  for (int threads : {1, 2}) {
+    Engine eng = small_chute(5e-6, 8, 6, 6, 3, 0.5, 25.0, threads, 100);
+    eng.run_steps(400);
+    const PerformanceCounters& p = eng.performance();
+    EXPECT_GT(p.rebuilds, 0u);
+    EXPECT_GT(p.drift_s, 0.0);
+    EXPECT_GT(p.rebuild_s, 0.0);
+    EXPECT_GT(p.forces_s, 0.0);
+    EXPECT_NEAR(p.drift_s + p.rebuild_s + p.forces_s, p.wall_time_s, 1e-9 * p.wall_time_s + 1e-12);
+    for (int t = 0; t < threads; ++t) {
+      EXPECT_GT(p.contacts_s[t], 0.0) << "thread " << t;
+      EXPECT_GE(p.wait_s[t], 0.0) << "thread " << t;
+      EXPECT_GT(p.reduce_s[t], 0.0) << "thread " << t;
+      EXPECT_LE(p.contacts_s[t] + p.wait_s[t] + p.reduce_s[t], p.forces_s) << "thread " << t;
+    }
+    for (int t = threads; t < PerformanceCounters::kTimedThreads; ++t) EXPECT_EQ(p.contacts_s[t], 0.0);
+  }
+}

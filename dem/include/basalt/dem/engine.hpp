@@ -77,6 +77,15 @@ struct PerformanceCounters {
   /// RunSpec::max_impact_speed, the assumption of the time-step check.
   double max_approach_speed = 0;
   std::size_t cells = 0;  ///< cells of the last neighbour grid (bounded by ~2N, open top)
+  /// Where a step's wall time goes (docs/performance.md, "Against the targets"), summed over
+  /// the steps: the first half kick and drift, the list rebuilds, and the force loop with the
+  /// reduction and second half kick (the drift's share also holds the re-evaluation of the
+  /// forces on a step after the scene was edited).
+  double drift_s = 0, rebuild_s = 0, forces_s = 0;
+  /// Per thread (the first kTimedThreads): seconds in the contact passes, waiting at the
+  /// barrier after them, and in the reduction with the second half kick.
+  static constexpr int kTimedThreads = 8;
+  double contacts_s[kTimedThreads] = {}, wait_s[kTimedThreads] = {}, reduce_s[kTimedThreads] = {};
 };
 
 class Engine {
