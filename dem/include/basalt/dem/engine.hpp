@@ -79,8 +79,8 @@ struct PerformanceCounters {
   std::size_t cells = 0;  ///< cells of the last neighbour grid (bounded by ~2N, open top)
   /// Where a step's wall time goes (docs/performance.md, "Against the targets"), summed over
   /// the steps: the first half kick and drift, the list rebuilds, and the force loop with the
-  /// reduction and second half kick (the drift's share also holds the re-evaluation of the
-  /// forces on a step after the scene was edited).
+  /// reduction and second half kick (on a step after the scene was edited the drift's share also
+  /// holds the lists' rebuild and the re-evaluation of the forces).
   double drift_s = 0, rebuild_s = 0, forces_s = 0;
   /// Per thread (the first kTimedThreads): seconds in the contact passes, waiting at the
   /// barrier after them, and in the reduction with the second half kick.
