@@ -101,8 +101,7 @@ TEST(CaseFiles, EveryFileInCasesLoadsAndDescribes) {
       ASSERT_NO_THROW(load_shear_case(e.path().string())) << e.path();
       continue;
     }
-    if (e.path().parent_path().filename() == "wall_shear" ||
-        e.path().parent_path().filename() == "wall_shear_long") {  // the rheometer with walls (docs/dem-wall-shear.md)
+    if (e.path().parent_path().filename() == "wall_shear") {  // the rheometer with walls (docs/dem-wall-shear.md)
       ASSERT_NO_THROW(load_wall_shear_case(e.path().string())) << e.path();
       continue;
     }
