@@ -261,6 +261,7 @@ int main(int argc, char** argv) {
   wall_shear->add_option("case", case_path, "case file (TOML: name, [particles], [base], [wall_shear])")->required();
   wall_shear->add_option("--out", out, "output directory")->required();
   wall_shear->add_flag("--quiet", quiet, "no progress lines");
+  wall_shear->add_flag("--resume", resume, "continue from OUT/checkpoint.bin when it exists (also: a longer t_average)");
   auto* shallow = app.add_subcommand("shallow", "depth-averaged flow along the slope (docs/shallow.md)");
   shallow->add_option("case", case_path, "depth-averaged case file (TOML)")->required();
   shallow->add_option("--out", out, "output directory")->required();
@@ -374,7 +375,7 @@ int main(int argc, char** argv) {
     }
     if (*compare_fields) return coupling::compare_fields_command(fields_ref, fields_model, out, wet_h);
     if (*shear) return coupling::shear_command(coupling::load_shear_case(case_path), out, quiet);
-    if (*wall_shear) return coupling::wall_shear_command(coupling::load_wall_shear_case(case_path), out, quiet);
+    if (*wall_shear) return coupling::wall_shear_command(coupling::load_wall_shear_case(case_path), out, quiet, resume);
     if (*shallow) return coupling::shallow_command(coupling::load_shallow_case(case_path), out, !no_plot);
     if (*shallow_closures) {
       closures_req.out = closures_out;

@@ -4,7 +4,12 @@
 #include "basalt/dem/wall_shear.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -12,6 +17,7 @@
 #include <utility>
 
 #include "basalt/dem/base.hpp"
+#include "basalt/dem/binary_io.hpp"
 #include "basalt/dem/contact_law.hpp"
 #include "basalt/dem/engine.hpp"
 #include "sphere_contact.hpp"
@@ -31,9 +37,11 @@ struct Grains {
   std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, r, m, inertia;
   std::vector<double> px, py, pz;  // displacements since the last rebuild, less the affine field k z t
   std::size_t size() const { return x.size(); }
+  std::array<std::vector<double>*, 21> columns() {
+    return {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &r, &m, &inertia, &px, &py, &pz};
+  }
   void resize(std::size_t n) {
-    for (auto* v : {&x, &y, &z, &vx, &vy, &vz, &wx, &wy, &wz, &fx, &fy, &fz, &tx, &ty, &tz, &r, &m, &inertia, &px, &py, &pz})
-      v->assign(n, 0.0);
+    for (auto* v : columns()) v->assign(n, 0.0);
   }
 };
 
@@ -65,9 +73,34 @@ void carry_histories(Fresh& fresh, const Old& old, const std::vector<std::uint32
   }
 }
 
+// The inputs a checkpoint shares with the run that resumes it, by the case file's names: all but
+// t_average, which a resumed run may lengthen.
+using CheckpointKeys = std::vector<std::pair<std::string, double>>;
+CheckpointKeys checkpoint_keys(const Material& m, const BaseSpec& b, const WallShearSpec& s) {
+  return {{"particles.d", m.d}, {"particles.size_spread", m.size_spread}, {"particles.density", m.density},
+          {"particles.youngs_modulus", m.youngs_modulus}, {"particles.poisson_ratio", m.poisson_ratio},
+          {"particles.restitution", m.restitution}, {"particles.friction", m.friction},
+          {"base.kind", static_cast<double>(b.kind)}, {"base.size_ratio", b.size_ratio}, {"base.spacing", b.spacing},
+          {"base.roughness", b.roughness}, {"base.areal_fraction", b.areal_fraction},
+          {"base.wall_friction", b.wall_friction}, {"base.restitution", b.restitution},
+          {"base.particle_friction", b.particle_friction}, {"wall_shear.pressure", s.pressure},
+          {"wall_shear.gravity_deg", s.gravity_deg}, {"wall_shear.mu", s.friction_ratio},
+          {"wall_shear.particles", s.particles}, {"wall_shear.L_over_d", s.L_over_d}, {"wall_shear.W_over_d", s.W_over_d},
+          {"wall_shear.insert_fraction", s.insert_fraction}, {"wall_shear.initial_wall_speed", s.initial_wall_speed},
+          {"wall_shear.t_hold", s.t_hold}, {"wall_shear.lid_mass_over_grains", s.lid_mass_over_grains},
+          {"wall_shear.servo_speed", s.servo_speed}, {"wall_shear.t_develop", s.t_develop},
+          {"wall_shear.sample_interval", s.sample_interval}, {"wall_shear.dt", s.dt},
+          {"wall_shear.max_impact_speed", s.max_impact_speed}, {"wall_shear.skin_over_d", s.skin_over_d},
+          {"wall_shear.seed", static_cast<double>(s.seed)}, {"damping model", static_cast<double>(s.damping)}};
+}
+
+constexpr char kCheckpointMagic[] = "basalt wall-shear checkpoint";
+constexpr std::uint32_t kCheckpointVersion = 1;
+
 class WallCell {
  public:
-  WallCell(const Material& mat, const BaseSpec& base, const WallShearSpec& spec) : mat_(mat), spec_(spec) {
+  WallCell(const Material& mat, const BaseSpec& base, const WallShearSpec& spec)
+      : mat_(mat), spec_(spec), keys_(checkpoint_keys(mat, base, spec)) {
     check(base);
     pair_grain_ = mix_pair(mat, mat.restitution, mat.friction, spec.damping);
     const double mu_wall = base.particle_friction >= 0 ? base.particle_friction : mat.friction;
@@ -104,7 +137,7 @@ class WallCell {
   }
 
   WallShearResult run(const std::function<void(const WallShearFrame&)>& sample,
-                      const std::function<void(double)>& progress) {
+                      const std::function<void(double)>& progress, const WallShearCheckpoints& ckpt) {
     WallShearResult res;
     res.L = L_;
     res.W = W_;
@@ -117,9 +150,16 @@ class WallCell {
     const double dt = spec_.dt;
     const auto steps = static_cast<std::uint64_t>(std::ceil((spec_.t_develop + spec_.t_average) / dt));
     const auto sample_every = std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(spec_.sample_interval / dt)));
-    rebuild();
-    forces(false);
-    for (std::uint64_t n = 1; n <= steps; ++n) {
+    std::uint64_t done = 0;  // steps already taken (by the run a checkpoint resumes)
+    if (ckpt.resume && !ckpt.path.empty() && std::filesystem::exists(ckpt.path)) {
+      done = load_checkpoint(ckpt, steps, res.series);
+    } else {
+      rebuild();
+      forces(false);
+    }
+    const std::uint64_t ckpt_every =
+        ckpt.interval > 0 ? std::max<std::uint64_t>(1, static_cast<std::uint64_t>(std::llround(ckpt.interval / dt))) : 0;
+    for (std::uint64_t n = done + 1; n <= steps; ++n) {
       const double t = static_cast<double>(n) * dt;
       t_ = t;
       lid_free_ = released();  // for the whole step: both half kicks alike
@@ -138,7 +178,14 @@ class WallCell {
         if (keep && sample) sample(frame(t));
         if (progress) progress(t);
       }
+      const bool stop = stop_requested();
+      if (!ckpt.path.empty() && n < steps && (stop || (ckpt_every > 0 && n % ckpt_every == 0)))
+        save_checkpoint(ckpt, n, res.series);
+      if (stop)
+        throw Interrupted("wall shear stopped by signal at t = " + std::to_string(t) + " s" +
+                          (ckpt.path.empty() ? std::string(" (no checkpoint)") : "; checkpoint written to " + ckpt.path));
     }
+    if (!ckpt.path.empty()) save_checkpoint(ckpt, steps, res.series);  // a longer t_average resumes it
     res.steps = steps;
     res.rebuilds = rebuilds_;
     return res;
@@ -147,6 +194,7 @@ class WallCell {
  private:
   const Material mat_;
   const WallShearSpec spec_;
+  const CheckpointKeys keys_;
   PairParams pair_grain_{}, pair_wall_{}, pair_plane_{};
   BaseLayer wall_;  // the bottom's spheres; the lid's are the same at (x + X, y, Z + Rb)
   double L_ = 0, W_ = 0, Rb_ = 0, roughness_ = 0, roughness_stddev_ = 0;
@@ -165,6 +213,145 @@ class WallCell {
   double gravity_[3] = {0, 0, 0};
   double overlap_bound_[3] = {0.2, 0.2, 0.2};  // grain pairs, grain-wall spheres, grain-plane: at least the chute's 0.2
   std::vector<WallShearContact> contacts_;
+
+  // The state after step n: the grains, the pair lists with their springs, the lid, the rows so
+  // far and the caller's state; what the constructor rebuilds from the inputs (walls, draws) is
+  // not stored.
+  void save_checkpoint(const WallShearCheckpoints& ckpt, std::uint64_t n, const std::vector<WallShearRow>& series) {
+    detail::Writer w;
+    w.str(kCheckpointMagic);
+    w.pod(kCheckpointVersion);
+    w.pod(static_cast<std::uint64_t>(keys_.size()));
+    for (const auto& [name, value] : keys_) w.str(name), w.pod(value);
+    w.pod(n);
+    for (auto* v : g_.columns()) w.vec(*v);
+    w.vec(grain_pairs_.i), w.vec(grain_pairs_.j), w.vec(grain_pairs_.hist);
+    for (const WallPairs* p : {&bottom_pairs_, &lid_pairs_}) w.vec(p->i), w.vec(p->k), w.vec(p->hist);
+    for (const PlanePairs* p : {&bottom_plane_, &lid_plane_}) w.vec(p->i), w.vec(p->hist);
+    w.pod(X_), w.pod(Z_), w.pod(U_), w.pod(Zdot_);
+    for (int a = 0; a < 3; ++a) w.pod(lid_force_[a]);
+    for (int a = 0; a < 3; ++a) w.pod(bottom_force_[a]);
+    w.pod(max_overlap_);
+    w.pod(affine_closing_), w.pod(Z_at_rebuild_), w.pod(rebuilds_), w.pod(packed_);
+    w.vec(series);
+    w.str(ckpt.save ? ckpt.save() : std::string());
+    w.pod(detail::checksum(w.buf.data(), w.buf.size()));
+    detail::write_atomically(ckpt.path, w.buf, "checkpoint");
+  }
+
+  // Restores what save_checkpoint stored; returns its step.
+  std::uint64_t load_checkpoint(const WallShearCheckpoints& ckpt, std::uint64_t steps, std::vector<WallShearRow>& series) {
+    const std::string& path = ckpt.path;
+    detail::Reader r;
+    r.path = path;
+    {
+      std::ifstream in(path, std::ios::binary);
+      if (!in) throw std::runtime_error("cannot open checkpoint " + path);
+      r.buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+    }
+    std::uint64_t stored = 0;
+    r.need(sizeof(stored) + sizeof(std::uint64_t));
+    const std::size_t body = r.buf.size() - sizeof(stored);
+    std::memcpy(&stored, r.buf.data() + body, sizeof(stored));
+    {
+      detail::Writer magic;
+      magic.str(kCheckpointMagic);
+      if (body < magic.buf.size() || r.buf.compare(0, magic.buf.size(), magic.buf) != 0)
+        throw std::runtime_error(path + " is not a checkpoint of basalt wall-shear");
+      r.pos = magic.buf.size();
+    }
+    if (stored != detail::checksum(r.buf.data(), body))
+      throw std::runtime_error("checkpoint " + path + " is damaged (its checksum does not match): remove it to start afresh");
+    r.buf.resize(body);
+    const auto version = r.pod<std::uint32_t>();
+    if (version != kCheckpointVersion)
+      throw std::runtime_error("checkpoint " + path + " has format version " + std::to_string(version) +
+                               "; this basalt reads version " + std::to_string(kCheckpointVersion));
+    const auto n_keys = r.pod<std::uint64_t>();
+    if (n_keys > body) r.need(body + 1);  // an absurd count: truncated
+    CheckpointKeys theirs(n_keys);
+    for (auto& [name, value] : theirs) name = r.str(), value = r.pod<double>();
+    std::string diff;
+    for (const auto& [name, value] : keys_) {
+      const auto it = std::find_if(theirs.begin(), theirs.end(), [&](const auto& k) { return k.first == name; });
+      if (it == theirs.end() || !(it->second == value || (std::isnan(it->second) && std::isnan(value))))
+        diff += (diff.empty() ? "" : ", ") + name + " " + (it == theirs.end() ? "absent" : std::to_string(it->second)) +
+                " there, " + std::to_string(value) + " here";
+    }
+    if (!diff.empty())
+      throw std::runtime_error("checkpoint " + path + " belongs to another cell (" + diff +
+                               "): a checkpoint resumes only its own case; use another output directory, or remove it "
+                               "to start afresh");
+    const auto n = r.pod<std::uint64_t>();
+    if (n > steps)
+      throw std::runtime_error("checkpoint " + path + " is at t = " + std::to_string(static_cast<double>(n) * spec_.dt) +
+                               " s, past this case's end, t_develop + t_average = " +
+                               std::to_string(static_cast<double>(steps) * spec_.dt) + " s");
+    // Behind the checksum, what the next steps index with or divide by is checked, so that even a
+    // file written wrong is refused instead of run: the grains' sizes are this case's draws, the
+    // state is finite, the lists index grains and wall spheres in the order a rebuild leaves.
+    const auto malformed = [&](const std::string& what) {
+      throw std::runtime_error("checkpoint " + path + " is malformed (" + what + "): remove it to start afresh");
+    };
+    const std::vector<double> r0 = g_.r, m0 = g_.m, inertia0 = g_.inertia;
+    for (auto* v : g_.columns()) {
+      r.vec(*v);
+      if (v->size() != static_cast<std::size_t>(spec_.particles)) malformed("a grain column of the wrong length");
+      if (!std::all_of(v->begin(), v->end(), [](double x) { return std::isfinite(x); })) malformed("a grain value not finite");
+    }
+    if (g_.r != r0 || g_.m != m0 || g_.inertia != inertia0) malformed("grains other than this case's draws");
+    r.vec(grain_pairs_.i), r.vec(grain_pairs_.j), r.vec(grain_pairs_.hist);
+    for (WallPairs* p : {&bottom_pairs_, &lid_pairs_}) r.vec(p->i), r.vec(p->k), r.vec(p->hist);
+    for (PlanePairs* p : {&bottom_plane_, &lid_plane_}) r.vec(p->i), r.vec(p->hist);
+    const std::size_t N = g_.size();
+    const auto ordered = [&](const std::vector<std::uint32_t>& a, const std::vector<std::uint32_t>& b, std::size_t nb,
+                             bool grains) {
+      for (std::size_t q = 0; q < a.size(); ++q) {
+        if (a[q] >= N || b[q] >= nb || (grains && a[q] >= b[q])) return false;
+        if (q > 0 && (a[q - 1] > a[q] || (a[q - 1] == a[q] && b[q - 1] >= b[q]))) return false;
+      }
+      return true;
+    };
+    const auto finite_springs = [](const std::vector<TangentialHistory>& h) {
+      return std::all_of(h.begin(), h.end(), [](const TangentialHistory& e) {
+        return std::isfinite(e.xi[0]) && std::isfinite(e.xi[1]) && std::isfinite(e.xi[2]) && std::isfinite(e.k_t);
+      });
+    };
+    if (grain_pairs_.j.size() != grain_pairs_.i.size() || grain_pairs_.hist.size() != grain_pairs_.i.size() ||
+        !ordered(grain_pairs_.i, grain_pairs_.j, N, true) || !finite_springs(grain_pairs_.hist))
+      malformed("the grain pairs");
+    for (const WallPairs* p : {&bottom_pairs_, &lid_pairs_})
+      if (p->k.size() != p->i.size() || p->hist.size() != p->i.size() || !ordered(p->i, p->k, wall_.size(), false) ||
+          !finite_springs(p->hist))
+        malformed("the grain-wall pairs");
+    for (const PlanePairs* p : {&bottom_plane_, &lid_plane_}) {
+      if (p->hist.size() != p->i.size() || (!plane_ && !p->i.empty()) || !finite_springs(p->hist)) malformed("the plane contacts");
+      for (std::size_t q = 0; q < p->i.size(); ++q)
+        if (p->i[q] >= N || (q > 0 && p->i[q - 1] >= p->i[q])) malformed("the plane contacts");
+    }
+    X_ = r.pod<double>(), Z_ = r.pod<double>(), U_ = r.pod<double>(), Zdot_ = r.pod<double>();
+    for (int a = 0; a < 3; ++a) lid_force_[a] = r.pod<double>();
+    for (int a = 0; a < 3; ++a) bottom_force_[a] = r.pod<double>();
+    max_overlap_ = r.pod<double>();
+    affine_closing_ = r.pod<double>(), Z_at_rebuild_ = r.pod<double>();
+    rebuilds_ = r.pod<std::uint64_t>(), packed_ = r.pod<bool>();
+    const double lid[] = {X_, Z_, U_, Zdot_, lid_force_[0], lid_force_[1], lid_force_[2], bottom_force_[0],
+                          bottom_force_[1], bottom_force_[2], max_overlap_, affine_closing_, Z_at_rebuild_};
+    if (!std::all_of(std::begin(lid), std::end(lid), [](double x) { return std::isfinite(x); })) malformed("the lid's state");
+    if (!(X_ >= 0 && X_ < L_ && Z_ > 2.0 * r_max_ && Z_ < 1e3 * spec_.particles * mat_.d)) malformed("the lid's position");
+    for (std::size_t i = 0; i < N; ++i)
+      if (!(g_.x[i] >= 0 && g_.x[i] < L_ && g_.y[i] >= 0 && g_.y[i] < W_ && g_.z[i] > -4.0 * Rb_ - mat_.d &&
+            g_.z[i] < Z_ + 4.0 * Rb_ + mat_.d))
+        malformed("a grain outside the cell");
+    r.vec(series);
+    if (series.size() > n || !std::all_of(series.begin(), series.end(), [](const WallShearRow& w) { return std::isfinite(w.t); }))
+      malformed("the rows");
+    const std::string caller = r.str();
+    if (!r.at_end()) malformed("bytes after its end");
+    if (ckpt.restore) ckpt.restore(caller);
+    t_ = static_cast<double>(n) * spec_.dt;
+    return n;
+  }
 
   double area() const { return L_ * W_; }
   // The lid follows the stresses after t_hold once the grains have carried P (a loose start
@@ -529,9 +716,9 @@ class WallCell {
 
 WallShearResult run_wall_shear(const Material& material, const BaseSpec& base, const WallShearSpec& spec,
                                const std::function<void(const WallShearFrame&)>& sample,
-                               const std::function<void(double)>& progress) {
+                               const std::function<void(double)>& progress, const WallShearCheckpoints& checkpoints) {
   WallCell cell(material, base, spec);
-  return cell.run(sample, progress);
+  return cell.run(sample, progress, checkpoints);
 }
 
 }  // namespace basalt::dem

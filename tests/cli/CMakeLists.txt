@@ -14,7 +14,7 @@ foreach(t version_names_the_built_tree check_accepts_default check_refuses_bad_c
           run_starts_from_the_nonlocal_model run_starts_from_a_stored_profile run_starts_from_another_base_s_particles
           run_refuses_a_second_run_into_its_directory
           run_refuses_a_checkpoint_of_another_case export_writes_the_lammps_deck
-          shear_writes_the_rheology shear_refuses_bad_case wall_shear_writes_the_walls_state wall_shear_refuses_bad_case)
+          shear_writes_the_rheology shear_refuses_bad_case wall_shear_writes_the_walls_state wall_shear_resumes_after_a_signal wall_shear_refuses_bad_case)
   add_test(NAME cli.${t} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/cli_test.sh $<TARGET_FILE:basalt>
            ${CMAKE_SOURCE_DIR} ${t})
   set_tests_properties(cli.${t} PROPERTIES SKIP_RETURN_CODE 77 LABELS cli)

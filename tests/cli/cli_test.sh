@@ -621,6 +621,34 @@ wall_shear_writes_the_walls_state)
   n=$(grep -c '^[0-9]' "$work/o/series.csv")
   (( n >= 224 && n <= 226 )) || fail "$n samples over 0.45 s every 0.002 s"
   ;;
+wall_shear_resumes_after_a_signal)
+  # SIGINT writes the checkpoint and stops; --resume then gives the uninterrupted run's outputs,
+  # bitwise (the wall time aside); a resume with a longer t_average extends the averaging
+  sed -e 's/^particles = 1600 .*/particles = 300/' -e 's/^L_over_d = 10.0/L_over_d = 5.0/' -e 's/^W_over_d = 10.0/W_over_d = 5.0/' \
+      -e 's/^t_develop = 3.0/t_develop = 0.35/' -e 's/^t_average = 5.0/t_average = 0.1/' -e 's/^sample_interval = 0.005/sample_interval = 0.002/' \
+      -e 's/^seed = 1/seed = 1\ncheckpoint_interval = 0.05/' "$src/cases/wall_shear/Ra0.55_mu25.toml" >"$work/w.toml"
+  grep -q '^checkpoint_interval = 0.05' "$work/w.toml" || fail "case edit"
+  "$basalt" wall-shear "$work/w.toml" --out "$work/whole" --quiet || fail "exit $?"
+  [[ -s $work/whole/checkpoint.bin ]] || fail "no checkpoint at the end"
+  "$basalt" wall-shear "$work/w.toml" --out "$work/cut" --quiet &
+  pid=$!
+  for _ in $(seq 600); do [[ -e $work/cut/checkpoint.bin ]] && break; sleep 0.05; done
+  kill -INT "$pid"
+  wait "$pid" && fail "the interrupted run exited 0"
+  [[ ! -e $work/cut/wall_shear.json ]] || fail "an interrupted run wrote its result"
+  "$basalt" wall-shear "$work/w.toml" --out "$work/cut" --resume 2>"$work/err" >/dev/null || fail "resume: exit $?"
+  grep -q "resumed from .*checkpoint.bin" "$work/err" || fail "no resume line: $(cat "$work/err")"
+  for f in series.csv profile_bottom.csv profile_top.csv; do cmp -s "$work/whole/$f" "$work/cut/$f" || fail "$f differs"; done
+  diff <(grep -v wall_time_s "$work/whole/wall_shear.json") <(grep -v wall_time_s "$work/cut/wall_shear.json") >/dev/null \
+    || fail "wall_shear.json differs"
+  sed 's/^t_average = 0.1/t_average = 0.14/' "$work/w.toml" >"$work/x.toml"
+  "$basalt" wall-shear "$work/x.toml" --out "$work/cut" --resume --quiet || fail "extension: exit $?"
+  n=$(grep -c '^[0-9]' "$work/cut/series.csv")
+  (( n >= 244 && n <= 246 )) || fail "$n samples over 0.49 s every 0.002 s"
+  sed 's/^pressure = .*/pressure = 1500.0/' "$work/w.toml" >"$work/y.toml"
+  "$basalt" wall-shear "$work/y.toml" --out "$work/cut" --resume --quiet 2>"$work/err" && fail "resumed another cell's checkpoint"
+  grep -q "belongs to another cell (wall_shear.pressure 1419.000000 there, 1500.000000 here" "$work/err" || fail "message: $(cat "$work/err")"
+  ;;
 wall_shear_refuses_bad_case)
   refused "Ra0.55_mu25.toml:[0-9]*: wall_shear = (table): this is a case of the rheometer with walls" \
     "$basalt" check "$src/cases/wall_shear/Ra0.55_mu25.toml"

@@ -3,9 +3,20 @@
 // a yield stress below which the cell stops; determinism; refusals.
 #include <gtest/gtest.h>
 
-#include <cmath>
-#include <stdexcept>
+#include <unistd.h>
 
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <iterator>
+#include <random>
+#include <stdexcept>
+#include <string>
+
+#include "basalt/dem/binary_io.hpp"
+#include "basalt/dem/engine.hpp"
 #include "basalt/dem/wall_shear.hpp"
 
 using namespace basalt::dem;
@@ -185,4 +196,225 @@ TEST(WallShear, RefusesWallsAndSpecsOutsideItsRanges) {
   s = small_cell(100, 0.4, 1.0);
   s.pressure = 0;
   EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s), std::invalid_argument);
+}
+
+namespace {
+
+std::string tmp_path(const std::string& name) {
+  return (std::filesystem::temp_directory_path() / ("basalt_wall_shear_" + std::to_string(::getpid()) + "_" + name)).string();
+}
+
+WallShearSpec checkpointed_cell() {
+  WallShearSpec s = small_cell(150, 0.466, 1.0);
+  s.t_hold = 0.01;
+  s.t_develop = 0.01;
+  s.t_average = 0.04;
+  s.sample_interval = 0.001;
+  return s;
+}
+
+// What a caller accumulates over the kept samples: here every frame's sum of x and of vx, so that
+// a resumed run's samples are compared with the uninterrupted run's, not only its rows.
+struct FrameSums {
+  std::vector<double> sums;
+  void add(const WallShearFrame& f) {
+    double x = 0, vx = 0;
+    for (std::size_t i = 0; i < f.x.size(); ++i) x += f.x[i], vx += f.vx[i];
+    sums.push_back(x), sums.push_back(vx), sums.push_back(static_cast<double>(f.contacts.size()));
+  }
+  WallShearCheckpoints checkpoints(const std::string& path, double interval, bool resume) {
+    WallShearCheckpoints c;
+    c.path = path;
+    c.interval = interval;
+    c.resume = resume;
+    c.save = [this] { return std::string(reinterpret_cast<const char*>(sums.data()), sums.size() * sizeof(double)); };
+    c.restore = [this](const std::string& b) {
+      sums.assign(b.size() / sizeof(double), 0.0);
+      std::memcpy(sums.data(), b.data(), b.size());
+    };
+    return c;
+  }
+};
+
+void expect_same_rows(const WallShearResult& a, const WallShearResult& b) {
+  ASSERT_EQ(a.series.size(), b.series.size());
+  for (std::size_t n = 0; n < a.series.size(); ++n) {
+    EXPECT_EQ(a.series[n].t, b.series[n].t);
+    EXPECT_EQ(a.series[n].lid_speed, b.series[n].lid_speed) << "row " << n;
+    EXPECT_EQ(a.series[n].lid_z, b.series[n].lid_z) << "row " << n;
+    EXPECT_EQ(a.series[n].kinetic_energy, b.series[n].kinetic_energy) << "row " << n;
+    for (int k = 0; k < 3; ++k) EXPECT_EQ(a.series[n].lid_force[k], b.series[n].lid_force[k]) << "row " << n;
+  }
+  EXPECT_EQ(a.rebuilds, b.rebuilds);
+}
+
+}  // namespace
+
+// A run stopped by a signal (the flag SIGINT sets) writes its state at that step; a run stopped by
+// a failure leaves the last interval checkpoint. Either resumes to the uninterrupted run's rows and
+// samples, bitwise: the pair lists' springs, the lid's state and the caller's accumulators all come
+// back, or a row or a sample differs.
+TEST(WallShear, ResumesFromACheckpointBitwiseAsTheUninterruptedRun) {
+  const WallShearSpec s = checkpointed_cell();
+  FrameSums whole;
+  const WallShearResult a = run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { whole.add(f); });
+  ASSERT_GT(whole.sums.size(), 90u);
+
+  const std::string path = tmp_path("signal.bin");
+  FrameSums first;
+  EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { first.add(f); },
+                              [](double t) { if (t > 0.0234) request_stop(); }, first.checkpoints(path, 0.005, false)),
+               Interrupted);
+  clear_stop_request();
+  FrameSums second;
+  const WallShearResult b = run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { second.add(f); },
+                                           {}, second.checkpoints(path, 0.005, true));
+  expect_same_rows(a, b);
+  EXPECT_EQ(second.sums, whole.sums);
+
+  // a failure at t = 0.032 s: the last checkpoint is the interval's at 0.030 s
+  const std::string crash = tmp_path("crash.bin");
+  FrameSums third;
+  EXPECT_THROW(run_wall_shear(campaign_grains(), lattice(0.299), s,
+                              [&](const WallShearFrame& f) {
+                                if (f.t > 0.0315) throw std::runtime_error("disk gone");
+                                third.add(f);
+                              },
+                              {}, third.checkpoints(crash, 0.01, false)),
+               std::runtime_error);
+  FrameSums fourth;
+  const WallShearResult c = run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { fourth.add(f); },
+                                           {}, fourth.checkpoints(crash, 0.01, true));
+  expect_same_rows(a, c);
+  EXPECT_EQ(fourth.sums, whole.sums);
+  std::filesystem::remove(path);
+  std::filesystem::remove(crash);
+}
+
+// The checkpoint a finished run leaves extends its averaging: t_average raised, it goes on to the
+// rows of a run that had the longer window from the start.
+TEST(WallShear, AFinishedRunsCheckpointExtendsItsAveraging) {
+  WallShearSpec s = checkpointed_cell();
+  const std::string path = tmp_path("extend.bin");
+  FrameSums sums;
+  run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { sums.add(f); }, {},
+                 sums.checkpoints(path, 0, false));
+  s.t_average = 0.06;
+  FrameSums longer, whole;
+  const WallShearResult b = run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { longer.add(f); },
+                                           {}, longer.checkpoints(path, 0, true));
+  const WallShearResult a = run_wall_shear(campaign_grains(), lattice(0.299), s, [&](const WallShearFrame& f) { whole.add(f); });
+  expect_same_rows(a, b);
+  EXPECT_EQ(longer.sums, whole.sums);
+  std::filesystem::remove(path);
+}
+
+// A checkpoint resumes only its own cell, whole: another input is named with both values, a
+// damaged file and another kind of file are refused, a window shorter than the checkpoint's time
+// too.
+TEST(WallShear, RefusesACheckpointOfAnotherCellOrDamaged) {
+  WallShearSpec s = checkpointed_cell();
+  const std::string path = tmp_path("own.bin");
+  FrameSums sums;
+  run_wall_shear(campaign_grains(), lattice(0.299), s, {}, {}, sums.checkpoints(path, 0, false));
+  auto message = [&](const WallShearSpec& spec, const BaseSpec& base) {
+    try {
+      FrameSums f;
+      run_wall_shear(campaign_grains(), base, spec, {}, {}, f.checkpoints(path, 0, true));
+    } catch (const std::runtime_error& e) {
+      return std::string(e.what());
+    }
+    return std::string("(no error)");
+  };
+  WallShearSpec other = s;
+  other.pressure = 1500.0;
+  EXPECT_NE(message(other, lattice(0.299)).find("wall_shear.pressure 1400.000000 there, 1500.000000 here"), std::string::npos)
+      << message(other, lattice(0.299));
+  EXPECT_NE(message(s, lattice(0.35)).find("base.spacing"), std::string::npos);
+  other = s;
+  other.t_average = 0.02;
+  EXPECT_NE(message(other, lattice(0.299)).find("past this case's end"), std::string::npos);
+  {
+    std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+    f.seekp(200);
+    f.put('\x5a');
+  }
+  EXPECT_NE(message(s, lattice(0.299)).find("is damaged"), std::string::npos) << message(s, lattice(0.299));
+  {
+    std::ofstream f(path, std::ios::binary | std::ios::trunc);
+    f << "not a checkpoint at all, just some text long enough";
+  }
+  EXPECT_NE(message(s, lattice(0.299)).find("is not a checkpoint of basalt wall-shear"), std::string::npos);
+  std::filesystem::remove(path);
+}
+
+// Damaged checkpoints, resealed with a fresh checksum or not: each is refused with a message, or
+// resumes to finite rows (a changed velocity is a state), never a crash or another kind of
+// failure. Byte flips and 8-byte fields set to NaN, infinities, huge, zero, -1 and all ones at
+// random places of a finished run's checkpoint, resumed for 100 steps; a resumed state may also stop
+// with a diagnosis of its own (an overlap beyond the bound).
+TEST(WallShear, DamagedCheckpointsAreRefusedOrRunNeverCrash) {
+  WallShearSpec s = checkpointed_cell();
+  const std::string path = tmp_path("fuzz.bin");
+  FrameSums sums;
+  run_wall_shear(campaign_grains(), lattice(0.299), s, {}, {}, sums.checkpoints(path, 0, false));
+  std::string good;
+  {
+    std::ifstream in(path, std::ios::binary);
+    good.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+  ASSERT_GT(good.size(), 1000u);
+  s.t_average += 100 * s.dt;
+  std::mt19937_64 rng(7);
+  const double fields[] = {std::nan(""), INFINITY, -INFINITY, 1e300, -1e300, 0.0, -1.0};
+  int refused = 0, resumed = 0, diagnosed = 0, unsealed = 0, refused_unsealed = 0, unchanged = 0;
+  constexpr int kVariants = 300;
+  for (int v = 0; v < kVariants; ++v) {
+    std::string bytes = good;
+    const std::size_t body = bytes.size() - sizeof(std::uint64_t);
+    const std::size_t at = rng() % (body - 8);
+    switch (v % 3) {
+      case 0: bytes[at] = static_cast<char>(bytes[at] ^ (1 << (rng() % 8))); break;
+      case 1: { const double x = fields[rng() % 7]; std::memcpy(bytes.data() + at, &x, 8); break; }
+      default: { const std::uint64_t x = v % 2 ? ~0ULL : (1ULL << 40); std::memcpy(bytes.data() + at, &x, 8); break; }
+    }
+    if (bytes == good) {  // (a field set to the value it had)
+      ++unchanged;
+      continue;
+    }
+    const bool reseal = v % 2 == 0;
+    if (!reseal) ++unsealed;
+    if (reseal) {
+      const std::uint64_t c = detail::checksum(bytes.data(), body);
+      std::memcpy(bytes.data() + body, &c, sizeof(c));
+    }
+    {
+      std::ofstream out(path, std::ios::binary | std::ios::trunc);
+      out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+    }
+    try {
+      FrameSums f;
+      const WallShearResult r = run_wall_shear(campaign_grains(), lattice(0.299), s, {}, {}, f.checkpoints(path, 0, true));
+      for (const WallShearRow& row : r.series) ASSERT_TRUE(std::isfinite(row.kinetic_energy) && std::isfinite(row.lid_speed));
+      ++resumed;
+      EXPECT_TRUE(reseal) << "variant " << v << ": a file whose checksum does not match was resumed";
+    } catch (const std::runtime_error& e) {
+      const std::string what = e.what();
+      if (what.find(path) != std::string::npos) {
+        ++refused;
+        if (!reseal) ++refused_unsealed;
+      } else {
+        ++diagnosed;
+        EXPECT_TRUE(reseal) << "variant " << v << ": " << what;
+        EXPECT_NE(what.find("wall shear: "), std::string::npos) << "variant " << v << ": " << what;
+      }
+    }
+  }
+  EXPECT_EQ(refused_unsealed, unsealed);  // every file with a stale checksum
+  EXPECT_GT(resumed, 0);
+  EXPECT_GT(refused - refused_unsealed, 0);  // the checks behind the checksum refuse some resealed ones
+  std::cout << "damaged checkpoints: " << refused_unsealed << " refused by the checksum, " << refused - refused_unsealed
+            << " resealed ones refused by the checks, " << resumed << " resumed, " << diagnosed
+            << " resumed and stopped with a diagnosis, " << unchanged << " unchanged\n";
+  std::filesystem::remove(path);
 }

@@ -16,6 +16,8 @@
 #include "basalt/continuum/profile.hpp"
 #include "basalt/coupling/output.hpp"
 #include "basalt/coupling/scene_mapping.hpp"
+#include "basalt/dem/binary_io.hpp"
+#include "basalt/dem/engine.hpp"
 
 namespace basalt::coupling {
 
@@ -41,7 +43,7 @@ WallShearCase read_wall_shear(const toml::table& root, const std::string& file, 
   const Section s = top.table("wall_shear", true, "table [wall_shear] with pressure and mu");
   s.only({"pressure", "mu", "gravity_deg", "particles", "L_over_d", "W_over_d", "insert_fraction", "initial_wall_speed", "t_hold",
           "lid_mass_over_grains", "servo_speed", "t_develop", "t_average", "sample_interval", "dt", "max_impact_speed",
-          "skin_over_d", "seed"});
+          "skin_over_d", "seed", "checkpoint_interval"});
   dem::WallShearSpec& p = c.spec;
   auto in = [&](const char* key, double& v, double lo, double hi, const char* what) {
     if (auto x = s.number(key)) {
@@ -89,6 +91,10 @@ WallShearCase read_wall_shear(const toml::table& root, const std::string& file, 
            fmt::format("t_average = {} s must hold at least 20 samples of sample_interval = {} s (the block errors "
                        "need them)", p.t_average, p.sample_interval));
   in("dt", p.dt, 0, 1e-3, "s");
+  if (auto x = s.number("checkpoint_interval")) {
+    if (!(*x >= 0 && *x <= 1e4)) s.fail("checkpoint_interval", "must be in [0, 1e4] s (0: a checkpoint at the end only)");
+    c.checkpoint_interval = *x;
+  }
   in("skin_over_d", p.skin_over_d, 0, 1, "(mean diameters)");
   if (auto i = s.integer("seed")) {
     if (*i < 0) s.fail("seed", "must be an integer >= 0");
@@ -208,31 +214,81 @@ void WallShearProfiles::add(const dem::WallShearFrame& f) {
   top_.add_sample(ParticleSample{x_, f.y, z_, vx_, f.vy, vz_, f.radius, f.mass}, contacts_);
 }
 
-int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet) {
+std::string WallShearProfiles::state() const {
+  dem::detail::Writer w;
+  w.str(bottom_.state());
+  w.str(top_.state());
+  return std::move(w.buf);
+}
+
+void WallShearProfiles::restore_state(const std::string& bytes, const std::string& what) {
+  dem::detail::Reader r;
+  r.buf = bytes;
+  r.path = what;
+  bottom_.restore_state(r.str(), what);
+  top_.restore_state(r.str(), what);
+  if (!r.at_end()) throw std::runtime_error(what + " is malformed");
+}
+
+int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet, bool resume) {
   fs::create_directories(out);
   OutputDirLock lock(out);
+  dem::install_signal_handlers();
   const dem::Material material = dem_material(c.particles);
   const dem::BaseSpec base = dem_base(c.base);
   const Scales scales{c.particles.d, c.particles.density, 9.81};
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<WallShearProfiles> profiles;
+  std::size_t profile_rows = 0;
   const double total = c.spec.t_develop + c.spec.t_average;
   double next_report = 0;
+  // the checkpoint carries the profiles' accumulators (absent before the first kept sample)
+  const fs::path checkpoint = out / "checkpoint.bin";
+  dem::WallShearCheckpoints ckpt;
+  ckpt.path = checkpoint.string();
+  ckpt.interval = c.checkpoint_interval;
+  ckpt.resume = resume;
+  double box[2] = {0, 0};
+  ckpt.save = [&] {
+    dem::detail::Writer w;
+    w.pod(static_cast<std::uint64_t>(profiles ? profile_rows : 0));
+    if (profiles) w.pod(box[0]), w.pod(box[1]), w.str(profiles->state());
+    return std::move(w.buf);
+  };
+  ckpt.restore = [&](const std::string& bytes) {
+    const std::string what = "checkpoint " + checkpoint.string() + " (wall profiles)";
+    dem::detail::Reader r;
+    r.buf = bytes;
+    r.path = checkpoint.string();
+    profile_rows = static_cast<std::size_t>(r.pod<std::uint64_t>());
+    if (profile_rows > 100000) throw std::runtime_error(what + " is malformed (" + std::to_string(profile_rows) + " rows)");
+    if (profile_rows > 0) {
+      box[0] = r.pod<double>(), box[1] = r.pod<double>();
+      if (!(box[0] > 0 && box[1] > 0 && box[0] < 1e6 && box[1] < 1e6)) throw std::runtime_error(what + " is malformed (the box)");
+      profiles = std::make_unique<WallShearProfiles>(box[0], box[1], scales, profile_rows);
+      profiles->restore_state(r.str(), what);
+    }
+    if (!r.at_end()) throw std::runtime_error(what + " is malformed");
+    if (!quiet) std::cerr << fmt::format("wall-shear {}: resumed from {}\n", c.name, checkpoint.string());
+  };
   const auto result = dem::run_wall_shear(
       material, base, c.spec,
       [&](const dem::WallShearFrame& f) {
         // rows up to the lid's apparent surface at the first kept sample, and two beyond it (the
         // gap breathes with the servo); the slabs past the gap come out empty and are dropped
-        if (!profiles)
-          profiles = std::make_unique<WallShearProfiles>(f.L, f.W, scales,
-                                                         static_cast<std::size_t>(std::ceil(f.lid_z / c.particles.d)) + 2);
+        if (!profiles) {
+          profile_rows = static_cast<std::size_t>(std::ceil(f.lid_z / c.particles.d)) + 2;
+          box[0] = f.L, box[1] = f.W;
+          profiles = std::make_unique<WallShearProfiles>(f.L, f.W, scales, profile_rows);
+        }
         profiles->add(f);
       },
       [&](double t) {
         if (quiet || t < next_report) return;
         next_report = t + 0.1 * total;
         std::cerr << fmt::format("wall-shear {}: t = {:.2f} of {:.2f} s\n", c.name, t, total);
-      });
+      },
+      ckpt);
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (!profiles) throw std::runtime_error("wall shear: no sample was kept");
   const auto bottom = profiles->bottom(), top = profiles->top();

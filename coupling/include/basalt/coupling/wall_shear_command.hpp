@@ -10,7 +10,8 @@
 // gap, the stresses on both walls, the bulk's I and phi, and each wall's u_b, gammadot_b, T_b,
 // phi_b, l_s and u_b/sqrt(T_b) with standard errors), OUT/profile_bottom.csv and
 // OUT/profile_top.csv (the profile from each wall, the chute's schema: z from the wall's apparent
-// surface, u relative to it), OUT/series.csv (every sample, the developing ones too).
+// surface, u relative to it), OUT/series.csv (every sample, the developing ones too), and
+// OUT/checkpoint.bin, from which `--resume` continues an interrupted run or lengthens t_average.
 #pragma once
 
 #include <filesystem>
@@ -29,6 +30,7 @@ struct WallShearCase {
   Case::Particles particles;
   Case::Base base;
   dem::WallShearSpec spec;
+  double checkpoint_interval = 1.0;  ///< [s] of simulated time between OUT/checkpoint.bin writes; 0: at the end only
 };
 
 WallShearCase parse_wall_shear_case(std::string_view toml_text, const std::string& source_name);
@@ -44,6 +46,10 @@ class WallShearProfiles {
   CoarseGrainedProfile bottom() const { return bottom_.result(); }
   CoarseGrainedProfile top() const { return top_.result(); }
   std::size_t samples() const { return bottom_.samples(); }
+  /// Both walls' accumulators, for a checkpoint; restore_state takes them back (`what` names the
+  /// checkpoint in errors).
+  std::string state() const;
+  void restore_state(const std::string& bytes, const std::string& what);
 
  private:
   double L_;
@@ -52,6 +58,9 @@ class WallShearProfiles {
   std::vector<ContactSample> contacts_;
 };
 
-int wall_shear_command(const WallShearCase& c, const std::filesystem::path& out, bool quiet);
+/// Runs the case into `out`, checkpointing to OUT/checkpoint.bin (every c.checkpoint_interval of
+/// simulated time, at the end, and on SIGINT/SIGTERM); with `resume` a checkpoint there continues
+/// (dem::WallShearCheckpoints: every input but t_average the same).
+int wall_shear_command(const WallShearCase& c, const std::filesystem::path& out, bool quiet, bool resume = false);
 
 }  // namespace basalt::coupling

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 #include "basalt/dem/params.hpp"
@@ -100,15 +101,31 @@ struct WallShearResult {
   std::vector<WallShearRow> series;
 };
 
+/// Checkpoints of a run (all optional). Every `interval` seconds of simulated time, at the end of
+/// the run, and at the step after SIGINT or SIGTERM set dem::stop_requested() (the run then throws
+/// Interrupted), the cell's whole state goes to `path`, written atomically and closed by a checksum,
+/// with the caller's own state (`save`: its accumulators of the kept samples) inside it. With
+/// `resume` and the file present the run continues from it as the uninterrupted run would, bitwise,
+/// after handing `restore` the caller's state. A checkpoint resumes only the cell that wrote it:
+/// every input but t_average must be the same (a longer t_average extends the averaging).
+struct WallShearCheckpoints {
+  std::string path;     ///< empty: no checkpoint (a signal still stops the run)
+  double interval = 0;  ///< [s] of simulated time between checkpoints; 0: at the end and on a signal only
+  bool resume = false;
+  std::function<std::string()> save;
+  std::function<void(const std::string&)> restore;
+};
+
 /// Runs the cell on a base as the chute builds it (build_chute_base: a lattice with its spacing
 /// resolved, a random base on its floor, the flat plane; not a two-stretch base). `sample` (may
 /// be empty) is called at every kept sample (t >= t_develop); `progress` at every sample.
 /// Throws std::invalid_argument for a spec outside its ranges, std::runtime_error when an overlap
 /// exceeds the chute engine's bound for its kind (Engine::overlap_bound: max(0.2, 1.5 x the Hertz
 /// overlap of a head-on impact at max_impact_speed) of the smaller radius) or a value stops being
-/// finite.
+/// finite; std::runtime_error naming the file for a checkpoint that is damaged or of another cell.
 WallShearResult run_wall_shear(const Material& material, const BaseSpec& base, const WallShearSpec& spec,
                                const std::function<void(const WallShearFrame&)>& sample = {},
-                               const std::function<void(double t)>& progress = {});
+                               const std::function<void(double t)>& progress = {},
+                               const WallShearCheckpoints& checkpoints = {});
 
 }  // namespace basalt::dem
