@@ -159,6 +159,7 @@ void Engine::load_checkpoint(const std::string& path) {
   r.vec(fb_start_); r.vec(fb_j_); r.vec(fb_hist_);
   r.vec(thread_begin_);
   threads_eff_ = r.pod<int>();
+  ghosts_valid_ = false;
   ledger_ = r.pod<EnergyLedger>();
   r.vec(base_.x); r.vec(base_.y); r.vec(base_.z);
   base_.radius = r.pod<double>();

@@ -9,13 +9,24 @@
 
 namespace basalt::dem::contact {
 
+/// The accumulators a thread scatters onto: the particles' own, F, for i (always the thread's) and
+/// for a partner j in the thread's share [begin, begin + count); its ghosts, G, for a j another
+/// thread owns (Engine::facc_).
+struct ScatterTarget {
+  ForceAccumulator* F;
+  ForceAccumulator* G;
+  std::uint32_t begin, count;
+  ForceAccumulator& partner(std::uint32_t j) const { return j - begin < count ? F[j] : G[j]; }
+};
+
 /// F = F_n n + F_t on i, -F on j; torque on a body = -lever n x F_t. `tangential`: the batch has
 /// F_t columns (a frictional pair type); otherwise they are stale and F_t = 0. Out of line: its
 /// registers are then its own, where inlined into the block loop it costs that loop 3 % of a
 /// step without the energy ledger in spills.
 template <bool Friction, bool Record, class Kind>
 [[gnu::noinline]] void scatter(ContactBatch& b, std::uint32_t nc, bool tangential,
-                               ForceAccumulator* F, std::vector<ContactRecord>& rec) {
+                               const ScatterTarget& target, std::vector<ContactRecord>& rec) {
+  ForceAccumulator* const F = target.F;
   using B = ContactBatch;
   const double* __restrict const NX = b.column(B::nx);
   const double* __restrict const NY = b.column(B::ny);
@@ -44,7 +55,7 @@ template <bool Friction, bool Record, class Kind>
       fi.t[0] -= ai * nxf[0]; fi.t[1] -= ai * nxf[1]; fi.t[2] -= ai * nxf[2];
     }
     if constexpr (Kind::two_sided) {
-      ForceAccumulator& fj = F[CJ[q]];
+      ForceAccumulator& fj = target.partner(CJ[q]);
       fj.f[0] -= f[0]; fj.f[1] -= f[1]; fj.f[2] -= f[2];
       if constexpr (Friction) {
         const double aj = AJ[q];

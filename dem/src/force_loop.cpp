@@ -49,7 +49,7 @@ template <bool Friction, bool Energy, bool Record, class Kind>
 [[gnu::always_inline]] inline void evaluate_contacts(const contact::LawKernels& laws,
                                                      ContactBatch& b, std::uint32_t nc,
                                                      const PairParams& p, TangentialHistory* H,
-                                                     double dt, double* e, ForceAccumulator* F,
+                                                     double dt, double* e, const contact::ScatterTarget& F,
                                                      std::vector<ContactRecord>& rec) {
   const LawSums sums = laws.fn[Friction][Energy][Energy && !Kind::two_sided](
       p, contact::law_columns(b), nc, H, dt);
@@ -75,10 +75,12 @@ void Engine::force_loop(bool kick) {
   const int T = threads_eff_;
   // a re-evaluation (forces_valid_ false) advances no spring and accumulates no energy
   const double dt_hist = forces_valid_ ? run_.dt : 0.0;
-  if (facc_.size() != static_cast<std::size_t>(T) * N) {
-    facc_.resize(static_cast<std::size_t>(T) * N);
+  const std::size_t n_acc = (T > 1 ? static_cast<std::size_t>(T) + 1 : 1) * N;
+  if (facc_.size() != n_acc) {
+    facc_.resize(n_acc);
     facc_primed_ = false;
   }
+  if (!ghosts_valid_ || ghosts_.size() != static_cast<std::size_t>(T)) assign_ghosts();
   const bool primed = facc_primed_;
   ThreadAccum acc[64];
   // Locals, not members: stores through the double* accumulators could alias members, which
@@ -93,20 +95,20 @@ void Engine::force_loop(bool kick) {
 #pragma omp parallel num_threads(T) if (T > 1)
   {
     const int t = omp_get_thread_num();
-    ForceAccumulator* F = facc_.data() + static_cast<std::size_t>(t) * N;
-    // Gravity goes into thread 0's accumulators, the others start at zero; a barrier follows
-    // because the j-contributions of any thread may land anywhere. The reduction at the end
-    // of the previous evaluation already left them so (facc_primed_), unless gravity, the
-    // particles or their order changed since.
+    const std::uint32_t own_begin = thread_begin_[static_cast<std::size_t>(t)];
+    const std::uint32_t own_end = thread_begin_[static_cast<std::size_t>(t) + 1];
+    ForceAccumulator* const own = facc_.data();
+    ForceAccumulator* const ghosts = T > 1 ? facc_.data() + static_cast<std::size_t>(t + 1) * N : own;
+    const contact::ScatterTarget F{own, ghosts, own_begin, own_end - own_begin};
+    // Each particle's own accumulator starts at its weight, the ghosts at zero; the reduction at
+    // the end of the previous evaluation already left them so (facc_primed_), unless gravity,
+    // the particles or their order changed since. A barrier follows: a thread's ghosts are
+    // read by the owners.
     if (!primed) {
-      if (t == 0) {
-        for (std::size_t i = 0; i < N; ++i)
-          F[i] = ForceAccumulator{
-              {mass_[i] * g_[0], mass_[i] * g_[1], mass_[i] * g_[2]}, {0, 0, 0}, {0, 0}};
-      } else {
-        std::fill(F, F + N, ForceAccumulator{});
-      }
+      for (std::size_t i = own_begin; i < own_end; ++i)
+        own[i] = ForceAccumulator{{mass_[i] * g_[0], mass_[i] * g_[1], mass_[i] * g_[2]}, {0, 0, 0}, {0, 0}};
       if (T > 1) {
+        std::fill(ghosts, ghosts + N, ForceAccumulator{});
 #pragma omp barrier
       }
     }
@@ -128,11 +130,10 @@ void Engine::force_loop(bool kick) {
     const SelectionPass pass1{P, ff, fb, wl, wall, selection_of(tb.ff), selection_of(tb.fb),
                               selection_of(tb.wall), sff, sfb, swl};
     const double t_contacts = omp_get_wtime();
-    const std::uint32_t i_end = thread_begin_[static_cast<std::size_t>(t) + 1];
-    for (std::uint32_t i = thread_begin_[static_cast<std::size_t>(t)]; i < i_end;) {
+    for (std::uint32_t i = own_begin; i < own_end;) {
       // pass 1 over a block of particles: as many as the batches hold
       SelectedCounts n;
-      i = select(pass1, i, i_end, n);
+      i = select(pass1, i, own_end, n);
       const std::uint32_t nff = n.ff, nfb = n.fb, nwl = n.wall;
       // pass 2
       gather_ff(ff, tb.ff, nff, a.max_approach, a.max_overlap[0]);

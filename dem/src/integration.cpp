@@ -99,18 +99,31 @@ void Engine::run_steps(std::uint64_t n) {
 
 template <bool Friction>
 void Engine::reduce_and_kick(int t, bool kick) {
-  // Runs inside the force loop's parallel region, after its barrier: thread t reduces its chunk
-  // of particles over the threads' accumulators in a fixed order (deterministic for a given
-  // thread count), leaves them primed for the next evaluation, and kicks (kick_drift.hpp).
+  // Runs inside the force loop's parallel region, after its barrier: thread t adds the other
+  // threads' ghost contributions to the particles it owns, in thread order (deterministic for a
+  // given thread count), zeroing them, then takes its particles' forces, leaves their
+  // accumulators primed for the next evaluation and kicks (kick_drift.hpp).
   const std::size_t N = size();
   const int T = threads_eff_;
-  const kick::KickArrays arrays{facc_.data(), N, T, fx_.data(), fy_.data(), fz_.data(), tx_.data(),
+  const std::uint32_t b = thread_begin_[static_cast<std::size_t>(t)], e = thread_begin_[static_cast<std::size_t>(t) + 1];
+  ForceAccumulator* const own = facc_.data();
+  for (int q = 0; q < T; ++q) {
+    if (q == t) continue;
+    ForceAccumulator* const G = facc_.data() + static_cast<std::size_t>(q + 1) * N;
+    const std::vector<std::uint32_t>& gq = ghosts_[static_cast<std::size_t>(q)];
+    for (auto it = std::lower_bound(gq.begin(), gq.end(), b); it != gq.end() && *it < e; ++it) {
+      ForceAccumulator& f = own[*it];
+      ForceAccumulator& g = G[*it];
+      for (int c = 0; c < 3; ++c) { f.f[c] += g.f[c]; f.t[c] += g.t[c]; }
+      g = ForceAccumulator{};
+    }
+  }
+  const kick::KickArrays arrays{own, N, 1, fx_.data(), fy_.data(), fz_.data(), tx_.data(),
                                 ty_.data(), tz_.data(), vx_.data(), vy_.data(), vz_.data(),
                                 wx_.data(), wy_.data(), wz_.data(), mass_.data(), inv_mass_.data(),
                                 inv_inertia_.data()};
   const kick::DriftStep s{run_.dt, 0.5 * run_.dt, {g_[0], g_[1], g_[2]}, z_base_reach_};
-  kick::drift_kernels(select_simd_).reduce_kick[Friction](arrays, s, detail::chunk(N, t, T),
-                                                          detail::chunk(N, t + 1, T), kick);
+  kick::drift_kernels(select_simd_).reduce_kick[Friction](arrays, s, b, e, kick);
 }
 
 template void Engine::reduce_and_kick<true>(int, bool);

@@ -335,7 +335,24 @@ void Engine::finish_rebuild() {
     const double done = static_cast<double>(ff_start_[i] + fb_start_[i] + 2 * i);
     if (done >= total * t / T) thread_begin_[static_cast<std::size_t>(t++)] = static_cast<std::uint32_t>(i);
   }
+  ghosts_valid_ = false;
   lists_valid_ = true;
+}
+
+void Engine::assign_ghosts() {
+  // The flow-flow partners j of thread t's particles that another thread owns: where thread t's
+  // reactions go to its ghost accumulators (force_loop.cpp, contact_scatter.hpp).
+  const int T = threads_eff_;
+  ghosts_.assign(static_cast<std::size_t>(T), {});
+  for (int t = 0; T > 1 && t < T; ++t) {
+    const std::uint32_t b = thread_begin_[static_cast<std::size_t>(t)], e = thread_begin_[static_cast<std::size_t>(t) + 1];
+    std::vector<std::uint32_t>& g = ghosts_[static_cast<std::size_t>(t)];
+    for (std::uint32_t k = ff_start_[b]; k < ff_start_[e]; ++k)
+      if (ff_j_[k] < b || ff_j_[k] >= e) g.push_back(ff_j_[k]);
+    std::sort(g.begin(), g.end());
+    g.erase(std::unique(g.begin(), g.end()), g.end());
+  }
+  ghosts_valid_ = true;
 }
 
 void Engine::assign_images() {

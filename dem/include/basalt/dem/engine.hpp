@@ -301,8 +301,14 @@ class Engine {
   std::vector<double> radius_, mass_, inv_mass_, inv_inertia_;
   // (The predicted v_{n+1} of the normal damping live in jdata_ only, written by the drift.)
   std::vector<PackedParticle> jdata_;
-  std::vector<ForceAccumulator> facc_;  // threads x N force/torque accumulators
-  bool facc_primed_ = false;    // facc_ holds gravity (thread 0) and zeros for the next evaluation
+  // Force/torque accumulators: the particles' own (N, each written by the thread that owns the
+  // particle, thread_begin_), then with T > 1 each thread's ghosts (N each, written only at the
+  // partners outside its share, ghosts_[t]), added to their owners' in the reduction.
+  std::vector<ForceAccumulator> facc_;
+  bool facc_primed_ = false;    // the own accumulators hold gravity, the ghosts zeros
+  std::vector<std::vector<std::uint32_t>> ghosts_;  // per thread: its lists' partners outside its share, sorted
+  bool ghosts_valid_ = false;
+  void assign_ghosts();
   void refresh_jdata();
   std::vector<std::uint32_t> id_;
   std::vector<TangentialHistory> wall_hist_;  // per particle: the flat wall is one contact
