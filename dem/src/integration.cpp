@@ -118,7 +118,7 @@ void Engine::reduce_and_kick(int t, bool kick) {
       g = ForceAccumulator{};
     }
   }
-  const kick::KickArrays arrays{own, N, 1, fx_.data(), fy_.data(), fz_.data(), tx_.data(),
+  const kick::KickArrays arrays{own, fx_.data(), fy_.data(), fz_.data(), tx_.data(),
                                 ty_.data(), tz_.data(), vx_.data(), vy_.data(), vz_.data(),
                                 wx_.data(), wy_.data(), wz_.data(), mass_.data(), inv_mass_.data(),
                                 inv_inertia_.data()};

@@ -4,9 +4,9 @@
 // predicted velocity and the packed copies the force loop reads (PackedParticle), and what the
 // step needs of the new positions: the gravity work, the displacement since the last rebuild per
 // layer (its box) and near the base (its largest square), and a sum that is NaN if any position
-// is. The second, after the force loop: the reduction of the threads' force accumulators in
-// thread order, which leaves them primed for the next evaluation (gravity in thread 0's), and
-// the second half kick.
+// is. The second, after the force loop (and the other threads' ghost forces added,
+// Engine::reduce_and_kick): each particle's force and torque taken from its accumulator, which
+// is left primed with its weight for the next evaluation, and the second half kick.
 //
 // Written once for a value type V, like the passes of the force loop: `double`, one particle per
 // iteration (the reference, kick_drift.cpp), or an xsimd batch, one particle per lane
@@ -92,30 +92,23 @@ template <bool Rotation>
   sums.max_low2 = sums.max_low2 < low ? low : sums.max_low2;  // std::max
 }
 
-/// The arrays of the second half: the accumulators of T threads, N particles each (thread q's
-/// at acc + q N), and what the reduction writes and the kick updates.
+/// The arrays of the second half: the particles' force accumulators (the other threads' ghosts
+/// already added, Engine::reduce_and_kick), and what the kick reads and updates.
 struct KickArrays {
   ForceAccumulator* acc;
-  std::size_t N;
-  int T;
   double *fx, *fy, *fz, *tx, *ty, *tz, *vx, *vy, *vz, *wx, *wy, *wz;
   const double *mass, *inv_mass, *inv_inertia;
 };
 
 /// Particle i's second half, the scalar reference (the vector kernel computes these operations in
-/// this order in every lane): the threads' sums in thread order, thread 0's accumulator primed
-/// with the weight and the others' zeroed, then, with `kick`, the half kick.
+/// this order in every lane): its force and torque taken, its accumulator primed with its weight,
+/// then, with `kick`, the half kick.
 template <bool Rotation>
 [[gnu::always_inline]] inline void reduce_kick_one(const KickArrays& a, const DriftStep& s,
                                                    std::size_t i, bool kick) {
-  ForceAccumulator f = a.acc[i];
+  const ForceAccumulator f = a.acc[i];
   const double m = a.mass[i];
   a.acc[i] = ForceAccumulator{{m * s.g[0], m * s.g[1], m * s.g[2]}, {0, 0, 0}, {0, 0}};
-  for (int q = 1; q < a.T; ++q) {
-    ForceAccumulator& b = a.acc[static_cast<std::size_t>(q) * a.N + i];
-    for (int c = 0; c < 3; ++c) { f.f[c] += b.f[c]; f.t[c] += b.t[c]; }
-    b = ForceAccumulator{};
-  }
   a.fx[i] = f.f[0]; a.fy[i] = f.f[1]; a.fz[i] = f.f[2];
   a.tx[i] = f.t[0]; a.ty[i] = f.t[1]; a.tz[i] = f.t[2];
   if (kick) {

@@ -114,13 +114,6 @@ void reduce_kick_lanes(const KickArrays& a, const DriftStep& s, std::size_t i0, 
     }
     L::store_rows(m * g0, m * g1, m * g2, zero, row[0]);
     L::store_rows(zero, zero, zero, zero, row[1]);
-    for (int q = 1; q < a.T; ++q) {
-      ForceAccumulator* b = a.acc + static_cast<std::size_t>(q) * a.N;
-      V bf[3], bt[3];
-      accumulator_columns<V>(b, i, bf, bt);
-      for (int c = 0; c < 3; ++c) { f[c] += bf[c]; t[c] += bt[c]; }
-      for (std::size_t l = 0; l < W; ++l) b[i + l] = ForceAccumulator{};
-    }
     L::store(a.fx + i, f[0]); L::store(a.fy + i, f[1]); L::store(a.fz + i, f[2]);
     L::store(a.tx + i, t[0]); L::store(a.ty + i, t[1]); L::store(a.tz + i, t[2]);
     if (kick) {
