@@ -236,6 +236,14 @@ struct FrameSums {
   }
 };
 
+// The checkpoint a finished run of checkpointed_cell() leaves at tmp_path(name).
+std::string finished_run_checkpoint(const std::string& name) {
+  const std::string path = tmp_path(name);
+  FrameSums sums;
+  run_wall_shear(campaign_grains(), lattice(0.299), checkpointed_cell(), {}, {}, sums.checkpoints(path, 0, false));
+  return path;
+}
+
 void expect_same_rows(const WallShearResult& a, const WallShearResult& b) {
   ASSERT_EQ(a.series.size(), b.series.size());
   for (std::size_t n = 0; n < a.series.size(); ++n) {
@@ -313,10 +321,8 @@ TEST(WallShear, AFinishedRunsCheckpointExtendsItsAveraging) {
 // damaged file and another kind of file are refused, a window shorter than the checkpoint's time
 // too.
 TEST(WallShear, RefusesACheckpointOfAnotherCellOrDamaged) {
-  WallShearSpec s = checkpointed_cell();
-  const std::string path = tmp_path("own.bin");
-  FrameSums sums;
-  run_wall_shear(campaign_grains(), lattice(0.299), s, {}, {}, sums.checkpoints(path, 0, false));
+  const WallShearSpec s = checkpointed_cell();
+  const std::string path = finished_run_checkpoint("own.bin");
   auto message = [&](const WallShearSpec& spec, const BaseSpec& base) {
     try {
       FrameSums f;
@@ -355,9 +361,7 @@ TEST(WallShear, RefusesACheckpointOfAnotherCellOrDamaged) {
 // with a diagnosis of its own (an overlap beyond the bound).
 TEST(WallShear, DamagedCheckpointsAreRefusedOrRunNeverCrash) {
   WallShearSpec s = checkpointed_cell();
-  const std::string path = tmp_path("fuzz.bin");
-  FrameSums sums;
-  run_wall_shear(campaign_grains(), lattice(0.299), s, {}, {}, sums.checkpoints(path, 0, false));
+  const std::string path = finished_run_checkpoint("fuzz.bin");
   std::string good;
   {
     std::ifstream in(path, std::ios::binary);
