@@ -181,7 +181,7 @@ CoarseGrainSettings wall_profile_settings(std::size_t n_points) {
 }  // namespace
 
 WallShearProfiles::WallShearProfiles(double L, double W, const Scales& scales, std::size_t n_points)
-    : L_(L), bottom_(Box{L, W}, scales, wall_profile_settings(n_points)), top_(Box{L, W}, scales, wall_profile_settings(n_points)) {}
+    : L_(L), W_(W), n_points_(n_points), bottom_(Box{L, W}, scales, wall_profile_settings(n_points)), top_(Box{L, W}, scales, wall_profile_settings(n_points)) {}
 
 void WallShearProfiles::add(const dem::WallShearFrame& f) {
   const std::size_t N = f.z.size();
@@ -216,18 +216,26 @@ void WallShearProfiles::add(const dem::WallShearFrame& f) {
 
 std::string WallShearProfiles::state() const {
   dem::detail::Writer w;
+  w.pod(L_), w.pod(W_), w.pod(static_cast<std::uint64_t>(n_points_));
   w.str(bottom_.state());
   w.str(top_.state());
   return std::move(w.buf);
 }
 
-void WallShearProfiles::restore_state(const std::string& bytes, const std::string& what) {
+std::unique_ptr<WallShearProfiles> WallShearProfiles::from_state(const std::string& bytes, const Scales& scales,
+                                                                 const std::string& what) {
   dem::detail::Reader r;
   r.buf = bytes;
   r.path = what;
-  bottom_.restore_state(r.str(), what);
-  top_.restore_state(r.str(), what);
+  const auto L = r.pod<double>(), W = r.pod<double>();
+  const auto n_points = r.pod<std::uint64_t>();
+  if (!(L > 0 && W > 0 && L < 1e6 && W < 1e6) || n_points == 0 || n_points > 100000)
+    throw std::runtime_error(what + " is malformed (the cell's box or rows)");
+  auto p = std::make_unique<WallShearProfiles>(L, W, scales, static_cast<std::size_t>(n_points));
+  p->bottom_.restore_state(r.str(), what);
+  p->top_.restore_state(r.str(), what);
   if (!r.at_end()) throw std::runtime_error(what + " is malformed");
+  return p;
 }
 
 int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet, bool resume) {
@@ -239,7 +247,6 @@ int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet, 
   const Scales scales{c.particles.d, c.particles.density, 9.81};
   const auto t0 = std::chrono::steady_clock::now();
   std::unique_ptr<WallShearProfiles> profiles;
-  std::size_t profile_rows = 0;
   const double total = c.spec.t_develop + c.spec.t_average;
   double next_report = 0;
   // the checkpoint carries the profiles' accumulators (absent before the first kept sample)
@@ -248,27 +255,10 @@ int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet, 
   ckpt.path = checkpoint.string();
   ckpt.interval = c.checkpoint_interval;
   ckpt.resume = resume;
-  double box[2] = {0, 0};
-  ckpt.save = [&] {
-    dem::detail::Writer w;
-    w.pod(static_cast<std::uint64_t>(profiles ? profile_rows : 0));
-    if (profiles) w.pod(box[0]), w.pod(box[1]), w.str(profiles->state());
-    return std::move(w.buf);
-  };
+  ckpt.save = [&] { return profiles ? profiles->state() : std::string(); };
   ckpt.restore = [&](const std::string& bytes) {
-    const std::string what = "checkpoint " + checkpoint.string() + " (wall profiles)";
-    dem::detail::Reader r;
-    r.buf = bytes;
-    r.path = checkpoint.string();
-    profile_rows = static_cast<std::size_t>(r.pod<std::uint64_t>());
-    if (profile_rows > 100000) throw std::runtime_error(what + " is malformed (" + std::to_string(profile_rows) + " rows)");
-    if (profile_rows > 0) {
-      box[0] = r.pod<double>(), box[1] = r.pod<double>();
-      if (!(box[0] > 0 && box[1] > 0 && box[0] < 1e6 && box[1] < 1e6)) throw std::runtime_error(what + " is malformed (the box)");
-      profiles = std::make_unique<WallShearProfiles>(box[0], box[1], scales, profile_rows);
-      profiles->restore_state(r.str(), what);
-    }
-    if (!r.at_end()) throw std::runtime_error(what + " is malformed");
+    if (!bytes.empty())
+      profiles = WallShearProfiles::from_state(bytes, scales, "checkpoint " + checkpoint.string() + " (wall profiles)");
     if (!quiet) std::cerr << fmt::format("wall-shear {}: resumed from {}\n", c.name, checkpoint.string());
   };
   const auto result = dem::run_wall_shear(
@@ -277,9 +267,8 @@ int wall_shear_command(const WallShearCase& c, const fs::path& out, bool quiet, 
         // rows up to the lid's apparent surface at the first kept sample, and two beyond it (the
         // gap breathes with the servo); the slabs past the gap come out empty and are dropped
         if (!profiles) {
-          profile_rows = static_cast<std::size_t>(std::ceil(f.lid_z / c.particles.d)) + 2;
-          box[0] = f.L, box[1] = f.W;
-          profiles = std::make_unique<WallShearProfiles>(f.L, f.W, scales, profile_rows);
+          profiles = std::make_unique<WallShearProfiles>(f.L, f.W, scales,
+                                                         static_cast<std::size_t>(std::ceil(f.lid_z / c.particles.d)) + 2);
         }
         profiles->add(f);
       },

@@ -15,6 +15,7 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -46,13 +47,15 @@ class WallShearProfiles {
   CoarseGrainedProfile bottom() const { return bottom_.result(); }
   CoarseGrainedProfile top() const { return top_.result(); }
   std::size_t samples() const { return bottom_.samples(); }
-  /// Both walls' accumulators, for a checkpoint; restore_state takes them back (`what` names the
-  /// checkpoint in errors).
+  /// The box, the rows and both walls' accumulators, for a checkpoint; from_state makes them
+  /// again (`what` names the checkpoint in errors).
   std::string state() const;
-  void restore_state(const std::string& bytes, const std::string& what);
+  static std::unique_ptr<WallShearProfiles> from_state(const std::string& bytes, const Scales& scales,
+                                                       const std::string& what);
 
  private:
-  double L_;
+  double L_, W_;
+  std::size_t n_points_;
   ProfileAccumulator bottom_, top_;
   std::vector<double> x_, z_, vx_, vz_;  // the top frame's coordinates, reused per sample
   std::vector<ContactSample> contacts_;
