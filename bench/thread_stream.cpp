@@ -5,6 +5,9 @@
 //   - on two threads, each over its half of arrays the first thread allocated and filled (as
 //     the engine's arrays are: one std::vector per quantity, shared by the threads),
 //   - on two threads, each over arrays it allocated and filled itself,
+//   - on two threads over halves of the shared arrays that swap every step, so that each thread
+//     works on what the other one wrote last (what a step pays wherever two phases split the
+//     particles differently),
 // and the cost of entering and leaving a parallel region (the step has two, and a barrier).
 // Prints one JSON line per case (docs/performance.md, "Against the targets").
 //
@@ -47,6 +50,24 @@ Times shared_arrays(std::size_t n, int threads, int steps) {
       drift_like(a, n * static_cast<std::size_t>(t) / static_cast<std::size_t>(threads),
                  n * static_cast<std::size_t>(t + 1) / static_cast<std::size_t>(threads));
       r.busy[t] += omp_get_wtime() - q;  // (each thread its own element: written once a step)
+    }
+  }
+  r.wall = omp_get_wtime() - t0;
+  return r;
+}
+
+Times swapped_halves(std::size_t n, int steps) {
+  Arrays a = make_arrays(n);
+  Times r;
+  const double t0 = omp_get_wtime();
+  for (int s = 0; s < steps; ++s) {
+#pragma omp parallel num_threads(2)
+    {
+      const int t = omp_get_thread_num();
+      const std::size_t h = static_cast<std::size_t>((t + s) % 2);
+      const double q = omp_get_wtime();
+      drift_like(a, n * h / 2, n * (h + 1) / 2);
+      r.busy[t] += omp_get_wtime() - q;
     }
   }
   r.wall = omp_get_wtime() - t0;
@@ -97,11 +118,14 @@ int main(int argc, char** argv) {
   const Times one = shared_arrays(N, 1, steps);
   const Times two = shared_arrays(N, 2, steps);
   const Times own = own_arrays(N, steps);
+  const Times swapped = swapped_halves(N, steps);
   std::printf("{\"case\": \"one thread\", \"particles\": %ld, \"MB\": %.2f, \"wall_s\": %.4f}\n", n, mb, one.wall);
   std::printf("{\"case\": \"two threads, shared arrays\", \"wall_s\": %.4f, \"busy_s\": [%.4f, %.4f], \"speed-up of the busiest\": %.3f}\n",
               two.wall, two.busy[0], two.busy[1], one.busy[0] / std::max(two.busy[0], two.busy[1]));
   std::printf("{\"case\": \"two threads, own arrays\", \"busy_s\": [%.4f, %.4f], \"speed-up of the busiest\": %.3f}\n",
               own.busy[0], own.busy[1], one.busy[0] / std::max(own.busy[0], own.busy[1]));
+  std::printf("{\"case\": \"two threads, each on the half the other wrote last\", \"busy_s\": [%.4f, %.4f], \"speed-up of the busiest\": %.3f}\n",
+              swapped.busy[0], swapped.busy[1], one.busy[0] / std::max(swapped.busy[0], swapped.busy[1]));
   std::printf("{\"case\": \"parallel region, enter and leave\", \"us\": %.2f}\n", 1e6 * region_cost(steps));
   return 0;
 }
