@@ -214,12 +214,25 @@ def shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = Fals
     return read_summary(Path(out) / "shear.json")
 
 
-def wall_shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = False) -> dict:
+def wall_shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = False,
+               resume: bool = False) -> dict:
     """Runs the case of the rheometer with walls at path (name, [particles], [base], [wall_shear];
     docs/dem-wall-shear.md) into out, as `basalt wall-shear`, and returns its wall_shear.json as a
     dict (wall_speed, gap_over_d, the stresses on both walls, bulk_I, and each wall's u_b, T_b, phi_b,
-    l_s, ... each with _err). Releases the GIL. Raises CaseError for a bad case, before anything runs."""
-    rc = _basalt.wall_shear_case(os.fspath(path), os.fspath(out), bool(progress))
+    l_s, ... each with _err). Releases the GIL. Raises CaseError for a bad case, before anything runs.
+
+    Ctrl-C (SIGINT) or SIGTERM stops the run with a checkpoint (out/checkpoint.bin), as in the CLI,
+    and then raises KeyboardInterrupt; wall_shear(..., resume=True) continues it, or lengthens a
+    finished run's averaging when the case's t_average was raised."""
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        rc, stopped, message = _basalt.wall_shear_case(os.fspath(path), os.fspath(out), bool(progress),
+                                                       bool(resume))
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+    if stopped:
+        raise KeyboardInterrupt(f"basalt {message}; resume with wall_shear(path, out, resume=True)")
     if rc != 0:
         raise RuntimeError(f"basalt wall-shear exited {rc}")
     return read_summary(Path(out) / "wall_shear.json")

@@ -279,10 +279,25 @@ PYBIND11_MODULE(_basalt, m) {
     return coupling::shear_command(c, out, !progress);
   });
 
-  m.def("wall_shear_case", [](const std::string& path, const std::string& out, bool progress) {
+  m.def("wall_shear_case", [](const std::string& path, const std::string& out, bool progress, bool resume) {
     auto c = coupling::load_wall_shear_case(path);  // refusals raise CaseError before anything runs
-    py::gil_scoped_release release;
-    return coupling::wall_shear_command(c, out, !progress);
+    // As run_dem: a stop by signal checkpoints and ends the run with an exception, returned
+    // here as `stopped`; any other failure propagates as it is.
+    dem::clear_stop_request();
+    int rc = 0;
+    std::string stop_message;
+    {
+      py::gil_scoped_release release;
+      try {
+        rc = coupling::wall_shear_command(c, out, !progress, resume);
+      } catch (const std::exception& e) {
+        if (!dem::stop_requested()) throw;
+        stop_message = e.what();
+      }
+    }
+    const bool stopped = dem::stop_requested();
+    dem::clear_stop_request();
+    return py::make_tuple(rc, stopped, stop_message);
   });
 
   m.def("run_dem",

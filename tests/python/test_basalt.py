@@ -317,6 +317,49 @@ def test_shear_is_the_cli_and_refuses_a_bad_case(tmp_path):
     assert not (tmp_path / "bad" / "shear.json").exists()
 
 
+WALL_SHEAR_RUNNER = """
+import os, sys, basalt
+try:
+    r = basalt.wall_shear(sys.argv[1], sys.argv[2], resume=os.environ.get('RESUME') == '1')
+    print('done', r['wall_speed'])
+except KeyboardInterrupt as e:
+    print('interrupted', e)
+"""
+
+
+def test_wall_shear_interrupted_and_resumed(tmp_path):
+    src = (ROOT / "cases" / "wall_shear" / "Ra0.55_mu25.toml").read_text()
+    short = (src.replace("particles = 1600", "particles = 300").replace("L_over_d = 10.0", "L_over_d = 5.0")
+             .replace("W_over_d = 10.0", "W_over_d = 5.0").replace("t_develop = 3.0", "t_develop = 0.35")
+             .replace("t_average = 5.0", "t_average = 0.1").replace("sample_interval = 0.005", "sample_interval = 0.002")
+             .replace("seed = 1", "seed = 1\ncheckpoint_interval = 0.05"))
+    assert "checkpoint_interval = 0.05" in short
+    case = tmp_path / "short.toml"
+    case.write_text(short)
+    whole = basalt.wall_shear(case, tmp_path / "whole")
+    script = tmp_path / "runner.py"
+    script.write_text(WALL_SHEAR_RUNNER)
+    out = tmp_path / "cut"
+    env = dict(os.environ)
+    p = subprocess.Popen([sys.executable, script, case, out], env=env, stdout=subprocess.PIPE,
+                         stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "checkpoint.bin").exists() and time.time() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    assert p.poll() is None, p.communicate()
+    p.send_signal(signal.SIGINT)
+    stdout, stderr = p.communicate(timeout=120)
+    assert "interrupted" in stdout and "resume with wall_shear" in stdout, (stdout, stderr)
+    assert not (out / "wall_shear.json").exists()
+    env["RESUME"] = "1"
+    r = subprocess.run([sys.executable, script, case, out], env=env, capture_output=True, text=True, timeout=600)
+    assert "done" in r.stdout, (r.stdout, r.stderr)
+    resumed = json.loads((out / "wall_shear.json").read_text())
+    assert strip_timing(resumed) == strip_timing(whole)  # bitwise the uninterrupted run
+    for f in ("series.csv", "profile_bottom.csv", "profile_top.csv"):
+        assert (out / f).read_text() == (tmp_path / "whole" / f).read_text(), f
+
+
 def test_wall_shear_is_the_cli_and_refuses_a_bad_case(tmp_path):
     src = (ROOT / "cases" / "wall_shear" / "Ra0.55_mu25.toml").read_text()
     short = (src.replace("particles = 1600", "particles = 250").replace("L_over_d = 10.0", "L_over_d = 5.0")
