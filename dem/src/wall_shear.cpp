@@ -30,8 +30,16 @@ void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("wall shear: " + what);
 }
 
-// The image of a separation along a periodic length L nearest zero.
-double nearest_image(double dv, double L) { return dv - L * std::round(dv / L); }
+// The image of a separation along a periodic length L nearest zero: dv - n L with n = round(dv / L),
+// for the |dv| < 2.5 L the cell's separations have (positions in [0, L), the lid's offset too),
+// found by comparisons instead of a call to round (which took a tenth of a run). A separation
+// of exactly half the box may take the other image than round would: such a pair is half a box
+// apart either way, out of every reach.
+double nearest_image(double dv, double L) {
+  const double h = 0.5 * L;
+  const double n = dv > h ? (dv > 3.0 * h ? 2.0 : 1.0) : dv < -h ? (dv < -3.0 * h ? -2.0 : -1.0) : 0.0;
+  return dv - L * n;
+}
 
 struct Grains {
   std::vector<double> x, y, z, vx, vy, vz, wx, wy, wz, fx, fy, fz, tx, ty, tz, r, m, inertia;
@@ -533,14 +541,17 @@ class WallCell {
               if (items[k] > i) near.push_back(items[k]);
           }
       }
-      std::sort(near.begin(), near.end());
+      // the candidates within reach, then in increasing j (the order carry_histories merges in)
+      std::size_t kept = 0;
       for (const std::uint32_t j : near) {
         const double sx = nearest_image(g_.x[i] - g_.x[j], L_), sy = nearest_image(g_.y[i] - g_.y[j], W_), sz = g_.z[i] - g_.z[j];
         const double rc = g_.r[i] + g_.r[j] + skin_;
-        if (sx * sx + sy * sy + sz * sz < rc * rc) {
-          fresh.i.push_back(i);
-          fresh.j.push_back(j);
-        }
+        if (sx * sx + sy * sy + sz * sz < rc * rc) near[kept++] = j;
+      }
+      std::sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(kept));
+      for (std::size_t q = 0; q < kept; ++q) {
+        fresh.i.push_back(i);
+        fresh.j.push_back(near[q]);
       }
     }
     carry_histories(fresh, grain_pairs_, grain_pairs_.j, fresh.j);

@@ -177,6 +177,32 @@ TEST(WallShear, IsBitwiseReproducibleForASeedAndDiffersForAnother) {
   EXPECT_TRUE(differs);
 }
 
+// The pair lists hold every pair within the skin at their rebuild and are rebuilt before one
+// could have closed it; a contact's order in the force sums is the lists' canonical one (i < j,
+// then j; grain, then wall sphere). So a run does not depend on the skin: with a skin of 0.15 d
+// (a rebuild every few steps) and 0.8 d (one in many) the rows are bitwise the same on a slipping
+// lattice, whose grains outrun the affine field most. A rebuild criterion that let a contact
+// be missed, or a list that lost one, fails.
+TEST(WallShear, NoContactIsMissedWhateverTheSkin) {
+  WallShearSpec s = small_cell(400, 0.466, 2.0);
+  s.L_over_d = s.W_over_d = 7.0;  // three neighbour distances across with the thicker skin
+  s.t_hold = 0.01;
+  s.t_develop = 0.02;
+  s.t_average = 0.08;
+  s.sample_interval = 0.0005;
+  s.skin_over_d = 0.15;
+  const WallShearResult thin = run_wall_shear(campaign_grains(), lattice(0.299), s);
+  s.skin_over_d = 0.8;
+  const WallShearResult thick = run_wall_shear(campaign_grains(), lattice(0.299), s);
+  ASSERT_EQ(thin.series.size(), thick.series.size());
+  EXPECT_GT(thin.rebuilds, 3 * thick.rebuilds);  // the criterion did act differently
+  for (std::size_t n = 0; n < thin.series.size(); ++n) {
+    ASSERT_EQ(thin.series[n].kinetic_energy, thick.series[n].kinetic_energy) << "row " << n;
+    ASSERT_EQ(thin.series[n].lid_speed, thick.series[n].lid_speed) << "row " << n;
+    ASSERT_EQ(thin.series[n].lid_force[0], thick.series[n].lid_force[0]) << "row " << n;
+  }
+}
+
 TEST(WallShear, RefusesWallsAndSpecsOutsideItsRanges) {
   BaseSpec striped = lattice(0.299);  // two lattice stretches: not one base
   striped.second_from_over_d = 5.0;
