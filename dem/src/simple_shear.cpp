@@ -11,6 +11,7 @@
 #include <utility>
 
 #include "basalt/dem/contact_law.hpp"
+#include "periodic_image.hpp"
 #include "sphere_contact.hpp"
 
 namespace basalt::dem {
@@ -21,11 +22,8 @@ int lees_edwards_separation(const double a[3], const double b[3], double B, doub
   if (dz > 0.5 * B) { iz = 1; dz -= B; } else if (dz < -0.5 * B) { iz = -1; dz += B; }
   // the image of the box above sits delta further along x
   double dx = a[0] - b[0] - iz * delta;
-  dx -= B * std::round(dx / B);
-  double dy = a[1] - b[1];
-  dy -= B * std::round(dy / B);
-  sep[0] = dx;
-  sep[1] = dy;
+  sep[0] = nearest_image(dx, B);
+  sep[1] = nearest_image(a[1] - b[1], B);
   sep[2] = dz;
   return iz;
 }

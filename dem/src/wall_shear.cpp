@@ -20,6 +20,7 @@
 #include "basalt/dem/binary_io.hpp"
 #include "basalt/dem/contact_law.hpp"
 #include "basalt/dem/engine.hpp"
+#include "periodic_image.hpp"
 #include "sphere_contact.hpp"
 
 namespace basalt::dem {
@@ -28,17 +29,6 @@ namespace {
 
 void require(bool ok, const std::string& what) {
   if (!ok) throw std::invalid_argument("wall shear: " + what);
-}
-
-// The image of a separation along a periodic length L nearest zero: dv - n L with n = round(dv / L),
-// for the |dv| < 2.5 L the cell's separations have (positions in [0, L), the lid's offset too),
-// found by comparisons instead of a call to round (which took a tenth of a run). A separation
-// of exactly half the box may take the other image than round would: such a pair is half a box
-// apart either way, out of every reach.
-double nearest_image(double dv, double L) {
-  const double h = 0.5 * L;
-  const double n = dv > h ? (dv > 3.0 * h ? 2.0 : 1.0) : dv < -h ? (dv < -3.0 * h ? -2.0 : -1.0) : 0.0;
-  return dv - L * n;
 }
 
 struct Grains {

@@ -77,7 +77,7 @@ SimpleShearResult run_simple_shear(const Material& material, const SimpleShearSp
 
 /// The minimum image of b seen from a in the Lees-Edwards box of side B with image offset delta:
 /// writes a - b(image) to sep and returns the image row iz of b (-1, 0, +1: the box below, the
-/// box itself, the box above). Exposed for the tests.
+/// box itself, the box above), for a and b in the box and delta in [0, B). Exposed for the tests.
 int lees_edwards_separation(const double a[3], const double b[3], double B, double delta, double sep[3]);
 
 /// Every pair i < j of grains (centres x, y, z, radii r, all smaller than r_max) closer than
