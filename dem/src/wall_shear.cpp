@@ -621,6 +621,13 @@ class WallCell {
     for (std::size_t n = 0; n < grain_pairs_.i.size(); ++n) {
       const std::uint32_t i = grain_pairs_.i[n], j = grain_pairs_.j[n];
       const double sep[3] = {nearest_image(g_.x[i] - g_.x[j], L_), nearest_image(g_.y[i] - g_.y[j], W_), g_.z[i] - g_.z[j]};
+      // most listed pairs are apart: sphere_contact::evaluate's own test first, before the pair's
+      // velocities and reduced mass are gathered
+      const double rs = g_.r[i] + g_.r[j];
+      if (sep[0] * sep[0] + sep[1] * sep[1] + sep[2] * sep[2] >= rs * rs) {
+        grain_pairs_.hist[n] = TangentialHistory{};
+        continue;
+      }
       const sphere_contact::Pair b{g_.r[i], g_.r[j], {g_.vx[i] - g_.vx[j], g_.vy[i] - g_.vy[j], g_.vz[i] - g_.vz[j]},
                                    {g_.wx[i], g_.wy[i], g_.wz[i]}, {g_.wx[j], g_.wy[j], g_.wz[j]}};
       sphere_contact::Forces c;
