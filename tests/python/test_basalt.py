@@ -176,6 +176,17 @@ TINY = {"flow.H_over_d": 3.0, "flow.L_over_d": 8.0, "flow.W_over_d": 5.0,
         "dem.threads": 1, "dem.checkpoint_interval": 0.05, "output.snapshot_interval": 0.0,
         "dem.steady_tolerance": 0.99}
 
+def interrupted_at_first_checkpoint(command, out, env):
+    """Runs command, sends it SIGINT once out/checkpoint.bin is there, returns its stdout, stderr."""
+    p = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "checkpoint.bin").exists() and time.time() < deadline and p.poll() is None:
+        time.sleep(0.05)
+    assert p.poll() is None, p.communicate()
+    p.send_signal(signal.SIGINT)
+    return p.communicate(timeout=120)
+
+
 RUNNER = """
 import os, sys, basalt
 case = basalt.load_case(sys.argv[1], **{k: float(v) if '.' in v else int(v)
@@ -194,15 +205,7 @@ def test_dem_run_interrupted_and_resumed(tmp_path):
     script = tmp_path / "runner.py"
     script.write_text(RUNNER)
     env = dict(os.environ)
-    p = subprocess.Popen([sys.executable, script, DEFAULT, out, *args], env=env,
-                         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    # interrupt once the first checkpoint is there
-    deadline = time.time() + 120
-    while not (out / "checkpoint.bin").exists() and time.time() < deadline and p.poll() is None:
-        time.sleep(0.05)
-    assert p.poll() is None, p.communicate()
-    p.send_signal(signal.SIGINT)
-    stdout, stderr = p.communicate(timeout=120)
+    stdout, stderr = interrupted_at_first_checkpoint([sys.executable, script, DEFAULT, out, *args], out, env)
     assert "interrupted" in stdout, (stdout, stderr)
     assert (out / "checkpoint.bin").exists()
     assert not (out / "profile.csv").exists()
@@ -341,14 +344,7 @@ def test_wall_shear_interrupted_and_resumed(tmp_path):
     script.write_text(WALL_SHEAR_RUNNER)
     out = tmp_path / "cut"
     env = dict(os.environ)
-    p = subprocess.Popen([sys.executable, script, case, out], env=env, stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while not (out / "checkpoint.bin").exists() and time.time() < deadline and p.poll() is None:
-        time.sleep(0.05)
-    assert p.poll() is None, p.communicate()
-    p.send_signal(signal.SIGINT)
-    stdout, stderr = p.communicate(timeout=120)
+    stdout, stderr = interrupted_at_first_checkpoint([sys.executable, script, case, out], out, env)
     assert "interrupted" in stdout and "resume with wall_shear" in stdout, (stdout, stderr)
     assert not (out / "wall_shear.json").exists()
     env["RESUME"] = "1"
