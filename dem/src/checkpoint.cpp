@@ -35,6 +35,26 @@ using detail::Writer;
 
 namespace detail {
 
+void check_seal(Reader& r) {
+  std::uint64_t stored = 0;
+  r.need(sizeof(stored));
+  const std::size_t body = r.buf.size() - sizeof(stored);
+  std::memcpy(&stored, r.buf.data() + body, sizeof(stored));
+  if (body < r.pos || stored != checksum(r.buf.data(), body))
+    throw std::runtime_error("checkpoint " + r.path + " is corrupted (its checksum does not match its "
+                             "contents): it was damaged or cut short after it was written");
+  r.buf.resize(body);
+}
+
+Reader read_checkpoint_file(const std::string& path) {
+  Reader r;
+  r.path = path;
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw std::runtime_error("cannot open checkpoint " + path);
+  r.buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  return r;
+}
+
 void write_atomically(const std::string& path, const std::string& data, const char* what) {
   // The temporary name carries the process id: two processes never write the same one.
   const std::string tmp = path + ".tmp." + std::to_string(::getpid());
@@ -102,18 +122,12 @@ void Engine::save_checkpoint(const std::string& path) const {
   // The layer above stores its protocol state here, so that interval, signal and failure
   // checkpoints written from inside step() carry it too.
   w.str(checkpoint_extension_provider_ ? checkpoint_extension_provider_() : std::string());
-  w.pod(detail::checksum(w.buf.data(), w.buf.size()));
+  detail::seal(w);
   detail::write_atomically(path, w.buf, "checkpoint");
 }
 
 void Engine::load_checkpoint(const std::string& path) {
-  Reader r;
-  r.path = path;
-  {
-    std::ifstream in(path, std::ios::binary);
-    if (!in) throw std::runtime_error("cannot open checkpoint " + path);
-    r.buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-  }
+  Reader r = detail::read_checkpoint_file(path);
   r.need(sizeof(kMagic));
   if (std::memcmp(r.buf.data(), kMagic, sizeof(kMagic)) != 0)
     throw std::runtime_error(path + " is not a basalt DEM checkpoint");
@@ -123,16 +137,7 @@ void Engine::load_checkpoint(const std::string& path) {
     throw std::runtime_error("checkpoint " + path + " has format version " + std::to_string(version) +
                              "; this basalt reads versions " + std::to_string(kOldestReadable) +
                              " to " + std::to_string(kVersion));
-  if (version >= 4) {
-    std::uint64_t stored = 0;
-    r.need(sizeof(stored));
-    const std::size_t body = r.buf.size() - sizeof(stored);
-    std::memcpy(&stored, r.buf.data() + body, sizeof(stored));
-    if (body < r.pos || stored != detail::checksum(r.buf.data(), body))
-      throw std::runtime_error("checkpoint " + path + " is corrupted (its checksum does not match its "
-                               "contents): it was damaged or cut short after it was written");
-    r.buf.resize(body);
-  }
+  if (version >= 4) detail::check_seal(r);
   const double L = r.pod<double>(), W = r.pod<double>(), dt = r.pod<double>();
   const auto nb = r.pod<std::uint64_t>();
   const bool flat = r.pod<bool>();

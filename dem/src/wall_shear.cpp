@@ -6,10 +6,7 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <cstring>
 #include <filesystem>
-#include <fstream>
-#include <iterator>
 #include <numbers>
 #include <random>
 #include <stdexcept>
@@ -233,40 +230,28 @@ class WallCell {
     w.pod(affine_closing_), w.pod(Z_at_rebuild_), w.pod(rebuilds_), w.pod(packed_);
     w.vec(series);
     w.str(ckpt.save ? ckpt.save() : std::string());
-    w.pod(detail::checksum(w.buf.data(), w.buf.size()));
+    detail::seal(w);
     detail::write_atomically(ckpt.path, w.buf, "checkpoint");
   }
 
   // Restores what save_checkpoint stored; returns its step.
   std::uint64_t load_checkpoint(const WallShearCheckpoints& ckpt, std::uint64_t steps, std::vector<WallShearRow>& series) {
     const std::string& path = ckpt.path;
-    detail::Reader r;
-    r.path = path;
-    {
-      std::ifstream in(path, std::ios::binary);
-      if (!in) throw std::runtime_error("cannot open checkpoint " + path);
-      r.buf.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
-    }
-    std::uint64_t stored = 0;
-    r.need(sizeof(stored) + sizeof(std::uint64_t));
-    const std::size_t body = r.buf.size() - sizeof(stored);
-    std::memcpy(&stored, r.buf.data() + body, sizeof(stored));
+    detail::Reader r = detail::read_checkpoint_file(path);
     {
       detail::Writer magic;
       magic.str(kCheckpointMagic);
-      if (body < magic.buf.size() || r.buf.compare(0, magic.buf.size(), magic.buf) != 0)
+      if (r.buf.compare(0, magic.buf.size(), magic.buf) != 0)
         throw std::runtime_error(path + " is not a checkpoint of basalt wall-shear");
       r.pos = magic.buf.size();
     }
-    if (stored != detail::checksum(r.buf.data(), body))
-      throw std::runtime_error("checkpoint " + path + " is damaged (its checksum does not match): remove it to start afresh");
-    r.buf.resize(body);
+    detail::check_seal(r);
     const auto version = r.pod<std::uint32_t>();
     if (version != kCheckpointVersion)
       throw std::runtime_error("checkpoint " + path + " has format version " + std::to_string(version) +
                                "; this basalt reads version " + std::to_string(kCheckpointVersion));
     const auto n_keys = r.pod<std::uint64_t>();
-    if (n_keys > body) r.need(body + 1);  // an absurd count: truncated
+    if (n_keys > r.buf.size()) r.need(r.buf.size() + 1);  // an absurd count: truncated
     CheckpointKeys theirs(n_keys);
     for (auto& [name, value] : theirs) name = r.str(), value = r.pod<double>();
     std::string diff;

@@ -371,7 +371,7 @@ TEST(WallShear, RefusesACheckpointOfAnotherCellOrDamaged) {
     f.seekp(200);
     f.put('\x5a');
   }
-  EXPECT_NE(message(s, lattice(0.299)).find("is damaged"), std::string::npos) << message(s, lattice(0.299));
+  EXPECT_NE(message(s, lattice(0.299)).find("is corrupted (its checksum does not match its contents)"), std::string::npos) << message(s, lattice(0.299));
   {
     std::ofstream f(path, std::ios::binary | std::ios::trunc);
     f << "not a checkpoint at all, just some text long enough";

@@ -78,6 +78,16 @@ inline std::uint64_t checksum(const char* bytes, std::size_t n) {
   return h;
 }
 
+/// Appends the checksum of everything `w` holds, which closes a checkpoint.
+inline void seal(Writer& w) { w.pod(checksum(w.buf.data(), w.buf.size())); }
+
+/// Checks the checksum that seal() appended against everything before it, from r.pos on (the
+/// header already read), and drops it from r.buf; a mismatch is a damaged or truncated file.
+void check_seal(Reader& r);
+
+/// The whole file at `path`, in a Reader that names it in its errors.
+Reader read_checkpoint_file(const std::string& path);
+
 /// Write `data` to `path` so that a reader sees the old file or the new one, never a part:
 /// `path.tmp.<pid>`, write, fsync, rename, fsync of the directory (the rename itself is
 /// durable); on any failure the temporary file is removed and the message names it and the
