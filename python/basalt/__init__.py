@@ -13,6 +13,7 @@ key, value and problem; a scene without a steady flow in the model raises basalt
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -203,6 +204,18 @@ def fit(profiles: Sequence[str | os.PathLike], out: str | os.PathLike, plot: boo
     return read_summary(Path(out) / "fits.json")
 
 
+@contextlib.contextmanager
+def _python_signal_handlers_kept():
+    """The DEM commands install basalt's SIGINT/SIGTERM handlers (a stop with a checkpoint);
+    Python's own come back afterwards."""
+    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for s, h in saved.items():
+            signal.signal(s, h)
+
+
 def shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool = False) -> dict:
     """Runs the DEM rheometer case at path (name, [particles], [shear]; docs/dem-simple-shear.md)
     into out, as `basalt shear`, and returns its shear.json as a dict (P, tau, T, mu, I, alpha,
@@ -224,13 +237,9 @@ def wall_shear(path: str | os.PathLike, out: str | os.PathLike, progress: bool =
     Ctrl-C (SIGINT) or SIGTERM stops the run with a checkpoint (out/checkpoint.bin), as in the CLI,
     and then raises KeyboardInterrupt; wall_shear(..., resume=True) continues it, or lengthens a
     finished run's averaging when the case's t_average was raised."""
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
-    try:
+    with _python_signal_handlers_kept():
         rc, stopped, message = _basalt.wall_shear_case(os.fspath(path), os.fspath(out), bool(progress),
                                                        bool(resume))
-    finally:
-        for s, h in saved.items():
-            signal.signal(s, h)
     if stopped:
         raise KeyboardInterrupt(f"basalt {message}; resume with wall_shear(path, out, resume=True)")
     if rc != 0:
@@ -268,13 +277,11 @@ def run(case: Case, out: str | os.PathLike, resume: bool = False, progress: Any 
                 bar.refresh()
     elif callable(progress):
         callback = progress
-    saved = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
     try:
-        rc, stopped, message = _basalt.run_dem(case, os.fspath(out), bool(resume),
-                                               progress is True, callback, float(every_s))
+        with _python_signal_handlers_kept():
+            rc, stopped, message = _basalt.run_dem(case, os.fspath(out), bool(resume),
+                                                   progress is True, callback, float(every_s))
     finally:
-        for s, h in saved.items():
-            signal.signal(s, h)
         if bar is not None:
             bar.close()
     if stopped:

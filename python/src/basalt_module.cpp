@@ -70,6 +70,32 @@ std::string summary_text(const Solution& s) {
 
 py::handle g_case_error, g_no_steady_flow;
 
+// A DEM command run without the GIL, which SIGINT/SIGTERM (or dem::request_stop) end with a
+// checkpoint and an exception: that exception becomes `stopped` and its message, any other
+// failure propagates as it is. The stop flag is cleared before and after.
+struct StoppableRun {
+  int rc = 0;
+  bool stopped = false;
+  std::string message;
+};
+template <class Run>
+StoppableRun run_stoppable(Run&& run) {
+  StoppableRun r;
+  dem::clear_stop_request();
+  {
+    py::gil_scoped_release release;
+    try {
+      r.rc = run();
+    } catch (const std::exception& e) {
+      if (!dem::stop_requested()) throw;
+      r.message = e.what();
+    }
+  }
+  r.stopped = dem::stop_requested();
+  dem::clear_stop_request();
+  return r;
+}
+
 }  // namespace
 
 PYBIND11_MODULE(_basalt, m) {
@@ -281,23 +307,8 @@ PYBIND11_MODULE(_basalt, m) {
 
   m.def("wall_shear_case", [](const std::string& path, const std::string& out, bool progress, bool resume) {
     auto c = coupling::load_wall_shear_case(path);  // refusals raise CaseError before anything runs
-    // As run_dem: a stop by signal checkpoints and ends the run with an exception, returned
-    // here as `stopped`; any other failure propagates as it is.
-    dem::clear_stop_request();
-    int rc = 0;
-    std::string stop_message;
-    {
-      py::gil_scoped_release release;
-      try {
-        rc = coupling::wall_shear_command(c, out, !progress, resume);
-      } catch (const std::exception& e) {
-        if (!dem::stop_requested()) throw;
-        stop_message = e.what();
-      }
-    }
-    const bool stopped = dem::stop_requested();
-    dem::clear_stop_request();
-    return py::make_tuple(rc, stopped, stop_message);
+    const StoppableRun r = run_stoppable([&] { return coupling::wall_shear_command(c, out, !progress, resume); });
+    return py::make_tuple(r.rc, r.stopped, r.message);
   });
 
   m.def("run_dem",
@@ -330,24 +341,9 @@ PYBIND11_MODULE(_basalt, m) {
                 dem::request_stop();
               }
             };
-          dem::clear_stop_request();
-          int rc = 0;
-          std::string stop_message;
-          {
-            py::gil_scoped_release release;
-            try {
-              rc = coupling::run_dem_case(c, out, o);
-            } catch (const std::exception& e) {
-              // A stop by signal checkpoints and ends the run with an exception; any other
-              // failure propagates as it is.
-              if (!dem::stop_requested()) throw;
-              stop_message = e.what();
-            }
-          }
-          const bool stopped = dem::stop_requested();
-          dem::clear_stop_request();
+          const StoppableRun r = run_stoppable([&] { return coupling::run_dem_case(c, out, o); });
           if (raised) throw *raised;
-          return py::make_tuple(rc, stopped, stop_message);
+          return py::make_tuple(r.rc, r.stopped, r.message);
         },
         py::arg("case"), py::arg("out"), py::arg("resume"), py::arg("progress"),
         py::arg("callback"), py::arg("every_s"));
